@@ -1,0 +1,135 @@
+// Regular triangulation (CGAL) of the lifted weighted samples and its alpha = 0 complex.
+#include "core.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Regular_triangulation_cell_base_3.h>
+#include <CGAL/Regular_triangulation_vertex_base_3.h>
+#include <CGAL/Triangulation_cell_base_with_info_3.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+
+#include <chrono>
+#include <utility>
+
+namespace ebcage {
+
+namespace {
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Vb = CGAL::Triangulation_vertex_base_with_info_3<std::int32_t, K,
+                                                        CGAL::Regular_triangulation_vertex_base_3<K>>;
+using Cb = CGAL::Triangulation_cell_base_with_info_3<std::int32_t, K,
+                                                      CGAL::Regular_triangulation_cell_base_3<K>>;
+#ifdef EBCAGE_HAVE_TBB
+using Tag = CGAL::Parallel_tag;
+#else
+using Tag = CGAL::Sequential_tag;
+#endif
+using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb, Tag>;
+using Rt = CGAL::Regular_triangulation_3<K, Tds>;
+using WP = K::Weighted_point_3;
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+}  // namespace
+
+struct RegularComplex::Impl {
+  Rt rt;
+#ifdef EBCAGE_HAVE_TBB
+  std::unique_ptr<Rt::Lock_data_structure> lock;
+#endif
+};
+
+std::int64_t RegularComplex::locate(double x, double y, double z) const {
+  Rt::Cell_handle c = impl->rt.locate(WP(K::Point_3(x, y, z), 0.0));
+  if (impl->rt.is_infinite(c)) return -1;
+  return c->info();
+}
+
+RegularComplex build_regular_complex(const double *xyz, const double *w, std::int64_t n,
+                                     int threads) {
+  RegularComplex out;
+  out.n_points = n;
+  out.impl = std::make_shared<RegularComplex::Impl>();
+  Rt &rt = out.impl->rt;
+  auto t0 = Clock::now();
+  std::vector<std::pair<WP, std::int32_t>> pts;
+  pts.reserve(n);
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::int64_t i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], xyz[3 * i + d]);
+      hi[d] = std::max(hi[d], xyz[3 * i + d]);
+    }
+    pts.emplace_back(WP(K::Point_3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]), w[i]),
+                     std::int32_t(i));
+  }
+#ifdef EBCAGE_HAVE_TBB
+  if (threads != 1 && n > 1000) {
+    CGAL::Bbox_3 box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+    out.impl->lock = std::make_unique<Rt::Lock_data_structure>(box, 50);
+    rt.set_lock_data_structure(out.impl->lock.get());
+  }
+#endif
+  rt.insert(pts.begin(), pts.end());
+  rt.set_lock_data_structure(nullptr);
+  out.n_vertices = rt.number_of_vertices();
+  out.seconds_triangulation = since(t0);
+
+  auto t1 = Clock::now();
+  std::int32_t m = 0;
+  for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c)
+    c->info() = rt.is_infinite(c) ? -1 : m++;
+  out.tets.resize(4 * std::size_t(m));
+  out.neighbors.resize(4 * std::size_t(m));
+  out.tet_alpha.assign(m, 0);
+  out.face_alpha.assign(4 * std::size_t(m), 0);
+  std::vector<Rt::Cell_handle> cells(m);
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
+    std::int32_t i = c->info();
+    cells[i] = c;
+    for (int j = 0; j < 4; ++j) {
+      out.tets[4 * i + j] = c->vertex(j)->info();
+      out.neighbors[4 * i + j] = c->neighbor(j)->info();
+    }
+  }
+  const K::Compare_weighted_squared_radius_3 radius_cmp =
+      rt.geom_traits().compare_weighted_squared_radius_3_object();
+  const K::Power_side_of_bounded_power_sphere_3 side =
+      rt.geom_traits().power_side_of_bounded_power_sphere_3_object();
+  // A tetrahedron is in the alpha = 0 complex iff its orthogonal sphere has radius^2 <= 0.
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      const Rt::Cell_handle c = cells[i];
+      out.tet_alpha[i] = radius_cmp(c->vertex(0)->point(), c->vertex(1)->point(),
+                                    c->vertex(2)->point(), c->vertex(3)->point(), 0.0) != CGAL::LARGER;
+    }
+  });
+  // A triangle is in it iff a coface is, or its smallest orthogonal sphere has radius^2 <= 0
+  // and no coface's opposite vertex lies inside that sphere (it is not attached).
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      const Rt::Cell_handle c = cells[i];
+      for (int j = 0; j < 4; ++j) {
+        std::int32_t nb = out.neighbors[4 * i + j];
+        bool in = out.tet_alpha[i] || (nb >= 0 && out.tet_alpha[nb]);
+        if (!in) {
+          const WP &p = c->vertex((j + 1) & 3)->point(), &q = c->vertex((j + 2) & 3)->point(),
+                   &r = c->vertex((j + 3) & 3)->point();
+          if (radius_cmp(p, q, r, 0.0) != CGAL::LARGER) {
+            bool attached = side(p, q, r, c->vertex(j)->point()) == CGAL::ON_BOUNDED_SIDE;
+            if (!attached && nb >= 0) {
+              const Rt::Cell_handle d = cells[nb];
+              const WP &o = d->vertex(d->index(c))->point();
+              attached = side(p, q, r, o) == CGAL::ON_BOUNDED_SIDE;
+            }
+            in = !attached;
+          }
+        }
+        out.face_alpha[4 * i + j] = in;
+      }
+    }
+  });
+  out.seconds_alpha = since(t1);
+  return out;
+}
+
+}  // namespace ebcage

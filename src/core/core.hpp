@@ -1,0 +1,58 @@
+// Entry points of the ebcage core that the Python bindings expose.
+#pragma once
+#include "common.hpp"
+
+#include <memory>
+#include <string>
+
+namespace ebcage {
+
+std::vector<std::vector<double>> convex_partition(const double *xy, std::int64_t n,
+                                                  const std::string &method);
+
+// Regular (weighted Delaunay) triangulation of weighted points and its alpha = 0 complex.
+struct RegularComplex {
+  std::int64_t n_points = 0, n_vertices = 0;
+  std::vector<std::int32_t> tets;        // m x 4 point indices
+  std::vector<std::int32_t> neighbors;   // m x 4, neighbour across the face opposite vertex j, -1 = infinite
+  std::vector<std::uint8_t> tet_alpha;   // m, tetrahedron in the alpha = 0 complex
+  std::vector<std::uint8_t> face_alpha;  // m x 4, face opposite vertex j in the alpha = 0 complex
+  struct Impl;
+  std::shared_ptr<Impl> impl;            // the CGAL triangulation, kept for point location
+  std::int64_t locate(double x, double y, double z) const;  // finite cell index or -1
+  double seconds_triangulation = 0, seconds_alpha = 0;
+};
+
+RegularComplex build_regular_complex(const double *xyz, const double *w, std::int64_t n,
+                                     int threads);
+
+// Sharper triangle value (notes 5b) for every face of the given tetrahedra.
+void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
+                           const std::int32_t *tets, std::int64_t m, double *out, int threads);
+
+// Dual graph of the complement: nodes are tetrahedra not in the alpha complex, edges are
+// faces (node, face j) joining two nodes or a node to the outside (-1).
+struct DualGraph {
+  std::vector<std::int32_t> node_tet;
+  std::vector<std::int32_t> edge_node, edge_face, edge_other;  // edge_other = -1: outside
+  std::int64_t missing_translates = 0, uncertified = 0;
+};
+
+DualGraph dual_graph_plain(const RegularComplex &c);
+// Periodic quotient (notes 5): points are ordered copy-major, `samples` per copy,
+// copies -R..R, period `height` along z.
+DualGraph dual_graph_periodic(const RegularComplex &c, const double *xyz, const double *w,
+                              std::int64_t samples, int R, double height);
+
+struct Persistence {
+  // finite-persistence pairs and complete cages (birth = +inf, edge = -1)
+  std::vector<double> birth, death;
+  std::vector<std::int32_t> node, edge, best;
+  std::vector<double> escape_level;  // per node: level at which it joins the outside
+};
+
+Persistence void_persistence(const double *node_value, std::int64_t N, const std::int32_t *edge_node,
+                             const std::int32_t *edge_other, const double *edge_value,
+                             std::int64_t E, const double *candidate);
+
+}  // namespace ebcage

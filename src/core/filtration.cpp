@@ -1,0 +1,140 @@
+// Sharper triangle filtration value (notes section 5b): the minimum of a linear potential over
+// the closed triangle minus the open balls of its three vertices, by exact candidate enumeration.
+#include "core.hpp"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace ebcage {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Tri2 {
+  double q[3][2];  // corners in the triangle's plane
+  double r[3];     // ball radii (the balls are centred in the plane)
+  double g[2];     // in-plane gradient of the potential
+  double scale;
+};
+
+// Permissive membership tests: a boundary point that rounding pushes slightly out must still
+// count, because rejecting the true minimiser would overestimate the value (unsound).
+inline bool in_triangle(const Tri2 &t, double x, double y) {
+  double tol = 1e-9 * t.scale;
+  for (int i = 0; i < 3; ++i) {
+    const double *a = t.q[i], *b = t.q[(i + 1) % 3];
+    double ex = b[0] - a[0], ey = b[1] - a[1], len = std::hypot(ex, ey);
+    // triangle is counter-clockwise: inside is left of every edge
+    if ((ex * (y - a[1]) - ey * (x - a[0])) < -tol * len) return false;
+  }
+  return true;
+}
+inline bool outside_disk(const Tri2 &t, int k, double x, double y) {
+  double dx = x - t.q[k][0], dy = y - t.q[k][1];
+  double rr = t.r[k] * (1 - 1e-9);
+  return dx * dx + dy * dy >= rr * rr;
+}
+inline bool valid(const Tri2 &t, double x, double y, int skip_a, int skip_b) {
+  if (!in_triangle(t, x, y)) return false;
+  for (int k = 0; k < 3; ++k)
+    if (k != skip_a && k != skip_b && !outside_disk(t, k, x, y)) return false;
+  return true;
+}
+
+double min_over_region(const Tri2 &t) {
+  double best = kInf;
+  auto consider = [&](double x, double y, int sa, int sb) {
+    if (valid(t, x, y, sa, sb)) best = std::min(best, t.g[0] * x + t.g[1] * y);
+  };
+  // edge / circle intersections
+  for (int i = 0; i < 3; ++i) {
+    const double *a = t.q[i], *b = t.q[(i + 1) % 3];
+    double ex = b[0] - a[0], ey = b[1] - a[1], ee = ex * ex + ey * ey;
+    if (ee == 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      double fx = a[0] - t.q[k][0], fy = a[1] - t.q[k][1];
+      double bq = 2 * (fx * ex + fy * ey), cq = fx * fx + fy * fy - t.r[k] * t.r[k];
+      double disc = bq * bq - 4 * ee * cq;
+      if (disc < 0) {
+        if (disc < -1e-12 * bq * bq) continue;
+        disc = 0;
+      }
+      double sq = std::sqrt(disc);
+      for (double s : {(-bq - sq) / (2 * ee), (-bq + sq) / (2 * ee)}) {
+        s = std::min(1.0, std::max(0.0, s));
+        consider(a[0] + s * ex, a[1] + s * ey, k, -1);
+      }
+    }
+  }
+  // circle / circle intersections
+  for (int i = 0; i < 3; ++i) {
+    int j = (i + 1) % 3;
+    double dx = t.q[j][0] - t.q[i][0], dy = t.q[j][1] - t.q[i][1], d = std::hypot(dx, dy);
+    if (d == 0 || d > t.r[i] + t.r[j] || d < std::fabs(t.r[i] - t.r[j])) continue;
+    double a = (t.r[i] * t.r[i] - t.r[j] * t.r[j] + d * d) / (2 * d);
+    double h = std::sqrt(std::max(0.0, t.r[i] * t.r[i] - a * a));
+    double mx = t.q[i][0] + a * dx / d, my = t.q[i][1] + a * dy / d;
+    consider(mx - h * dy / d, my + h * dx / d, i, j);
+    consider(mx + h * dy / d, my - h * dx / d, i, j);
+  }
+  // lowest point of each circle
+  double gn = std::hypot(t.g[0], t.g[1]);
+  if (gn > 0) {
+    for (int k = 0; k < 3; ++k)
+      consider(t.q[k][0] - t.r[k] * t.g[0] / gn, t.q[k][1] - t.r[k] * t.g[1] / gn, k, -1);
+  }
+  return best;
+}
+
+double triangle_value(const double *p0, const double *p1, const double *p2, double r0, double r1,
+                      double r2, double gx, double gy) {
+  const double P0 = gx * p0[0] + gy * p0[1], P1 = gx * p1[0] + gy * p1[1],
+               P2 = gx * p2[0] + gy * p2[1];
+  const double vmin = std::min(P0, std::min(P1, P2));
+  double e1[3], u[3], e2[3];
+  for (int d = 0; d < 3; ++d) { e1[d] = p1[d] - p0[d]; u[d] = p2[d] - p0[d]; }
+  double l1 = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+  if (l1 == 0) return vmin;
+  for (double &x : e1) x /= l1;
+  double ux = u[0] * e1[0] + u[1] * e1[1] + u[2] * e1[2];
+  for (int d = 0; d < 3; ++d) e2[d] = u[d] - ux * e1[d];
+  double l2 = std::sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+  double scale = std::max(l1, std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]));
+  if (l2 <= 1e-12 * scale) return vmin;  // degenerate triangle: the vertex minimum is sound
+  for (double &x : e2) x /= l2;
+  Tri2 t;
+  t.q[0][0] = 0; t.q[0][1] = 0;
+  t.q[1][0] = l1; t.q[1][1] = 0;
+  t.q[2][0] = ux; t.q[2][1] = l2;
+  t.r[0] = r0; t.r[1] = r1; t.r[2] = r2;
+  t.g[0] = gx * e1[0] + gy * e1[1];
+  t.g[1] = gx * e2[0] + gy * e2[1];
+  t.scale = scale;
+  double m = min_over_region(t);
+  if (m == kInf) return kInf;  // the three balls cover the triangle
+  // back off by a rounding margin; the true minimum is never below the vertex minimum
+  double gmag = std::hypot(gx, gy);
+  return std::max(P0 + m - 1e-9 * gmag * scale, vmin);
+}
+}  // namespace
+
+void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
+                           const std::int32_t *tets, std::int64_t m, double *out, int threads) {
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        // face opposite vertex j; sorted indices make both sides of a face compute identically
+        std::array<std::int32_t, 3> f;
+        int n = 0;
+        for (int k = 0; k < 4; ++k)
+          if (k != j) f[n++] = tets[4 * i + k];
+        std::sort(f.begin(), f.end());
+        out[4 * i + j] = triangle_value(&xyz[3 * f[0]], &xyz[3 * f[1]], &xyz[3 * f[2]], radius[f[0]],
+                                        radius[f[1]], radius[f[2]], gx, gy);
+      }
+    }
+  });
+}
+
+}  // namespace ebcage

@@ -1,0 +1,78 @@
+// Geometry kernels: convex penetration depth by the separating axis theorem.
+#include "common.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace ebcage {
+
+PieceSet::PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std::int64_t np1)
+    : xy(v, v + 2 * nv), off(o, o + np1) {
+  for (std::int64_t p = 0; p + 1 < np1; ++p) {
+    double sx = 0, sy = 0;
+    std::int64_t b = off[p], e = off[p + 1];
+    for (std::int64_t i = b; i < e; ++i) { sx += xy[2 * i]; sy += xy[2 * i + 1]; }
+    sx /= double(e - b); sy /= double(e - b);
+    double r = 0;
+    for (std::int64_t i = b; i < e; ++i)
+      r = std::max(r, std::hypot(xy[2 * i] - sx, xy[2 * i + 1] - sy));
+    cx.push_back(sx); cy.push_back(sy); rad.push_back(r * (1 + 1e-12));
+  }
+}
+
+// Minimum over the outward edge normals n of `a` of max_a(n) - min_b(n); <= 0 means separated.
+static double one_sided_depth(const double *a, int na, const double *b, int nb) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < na; ++i) {
+    int j = (i + 1 == na) ? 0 : i + 1;
+    double ex = a[2 * j] - a[2 * i], ey = a[2 * j + 1] - a[2 * i + 1];
+    double len = std::hypot(ex, ey);
+    if (len == 0) continue;
+    double nx = ey / len, ny = -ex / len;  // outward for counter-clockwise order
+    double amax = nx * a[2 * i] + ny * a[2 * i + 1];
+    double bmin = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < nb; ++k) bmin = std::min(bmin, nx * b[2 * k] + ny * b[2 * k + 1]);
+    double d = amax - bmin;
+    if (d <= 0) return 0.0;
+    best = std::min(best, d);
+  }
+  return best;
+}
+
+double convex_depth(const double *a, int na, const double *b, int nb) {
+  double da = one_sided_depth(a, na, b, nb);
+  if (da <= 0) return 0.0;
+  double db = one_sided_depth(b, nb, a, na);
+  if (db <= 0) return 0.0;
+  return std::min(da, db);
+}
+
+double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
+                  std::vector<double> &buf) {
+  const double c = std::cos(th), s = std::sin(th);
+  double depth = 0;
+  for (std::int64_t p = 0; p < obj.pieces(); ++p) {
+    double pcx = c * obj.cx[p] - s * obj.cy[p] + x, pcy = s * obj.cx[p] + c * obj.cy[p] + y;
+    bool transformed = false;
+    std::int64_t b = obj.off[p], n = obj.off[p + 1] - b;
+    for (std::int64_t g = 0; g < grip.pieces(); ++g) {
+      double dx = pcx - grip.cx[g], dy = pcy - grip.cy[g], rr = obj.rad[p] + grip.rad[g];
+      if (dx * dx + dy * dy >= rr * rr) continue;  // bounding circles apart: no overlap
+      if (!transformed) {
+        buf.resize(2 * n);
+        for (std::int64_t i = 0; i < n; ++i) {
+          double vx = obj.xy[2 * (b + i)], vy = obj.xy[2 * (b + i) + 1];
+          buf[2 * i] = c * vx - s * vy + x;
+          buf[2 * i + 1] = s * vx + c * vy + y;
+        }
+        transformed = true;
+      }
+      std::int64_t gb = grip.off[g];
+      double d = convex_depth(buf.data(), int(n), &grip.xy[2 * gb], int(grip.off[g + 1] - gb));
+      depth = std::max(depth, d);
+    }
+  }
+  return depth;
+}
+
+}  // namespace ebcage

@@ -1,0 +1,164 @@
+// nanobind bindings of the ebcage core: numpy arrays in, numpy arrays out.
+#include "core.hpp"
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <stdexcept>
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using namespace ebcage;
+
+namespace {
+template <class T>
+using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu>;
+
+// Hands a vector to numpy without copying.
+template <class T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T> &&v, std::vector<std::size_t> shape) {
+  auto *heap = new std::vector<T>(std::move(v));
+  nb::capsule owner(heap, [](void *p) noexcept { delete static_cast<std::vector<T> *>(p); });
+  return nb::ndarray<nb::numpy, T>(heap->data(), shape.size(), shape.data(), owner);
+}
+template <class T>
+nb::ndarray<nb::numpy, T> copy_numpy(const std::vector<T> &v, std::vector<std::size_t> shape) {
+  return to_numpy(std::vector<T>(v), std::move(shape));
+}
+
+void require(bool ok, const char *msg) {
+  if (!ok) throw std::invalid_argument(msg);
+}
+
+PieceSet pieces(const In<double> &xy, const In<std::int64_t> &off) {
+  require(xy.ndim() == 2 && xy.shape(1) == 2, "piece vertices must have shape (n, 2)");
+  require(off.ndim() == 1 && off.shape(0) >= 2, "piece offsets must have at least 2 entries");
+  return PieceSet(xy.data(), std::int64_t(xy.shape(0)), off.data(), std::int64_t(off.shape(0)));
+}
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "Compiled core of ebcage (C++17, CGAL).";
+#ifdef EBCAGE_HAVE_TBB
+  m.attr("HAVE_TBB") = true;
+#else
+  m.attr("HAVE_TBB") = false;
+#endif
+
+  m.def("convex_partition", [](In<double> xy, const std::string &method) {
+    require(xy.ndim() == 2 && xy.shape(1) == 2, "polygon must have shape (n, 2)");
+    auto parts = convex_partition(xy.data(), std::int64_t(xy.shape(0)), method);
+    nb::list out;
+    for (auto &p : parts) {
+      std::size_t k = p.size() / 2;
+      out.append(to_numpy(std::move(p), {k, 2}));
+    }
+    return out;
+  }, "polygon"_a, "method"_a = "optimal",
+  "Convex pieces (counter-clockwise) of a simple polygon with CGAL Partition_2.");
+
+  m.def("penetration_depth", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
+                                In<std::int64_t> grip_off, In<double> poses, int threads) {
+    require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
+    PieceSet obj = pieces(obj_xy, obj_off), grip = pieces(grip_xy, grip_off);
+    std::int64_t n = std::int64_t(poses.shape(0));
+    std::vector<double> out(n);
+    const double *q = poses.data();
+    {
+      nb::gil_scoped_release release;
+      parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
+        std::vector<double> buf;
+        for (std::int64_t i = b; i < e; ++i)
+          out[i] = pose_depth(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
+      });
+    }
+    return to_numpy(std::move(out), {std::size_t(n)});
+  }, "object_vertices"_a, "object_offsets"_a, "gripper_vertices"_a, "gripper_offsets"_a,
+  "poses"_a, "threads"_a = 0,
+  "Max over convex piece pairs of the exact translational penetration depth, per pose.");
+
+  m.def("convex_depth", [](In<double> a, In<double> b) {
+    require(a.ndim() == 2 && a.shape(1) == 2 && b.ndim() == 2 && b.shape(1) == 2,
+            "polygons must have shape (n, 2)");
+    return convex_depth(a.data(), int(a.shape(0)), b.data(), int(b.shape(0)));
+  }, "a"_a, "b"_a, "Exact penetration depth of two convex counter-clockwise polygons.");
+
+  nb::class_<RegularComplex>(m, "RegularComplex")
+      .def_ro("n_points", &RegularComplex::n_points)
+      .def_ro("n_vertices", &RegularComplex::n_vertices)
+      .def_ro("seconds_triangulation", &RegularComplex::seconds_triangulation)
+      .def_ro("seconds_alpha", &RegularComplex::seconds_alpha)
+      .def_prop_ro("tets", [](const RegularComplex &c) { return copy_numpy(c.tets, {c.tets.size() / 4, 4}); }, nb::rv_policy::move)
+      .def_prop_ro("neighbors", [](const RegularComplex &c) { return copy_numpy(c.neighbors, {c.neighbors.size() / 4, 4}); }, nb::rv_policy::move)
+      .def_prop_ro("tet_in_alpha", [](const RegularComplex &c) { return copy_numpy(c.tet_alpha, {c.tet_alpha.size()}); }, nb::rv_policy::move)
+      .def_prop_ro("face_in_alpha", [](const RegularComplex &c) { return copy_numpy(c.face_alpha, {c.face_alpha.size() / 4, 4}); }, nb::rv_policy::move)
+      .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a)
+      .def("dual_graph_plain", [](const RegularComplex &c) {
+        DualGraph g = dual_graph_plain(c);
+        return nb::make_tuple(to_numpy(std::move(g.node_tet), {g.node_tet.size()}),
+                              to_numpy(std::move(g.edge_node), {g.edge_node.size()}),
+                              to_numpy(std::move(g.edge_face), {g.edge_face.size()}),
+                              to_numpy(std::move(g.edge_other), {g.edge_other.size()}), 0, 0);
+      })
+      .def("dual_graph_periodic", [](const RegularComplex &c, In<double> xyz, In<double> w,
+                                     std::int64_t samples, int R, double height) {
+        require(std::int64_t(xyz.shape(0)) == c.n_points && std::int64_t(w.shape(0)) == c.n_points,
+                "points do not match the complex");
+        require(samples > 0 && c.n_points == samples * (2 * R + 1), "points are not 2R+1 copies of the samples");
+        DualGraph g = dual_graph_periodic(c, xyz.data(), w.data(), samples, R, height);
+        std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
+        return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
+                              to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
+                              g.missing_translates, g.uncertified);
+      }, "points"_a, "weights"_a, "samples"_a, "copies"_a, "height"_a);
+
+  m.def("regular_complex", [](In<double> xyz, In<double> w, int threads) {
+    require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
+    require(w.ndim() == 1 && w.shape(0) == xyz.shape(0), "weights must have shape (n,)");
+    require(xyz.shape(0) >= 5, "need at least 5 weighted points for a 3-D triangulation");
+    nb::gil_scoped_release release;
+    return build_regular_complex(xyz.data(), w.data(), std::int64_t(xyz.shape(0)), threads);
+  }, "points"_a, "weights"_a, "threads"_a = 0,
+  "Regular triangulation of weighted points (weights = squared radii) and its alpha = 0 complex.");
+
+  m.def("triangle_values_sharp", [](In<double> xyz, In<double> radius, double gx, double gy,
+                                    In<std::int32_t> tets, int threads) {
+    require(tets.ndim() == 2 && tets.shape(1) == 4, "tets must have shape (m, 4)");
+    std::int64_t mm = std::int64_t(tets.shape(0));
+    std::int64_t np = std::int64_t(xyz.shape(0));
+    const std::int32_t *t = tets.data();
+    for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "tet index out of range");
+    std::vector<double> out(4 * mm);
+    {
+      nb::gil_scoped_release release;
+      triangle_values_sharp(xyz.data(), radius.data(), gx, gy, t, mm, out.data(), threads);
+    }
+    return to_numpy(std::move(out), {std::size_t(mm), 4});
+  }, "points"_a, "radii"_a, "gx"_a, "gy"_a, "tets"_a, "threads"_a = 0,
+  "Minimum of gx*x + gy*y over each face (opposite vertex j) minus its vertex balls; inf if covered.");
+
+  m.def("void_persistence", [](In<double> node_value, In<std::int32_t> edge_node, In<std::int32_t> edge_other,
+                               In<double> edge_value, In<double> candidate) {
+    std::int64_t N = std::int64_t(node_value.shape(0)), E = std::int64_t(edge_node.shape(0));
+    require(std::int64_t(candidate.shape(0)) == N, "candidate must have one value per node");
+    require(std::int64_t(edge_other.shape(0)) == E && std::int64_t(edge_value.shape(0)) == E,
+            "edge arrays differ in length");
+    for (std::int64_t e = 0; e < E; ++e)
+      require(edge_node.data()[e] >= 0 && edge_node.data()[e] < N && edge_other.data()[e] < N,
+              "edge endpoint out of range");
+    Persistence p;
+    {
+      nb::gil_scoped_release release;
+      p = void_persistence(node_value.data(), N, edge_node.data(), edge_other.data(), edge_value.data(), E,
+                           candidate.data());
+    }
+    std::size_t k = p.birth.size();
+    return nb::make_tuple(to_numpy(std::move(p.birth), {k}), to_numpy(std::move(p.death), {k}),
+                          to_numpy(std::move(p.node), {k}), to_numpy(std::move(p.edge), {k}),
+                          to_numpy(std::move(p.best), {k}),
+                          to_numpy(std::move(p.escape_level), {std::size_t(N)}));
+  }, "node_value"_a, "edge_node"_a, "edge_other"_a, "edge_value"_a, "candidate"_a,
+  "H2 pairs (birth, death, dying node, merging edge, best candidate node) and per-node escape levels.");
+}
