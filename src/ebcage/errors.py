@@ -1,0 +1,24 @@
+"""Exceptions raised by ebcage.
+
+Every error caused by bad input derives from :class:`EbcageError` and from
+:class:`ValueError`, so callers can catch either.  The command-line tool prints
+their message on one line and exits with status 2.
+"""
+
+from __future__ import annotations
+
+
+class EbcageError(ValueError):
+    """Base class of all input errors raised by ebcage."""
+
+
+class SceneError(EbcageError):
+    """A scene file or dictionary is malformed (missing key, wrong type, bad value)."""
+
+
+class GeometryError(SceneError):
+    """A polygon is invalid (too few vertices, not finite, not simple, zero area)."""
+
+
+class ParameterError(EbcageError):
+    """A run parameter (sample count, copies, lambda, ...) is out of range."""

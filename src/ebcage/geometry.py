@@ -1,0 +1,183 @@
+"""Planar geometry: polygon validation, convex decomposition, centroid, rho, diameter.
+
+Polygons are ``(n, 2)`` float arrays of vertices.  After :func:`validate_polygon`
+they are simple, counter-clockwise, finite, of non-zero area, and free of
+repeated and collinear consecutive vertices.
+"""
+
+from __future__ import annotations
+
+from typing import List, Sequence, Tuple
+
+import numpy as np
+import shapely
+
+from . import _core
+from .errors import GeometryError
+
+__all__ = [
+    "validate_polygon",
+    "signed_area",
+    "area_centroid",
+    "convex_pieces",
+    "pack_pieces",
+    "diameter",
+    "transform_polygon",
+]
+
+# Collinearity test relative to the edge lengths: removes only vertices that change
+# the polygon by a rounding error.
+_COLLINEAR_RTOL = 1e-12
+
+
+def signed_area(poly: np.ndarray) -> float:
+    """Signed area of a polygon (positive when counter-clockwise).
+
+    Examples
+    --------
+    >>> signed_area(np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float))
+    1.0
+    """
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def area_centroid(poly: np.ndarray) -> np.ndarray:
+    """Area centroid (centre of mass at uniform density) of a simple polygon.
+
+    Examples
+    --------
+    >>> area_centroid(np.array([[0, 0], [2, 0], [2, 2], [0, 2]], float))
+    array([1., 1.])
+    """
+    # shift to the first vertex for accuracy far from the origin
+    o = poly[0]
+    p = poly - o
+    x, y = p[:, 0], p[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = cross.sum() / 2.0
+    cx = ((x + xn) * cross).sum() / (6.0 * a)
+    cy = ((y + yn) * cross).sum() / (6.0 * a)
+    return np.array([cx, cy]) + o
+
+
+def diameter(points: np.ndarray) -> float:
+    """Largest distance between two of the given points."""
+    pts = np.asarray(points, float).reshape(-1, 2)
+    if len(pts) > 2000:  # the diameter is attained on the convex hull
+        hull = shapely.MultiPoint(pts).convex_hull
+        pts = np.asarray(hull.exterior.coords) if hull.geom_type == "Polygon" else pts
+    d = pts[:, None, :] - pts[None, :, :]
+    return float(np.sqrt((d * d).sum(-1)).max())
+
+
+def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
+    """Check a polygon and return it normalised.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Vertices in order (either orientation).
+    what : str
+        Name used in error messages, e.g. ``"object.polygon"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Counter-clockwise vertices without a repeated closing vertex, repeated
+        consecutive vertices or collinear runs.
+
+    Raises
+    ------
+    GeometryError
+        If the polygon has fewer than 3 vertices, non-finite coordinates, zero area
+        or self-intersections.
+
+    Examples
+    --------
+    >>> validate_polygon([[0, 0], [0, 1], [1, 1], [1, 0]]).tolist()  # made CCW
+    [[1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]
+    """
+    try:
+        arr = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise GeometryError(f"{what}: vertices must be a list of [x, y] numbers") from None
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise GeometryError(f"{what}: vertices must be a list of [x, y] pairs")
+    if not np.all(np.isfinite(arr)):
+        raise GeometryError(f"{what}: coordinates must be finite (found NaN or infinity)")
+    if len(arr) >= 2 and np.array_equal(arr[0], arr[-1]):
+        arr = arr[:-1]
+    # repeated consecutive vertices
+    keep = np.any(arr != np.roll(arr, 1, axis=0), axis=1)
+    arr = arr[keep] if keep.any() else arr[:1]
+    arr = _drop_collinear(arr)
+    if len(arr) < 3:
+        raise GeometryError(f"{what}: needs at least 3 distinct, non-collinear vertices")
+    area = signed_area(arr)
+    scale = float(np.ptp(arr, axis=0).max())
+    if not abs(area) > 1e-12 * scale * scale:
+        raise GeometryError(f"{what}: polygon has zero area")
+    ring = shapely.LinearRing(arr)
+    if not ring.is_simple:
+        raise GeometryError(f"{what}: polygon is self-intersecting (not simple)")
+    if area < 0:
+        arr = arr[::-1].copy()
+    return np.ascontiguousarray(arr)
+
+
+def _drop_collinear(arr: np.ndarray) -> np.ndarray:
+    while len(arr) >= 3:
+        prev, nxt = np.roll(arr, 1, axis=0), np.roll(arr, -1, axis=0)
+        a, b = arr - prev, nxt - arr
+        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+        la, lb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
+        # collinear and continuing forward (a spike that reverses is kept: it is not simple)
+        drop = (np.abs(cross) <= _COLLINEAR_RTOL * la * lb) & ((a * b).sum(1) > 0)
+        if not drop.any():
+            break
+        # drop one of each run at a time so that neighbours are re-tested
+        idx = int(np.flatnonzero(drop)[0])
+        arr = np.delete(arr, idx, axis=0)
+    return arr
+
+
+def convex_pieces(poly: np.ndarray, method: str = "auto") -> List[np.ndarray]:
+    """Convex decomposition of a validated polygon with CGAL Partition_2.
+
+    Parameters
+    ----------
+    poly : numpy.ndarray
+        Counter-clockwise simple polygon (see :func:`validate_polygon`).
+    method : {"auto", "optimal", "greene", "hertel-mehlhorn"}
+        ``"optimal"`` (fewest pieces, O(n^4)) is used by ``"auto"`` up to 40 vertices,
+        Hertel-Mehlhorn above.
+
+    Examples
+    --------
+    >>> L = validate_polygon([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]])
+    >>> len(convex_pieces(L))
+    2
+    """
+    if method == "auto":
+        method = "optimal" if len(poly) <= 40 else "hertel-mehlhorn"
+    if method not in ("optimal", "greene", "hertel-mehlhorn"):
+        raise GeometryError(f"unknown convex partition method {method!r}")
+    return [np.ascontiguousarray(p) for p in _core.convex_partition(np.ascontiguousarray(poly, float), method)]
+
+
+def pack_pieces(pieces: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    """Stack convex pieces into one vertex array and offsets, the core's layout."""
+    xy = np.ascontiguousarray(np.concatenate(pieces, axis=0), dtype=float)
+    off = np.zeros(len(pieces) + 1, dtype=np.int64)
+    off[1:] = np.cumsum([len(p) for p in pieces])
+    return xy, off
+
+
+def transform_polygon(local: np.ndarray, pose: Sequence[float]) -> np.ndarray:
+    """Place vertices given relative to the reference point at pose (x, y, theta)."""
+    x, y, th = (float(v) for v in pose)
+    c, s = np.cos(th), np.sin(th)
+    rot = np.array([[c, -s], [s, c]])
+    return local @ rot.T + np.array([x, y])

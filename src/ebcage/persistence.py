@@ -1,0 +1,102 @@
+"""Stages 4-5: filtration by potential and H2 persistence of the voids.
+
+The filtration runs in decreasing potential: f(sigma) = +inf on the alpha shape A,
+otherwise the minimum of P over the tetrahedron's vertices, and for triangles either
+the papers' vertex minimum (``rule="vertex"``) or the sharper, still sound value of
+notes section 5b (``rule="sharp"``, default): the infimum of P over the closed
+triangle minus its three vertex balls.  H2 pairs are read off by union-find on the
+dual graph (notes section 4), in the compiled core.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from . import _core
+from .complex import DualGraph, WeightedComplex
+from .errors import ParameterError
+from .lifting import LiftedSamples
+
+__all__ = ["Filtration", "VoidPairs", "filtration_values", "face_values", "void_pairs"]
+
+RULES = ("sharp", "vertex")
+
+
+@dataclass
+class Filtration:
+    """Filtration values of the dual graph: nodes (tetrahedra) and edges (triangles)."""
+
+    node_value: np.ndarray
+    edge_value: np.ndarray
+    face_value: np.ndarray  # (N, 4): face opposite vertex j of each node tetrahedron
+    rule: str
+
+
+def face_values(tets: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, float],
+                rule: str = "sharp", threads: int = 0) -> np.ndarray:
+    """Value of the face opposite vertex j of each tetrahedron, shape (m, 4)."""
+    a, b = gradient
+    tets = np.ascontiguousarray(tets, dtype=np.int32)
+    if rule == "sharp":
+        return _core.triangle_values_sharp(lifted.points, lifted.radii, float(a), float(b), tets, threads)
+    if rule == "vertex":
+        vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
+        v = vp[tets]
+        out = np.empty_like(v)
+        for j in range(4):  # four columns, not a per-simplex loop
+            out[:, j] = np.delete(v, j, axis=1).min(axis=1)
+        return out
+    raise ParameterError(f"filtration rule must be one of {RULES}, got {rule!r}")
+
+
+def filtration_values(graph: DualGraph, cx: WeightedComplex, lifted: LiftedSamples,
+                      gradient: Tuple[float, float], rule: str = "sharp", threads: int = 0) -> Filtration:
+    """Values of the nodes and edges of the dual graph for the potential a x + b y."""
+    a, b = gradient
+    node_tets = cx.tets[graph.node_tet]
+    vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
+    node_value = vp[node_tets].min(axis=1)
+    fv = face_values(node_tets, lifted, gradient, rule, threads)
+    return Filtration(node_value=np.ascontiguousarray(node_value),
+                      edge_value=np.ascontiguousarray(fv[graph.edge_node, graph.edge_face]),
+                      face_value=fv, rule=rule)
+
+
+@dataclass
+class VoidPairs:
+    """H2 persistence pairs of the decreasing filtration.
+
+    ``birth`` is the value of the triangle that closes the void (+inf: born in A, a
+    complete cage), ``death`` the value of the tetrahedron that fills it; ``node`` is
+    that tetrahedron's node, ``edge`` the closing edge (-1 for complete cages) and
+    ``best`` the node of the void with the lowest-potential collision-free centroid
+    (-1: none).  ``escape_level[v]`` is the level at which node v first joins the outside.
+    """
+
+    birth: np.ndarray
+    death: np.ndarray
+    node: np.ndarray
+    edge: np.ndarray
+    best: np.ndarray
+    escape_level: np.ndarray
+
+    @property
+    def persistence(self) -> np.ndarray:
+        return self.birth - self.death
+
+    @property
+    def complete(self) -> np.ndarray:
+        return np.isinf(self.birth)
+
+    def __len__(self) -> int:
+        return len(self.birth)
+
+
+def void_pairs(graph: DualGraph, filtration: Filtration, candidate: np.ndarray) -> VoidPairs:
+    """Run the dual union-find; ``candidate[v]`` is P at node v's centroid (inf if in collision)."""
+    out = _core.void_persistence(filtration.node_value, graph.edge_node, graph.edge_other,
+                                 filtration.edge_value, np.ascontiguousarray(candidate, dtype=float))
+    return VoidPairs(*out)

@@ -1,0 +1,292 @@
+"""Scenes: a polygonal part, a rigid set of gripper polygons and an energy field.
+
+The JSON shape (stable; other tools read it)::
+
+    {"name": "cup",
+     "object":  {"polygon": [[x, y], ...], "mass": 1.0},
+     "gripper": {"polygons": [[[x, y], ...], ...]},
+     "potential": {"kind": "gravity", "g": 9.81}
+                | {"kind": "push", "direction": [vx, vy], "force": 1.0}
+                | {"kind": "none"}}
+
+Pose convention: a pose ``(x, y, theta)`` rotates the part about its area centroid
+by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _core
+from .errors import SceneError
+from .geometry import (area_centroid, convex_pieces, diameter, pack_pieces, transform_polygon,
+                       validate_polygon)
+
+__all__ = ["Potential", "Scene"]
+
+_G = 9.81
+
+
+def _number(value: Any, what: str, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"{what} must be a number, got {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise SceneError(f"{what} must be finite, got {value}")
+    if positive and not v > 0:
+        raise SceneError(f"{what} must be positive, got {value}")
+    return v
+
+
+@dataclass(frozen=True)
+class Potential:
+    """A potential P(x, y) = a x + b y on the part's reference point.
+
+    ``kind`` is ``"gravity"`` (P = m g y, y up), ``"push"`` (P = F v.(x, y): the part
+    must travel forward along the push direction v against the pushing force F to
+    escape) or ``"none"`` (classical caging, P = 0).
+    """
+
+    kind: str = "none"
+    g: float = _G
+    direction: Tuple[float, float] = (0.0, 1.0)
+    force: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("gravity", "push", "none"):
+            raise SceneError(f"potential.kind must be 'gravity', 'push' or 'none', got {self.kind!r}")
+
+    def gradient(self, mass: float) -> Tuple[float, float]:
+        """Coefficients (a, b) of P = a x + b y for a part of the given mass."""
+        if self.kind == "gravity":
+            return (0.0, mass * self.g)
+        if self.kind == "push":
+            return (self.force * self.direction[0], self.force * self.direction[1])
+        return (0.0, 0.0)
+
+    @classmethod
+    def from_dict(cls, d: Any) -> "Potential":
+        if not isinstance(d, Mapping):
+            raise SceneError("potential must be an object with a 'kind'")
+        kind = d.get("kind")
+        if not isinstance(kind, str):
+            raise SceneError("potential.kind is missing or not a string")
+        if kind == "gravity":
+            return cls("gravity", g=_number(d.get("g", _G), "potential.g", positive=True))
+        if kind == "push":
+            if "direction" not in d:
+                raise SceneError("potential.direction is required for a push potential")
+            v = d["direction"]
+            if not (isinstance(v, (list, tuple)) and len(v) == 2):
+                raise SceneError("potential.direction must be [vx, vy]")
+            vx, vy = (_number(c, "potential.direction") for c in v)
+            n = math.hypot(vx, vy)
+            if n == 0:
+                raise SceneError("potential.direction must be non-zero")
+            force = _number(d.get("force", 1.0), "potential.force", positive=True)
+            return cls("push", direction=(vx / n, vy / n), force=force)
+        if kind == "none":
+            return cls("none")
+        raise SceneError(f"potential.kind must be 'gravity', 'push' or 'none', got {kind!r}")
+
+    def to_dict(self) -> Dict[str, Any]:
+        if self.kind == "gravity":
+            return {"kind": "gravity", "g": self.g}
+        if self.kind == "push":
+            return {"kind": "push", "direction": list(self.direction), "force": self.force}
+        return {"kind": "none"}
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A part, a gripper and a potential.
+
+    Parameters
+    ----------
+    polygon : array_like, shape (n, 2)
+        The part's outline (simple polygon, either orientation).
+    gripper : sequence of array_like
+        The gripper's polygons (fingers, jaws) at their fixed positions.
+    potential : Potential
+        The energy field.
+    mass : float
+        Mass of the part (used by gravity).
+    name : str
+
+    Examples
+    --------
+    >>> s = Scene.from_dict({"name": "box",
+    ...     "object": {"polygon": [[0, 0], [1, 0], [1, 1], [0, 1]]},
+    ...     "gripper": {"polygons": [[[-1, -1], [2, -1], [2, -0.5], [-1, -0.5]]]},
+    ...     "potential": {"kind": "gravity"}})
+    >>> s.centroid.tolist(), round(s.rho, 4)
+    ([0.5, 0.5], 0.7071)
+    """
+
+    polygon: np.ndarray
+    gripper: Tuple[np.ndarray, ...]
+    potential: Potential = field(default_factory=Potential)
+    mass: float = 1.0
+    name: str = "scene"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "polygon", validate_polygon(self.polygon, "object.polygon"))
+        if len(self.gripper) == 0:
+            raise SceneError("gripper.polygons is empty: a gripper needs at least one polygon")
+        grip = tuple(validate_polygon(p, f"gripper.polygons[{i}]") for i, p in enumerate(self.gripper))
+        object.__setattr__(self, "gripper", grip)
+        _number(self.mass, "object.mass", positive=True)
+        if not isinstance(self.potential, Potential):
+            raise SceneError("potential must be a Potential")
+
+    # ------------------------------------------------------------------ I/O
+    @classmethod
+    def from_dict(cls, d: Any) -> "Scene":
+        """Build a scene from the JSON dictionary shape (see the module docstring)."""
+        if not isinstance(d, Mapping):
+            raise SceneError("scene must be a JSON object")
+        name = d.get("name", "scene")
+        if not isinstance(name, str):
+            raise SceneError("name must be a string")
+        obj = d.get("object")
+        if not isinstance(obj, Mapping):
+            raise SceneError("object is missing or not an object with a 'polygon'")
+        if "polygon" not in obj:
+            raise SceneError("object.polygon is missing")
+        mass = _number(obj.get("mass", 1.0), "object.mass", positive=True)
+        grip = d.get("gripper")
+        if not isinstance(grip, Mapping) or "polygons" not in grip:
+            raise SceneError("gripper is missing or has no 'polygons'")
+        polys = grip["polygons"]
+        if not isinstance(polys, list):
+            raise SceneError("gripper.polygons must be a list of polygons")
+        pot = Potential.from_dict(d.get("potential", {"kind": "none"}))
+        return cls(polygon=obj["polygon"], gripper=tuple(polys), potential=pot, mass=mass, name=name)
+
+    @classmethod
+    def from_json(cls, path: Union[str, Path]) -> "Scene":
+        """Read a scene file.
+
+        Raises
+        ------
+        SceneError
+            If the file cannot be read, is not valid JSON or is not a valid scene.
+        """
+        p = Path(path)
+        try:
+            text = p.read_text()
+        except OSError as e:
+            raise SceneError(f"cannot read scene file {str(p)!r}: {e.strerror}") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise SceneError(f"{p.name}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+        try:
+            return cls.from_dict(data)
+        except SceneError as e:
+            raise type(e)(f"{p.name}: {e}") from None
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "name": self.name,
+            "object": {"polygon": self.polygon.tolist(), "mass": self.mass},
+            "gripper": {"polygons": [g.tolist() for g in self.gripper]},
+            "potential": self.potential.to_dict(),
+        }
+
+    def with_potential(self, potential: Potential) -> "Scene":
+        return Scene(self.polygon, self.gripper, potential, self.mass, self.name)
+
+    # ------------------------------------------------------- derived geometry
+    @cached_property
+    def centroid(self) -> np.ndarray:
+        """Area centroid of the part: its reference point."""
+        return area_centroid(self.polygon)
+
+    @cached_property
+    def local_polygon(self) -> np.ndarray:
+        """Part vertices relative to the centroid (the pose's frame)."""
+        return self.polygon - self.centroid
+
+    @cached_property
+    def rho(self) -> float:
+        """Largest distance from the centroid to a vertex of the part."""
+        return float(np.hypot(*self.local_polygon.T).max())
+
+    @cached_property
+    def object_diameter(self) -> float:
+        return diameter(self.polygon)
+
+    @cached_property
+    def gripper_diameter(self) -> float:
+        return diameter(np.concatenate(self.gripper))
+
+    @cached_property
+    def gripper_center(self) -> np.ndarray:
+        pts = np.concatenate(self.gripper)
+        return (pts.min(0) + pts.max(0)) / 2.0
+
+    @cached_property
+    def half_width(self) -> float:
+        """l = diam(G) + diam(O): the sampling window is [-l, l]^2 around the gripper."""
+        return self.gripper_diameter + self.object_diameter
+
+    @cached_property
+    def _packed(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        obj = pack_pieces(convex_pieces(self.local_polygon))
+        grip = pack_pieces([p for g in self.gripper for p in convex_pieces(g)])
+        return obj + grip
+
+    @property
+    def object_pieces(self) -> List[np.ndarray]:
+        xy, off = self._packed[0], self._packed[1]
+        return [xy[off[i]:off[i + 1]] for i in range(len(off) - 1)]
+
+    @property
+    def gripper_pieces(self) -> List[np.ndarray]:
+        xy, off = self._packed[2], self._packed[3]
+        return [xy[off[i]:off[i + 1]] for i in range(len(off) - 1)]
+
+    def gradient(self) -> Tuple[float, float]:
+        """Coefficients (a, b) of the potential P = a x + b y of the part's centroid."""
+        return self.potential.gradient(self.mass)
+
+    def potential_at(self, poses: np.ndarray) -> np.ndarray:
+        """Potential of poses (n, 3) (or lifted points): a x + b y."""
+        a, b = self.gradient()
+        q = np.asarray(poses, float)
+        return a * q[..., 0] + b * q[..., 1]
+
+    # ------------------------------------------------------------ collisions
+    def penetration_depth(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
+        """Lower bound on the translational penetration depth of the part at each pose.
+
+        The maximum, over pairs of convex pieces of part and gripper, of their exact
+        depth (separating axis theorem).  Zero exactly when no piece pair overlaps,
+        i.e. when the part's interior does not meet the gripper.
+
+        Examples
+        --------
+        >>> s = Scene.from_dict({"object": {"polygon": [[0, 0], [1, 0], [1, 1], [0, 1]]},
+        ...     "gripper": {"polygons": [[[0, -1], [1, -1], [1, 0], [0, 0]]]}})
+        >>> s.penetration_depth(np.array([[0.5, 0.25, 0.0], [0.5, 0.5, 0.0]])).tolist()
+        [0.25, 0.0]
+        """
+        q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
+        ox, oo, gx, go = self._packed
+        return _core.penetration_depth(ox, oo, gx, go, q, threads)
+
+    def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
+        """True where the part's interior does not meet the gripper (touching is free)."""
+        return self.penetration_depth(poses, threads) <= 0.0
+
+    def object_at(self, pose: Sequence[float]) -> np.ndarray:
+        """Vertices of the part placed at ``pose``."""
+        return transform_polygon(self.local_polygon, pose)

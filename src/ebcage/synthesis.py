@@ -1,0 +1,304 @@
+"""Stage 6: EBCS-2D end to end, from a scene to energy-bounded cages ranked by energy.
+
+Functional entry point :func:`synthesize`; :class:`CageComplex` keeps the sampled,
+lifted and triangulated stack so that several potentials (push directions) or pose
+queries reuse it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+from . import __version__
+from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
+from .errors import ParameterError
+from .lifting import LiftedSamples, lift, lifted_to_pose
+from .persistence import RULES, Filtration, VoidPairs, filtration_values, void_pairs
+from .sampling import check_samples, sample_collisions
+from .scene import Scene
+
+__all__ = ["Cage", "Result", "CageComplex", "synthesize"]
+
+Progress = Callable[[str, float], None]
+
+
+@dataclass
+class Cage:
+    """An energy-bounded cage: a collision-free pose and a certified lower bound ``energy``
+    on its minimum escape energy (``inf`` for a complete cage)."""
+
+    pose: np.ndarray
+    energy: float
+    birth: float
+    death: float
+    node: int = -1
+
+    @property
+    def complete(self) -> bool:
+        return math.isinf(self.energy)
+
+    @property
+    def persistence(self) -> float:
+        return self.birth - self.death
+
+    def to_dict(self) -> Dict[str, Any]:
+        fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
+        return {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
+                "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
+                "persistence": fin(self.persistence)}
+
+
+@dataclass
+class Result:
+    """Outcome of a synthesis run: the cages (highest energy first) and how they were found."""
+
+    scene: Scene
+    cages: List[Cage]
+    parameters: Dict[str, Any]
+    stats: Dict[str, Any]
+    timings: Dict[str, float]
+    pairs: VoidPairs = field(repr=False)
+    reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
+
+    @property
+    def best(self) -> Optional[Cage]:
+        return self.cages[0] if self.cages else None
+
+    def to_dict(self) -> Dict[str, Any]:
+        p = self.parameters
+        d: Dict[str, Any] = {
+            "ebcage": __version__,
+            "scene": self.scene.to_dict(),
+            "samples": p["samples"], "colliding": self.stats["colliding"], "copies": p["copies"],
+            "seed": p["seed"], "rho": self.scene.rho,
+            "lambda": p["lam"], "eps": p["eps"], "nu": p["nu"], "filtration": p["filtration"],
+            "periodic": p["periodic"], "threshold": p["threshold"],
+            "potential": self.scene.potential.to_dict(),
+            "stats": self.stats,
+            "cages": [c.to_dict() for c in self.cages],
+            "timings": {k: round(v, 6) for k, v in self.timings.items()},
+        }
+        return d
+
+    def to_json(self, path: Union[str, Path, None] = None, indent: int = 1) -> str:
+        """The result as JSON text; with ``path``, also written there (atomically)."""
+        text = json.dumps(self.to_dict(), indent=indent)
+        if path is not None:
+            from .io import write_text_atomic
+            write_text_atomic(path, text + "\n")
+        return text
+
+    def plot(self, path: Union[str, Path, None] = None, top: int = 6):
+        """Figure: the gripper with the part at the best cages, and the H2 persistence diagram."""
+        from .plotting import plot_result
+        return plot_result(self, path=path, top=top)
+
+    def summary(self, top: int = 5) -> str:
+        lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
+                 f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
+        for i, c in enumerate(self.cages[:top]):
+            e = "complete cage" if c.complete else f"energy >= {c.energy:.6g}"
+            x, y, th = c.pose
+            lines.append(f"  #{i + 1}: pose ({x:.4g}, {y:.4g}, {th:.4f} rad)  {e}")
+        return "\n".join(lines)
+
+
+class CageComplex:
+    """The sampled, lifted and triangulated configuration space of a scene.
+
+    Built once; :meth:`cages` then runs filtration, persistence and extraction for any
+    linear potential, which is what a push-direction sweep needs.
+
+    Parameters
+    ----------
+    scene : Scene
+    samples : int
+        Poses drawn uniformly in the workspace (only those in collision are kept).
+    seed : int
+    copies : int
+        R: the lifted stack has 2R + 1 copies of the samples along z.
+    lam : float
+        lambda, the scale of theta in the lift: z = lambda rho theta.
+    eps, nu : float
+        Radius safety: r = nu (depth - eps) / sqrt(1 + 1/lambda^2); ``eps=None`` picks
+        1e-9 of the workspace size.
+    periodic : bool
+        Identify the copies periodically (default).  Without it a part that can spin
+        in its cavity leaves through the top of the stack and its cage is missed.
+    threads : int
+        0 uses every core.  The result does not depend on it.
+    """
+
+    def __init__(self, scene: Scene, samples: int = 200_000, seed: int = 0, copies: int = 2,
+                 lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99,
+                 periodic: bool = True, threads: int = 0, progress: Optional[Progress] = None):
+        if not isinstance(scene, Scene):
+            raise ParameterError("scene must be an ebcage.Scene")
+        self.scene = scene
+        self.samples = check_samples(samples)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+        self.seed = int(seed)
+        self.copies, self.lam, self.nu, self.periodic = copies, float(lam), float(nu), bool(periodic)
+        self.eps = 1e-9 * scene.half_width if eps is None else float(eps)
+        self.threads = int(threads)
+        self.timings: Dict[str, float] = {}
+        say = progress or (lambda stage, seconds: None)
+        t0 = time.perf_counter()
+
+        hits = sample_collisions(scene, self.samples, self.seed, self.threads)
+        self.colliding = len(hits.poses)
+        self.lifted: LiftedSamples = lift(hits.poses, hits.depth, scene.rho, self.lam, copies, self.eps, self.nu)
+        self.timings["sampling"] = time.perf_counter() - t0
+        say("sampling", self.timings["sampling"])
+
+        t1 = time.perf_counter()
+        self.complex: WeightedComplex = build_complex(self.lifted, self.threads)
+        self.timings["triangulation"] = self.complex.seconds_triangulation
+        self.timings["alpha"] = time.perf_counter() - t1 - self.complex.seconds_triangulation
+        say("triangulation", self.timings["triangulation"])
+        say("alpha", self.timings["alpha"])
+
+        t1 = time.perf_counter()
+        self.graph: DualGraph = dual_graph(self.complex, self.lifted, self.periodic)
+        self.timings["dual_graph"] = time.perf_counter() - t1
+
+        # node centroids and their collision status do not depend on the potential
+        t2 = time.perf_counter()
+        node_tets = self.complex.tets[self.graph.node_tet]
+        self.centroids = self.lifted.points[node_tets].mean(axis=1)
+        self.node_poses = lifted_to_pose(self.centroids, self.lam, scene.rho)
+        self.node_free = scene.collision_free(self.node_poses, self.threads)
+        self.timings["centroids"] = time.perf_counter() - t2
+        self.timings["build"] = time.perf_counter() - t0
+
+    @property
+    def stats(self) -> Dict[str, Any]:
+        return {"colliding": self.colliding, "lifted_points": int(len(self.lifted.points)),
+                "hidden_points": self.complex.hidden_points,
+                "tetrahedra": int(len(self.complex.tets)), "nodes": int(len(self.graph.node_tet)),
+                "edges": int(len(self.graph.edge_node)),
+                "missing_translates": self.graph.missing_translates,
+                "uncertified": self.graph.uncertified}
+
+    def persistence(self, gradient: Tuple[float, float], rule: str = "sharp") -> Tuple[Filtration, VoidPairs, Dict[str, float]]:
+        """Filtration values and H2 pairs for the potential a x + b y."""
+        if rule not in RULES:
+            raise ParameterError(f"filtration must be one of {', '.join(RULES)}, got {rule!r}")
+        t0 = time.perf_counter()
+        filt = filtration_values(self.graph, self.complex, self.lifted, gradient, rule, self.threads)
+        t1 = time.perf_counter()
+        a, b = gradient
+        cand = np.where(self.node_free, a * self.centroids[:, 0] + b * self.centroids[:, 1], np.inf)
+        pairs = void_pairs(self.graph, filt, cand)
+        t2 = time.perf_counter()
+        return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
+
+    def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: str = "sharp",
+              top: Optional[int] = None) -> Result:
+        """Energy-bounded cages for ``scene``'s potential (default: the built scene's)."""
+        scene = self.scene if scene is None else scene
+        if not (isinstance(threshold, (int, float)) and math.isfinite(threshold) and threshold >= 0):
+            raise ParameterError(f"threshold must be a non-negative number, got {threshold!r}")
+        if top is not None and (not isinstance(top, (int, np.integer)) or top < 1):
+            raise ParameterError(f"top must be a positive integer, got {top!r}")
+        gradient = scene.gradient()
+        filt, pairs, times = self.persistence(gradient, rule)
+        t0 = time.perf_counter()
+        idx, energy = extract(pairs, self.centroids, gradient, threshold)
+        cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
+                      birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
+                 for k, i in enumerate(idx)]
+        if top is not None:
+            cages, idx = cages[:top], idx[:top]
+        extraction = time.perf_counter() - t0
+        timings = {"sampling": self.timings["sampling"], "triangulation": self.timings["triangulation"],
+                   "alpha": self.timings["alpha"], "filtration": times["filtration"],
+                   "persistence": self.timings["dual_graph"] + times["persistence"],
+                   "extraction": self.timings["centroids"] + extraction}
+        timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction
+        stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
+                     complete_voids=int(np.count_nonzero(pairs.complete)))
+        params = {"samples": self.samples, "seed": self.seed, "copies": self.copies, "lam": self.lam,
+                  "eps": self.eps, "nu": self.nu, "filtration": rule, "periodic": self.periodic,
+                  "threshold": float(threshold)}
+        return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
+                      pairs=pairs, reported_pairs=np.asarray(idx, dtype=int))
+
+
+def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, float],
+            threshold: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Pairs to report and their energies, highest first, one per cage pose.
+
+    Every void is examined: the core already found, for each, the lowest-potential
+    collision-free tetrahedron centroid among its members; u = birth - P(centroid).
+    """
+    a, b = gradient
+    has = pairs.best >= 0
+    p_best = np.where(has, a * centroids[np.maximum(pairs.best, 0), 0] + b * centroids[np.maximum(pairs.best, 0), 1], 0.0)
+    with np.errstate(invalid="ignore"):
+        energy = np.where(pairs.complete, np.inf, pairs.birth - p_best)
+    ok = has & (pairs.persistence > 0) & (energy > threshold)
+    idx = np.flatnonzero(ok)
+    # highest energy first; ties broken by node for determinism
+    order = np.lexsort((pairs.best[idx], -energy[idx]))
+    idx = idx[order]
+    # one report per pose: a nested void reaches the same best node as its host
+    _, first = np.unique(pairs.best[idx], return_index=True)
+    idx = idx[np.sort(first)]
+    return idx, energy[idx]
+
+
+def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int = 2, lam: float = 1.0,
+               eps: Optional[float] = None, nu: float = 0.99, threshold: float = 0.0,
+               filtration: str = "sharp", periodic: bool = True, top: Optional[int] = None,
+               threads: int = 0, progress: Optional[Progress] = None) -> Result:
+    """Synthesise energy-bounded cages of ``scene`` with EBCS-2D.
+
+    Every reported ``energy`` is a certified lower bound on the minimum escape energy of
+    its pose (``inf`` for a complete cage), in the scene's units (m g y for gravity, F x
+    distance for pushing).
+
+    Parameters
+    ----------
+    scene : Scene
+    samples : int
+        Poses drawn in the workspace; more samples give tighter bounds.
+    seed : int
+        Random seed; results are reproducible for a seed whatever the thread count.
+    copies, lam, eps, nu, periodic, threads
+        See :class:`CageComplex`.
+    threshold : float
+        Report only cages with energy above this value (u_t).
+    filtration : {"sharp", "vertex"}
+        Triangle values: the sharper rule of notes 5b, or the papers' vertex minimum.
+    top : int, optional
+        Keep only the best ``top`` cages.
+    progress : callable, optional
+        Called as ``progress(stage, seconds)`` after each stage.
+
+    Returns
+    -------
+    Result
+
+    Examples
+    --------
+    >>> from ebcage import scenes, synthesize
+    >>> res = synthesize(scenes.load("cup"), samples=20_000, seed=1)
+    >>> res.best.energy <= scenes.load("cup").mass * 9.81 * 0.5
+    True
+    """
+    cc = CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps, nu=nu,
+                     periodic=periodic, threads=threads, progress=progress)
+    res = cc.cages(threshold=threshold, rule=filtration, top=top)
+    if progress:
+        for k in ("filtration", "persistence", "extraction"):
+            progress(k, res.timings[k])
+    return res
