@@ -30,6 +30,11 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
 void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
                            const std::int32_t *tets, std::int64_t m, double *out, int threads);
 
+// Sharper value raised by the cone refinement (collision regions |dt| + rho|dtheta| < reach).
+void triangle_values_cone(const double *xyz, const double *reach, double lam, double gx, double gy,
+                          const std::int32_t *tets, std::int64_t m, int max_level, double *out,
+                          int threads);
+
 // Dual graph of the complement: nodes are tetrahedra not in the alpha complex, edges are
 // faces (node, face j) joining two nodes or a node to the outside (-1).
 struct DualGraph {

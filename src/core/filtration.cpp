@@ -137,4 +137,96 @@ void triangle_values_sharp(const double *xyz, const double *radius, double gx, d
   });
 }
 
+// ---------------------------------------------------------------------------------------------
+// Cone refinement.  Around a lifted sample c with penetration-depth margin d, every pose with
+// |dt| + rho |dtheta| < d is in collision (notes section 3).  In lifted coordinates that set is
+// the double cone |p_xy - c_xy| + |p_z - c_z| / lambda < d, which is convex and contains the
+// inscribed ball of radius d / sqrt(1 + 1/lambda^2).  A sub-triangle whose three corners lie in
+// one cone lies in it.  Best-first subdivision of the face (children ordered by the minimum of P
+// over their corners, a lower bound of P on them since P is linear) pops the lowest lower bound
+// first; the first uncovered sub-triangle at the finest level therefore bounds from below P over
+// every uncovered point of the face, hence over every collision-free one.
+namespace {
+struct Cone { double c[3], d; };
+
+inline bool in_cone(const Cone &k, const double *p, double inv_lam) {
+  double dx = p[0] - k.c[0], dy = p[1] - k.c[1];
+  return std::sqrt(dx * dx + dy * dy) + std::fabs(p[2] - k.c[2]) * inv_lam < k.d;
+}
+
+struct SubTri { double lb; int level; double v[3][3]; };
+struct SubTriCmp { bool operator()(const SubTri &a, const SubTri &b) const { return a.lb > b.lb; } };
+
+double cone_bound(const double *p0, const double *p1, const double *p2, const Cone *cones, int nc,
+                  double inv_lam, double gx, double gy, int max_level, std::vector<SubTri> &heap) {
+  auto P = [&](const double *v) { return gx * v[0] + gy * v[1]; };
+  auto make = [&](const double *a, const double *b, const double *c, int level) {
+    SubTri s;
+    for (int d = 0; d < 3; ++d) { s.v[0][d] = a[d]; s.v[1][d] = b[d]; s.v[2][d] = c[d]; }
+    s.lb = std::min(P(a), std::min(P(b), P(c)));
+    s.level = level;
+    return s;
+  };
+  heap.clear();
+  heap.push_back(make(p0, p1, p2, 0));
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), SubTriCmp());
+    SubTri s = heap.back();
+    heap.pop_back();
+    bool covered = false;
+    for (int k = 0; k < nc && !covered; ++k)
+      covered = in_cone(cones[k], s.v[0], inv_lam) && in_cone(cones[k], s.v[1], inv_lam) &&
+                in_cone(cones[k], s.v[2], inv_lam);
+    if (covered) continue;
+    if (s.level >= max_level) return s.lb;
+    double m[3][3];
+    for (int e = 0; e < 3; ++e)
+      for (int d = 0; d < 3; ++d) m[e][d] = 0.5 * (s.v[e][d] + s.v[(e + 1) % 3][d]);
+    const SubTri kids[4] = {make(s.v[0], m[0], m[2], s.level + 1), make(m[0], s.v[1], m[1], s.level + 1),
+                            make(m[2], m[1], s.v[2], s.level + 1), make(m[0], m[1], m[2], s.level + 1)};
+    for (const SubTri &k : kids) {
+      heap.push_back(k);
+      std::push_heap(heap.begin(), heap.end(), SubTriCmp());
+    }
+  }
+  return kInf;
+}
+}  // namespace
+
+void triangle_values_cone(const double *xyz, const double *reach, double lam, double gx, double gy,
+                          const std::int32_t *tets, std::int64_t m, int max_level, double *out,
+                          int threads) {
+  const double inv_lam = 1.0 / lam, shrink = 1.0 / std::sqrt(1.0 + 1.0 / (lam * lam));
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    std::vector<SubTri> heap;
+    for (std::int64_t i = b; i < e; ++i) {
+      Cone cones[4];
+      for (int k = 0; k < 4; ++k) {
+        std::int32_t p = tets[4 * i + k];
+        for (int d = 0; d < 3; ++d) cones[k].c[d] = xyz[3 * p + d];
+        cones[k].d = reach[p];
+      }
+      for (int j = 0; j < 4; ++j) {
+        std::array<std::int32_t, 3> f;
+        int n = 0;
+        for (int k = 0; k < 4; ++k)
+          if (k != j) f[n++] = tets[4 * i + k];
+        std::sort(f.begin(), f.end());
+        const double *a = &xyz[3 * f[0]], *bb = &xyz[3 * f[1]], *c = &xyz[3 * f[2]];
+        double v = triangle_value(a, bb, c, reach[f[0]] * shrink, reach[f[1]] * shrink,
+                                  reach[f[2]] * shrink, gx, gy);
+        if (v < kInf) {
+          double scale = 0;
+          for (int d = 0; d < 3; ++d)
+            scale = std::max(scale, std::max(std::fabs(a[d] - bb[d]), std::fabs(a[d] - c[d])));
+          double w = cone_bound(a, bb, c, cones, 4, inv_lam, gx, gy, max_level, heap);
+          if (w < kInf) w -= 1e-9 * std::hypot(gx, gy) * scale;
+          v = std::max(v, w);
+        }
+        out[4 * i + j] = v;
+      }
+    }
+  });
+}
+
 }  // namespace ebcage

@@ -139,6 +139,22 @@ NB_MODULE(_core, m) {
   }, "points"_a, "radii"_a, "gx"_a, "gy"_a, "tets"_a, "threads"_a = 0,
   "Minimum of gx*x + gy*y over each face (opposite vertex j) minus its vertex balls; inf if covered.");
 
+  m.def("triangle_values_cone", [](In<double> xyz, In<double> reach, double lam, double gx, double gy,
+                                   In<std::int32_t> tets, int max_level, int threads) {
+    require(tets.ndim() == 2 && tets.shape(1) == 4, "tets must have shape (m, 4)");
+    require(lam > 0 && max_level >= 0 && max_level <= 12, "need lam > 0 and 0 <= max_level <= 12");
+    std::int64_t mm = std::int64_t(tets.shape(0)), np = std::int64_t(xyz.shape(0));
+    const std::int32_t *t = tets.data();
+    for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "tet index out of range");
+    std::vector<double> out(4 * mm);
+    {
+      nb::gil_scoped_release release;
+      triangle_values_cone(xyz.data(), reach.data(), lam, gx, gy, t, mm, max_level, out.data(), threads);
+    }
+    return to_numpy(std::move(out), {std::size_t(mm), 4});
+  }, "points"_a, "reach"_a, "lam"_a, "gx"_a, "gy"_a, "tets"_a, "max_level"_a = 6, "threads"_a = 0,
+  "Sharper face values raised by the double-cone collision regions of the tetrahedron's vertices.");
+
   m.def("void_persistence", [](In<double> node_value, In<std::int32_t> edge_node, In<std::int32_t> edge_other,
                                In<double> edge_value, In<double> candidate) {
     std::int64_t N = std::int64_t(node_value.shape(0)), E = std::int64_t(edge_node.shape(0));

@@ -22,7 +22,7 @@ from .lifting import LiftedSamples
 
 __all__ = ["Filtration", "VoidPairs", "filtration_values", "face_values", "void_pairs"]
 
-RULES = ("sharp", "vertex")
+RULES = ("sharp", "cone", "vertex")
 
 
 @dataclass
@@ -42,6 +42,10 @@ def face_values(tets: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, 
     tets = np.ascontiguousarray(tets, dtype=np.int32)
     if rule == "sharp":
         return _core.triangle_values_sharp(lifted.points, lifted.radii, float(a), float(b), tets, threads)
+    if rule == "cone":
+        reach = lifted.radii * np.sqrt(1.0 + 1.0 / lifted.lam ** 2)
+        return _core.triangle_values_cone(lifted.points, reach, lifted.lam, float(a), float(b), tets,
+                                          6, threads)
     if rule == "vertex":
         vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
         v = vp[tets]

@@ -1,0 +1,17 @@
+# The README's two commands: `make demo` and `make test`.  Each installs what is missing.
+.PHONY: demo test bench clean
+
+demo:
+	@scripts/bootstrap.sh
+	@.venv/bin/ebcage demo --out demo-output
+
+test:
+	@scripts/bootstrap.sh test
+	@.venv/bin/python -m pytest tests
+
+bench:
+	@scripts/bootstrap.sh bench
+	@.venv/bin/python -m benchmarks.run $(ARGS)
+
+clean:
+	rm -rf build demo-output .pytest_cache

@@ -1,0 +1,182 @@
+"""Command-line interface: ``ebcage synth``, ``ebcage demo``, ``ebcage scenes``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import List, NoReturn, Optional
+
+from . import __version__
+from .errors import EbcageError, SceneError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, no usage dump
+        self.exit(EXIT_USAGE, f"ebcage: error: {message} (see 'ebcage {self.prog.split()[-1]} --help')\n"
+                  if " " in self.prog else f"ebcage: error: {message}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text}")
+    return v
+
+
+def _float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+    return v
+
+
+def _add_run_options(p: argparse.ArgumentParser, samples: int) -> None:
+    p.add_argument("--samples", type=_positive_int, default=samples, metavar="N",
+                   help=f"poses drawn in the workspace (default {samples})")
+    p.add_argument("--copies", type=_nonneg_int, default=2, metavar="R",
+                   help="copies of the samples above and below along theta (default 2)")
+    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--threshold", type=_float, default=0.0, metavar="U",
+                   help="report cages with energy above U (default 0)")
+    p.add_argument("--top", type=_positive_int, default=None, metavar="K", help="keep the K best cages")
+    p.add_argument("--lambda", dest="lam", type=_float, default=1.0, metavar="L",
+                   help="theta scale of the lift, z = L rho theta (default 1)")
+    p.add_argument("--eps", type=_float, default=None, help="depth margin (default 1e-9 of the workspace)")
+    p.add_argument("--nu", type=_float, default=0.99, help="radius factor in (0, 1] (default 0.99)")
+    p.add_argument("--filtration", choices=("cone", "sharp", "vertex"), default="cone",
+                   help="triangle values: cone (default), sharp (notes 5b) or vertex (papers)")
+    p.add_argument("--no-periodic", dest="periodic", action="store_false",
+                   help="do not identify the theta copies (the papers' finite stack)")
+    p.add_argument("--threads", type=_nonneg_int, default=0, help="threads (default: all cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def _progress(quiet: bool):
+    if quiet:
+        return None
+
+    def say(stage: str, seconds: float) -> None:
+        print(f"  {stage:<14s}{seconds:8.3f} s", file=sys.stderr, flush=True)
+    return say
+
+
+def _load_scene(spec: str):
+    from . import scenes
+    from .scene import Scene
+    p = Path(spec)
+    if p.exists() or spec.endswith(".json"):
+        return Scene.from_json(p)
+    if spec in scenes.names():
+        return scenes.load(spec)
+    raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
+                     f"(built-ins: {', '.join(scenes.names())})")
+
+
+def _run(args: argparse.Namespace, scene):
+    from .synthesis import synthesize
+    if not args.quiet:
+        print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
+    return synthesize(scene, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
+                      eps=args.eps, nu=args.nu, threshold=args.threshold, filtration=args.filtration,
+                      periodic=args.periodic, top=args.top, threads=args.threads,
+                      progress=_progress(args.quiet))
+
+
+def cmd_synth(args: argparse.Namespace) -> int:
+    scene = _load_scene(args.scene)
+    res = _run(args, scene)
+    print(res.summary(top=args.show))
+    if args.out:
+        res.to_json(args.out)
+        print(f"wrote {args.out}")
+    if args.plot:
+        res.plot(args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from . import scenes
+    scene = scenes.load("cup")
+    res = _run(args, scene)
+    out = Path(args.out)
+    res.to_json(out / "cup-result.json")
+    res.plot(out / "cup.png")
+    print(res.summary())
+    u_star = scene.mass * scene.potential.g * 0.06
+    if res.best is not None and not res.best.complete:
+        print(f"analytic escape energy of the resting disk: m g H = {u_star:.4f} J; "
+              f"best certified lower bound {res.best.energy:.4f} J ({res.best.energy / u_star:.0%})")
+    print(f"wrote {out / 'cup-result.json'} and {out / 'cup.png'}")
+    return 0
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    from . import scenes
+    for name in scenes.names():
+        s = scenes.load(name)
+        print(f"{name:<12s} part {len(s.polygon)} vertices, {len(s.gripper)} gripper polygon(s), "
+              f"potential {s.potential.kind}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="ebcage", description="Energy-bounded caging grasps for planar grippers (EBCS-2D).")
+    ap.add_argument("--version", action="version", version=f"ebcage {__version__}")
+    sub = ap.add_subparsers(dest="command", parser_class=_Parser)
+    p = sub.add_parser("synth", help="synthesise energy-bounded cages of a scene")
+    p.add_argument("scene", help="scene JSON file, or the name of a built-in scene")
+    _add_run_options(p, 200_000)
+    p.add_argument("--out", metavar="RESULT.json", help="write the result as JSON")
+    p.add_argument("--plot", metavar="FIG.png", help="write a figure of the cages and the diagram")
+    p.add_argument("--show", type=_positive_int, default=5, help="cages printed (default 5)")
+    p.set_defaults(func=cmd_synth)
+    d = sub.add_parser("demo", help="run the built-in cup scene and write a result and a figure")
+    _add_run_options(d, 200_000)
+    d.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
+    d.set_defaults(func=cmd_demo)
+    s = sub.add_parser("scenes", help="list the built-in scenes")
+    s.set_defaults(func=cmd_scenes)
+    return ap
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if not getattr(args, "func", None):
+        ap.print_help()
+        return EXIT_USAGE
+    try:
+        return args.func(args)
+    except EbcageError as e:
+        print(f"ebcage: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("ebcage: interrupted; no result written", file=sys.stderr)
+        return 130
+    except MemoryError:
+        print("ebcage: error: out of memory; take fewer samples", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""Figures: the gripper with the part at the reported cages, and the H2 persistence diagram."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional, Sequence, Union
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from .scene import Scene
+    from .synthesis import Result
+
+__all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result"]
+
+
+def _mpl():
+    import matplotlib
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            matplotlib.use("Agg")
+        except Exception:  # pragma: no cover - an interactive backend is already in use
+            pass
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_scene(scene: "Scene", ax: "Axes", pose: Optional[Sequence[float]] = None) -> None:
+    """Draw the gripper (grey) and, if ``pose`` is given, the part there."""
+    from matplotlib.patches import Polygon as Patch
+    for g in scene.gripper:
+        ax.add_patch(Patch(g, closed=True, facecolor="0.55", edgecolor="0.2", lw=0.8, zorder=2))
+    if pose is not None:
+        ax.add_patch(Patch(scene.object_at(pose), closed=True, facecolor="tab:blue", alpha=0.35,
+                           edgecolor="tab:blue", zorder=3))
+    ax.set_aspect("equal")
+
+
+def _arrow(scene: "Scene", ax: "Axes") -> None:
+    a, b = scene.gradient()
+    n = np.hypot(a, b)
+    if n == 0:
+        return
+    # the part is pushed back along -grad P (gravity: down; push: against the push direction)
+    pts = np.concatenate(scene.gripper)
+    lo, hi = pts.min(0), pts.max(0)
+    size = 0.15 * float(np.max(hi - lo))
+    d = -np.array([a, b]) / n
+    start = np.array([hi[0] + 0.6 * size, (lo[1] + hi[1]) / 2]) - d * size / 2
+    label = "gravity" if scene.potential.kind == "gravity" else "force on part"
+    ax.annotate("", xy=start + d * size, xytext=start,
+                arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.5))
+    ax.text(*(start + d * size * 1.1), label, color="tab:red", fontsize=7, ha="center")
+
+
+def plot_cages(result: "Result", ax: "Axes", top: int = 6) -> None:
+    """The gripper with the part drawn at the ``top`` best cages and their energies."""
+    from matplotlib.patches import Polygon as Patch
+    scene = result.scene
+    plot_scene(scene, ax)
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
+              "tab:olive", "tab:cyan"]
+    handles = []
+    for i, c in enumerate(result.cages[:top]):
+        col = colors[i % len(colors)]
+        poly = scene.object_at(c.pose)
+        patch = Patch(poly, closed=True, facecolor=col, alpha=0.25 if i else 0.4, edgecolor=col, lw=1.2,
+                      zorder=3 + (top - i))
+        ax.add_patch(patch)
+        ax.plot(c.pose[0], c.pose[1], "+", color=col, ms=6, zorder=10)
+        label = "complete cage" if c.complete else f"u >= {c.energy:.4g}"
+        patch.set_label(f"#{i + 1}: {label}")
+        handles.append(patch)
+    _arrow(scene, ax)
+    pts = np.concatenate(list(scene.gripper) + [scene.object_at(c.pose) for c in result.cages[:top]])
+    lo, hi = pts.min(0), pts.max(0)
+    pad = 0.1 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + 2.5 * pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    if handles:
+        ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.8)
+    else:
+        ax.text(0.5, 0.5, "no cage found", transform=ax.transAxes, ha="center", color="tab:red")
+    ax.set_title(f"{scene.name}: {len(result.cages)} cage(s), best {top} shown", fontsize=9)
+
+
+def plot_diagram(result: "Result", ax: "Axes") -> None:
+    """H2 persistence diagram (birth vs death, decreasing filtration) with reported voids in red."""
+    p = result.pairs
+    keep = p.persistence > 0
+    fin = keep & ~p.complete
+    birth, death = p.birth, p.death
+    ax.scatter(death[fin], birth[fin], s=4, c="0.5", alpha=0.5, label="voids", lw=0)
+    rep = np.asarray(result.reported_pairs, dtype=int)
+    rep_f = rep[~p.complete[rep]] if len(rep) else rep
+    rep_c = rep[p.complete[rep]] if len(rep) else rep
+    if np.any(fin) or len(rep):
+        vals = np.concatenate([death[keep], birth[fin]]) if np.any(keep) else np.array([0.0, 1.0])
+        lo, hi = float(vals.min()), float(vals.max())
+        span = hi - lo if hi > lo else 1.0
+        top = hi + 0.08 * span
+        ax.plot([lo, hi], [lo, hi], "k-", lw=0.5)
+        ax.scatter(death[rep_f], birth[rep_f], s=22, c="tab:red", label="reported cages", zorder=5)
+        ax.scatter(death[rep_c], np.full(len(rep_c), top), s=22, marker="^", c="tab:red", zorder=5,
+                   label="complete cages (born at +inf)" if len(rep_c) else None)
+        ax.axhline(top, color="0.7", lw=0.5, ls="--")
+    ax.set_xlabel("death (potential of the filling tetrahedron)")
+    ax.set_ylabel("birth (potential of the closing triangle)")
+    ax.set_title("H2 persistence (decreasing potential)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+
+
+def plot_result(result: "Result", path: Union[str, Path, None] = None, top: int = 6) -> "Figure":
+    """Both panels side by side; saved to ``path`` if given."""
+    plt = _mpl()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.8))
+    plot_cages(result, a, top=top)
+    plot_diagram(result, b)
+    fig.tight_layout()
+    if path is not None:
+        import io as _io
+        from .io import write_bytes_atomic
+        buf = _io.BytesIO()
+        fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130)
+        write_bytes_atomic(path, buf.getvalue())
+        plt.close(fig)
+    return fig
