@@ -27,6 +27,7 @@ struct PieceSet {
   std::vector<double> xy;           // 2 * total vertices
   std::vector<std::int64_t> off;    // pieces + 1 offsets into vertices
   std::vector<double> cx, cy, rad;  // bounding circle of each piece
+  double extent = 0;                // largest |coordinate| of a vertex (scale of rounding errors)
 
   PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std::int64_t np1);
   std::int64_t pieces() const { return std::int64_t(off.size()) - 1; }
@@ -40,5 +41,15 @@ double convex_depth(const double *a, int na, const double *b, int nb);
 // reference point (object pieces are given relative to that point).
 double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
                   std::vector<double> &buf);
+
+// Euclidean distance between two convex CCW polygons: 0 when they overlap or touch, else
+// the minimum over vertex-to-edge distances in both directions (exact up to rounding).
+double convex_distance(const double *a, int na, const double *b, int nb);
+
+// Min over piece pairs of the convex distance, object placed at pose (x, y, theta), minus a
+// relative margin of 1e-12 * (|x| + |y| + object extent + gripper extent) so that the value
+// never exceeds the true distance; clamped at 0.
+double pose_clearance(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
+                      std::vector<double> &buf);
 
 }  // namespace ebcage

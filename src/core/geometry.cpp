@@ -1,4 +1,5 @@
-// Geometry kernels: convex penetration depth by the separating axis theorem.
+// Geometry kernels: convex penetration depth by the separating axis theorem and the
+// Euclidean clearance between placed convex pieces.
 #include "common.hpp"
 
 #include <cmath>
@@ -18,6 +19,7 @@ PieceSet::PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std:
       r = std::max(r, std::hypot(xy[2 * i] - sx, xy[2 * i + 1] - sy));
     cx.push_back(sx); cy.push_back(sy); rad.push_back(r * (1 + 1e-12));
   }
+  for (double c : xy) extent = std::max(extent, std::fabs(c));
 }
 
 // Minimum over the outward edge normals n of `a` of max_a(n) - min_b(n); <= 0 means separated.
@@ -73,6 +75,66 @@ double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y,
     }
   }
   return depth;
+}
+
+// Squared distance from point (px, py) to the segment from (ax, ay) to (bx, by).
+static double point_segment_dist2(double px, double py, double ax, double ay, double bx, double by) {
+  double ex = bx - ax, ey = by - ay, wx = px - ax, wy = py - ay;
+  double ee = ex * ex + ey * ey;
+  double t = ee > 0 ? std::clamp((wx * ex + wy * ey) / ee, 0.0, 1.0) : 0.0;
+  double dx = wx - t * ex, dy = wy - t * ey;
+  return dx * dx + dy * dy;
+}
+
+// Min over the vertices of `a` and the edges of `b` of the squared vertex-to-edge distance.
+static double vertex_edge_dist2(const double *a, int na, const double *b, int nb, double best) {
+  for (int k = 0; k < na; ++k) {
+    const double px = a[2 * k], py = a[2 * k + 1];
+    for (int i = 0; i < nb; ++i) {
+      int j = (i + 1 == nb) ? 0 : i + 1;
+      best = std::min(best, point_segment_dist2(px, py, b[2 * i], b[2 * i + 1], b[2 * j], b[2 * j + 1]));
+    }
+  }
+  return best;
+}
+
+double convex_distance(const double *a, int na, const double *b, int nb) {
+  // Interiors overlapping: distance 0.  Otherwise the two closed convex sets are disjoint or
+  // touch, and a closest pair of points always has a vertex of one polygon at one end.
+  if (convex_depth(a, na, b, nb) > 0) return 0.0;
+  double best = vertex_edge_dist2(a, na, b, nb, std::numeric_limits<double>::infinity());
+  best = vertex_edge_dist2(b, nb, a, na, best);
+  return std::sqrt(best);
+}
+
+double pose_clearance(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
+                      std::vector<double> &buf) {
+  const double c = std::cos(th), s = std::sin(th);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::int64_t p = 0; p < obj.pieces() && best > 0; ++p) {
+    double pcx = c * obj.cx[p] - s * obj.cy[p] + x, pcy = s * obj.cx[p] + c * obj.cy[p] + y;
+    bool transformed = false;
+    std::int64_t b = obj.off[p], n = obj.off[p + 1] - b;
+    for (std::int64_t g = 0; g < grip.pieces() && best > 0; ++g) {
+      // bounding circles: the pair's distance is at least the gap between them
+      double gap = std::hypot(pcx - grip.cx[g], pcy - grip.cy[g]) - (obj.rad[p] + grip.rad[g]);
+      if (gap >= best) continue;
+      if (!transformed) {
+        buf.resize(2 * n);
+        for (std::int64_t i = 0; i < n; ++i) {
+          double vx = obj.xy[2 * (b + i)], vy = obj.xy[2 * (b + i) + 1];
+          buf[2 * i] = c * vx - s * vy + x;
+          buf[2 * i + 1] = s * vx + c * vy + y;
+        }
+        transformed = true;
+      }
+      std::int64_t gb = grip.off[g];
+      best = std::min(best, convex_distance(buf.data(), int(n), &grip.xy[2 * gb], int(grip.off[g + 1] - gb)));
+    }
+  }
+  // rounding of the placement and of the distances is far below this relative margin
+  const double margin = 1e-12 * (std::fabs(x) + std::fabs(y) + obj.extent + grip.extent);
+  return std::max(0.0, best - margin);
 }
 
 }  // namespace ebcage

@@ -79,6 +79,27 @@ NB_MODULE(_core, m) {
   "poses"_a, "threads"_a = 0,
   "Max over convex piece pairs of the exact translational penetration depth, per pose.");
 
+  m.def("clearance", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
+                        In<std::int64_t> grip_off, In<double> poses, int threads) {
+    require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
+    PieceSet obj = pieces(obj_xy, obj_off), grip = pieces(grip_xy, grip_off);
+    std::int64_t n = std::int64_t(poses.shape(0));
+    std::vector<double> out(n);
+    const double *q = poses.data();
+    {
+      nb::gil_scoped_release release;
+      parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
+        std::vector<double> buf;
+        for (std::int64_t i = b; i < e; ++i)
+          out[i] = pose_clearance(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
+      });
+    }
+    return to_numpy(std::move(out), {std::size_t(n)});
+  }, "object_vertices"_a, "object_offsets"_a, "gripper_vertices"_a, "gripper_offsets"_a,
+  "poses"_a, "threads"_a = 0,
+  "Min over convex piece pairs of the Euclidean distance (0 if overlapping or touching), per pose;\n"
+  "never larger than the true distance (a relative margin of 1e-12 is subtracted).");
+
   m.def("convex_depth", [](In<double> a, In<double> b) {
     require(a.ndim() == 2 && a.shape(1) == 2 && b.ndim() == 2 && b.shape(1) == 2,
             "polygons must have shape (n, 2)");

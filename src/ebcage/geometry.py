@@ -115,13 +115,12 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     arr = _drop_collinear(arr)
     if len(arr) < 3:
         raise GeometryError(f"{what}: needs at least 3 distinct, non-collinear vertices")
+    if not shapely.LinearRing(arr).is_simple:
+        raise GeometryError(f"{what}: polygon is self-intersecting (not simple)")
     area = signed_area(arr)
     scale = float(np.ptp(arr, axis=0).max())
     if not abs(area) > 1e-12 * scale * scale:
         raise GeometryError(f"{what}: polygon has zero area")
-    ring = shapely.LinearRing(arr)
-    if not ring.is_simple:
-        raise GeometryError(f"{what}: polygon is self-intersecting (not simple)")
     if area < 0:
         arr = arr[::-1].copy()
     return np.ascontiguousarray(arr)

@@ -24,7 +24,7 @@ from .errors import SceneError
 from .scene import Potential, Scene
 
 __all__ = ["names", "load", "regular_polygon", "u_cup", "ring", "v_block", "cup_scene",
-           "ring_scene", "cup_escape_energy"]
+           "ring_scene", "frame", "frame_scene", "cup_escape_energy"]
 
 
 def names() -> List[str]:
@@ -107,9 +107,25 @@ def cup_escape_energy(scene: Scene, wall_height: float, pose_y: float, sides: in
 
 
 def ring_scene(part_radius: float = 0.03, inner_radius: float = 0.05, thickness: float = 0.01) -> Scene:
-    """A triangle inside a closed ring (a complete cage), no potential."""
+    """A triangle inside a closed circular ring, free to spin (a complete cage), no potential."""
     tri = regular_polygon(3, part_radius, phase=np.pi / 2)
     return Scene(polygon=tri, gripper=tuple(ring(inner_radius, thickness)), potential=Potential("none"),
+                 name="ring-spin")
+
+
+def frame(inner_width: float, inner_height: float, thickness: float) -> List[List[List[float]]]:
+    """A closed rectangular frame centred at the origin: four rectangles."""
+    w, h, t = inner_width / 2, inner_height / 2, thickness
+    return [_rect(-w - t, -h - t, w + t, -h), _rect(-w - t, h, w + t, h + t),
+            _rect(-w - t, -h, -w, h), _rect(w, -h, w + t, h)]
+
+
+def frame_scene(bar: Tuple[float, float] = (0.10, 0.03), inner: Tuple[float, float] = (0.12, 0.05),
+                thickness: float = 0.01) -> Scene:
+    """A bar inside a closed rectangular frame that is too narrow for it to turn round."""
+    bw, bh = bar
+    return Scene(polygon=np.array(_rect(-bw / 2, -bh / 2, bw / 2, bh / 2)),
+                 gripper=tuple(frame(inner[0], inner[1], thickness)), potential=Potential("none"),
                  name="ring")
 
 
@@ -119,12 +135,11 @@ def _write_builtins(out: Any = None) -> None:  # pragma: no cover - run by scrip
     out.mkdir(parents=True, exist_ok=True)
     scenes: Dict[str, Any] = {}
     scenes["cup"] = cup_scene().to_dict()
-    scenes["ring"] = ring_scene().to_dict()
-    spin = ring_scene(part_radius=0.03, inner_radius=0.045)
-    scenes["ring-spin"] = dict(spin.to_dict(), name="ring-spin")
+    scenes["ring"] = frame_scene().to_dict()
+    scenes["ring-spin"] = ring_scene().to_dict()
     tri = regular_polygon(3, 0.04, center=(0.0, 0.06), phase=-np.pi / 2)
     scenes["v-push"] = Scene(polygon=tri, gripper=tuple(v_block(np.radians(40), 0.12, 0.015)),
-                             potential=Potential("push", direction=(0.0, -1.0)), name="v-push").to_dict()
+                             potential=Potential("push", direction=(0.0, 1.0)), name="v-push").to_dict()
     scenes["v-gravity"] = Scene(polygon=tri, gripper=tuple(v_block(np.radians(40), 0.12, 0.015)),
                                 potential=Potential("gravity"), name="v-gravity").to_dict()
     finger = regular_polygon(6, 0.03)

@@ -212,7 +212,10 @@ class CageComplex:
         gradient = scene.gradient()
         filt, pairs, times = self.persistence(gradient, rule)
         t0 = time.perf_counter()
-        idx, energy = extract(pairs, self.centroids, gradient, threshold)
+        # without the periodic identification every cage recurs in each copy: report the middle one
+        in_middle = None if self.periodic else \
+            (self.centroids[:, 2] >= 0) & (self.centroids[:, 2] < self.lifted.height)
+        idx, energy = extract(pairs, self.centroids, gradient, threshold, in_middle)
         cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
                       birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
                  for k, i in enumerate(idx)]
@@ -234,11 +237,12 @@ class CageComplex:
 
 
 def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, float],
-            threshold: float) -> Tuple[np.ndarray, np.ndarray]:
+            threshold: float, allowed: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Pairs to report and their energies, highest first, one per cage pose.
 
     Every void is examined: the core already found, for each, the lowest-potential
     collision-free tetrahedron centroid among its members; u = birth - P(centroid).
+    ``allowed`` optionally restricts the nodes that may be reported.
     """
     a, b = gradient
     has = pairs.best >= 0
@@ -246,6 +250,8 @@ def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, floa
     with np.errstate(invalid="ignore"):
         energy = np.where(pairs.complete, np.inf, pairs.birth - p_best)
     ok = has & (pairs.persistence > 0) & (energy > threshold)
+    if allowed is not None:
+        ok &= allowed[np.maximum(pairs.best, 0)]
     idx = np.flatnonzero(ok)
     # highest energy first; ties broken by node for determinism
     order = np.lexsort((pairs.best[idx], -energy[idx]))
