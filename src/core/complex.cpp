@@ -8,6 +8,7 @@
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
+#include <array>
 #include <chrono>
 #include <utility>
 
@@ -75,22 +76,40 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
   out.seconds_triangulation = since(t0);
 
   auto t1 = Clock::now();
-  std::int32_t m = 0;
-  for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c)
-    c->info() = rt.is_infinite(c) ? -1 : m++;
+  // Canonical numbering (cells sorted by their sorted vertex indices, vertices sorted within a
+  // cell) so that the output never depends on insertion order or thread count.
+  std::vector<std::pair<std::array<std::int32_t, 4>, Rt::Cell_handle>> order;
+  order.reserve(rt.number_of_finite_cells());
+  for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
+    c->info() = -1;
+    if (rt.is_infinite(c)) continue;
+    std::array<std::int32_t, 4> q;
+    for (int j = 0; j < 4; ++j) q[j] = c->vertex(j)->info();
+    std::sort(q.begin(), q.end());
+    order.emplace_back(q, c);
+  }
+  std::sort(order.begin(), order.end(),
+            [](const auto &a, const auto &b) { return a.first < b.first; });
+  const std::int32_t m = std::int32_t(order.size());
+  for (std::int32_t i = 0; i < m; ++i) order[i].second->info() = i;
   out.tets.resize(4 * std::size_t(m));
   out.neighbors.resize(4 * std::size_t(m));
   out.tet_alpha.assign(m, 0);
   out.face_alpha.assign(4 * std::size_t(m), 0);
   std::vector<Rt::Cell_handle> cells(m);
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    std::int32_t i = c->info();
+  std::vector<int> slot(4 * std::size_t(m));  // CGAL vertex slot of our vertex j
+  for (std::int32_t i = 0; i < m; ++i) {
+    Rt::Cell_handle c = order[i].second;
     cells[i] = c;
     for (int j = 0; j < 4; ++j) {
-      out.tets[4 * i + j] = c->vertex(j)->info();
-      out.neighbors[4 * i + j] = c->neighbor(j)->info();
+      int k = 0;
+      while (c->vertex(k)->info() != order[i].first[j]) ++k;
+      slot[4 * i + j] = k;
+      out.tets[4 * i + j] = order[i].first[j];
+      out.neighbors[4 * i + j] = c->neighbor(k)->info();
     }
   }
+  std::vector<std::pair<std::array<std::int32_t, 4>, Rt::Cell_handle>>().swap(order);
   const K::Compare_weighted_squared_radius_3 radius_cmp =
       rt.geom_traits().compare_weighted_squared_radius_3_object();
   const K::Power_side_of_bounded_power_sphere_3 side =
@@ -112,10 +131,11 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
         std::int32_t nb = out.neighbors[4 * i + j];
         bool in = out.tet_alpha[i] || (nb >= 0 && out.tet_alpha[nb]);
         if (!in) {
-          const WP &p = c->vertex((j + 1) & 3)->point(), &q = c->vertex((j + 2) & 3)->point(),
-                   &r = c->vertex((j + 3) & 3)->point();
+          const int k = slot[4 * i + j];
+          const WP &p = c->vertex((k + 1) & 3)->point(), &q = c->vertex((k + 2) & 3)->point(),
+                   &r = c->vertex((k + 3) & 3)->point();
           if (radius_cmp(p, q, r, 0.0) != CGAL::LARGER) {
-            bool attached = side(p, q, r, c->vertex(j)->point()) == CGAL::ON_BOUNDED_SIDE;
+            bool attached = side(p, q, r, c->vertex(k)->point()) == CGAL::ON_BOUNDED_SIDE;
             if (!attached && nb >= 0) {
               const Rt::Cell_handle d = cells[nb];
               const WP &o = d->vertex(d->index(c))->point();

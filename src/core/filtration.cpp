@@ -62,6 +62,7 @@ double min_over_region(const Tri2 &t) {
       }
       double sq = std::sqrt(disc);
       for (double s : {(-bq - sq) / (2 * ee), (-bq + sq) / (2 * ee)}) {
+        if (s < -1e-9 || s > 1 + 1e-9) continue;  // the circle meets the edge's line off the edge
         s = std::min(1.0, std::max(0.0, s));
         consider(a[0] + s * ex, a[1] + s * ey, k, -1);
       }

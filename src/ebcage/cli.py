@@ -62,8 +62,8 @@ def _add_run_options(p: argparse.ArgumentParser, samples: int) -> None:
                    help="theta scale of the lift, z = L rho theta (default 1)")
     p.add_argument("--eps", type=_float, default=None, help="depth margin (default 1e-9 of the workspace)")
     p.add_argument("--nu", type=_float, default=0.99, help="radius factor in (0, 1] (default 0.99)")
-    p.add_argument("--filtration", choices=("cone", "sharp", "vertex"), default="cone",
-                   help="triangle values: cone (default), sharp (notes 5b) or vertex (papers)")
+    p.add_argument("--filtration", choices=("sharp", "cone", "vertex"), default="sharp",
+                   help="triangle values: sharp (default, notes 5b), cone (tighter, slower) or vertex (papers)")
     p.add_argument("--no-periodic", dest="periodic", action="store_false",
                    help="do not identify the theta copies (the papers' finite stack)")
     p.add_argument("--threads", type=_nonneg_int, default=0, help="threads (default: all cores)")

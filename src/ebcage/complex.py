@@ -13,6 +13,8 @@ from .lifting import LiftedSamples
 
 __all__ = ["WeightedComplex", "DualGraph", "build_complex", "dual_graph"]
 
+MIN_COLLIDING = 10
+
 
 @dataclass
 class WeightedComplex:
@@ -52,10 +54,10 @@ class DualGraph:
 
 def build_complex(lifted: LiftedSamples, threads: int = 0) -> WeightedComplex:
     """Regular triangulation (CGAL, parallel insertion with TBB) and alpha = 0 complex."""
-    if len(lifted.points) < 5:
+    if lifted.samples < MIN_COLLIDING:
         raise ParameterError(
-            f"only {lifted.samples} sampled poses are in collision: too few for a triangulation; "
-            "take more samples")
+            f"only {lifted.samples} sampled poses are in collision: too few for a triangulation "
+            f"(at least {MIN_COLLIDING}); take more samples")
     core = _core.regular_complex(lifted.points, lifted.weights, threads)
     return WeightedComplex(core=core, tets=core.tets, neighbors=core.neighbors,
                            tet_in_alpha=core.tet_in_alpha.astype(bool),

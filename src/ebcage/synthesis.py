@@ -188,7 +188,7 @@ class CageComplex:
                 "missing_translates": self.graph.missing_translates,
                 "uncertified": self.graph.uncertified}
 
-    def persistence(self, gradient: Tuple[float, float], rule: str = "cone") -> Tuple[Filtration, VoidPairs, Dict[str, float]]:
+    def persistence(self, gradient: Tuple[float, float], rule: str = "sharp") -> Tuple[Filtration, VoidPairs, Dict[str, float]]:
         """Filtration values and H2 pairs for the potential a x + b y."""
         if rule not in RULES:
             raise ParameterError(f"filtration must be one of {', '.join(RULES)}, got {rule!r}")
@@ -201,7 +201,7 @@ class CageComplex:
         t2 = time.perf_counter()
         return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
 
-    def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: str = "cone",
+    def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: str = "sharp",
               top: Optional[int] = None) -> Result:
         """Energy-bounded cages for ``scene``'s potential (default: the built scene's)."""
         scene = self.scene if scene is None else scene
@@ -264,7 +264,7 @@ def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, floa
 
 def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int = 2, lam: float = 1.0,
                eps: Optional[float] = None, nu: float = 0.99, threshold: float = 0.0,
-               filtration: str = "cone", periodic: bool = True, top: Optional[int] = None,
+               filtration: str = "sharp", periodic: bool = True, top: Optional[int] = None,
                threads: int = 0, progress: Optional[Progress] = None) -> Result:
     """Synthesise energy-bounded cages of ``scene`` with EBCS-2D.
 
@@ -284,10 +284,11 @@ def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int 
     threshold : float
         Report only cages with energy above this value (u_t).
     filtration : {"cone", "sharp", "vertex"}
-        Triangle values.  ``"sharp"``: the minimum of P over the triangle minus its vertex
-        balls (notes 5b); ``"cone"`` (default): that value raised by the larger, still
-        certified double-cone collision regions of the vertices; ``"vertex"``: the papers'
-        vertex minimum.  All are sound.
+        Triangle values.  ``"sharp"`` (default): the minimum of P over the triangle minus
+        its vertex balls (notes 5b); ``"cone"``: that value raised by the larger, still
+        certified double-cone collision regions of the tetrahedron's vertices (a little
+        tighter, about 3x the filtration time); ``"vertex"``: the papers' vertex minimum.
+        All are sound.
     top : int, optional
         Keep only the best ``top`` cages.
     progress : callable, optional
