@@ -40,6 +40,7 @@ void triangle_values_cone(const double *xyz, const double *reach, double lam, do
 struct DualGraph {
   std::vector<std::int32_t> node_tet;
   std::vector<std::int32_t> edge_node, edge_face, edge_other;  // edge_other = -1: outside
+  std::vector<std::uint8_t> node_certified;  // node tetrahedron is in the infinite periodic triangulation
   std::int64_t missing_translates = 0, uncertified = 0;
 };
 

@@ -118,10 +118,10 @@ NB_MODULE(_core, m) {
       .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a)
       .def("dual_graph_plain", [](const RegularComplex &c) {
         DualGraph g = dual_graph_plain(c);
-        return nb::make_tuple(to_numpy(std::move(g.node_tet), {g.node_tet.size()}),
-                              to_numpy(std::move(g.edge_node), {g.edge_node.size()}),
-                              to_numpy(std::move(g.edge_face), {g.edge_face.size()}),
-                              to_numpy(std::move(g.edge_other), {g.edge_other.size()}), 0, 0);
+        std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
+        return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
+                              to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
+                              0, 0, to_numpy(std::move(g.node_certified), {nn}));
       })
       .def("dual_graph_periodic", [](const RegularComplex &c, In<double> xyz, In<double> w,
                                      std::int64_t samples, int R, double height) {
@@ -132,7 +132,7 @@ NB_MODULE(_core, m) {
         std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
         return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
                               to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
-                              g.missing_translates, g.uncertified);
+                              g.missing_translates, g.uncertified, to_numpy(std::move(g.node_certified), {nn}));
       }, "points"_a, "weights"_a, "samples"_a, "copies"_a, "height"_a);
 
   m.def("regular_complex", [](In<double> xyz, In<double> w, int threads) {

@@ -23,6 +23,7 @@ DualGraph dual_graph_plain(const RegularComplex &c) {
   std::vector<std::int32_t> node_of(m, -1);
   for (std::int64_t i = 0; i < m; ++i)
     if (!c.tet_alpha[i]) { node_of[i] = std::int32_t(g.node_tet.size()); g.node_tet.push_back(std::int32_t(i)); }
+  g.node_certified.assign(g.node_tet.size(), 1);
   for (std::int64_t i = 0; i < m; ++i) {
     if (c.tet_alpha[i]) continue;
     for (int j = 0; j < 4; ++j) {
@@ -124,6 +125,7 @@ DualGraph dual_graph_periodic(const RegularComplex &c, const double *xyz, const 
   for (std::size_t n = 0; n < g.node_tet.size(); ++n) {
     std::int32_t i = g.node_tet[n];
     bool ok = is_cert(i);
+    g.node_certified.push_back(ok);
     if (!ok) ++g.uncertified;
     for (int j = 0; j < 4; ++j) {
       if (c.face_alpha[4 * std::size_t(i) + j]) continue;

@@ -48,6 +48,7 @@ class DualGraph:
     edge_face: np.ndarray
     edge_other: np.ndarray
     periodic: bool
+    node_certified: np.ndarray
     missing_translates: int = 0
     uncertified: int = 0
 
@@ -82,4 +83,5 @@ def dual_graph(cx: WeightedComplex, lifted: LiftedSamples, periodic: bool = True
     else:
         g = cx.core.dual_graph_plain()
     return DualGraph(node_tet=g[0], edge_node=g[1], edge_face=g[2], edge_other=g[3],
-                     periodic=periodic, missing_translates=int(g[4]), uncertified=int(g[5]))
+                     periodic=periodic, node_certified=g[6].astype(bool),
+                     missing_translates=int(g[4]), uncertified=int(g[5]))

@@ -177,6 +177,7 @@ class CageComplex:
         self.node_poses = lifted_to_pose(self.centroids, self.lam, scene.rho)
         self.node_free = scene.collision_free(self.node_poses, self.threads)
         self.timings["centroids"] = time.perf_counter() - t2
+        self._node_keys: Optional[Dict[tuple, int]] = None
         self.timings["build"] = time.perf_counter() - t0
 
     @property
@@ -200,6 +201,54 @@ class CageComplex:
         pairs = void_pairs(self.graph, filt, cand)
         t2 = time.perf_counter()
         return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
+
+    def node_at(self, pose) -> Tuple[int, bool]:
+        """Dual-graph node whose tetrahedron contains the lifted ``pose``, and whether that
+        tetrahedron is certified to belong to the triangulation of the infinite periodic stack.
+
+        Returns (-1, False) when the pose lies outside every node tetrahedron.
+        """
+        x, y, th = (float(v) for v in pose)
+        z = self.lam * self.scene.rho * float(np.mod(th, 2.0 * np.pi))
+        cell = self.complex.core.locate(x, y, z)
+        if cell < 0:
+            return -1, False
+        if not self.periodic:
+            hit = np.flatnonzero(self.graph.node_tet == cell)
+            return (int(hit[0]), True) if len(hit) else (-1, False)
+        keys = self._class_keys(self.complex.tets[[cell]])[0]
+        if self._node_keys is None:
+            self._node_keys = {k: i for i, k in enumerate(map(tuple, self._class_keys(
+                self.complex.tets[self.graph.node_tet]).tolist()))}
+        node = self._node_keys.get(tuple(keys.tolist()), -1)
+        return node, bool(node >= 0 and self.graph.node_certified[node])
+
+    def _class_keys(self, tets: np.ndarray) -> np.ndarray:
+        """Translation-class keys of tetrahedra: sorted (sample, copy - anchor copy) codes,
+        the same canonical key as the core's periodic dual graph."""
+        k, R = self.lifted.samples, self.copies
+        sample, copy = tets % k, tets // k - R
+        # anchor: the copy of the vertex with the smallest (sample, copy)
+        lexi = sample.astype(np.int64) * (2 * R + 1) + (copy + R)
+        anchor = copy[np.arange(len(tets)), np.argmin(lexi, axis=1)]
+        key = sample.astype(np.int64) * (4 * R + 3) + (copy - anchor[:, None] + 2 * R + 1)
+        return np.sort(key, axis=1)
+
+    def escape_lower_bound(self, pose, scene: Optional[Scene] = None, rule: str = "sharp") -> float:
+        """Certified lower bound on the minimum escape energy of a collision-free ``pose``:
+        the level at which its tetrahedron first joins the outside, minus P(pose) (notes
+        section 4); ``inf`` for a complete cage, 0 when nothing can be certified."""
+        scene = self.scene if scene is None else scene
+        if not scene.collision_free(np.array([pose], float))[0]:
+            raise ParameterError(f"pose {list(map(float, pose))} is in collision")
+        node, certified = self.node_at(pose)
+        if node < 0 or not certified:
+            return 0.0
+        gradient = scene.gradient()
+        _, pairs, _ = self.persistence(gradient, rule)
+        level = float(pairs.escape_level[node])
+        p0 = float(scene.potential_at(np.array(pose, float)))
+        return max(0.0, level - p0)
 
     def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: str = "sharp",
               top: Optional[int] = None) -> Result:
