@@ -20,7 +20,8 @@ __version__ = "0.1.0"
 from .errors import EbcageError, GeometryError, ParameterError, SceneError  # noqa: E402
 from .scene import Potential, Scene  # noqa: E402
 from .synthesis import Cage, CageComplex, Result, synthesize  # noqa: E402
+from .analysis import Analysis, analyze, escape_path  # noqa: E402
 from . import scenes  # noqa: E402
 
-__all__ = ["Scene", "Potential", "synthesize", "CageComplex", "Result", "Cage", "scenes",
+__all__ = ["Scene", "Potential", "synthesize", "analyze", "Analysis", "escape_path", "CageComplex", "Result", "Cage", "scenes",
            "EbcageError", "SceneError", "GeometryError", "ParameterError", "__version__"]

@@ -47,7 +47,7 @@ from .errors import ParameterError
 from .geometry import pack_pieces
 from .scene import Scene
 
-__all__ = ["EscapePath", "escape_path", "clearance"]
+__all__ = ["EscapePath", "escape_path", "clearance", "Analysis", "analyze"]
 
 # Steps of the lattice: (di, dj, dk) = +-x, +-y, +-theta.
 _STEPS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
@@ -455,3 +455,124 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
             if out.any():
                 push(pt[out], tgt[out])
             wave = tgt[inlevel]
+
+
+# --------------------------------------------------------------------------------------
+# Two-sided bounds for one pose.
+
+@dataclass
+class Analysis:
+    """Two-sided bounds on the minimum escape energy u* of one pose: ``lower <= u* <= upper``.
+
+    ``lower`` is certified from the lifted complex (``inf`` for a complete cage, ``None``
+    when the pose is in collision); ``upper`` comes from an explicit, certified escape
+    ``path`` (``None`` when none was found within the budget).
+    """
+
+    scene: Scene
+    pose: np.ndarray
+    collision_free: bool
+    lower: Optional[float]
+    upper: Optional[float]
+    path: np.ndarray
+    timings: dict
+    escape: Optional[EscapePath] = None
+
+    @property
+    def complete(self) -> bool:
+        return self.lower is not None and math.isinf(self.lower)
+
+    def to_dict(self) -> dict:
+        lower = None if self.lower is None or math.isinf(self.lower) else float(self.lower)
+        return {"scene": self.scene.to_dict(), "pose": [float(v) for v in self.pose],
+                "collision_free": self.collision_free, "lower": lower,
+                "upper": None if self.upper is None else float(self.upper),
+                "complete": self.complete, "path": np.asarray(self.path, float).tolist(),
+                "timings": {k: round(v, 6) for k, v in self.timings.items()}}
+
+    def to_json(self, path=None) -> str:
+        import json
+        text = json.dumps(self.to_dict(), indent=1)
+        if path is not None:
+            from .io import write_text_atomic
+            write_text_atomic(path, text + "\n")
+        return text
+
+    def summary(self) -> str:
+        x, y, th = self.pose
+        head = f"pose ({x:.4g}, {y:.4g}, {th:.4f} rad): "
+        if not self.collision_free:
+            return head + "in collision"
+        low = "complete cage (no escape at any energy)" if self.complete else f"lower bound {self.lower:.6g}"
+        up = "no escape path found" if self.upper is None else \
+            f"upper bound {self.upper:.6g} (escape path of {len(self.path)} poses)"
+        return head + low + "; " + up
+
+    def plot(self, path=None, frames: int = 12):
+        """The gripper, the part along the escape path, and the bounds."""
+        from .plotting import plot_escape_path
+        return plot_escape_path(self, path=path, frames=frames)
+
+    def animate(self, path, frames: int = 60, fps: int = 15) -> None:
+        """Animated GIF of the part moving along the escape path."""
+        from .plotting import animate_escape_path
+        animate_escape_path(self, path, frames=frames, fps=fps)
+
+
+def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: int = 0,
+            copies: int = 2, lam: float = 1.0, filtration: str = "sharp", upper: bool = True,
+            time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
+            threads: int = 0, cage_complex=None, progress=None) -> Analysis:
+    """Certified lower bound and explicit upper bound on the escape energy of ``pose``.
+
+    The lower bound is the level at which the pose's tetrahedron first joins the outside
+    in the dual union-find (notes section 4), minus P(pose): no bisection.  The upper
+    bound is the highest potential along a certified escape path (:func:`escape_path`)
+    minus P(pose).
+
+    Parameters
+    ----------
+    scene : Scene
+    pose : (x, y, theta)
+    samples, seed, copies, lam, filtration, threads
+        As for :func:`ebcage.synthesize` (the lower bound from the same samples and seed
+        is at least the energy that synthesis reports at its own poses).
+    upper : bool
+        Also search an escape path.
+    time_limit, resolution
+        Budget and lattice of the escape-path search.
+    cage_complex : CageComplex, optional
+        Reuse an already built complex (its parameters then apply).
+
+    Examples
+    --------
+    >>> import ebcage
+    >>> a = ebcage.analyze(ebcage.scenes.load("cup"), (0.0, 0.0498, 0.0), samples=50_000)
+    >>> bool(a.lower <= 9.81 * 0.06 <= a.upper)
+    True
+    """
+    from .synthesis import CageComplex
+    q = np.asarray(pose, dtype=float).reshape(-1)
+    if q.shape != (3,) or not np.all(np.isfinite(q)):
+        raise ParameterError("pose must be three finite numbers x y theta")
+    timings = {}
+    t0 = time.perf_counter()
+    free = bool(scene.collision_free(q[None, :], threads)[0])
+    if not free:
+        return Analysis(scene, q, False, None, None, np.zeros((0, 3)), {"total": time.perf_counter() - t0})
+    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam,
+                                     threads=threads, progress=progress)
+    lower = cc.escape_lower_bound(q, scene, filtration)
+    timings["lower"] = time.perf_counter() - t0
+    esc = None
+    up, path = None, np.zeros((0, 3))
+    if upper:
+        t1 = time.perf_counter()
+        esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads)
+        timings["upper"] = time.perf_counter() - t1
+        if esc.found:
+            up, path = esc.upper, esc.path
+            if not math.isinf(lower) and up < lower - 1e-9 * max(1.0, abs(up)):
+                raise AssertionError(f"soundness violation: lower bound {lower} above upper bound {up}")
+    timings["total"] = time.perf_counter() - t0
+    return Analysis(scene, q, True, lower, up, path, timings, esc)

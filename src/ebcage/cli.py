@@ -104,6 +104,8 @@ def _run(args: argparse.Namespace, scene):
 def cmd_synth(args: argparse.Namespace) -> int:
     scene = _load_scene(args.scene)
     res = _run(args, scene)
+    if args.upper_bound:
+        res.add_upper_bounds(progress=not args.quiet)
     print(res.summary(top=args.show))
     if args.out:
         res.to_json(args.out)
@@ -111,6 +113,24 @@ def cmd_synth(args: argparse.Namespace) -> int:
     if args.plot:
         res.plot(args.plot)
         print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import analyze
+    scene = _load_scene(args.scene)
+    if not args.quiet:
+        print(f"ebcage: {scene.name}: analysing pose {args.pose} with {args.samples} samples", file=sys.stderr)
+    a = analyze(scene, args.pose, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
+                filtration=args.filtration, upper=not args.no_upper, time_limit=args.time_limit,
+                threads=args.threads, progress=_progress(args.quiet))
+    print(a.summary())
+    print(f"time: lower {a.timings.get('lower', 0):.2f} s, upper {a.timings.get('upper', 0):.2f} s")
+    for flag, write in (("out", a.to_json), ("plot", a.plot), ("animate", a.animate)):
+        target = getattr(args, flag)
+        if target:
+            write(target)
+            print(f"wrote {target}")
     return 0
 
 
@@ -149,11 +169,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="RESULT.json", help="write the result as JSON")
     p.add_argument("--plot", metavar="FIG.png", help="write a figure of the cages and the diagram")
     p.add_argument("--show", type=_positive_int, default=5, help="cages printed (default 5)")
+    p.add_argument("--upper-bound", action="store_true",
+                   help="also search an escape path from every reported cage (upper bound)")
     p.set_defaults(func=cmd_synth)
     d = sub.add_parser("demo", help="run the built-in cup scene and write a result and a figure")
     _add_run_options(d, 200_000)
     d.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
     d.set_defaults(func=cmd_demo)
+    a = sub.add_parser("analyze", help="lower and upper bounds on the escape energy of one pose")
+    a.add_argument("scene", help="scene JSON file, or the name of a built-in scene")
+    a.add_argument("--pose", type=_float, nargs=3, required=True, metavar=("X", "Y", "THETA"))
+    _add_run_options(a, 200_000)
+    a.add_argument("--no-upper", action="store_true", help="skip the escape-path search")
+    a.add_argument("--time-limit", type=_float, default=60.0, metavar="SEC",
+                   help="budget of the escape-path search (default 60 s)")
+    a.add_argument("--out", metavar="FILE.json", help="write pose, bounds and path as JSON")
+    a.add_argument("--plot", metavar="FIG.png", help="draw the escape path")
+    a.add_argument("--animate", metavar="OUT.gif", help="animate the escape path")
+    a.set_defaults(func=cmd_analyze)
     s = sub.add_parser("scenes", help="list the built-in scenes")
     s.set_defaults(func=cmd_scenes)
     return ap

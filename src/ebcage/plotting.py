@@ -13,7 +13,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
     from .synthesis import Result
 
-__all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result"]
+__all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result", "plot_escape_path",
+           "animate_escape_path"]
 
 
 def _mpl():
@@ -120,10 +121,95 @@ def plot_result(result: "Result", path: Union[str, Path, None] = None, top: int 
     plot_diagram(result, b)
     fig.tight_layout()
     if path is not None:
-        import io as _io
-        from .io import write_bytes_atomic
-        buf = _io.BytesIO()
-        fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130)
-        write_bytes_atomic(path, buf.getvalue())
-        plt.close(fig)
+        _save(fig, path)
     return fig
+
+
+def _path_frames(path: np.ndarray, frames: int) -> np.ndarray:
+    """Poses at equal arc length (|dt| + rho |dtheta| with rho = 1 is enough to space them)."""
+    if len(path) < 2:
+        return path
+    seg = np.abs(np.diff(path[:, :2], axis=0)).sum(1) + np.abs(np.diff(path[:, 2]))
+    s = np.concatenate([[0], np.cumsum(seg)])
+    t = np.linspace(0, s[-1], frames)
+    return np.column_stack([np.interp(t, s, path[:, k]) for k in range(3)])
+
+
+def plot_escape_path(analysis, path=None, frames: int = 12):
+    """The gripper, the part at intervals along the escape path and the centroid's track."""
+    from matplotlib.patches import Polygon as Patch
+    plt = _mpl()
+    scene = analysis.scene
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    plot_scene(scene, ax)
+    track = np.asarray(analysis.path, float)
+    ax.add_patch(Patch(scene.object_at(analysis.pose), closed=True, facecolor="tab:blue", alpha=0.45,
+                       edgecolor="tab:blue", zorder=4, label="pose"))
+    if len(track):
+        for k, q in enumerate(_path_frames(track, frames)[1:]):
+            ax.add_patch(Patch(scene.object_at(q), closed=True, fill=False, edgecolor="tab:orange",
+                               alpha=0.25 + 0.6 * k / max(1, frames - 1), lw=0.8, zorder=3))
+        ax.plot(track[:, 0], track[:, 1], "-", color="tab:red", lw=1.2, zorder=5, label="escape path")
+        peak = int(np.argmax(scene.potential_at(track)))
+        ax.plot(*track[peak, :2], "o", color="tab:red", ms=5, zorder=6, label="highest potential")
+    _arrow(scene, ax)
+    pts = np.concatenate(list(scene.gripper) + [scene.object_at(q) for q in
+                                                (track if len(track) else [analysis.pose])])
+    lo, hi = pts.min(0), pts.max(0)
+    pad = 0.08 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + 2.5 * pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(analysis.summary().replace("; ", "\n"), fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        _save(fig, path)
+    return fig
+
+
+def animate_escape_path(analysis, path, frames: int = 60, fps: int = 15) -> None:
+    """Animated GIF of the part moving along the escape path."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Polygon as Patch
+    plt = _mpl()
+    scene = analysis.scene
+    track = np.asarray(analysis.path, float)
+    if len(track) == 0:
+        track = np.asarray([analysis.pose], float)
+    poses = _path_frames(track, frames)
+    fig, ax = plt.subplots(figsize=(5, 4.5))
+    plot_scene(scene, ax)
+    pts = np.concatenate(list(scene.gripper) + [scene.object_at(q) for q in poses])
+    lo, hi = pts.min(0), pts.max(0)
+    pad = 0.08 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    part = Patch(scene.object_at(poses[0]), closed=True, facecolor="tab:orange", alpha=0.6, zorder=4)
+    ax.add_patch(part)
+    ax.plot(track[:, 0], track[:, 1], "-", color="tab:red", lw=0.8)
+    p0 = float(scene.potential_at(np.asarray(analysis.pose)))
+    label = ax.text(0.02, 0.96, "", transform=ax.transAxes, fontsize=8, va="top")
+
+    def update(k):
+        part.set_xy(scene.object_at(poses[k]))
+        label.set_text(f"energy above start: {float(scene.potential_at(poses[k])) - p0:.4g}")
+        return part, label
+
+    anim = FuncAnimation(fig, update, frames=len(poses), blit=True)
+    import tempfile
+    from pathlib import Path as _P
+    from .io import write_bytes_atomic
+    with tempfile.TemporaryDirectory() as d:
+        tmp = _P(d) / "anim.gif"
+        anim.save(tmp, writer=PillowWriter(fps=fps))
+        write_bytes_atomic(path, tmp.read_bytes())
+    plt.close(fig)
+
+
+def _save(fig, path) -> None:
+    import io as _io
+    from .io import write_bytes_atomic
+    buf = _io.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130)
+    write_bytes_atomic(path, buf.getvalue())
+    _mpl().close(fig)

@@ -39,6 +39,8 @@ class Cage:
     birth: float
     death: float
     node: int = -1
+    upper: Optional[float] = None       # from an explicit escape path, if searched
+    path_length: Optional[int] = None   # poses on that path
 
     @property
     def complete(self) -> bool:
@@ -50,9 +52,13 @@ class Cage:
 
     def to_dict(self) -> Dict[str, Any]:
         fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
-        return {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
-                "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
-                "persistence": fin(self.persistence)}
+        d = {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
+             "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
+             "persistence": fin(self.persistence)}
+        if self.path_length is not None:
+            d["upper"] = None if self.upper is None else float(self.upper)
+            d["path_length"] = self.path_length
+        return d
 
 
 @dataclass
@@ -100,11 +106,30 @@ class Result:
         from .plotting import plot_result
         return plot_result(self, path=path, top=top)
 
+    def add_upper_bounds(self, time_limit: float = 60.0, progress: bool = False) -> None:
+        """Search an explicit escape path from every cage: sets ``cage.upper`` (None when no
+        path was found within ``time_limit`` seconds per cage)."""
+        import sys
+        from .analysis import escape_path
+        t0 = time.perf_counter()
+        for i, c in enumerate(self.cages):
+            if progress:
+                print(f"\r  escape paths  {i + 1}/{len(self.cages)}", end="", file=sys.stderr, flush=True)
+            esc = escape_path(self.scene, c.pose, time_limit=time_limit)
+            c.upper, c.path_length = (esc.upper if esc.found else None), len(esc.path)
+            if esc.found and not c.complete and esc.upper < c.energy - 1e-9 * max(1.0, abs(c.energy)):
+                raise AssertionError(f"soundness violation: lower bound {c.energy} above upper {esc.upper}")
+        if progress and self.cages:
+            print(file=sys.stderr)
+        self.timings["upper_bound"] = time.perf_counter() - t0
+
     def summary(self, top: int = 5) -> str:
         lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
                  f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
         for i, c in enumerate(self.cages[:top]):
             e = "complete cage" if c.complete else f"energy >= {c.energy:.6g}"
+            if c.path_length is not None:
+                e += ", no escape path found" if c.upper is None else f", <= {c.upper:.6g} (escape path)"
             x, y, th = c.pose
             lines.append(f"  #{i + 1}: pose ({x:.4g}, {y:.4g}, {th:.4f} rad)  {e}")
         return "\n".join(lines)

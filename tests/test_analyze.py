@@ -1,0 +1,81 @@
+"""Two-sided bounds for given poses (issue: escape-energy bounds)."""
+import json
+
+import numpy as np
+import pytest
+import shapely
+
+import ebcage
+from ebcage import Potential, scenes
+from ebcage.cli import main
+from ebcage.synthesis import CageComplex
+
+H = 0.06
+R_IN = 0.05 * np.cos(np.pi / 32)
+REST = (0.0, R_IN, 0.0)
+
+
+def cup_push(force=2.0):
+    s = scenes.load("cup")
+    return s.with_potential(Potential("push", direction=(0.0, 1.0), force=force)), force * H
+
+
+@pytest.mark.parametrize("case", ["gravity", "push"])
+def test_bounds_bracket_the_exact_escape_energy(case):
+    if case == "gravity":
+        scene, u_star = scenes.load("cup"), 9.81 * H
+    else:  # the cup pushed along +y: the part must travel H forward against F
+        scene, u_star = cup_push()
+    a = ebcage.analyze(scene, REST, samples=200_000, seed=0)
+    assert a.collision_free and not a.complete
+    assert a.lower <= u_star * (1 + 1e-12)
+    assert a.upper >= u_star * (1 - 1e-12)
+    assert a.upper - a.lower <= 0.15 * u_star
+    # the path starts at the pose and is collision-free along its length (exact test)
+    assert np.allclose(a.path[0], REST)
+    grip = shapely.union_all([shapely.Polygon(g) for g in scene.gripper])
+    for q0, q1 in zip(a.path[:-1], a.path[1:]):
+        for t in np.linspace(0, 1, 9):
+            q = (1 - t) * q0 + t * q1
+            assert shapely.Polygon(scene.object_at(q)).intersection(grip).area < 1e-12
+
+
+def test_analyze_lower_bound_at_synthesised_poses_is_at_least_the_reported_energy():
+    scene = scenes.load("cup")
+    cc = CageComplex(scene, samples=100_000, seed=4)
+    res = cc.cages()
+    assert res.cages
+    for c in res.cages:
+        a = ebcage.analyze(scene, c.pose, upper=False, cage_complex=cc)
+        assert a.lower >= c.energy * (1 - 1e-12)
+        assert a.lower <= 9.81 * H
+
+
+def test_analyze_pose_in_collision_and_complete_cage():
+    a = ebcage.analyze(scenes.load("cup"), (0.0, 0.0, 0.0), samples=20_000)
+    assert not a.collision_free and a.lower is None and a.upper is None
+    ring = scenes.load("ring")
+    b = ebcage.analyze(ring, (0.0, 0.0, 0.0), samples=80_000, time_limit=10)
+    assert b.complete and b.upper is None
+    d = b.to_dict()
+    assert d["lower"] is None and d["complete"] is True and d["upper"] is None
+
+
+def test_cli_analyze_writes_json_plot_and_animation(tmp_path):
+    out, fig, gif = tmp_path / "a.json", tmp_path / "a.png", tmp_path / "a.gif"
+    rc = main(["analyze", "cup", "--pose", "0", str(R_IN), "0", "--samples", "60000", "--quiet",
+               "--out", str(out), "--plot", str(fig), "--animate", str(gif)])
+    assert rc == 0
+    d = json.loads(out.read_text())
+    assert {"pose", "collision_free", "lower", "upper", "complete", "path", "timings"} <= set(d)
+    assert d["lower"] <= 9.81 * H <= d["upper"]
+    assert fig.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:3] == b"GIF"
+
+
+def test_synth_upper_bound_adds_upper_to_every_cage(tmp_path):
+    out = tmp_path / "r.json"
+    assert main(["synth", "cup", "--samples", "60000", "--upper-bound", "--quiet", "--out", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["cages"]
+    for c in d["cages"]:
+        assert c["upper"] is not None and c["energy"] <= c["upper"] and c["path_length"] >= 2
