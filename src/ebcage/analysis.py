@@ -47,7 +47,7 @@ from .errors import ParameterError
 from .geometry import pack_pieces
 from .scene import Scene
 
-__all__ = ["EscapePath", "escape_path", "clearance", "Analysis", "analyze"]
+__all__ = ["EscapePath", "escape_path", "clearance", "translation_is_free", "Analysis", "analyze"]
 
 # Steps of the lattice: (di, dj, dk) = +-x, +-y, +-theta.
 _STEPS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
@@ -140,7 +140,7 @@ def _hull(points: np.ndarray) -> np.ndarray:
     return np.asarray(lower[:-1] + upper[:-1], float)
 
 
-def _sweep_free(scene: Scene, pose: np.ndarray, d: np.ndarray, threads: int) -> bool:
+def translation_is_free(scene: Scene, pose: np.ndarray, d: np.ndarray, threads: int = 0) -> bool:
     """Exact test that translating the part at ``pose`` by ``d`` never enters the gripper.
 
     Each convex piece A sweeps conv(A, A + d); the part is free along the whole
@@ -439,7 +439,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                 # out of the start pose (which may touch the gripper): exact swept test
                 first = False
                 for e in np.flatnonzero(~ok & (dk == 0)):
-                    ok[e] = _sweep_free(scene, qa[e], qb[e, :2] - qa[e, :2], threads)
+                    ok[e] = translation_is_free(scene, qa[e], qb[e, :2] - qa[e, :2], threads)
             src, tgt, code = src[ok], tgt[ok], code[ok]
             tgt, first_idx = np.unique(tgt, return_index=True)
             code = code[first_idx]

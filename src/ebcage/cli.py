@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+
+import numpy as np
 from pathlib import Path
 from typing import List, NoReturn, Optional
 
@@ -116,6 +118,35 @@ def cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_push(args: argparse.Namespace) -> int:
+    import math
+    from .pushing import push_sweep
+    scene = _load_scene(args.scene)
+    if not args.quiet:
+        print(f"ebcage: {scene.name}: push sweep of {args.directions} directions within "
+              f"+-{math.degrees(args.angle_limit):.1f} deg, {args.samples} samples", file=sys.stderr)
+    res = push_sweep(scene, directions=args.directions, angle_limit=args.angle_limit, samples=args.samples,
+                     seed=args.seed, threshold=args.threshold, filtration=args.filtration, copies=args.copies,
+                     lam=args.lam, eps=args.eps, nu=args.nu, periodic=args.periodic, top=args.top,
+                     threads=args.threads, progress=_progress(args.quiet))
+    f = scene.potential.force
+    print(f"{scene.name}: {len(res.cages)} reachable push cage(s), force F = {f:.4g}, "
+          f"{res.stats['unreachable']} unreachable dropped, {res.timings['total']:.2f} s "
+          f"(shared build {res.timings['build']:.2f} s, per direction "
+          f"{np.mean(res.timings['per_direction']):.3f} s)")
+    for i, c in enumerate(res.cages[:args.show]):
+        e = "complete cage" if c.complete else f"energy >= {c.energy:.6g} (u/F = {c.normalized_energy:.6g})"
+        print(f"  #{i + 1}: push angle {math.degrees(c.angle):+.1f} deg, pose ({c.pose[0]:.4g}, {c.pose[1]:.4g}, "
+              f"{c.pose[2]:.4f} rad)  {e}")
+    if args.out:
+        res.to_json(args.out)
+        print(f"wrote {args.out}")
+    if args.plot:
+        res.plot(args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis import analyze
     scene = _load_scene(args.scene)
@@ -176,6 +207,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(d, 200_000)
     d.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
     d.set_defaults(func=cmd_demo)
+    pp = sub.add_parser("push", help="push-grasp synthesis over a sweep of push directions")
+    pp.add_argument("scene", help="scene JSON file with a push potential, or a built-in scene name")
+    pp.add_argument("--directions", type=_positive_int, default=5, metavar="P",
+                    help="push directions in [nominal - PHI, nominal + PHI] (default 5)")
+    pp.add_argument("--angle-limit", type=_float, default=0.7853981633974483, metavar="PHI",
+                    help="half-width of the sweep in radians (default pi/4)")
+    _add_run_options(pp, 200_000)
+    pp.add_argument("--out", metavar="RESULT.json")
+    pp.add_argument("--plot", metavar="FIG.png")
+    pp.add_argument("--show", type=_positive_int, default=5, help="cages printed (default 5)")
+    pp.set_defaults(func=cmd_push)
     a = sub.add_parser("analyze", help="lower and upper bounds on the escape energy of one pose")
     a.add_argument("scene", help="scene JSON file, or the name of a built-in scene")
     a.add_argument("--pose", type=_float, nargs=3, required=True, metavar=("X", "Y", "THETA"))

@@ -56,6 +56,24 @@ def _arrow(scene: "Scene", ax: "Axes") -> None:
     ax.text(*(start + d * size * 1.1), label, color="tab:red", fontsize=7, ha="center")
 
 
+def _push_arrows(scene: "Scene", ax: "Axes", directions) -> None:
+    """One arrow per distinct push direction, drawn beside the gripper."""
+    pts = np.concatenate(scene.gripper)
+    lo, hi = pts.min(0), pts.max(0)
+    size = 0.18 * float(np.max(hi - lo))
+    base = np.array([hi[0] + 0.9 * size, lo[1] + 0.2 * size])
+    seen = []
+    for d in directions:
+        d = np.asarray(d, float)
+        if any(np.allclose(d, e) for e in seen):
+            continue
+        seen.append(d)
+        ax.annotate("", xy=base + d * size, xytext=base,
+                    arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.2))
+    if seen:
+        ax.text(base[0], base[1] - 0.25 * size, "push", color="tab:red", fontsize=7, ha="center")
+
+
 def plot_cages(result: "Result", ax: "Axes", top: int = 6) -> None:
     """The gripper with the part drawn at the ``top`` best cages and their energies."""
     from matplotlib.patches import Polygon as Patch
@@ -74,7 +92,10 @@ def plot_cages(result: "Result", ax: "Axes", top: int = 6) -> None:
         label = "complete cage" if c.complete else f"u >= {c.energy:.4g}"
         patch.set_label(f"#{i + 1}: {label}")
         handles.append(patch)
-    _arrow(scene, ax)
+    if result.cages and hasattr(result.cages[0], "direction"):
+        _push_arrows(scene, ax, [c.direction for c in result.cages[:top]])
+    else:
+        _arrow(scene, ax)
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(c.pose) for c in result.cages[:top]])
     lo, hi = pts.min(0), pts.max(0)
     pad = 0.1 * float(np.max(hi - lo))

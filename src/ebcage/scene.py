@@ -58,6 +58,8 @@ class Potential:
     g: float = _G
     direction: Tuple[float, float] = (0.0, 1.0)
     force: float = 1.0
+    friction: Optional[float] = None      # mu, when the force comes from friction
+    gripper_mass: Optional[float] = None  # m_G, idem
 
     def __post_init__(self) -> None:
         if self.kind not in ("gravity", "push", "none"):
@@ -71,8 +73,15 @@ class Potential:
             return (self.force * self.direction[0], self.force * self.direction[1])
         return (0.0, 0.0)
 
+    @staticmethod
+    def friction_force(friction: float, object_mass: float, gripper_mass: float, g: float = _G) -> float:
+        """Bound on the quasi-static pushing force, F = mu (m_O + m_G) g (see the README)."""
+        return friction * (object_mass + gripper_mass) * g
+
     @classmethod
-    def from_dict(cls, d: Any) -> "Potential":
+    def from_dict(cls, d: Any, object_mass: float = 1.0) -> "Potential":
+        """Parse the JSON shape; a push may give ``friction`` and ``gripper_mass`` instead of
+        ``force``, then F = mu (m_O + m_G) g with the part's mass ``object_mass``."""
         if not isinstance(d, Mapping):
             raise SceneError("potential must be an object with a 'kind'")
         kind = d.get("kind")
@@ -90,6 +99,19 @@ class Potential:
             n = math.hypot(vx, vy)
             if n == 0:
                 raise SceneError("potential.direction must be non-zero")
+            if "friction" in d or "gripper_mass" in d:
+                mu = _number(d.get("friction"), "potential.friction", positive=True) \
+                    if "friction" in d else None
+                mg = _number(d.get("gripper_mass", 0.0), "potential.gripper_mass")
+                if mu is None:
+                    raise SceneError("potential.friction is required with potential.gripper_mass")
+                if mg < 0:
+                    raise SceneError(f"potential.gripper_mass must be non-negative, got {mg}")
+                g = _number(d.get("g", _G), "potential.g", positive=True)
+                force = cls.friction_force(mu, object_mass, mg, g)
+                if "force" in d and not math.isclose(_number(d["force"], "potential.force"), force, rel_tol=1e-9):
+                    raise SceneError("potential.force contradicts friction (mu (m_O + m_G) g); give one of them")
+                return cls("push", g=g, direction=(vx / n, vy / n), force=force, friction=mu, gripper_mass=mg)
             force = _number(d.get("force", 1.0), "potential.force", positive=True)
             return cls("push", direction=(vx / n, vy / n), force=force)
         if kind == "none":
@@ -100,8 +122,20 @@ class Potential:
         if self.kind == "gravity":
             return {"kind": "gravity", "g": self.g}
         if self.kind == "push":
-            return {"kind": "push", "direction": list(self.direction), "force": self.force}
+            d: Dict[str, Any] = {"kind": "push", "direction": list(self.direction), "force": self.force}
+            if self.friction is not None:
+                d.update(friction=self.friction, gripper_mass=self.gripper_mass or 0.0, g=self.g)
+            return d
         return {"kind": "none"}
+
+    def rotated(self, angle: float) -> "Potential":
+        """The same push potential with its direction turned by ``angle`` radians."""
+        if self.kind != "push":
+            raise SceneError("only a push potential has a direction to turn")
+        c, s = math.cos(angle), math.sin(angle)
+        vx, vy = self.direction
+        return Potential("push", g=self.g, direction=(c * vx - s * vy, s * vx + c * vy), force=self.force,
+                         friction=self.friction, gripper_mass=self.gripper_mass)
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,7 +201,7 @@ class Scene:
         polys = grip["polygons"]
         if not isinstance(polys, list):
             raise SceneError("gripper.polygons must be a list of polygons")
-        pot = Potential.from_dict(d.get("potential", {"kind": "none"}))
+        pot = Potential.from_dict(d.get("potential", {"kind": "none"}), object_mass=mass)
         return cls(polygon=obj["polygon"], gripper=tuple(polys), potential=pot, mass=mass, name=name)
 
     @classmethod

@@ -89,7 +89,8 @@ class Result:
             "potential": self.scene.potential.to_dict(),
             "stats": self.stats,
             "cages": [c.to_dict() for c in self.cages],
-            "timings": {k: round(v, 6) for k, v in self.timings.items()},
+            "timings": {k: [round(x, 6) for x in v] if isinstance(v, list) else round(v, 6)
+                        for k, v in self.timings.items()},
         }
         return d
 

@@ -1,0 +1,133 @@
+"""Push-grasp synthesis (notes section 6): a sweep of push directions over one complex.
+
+A gripper pushing the part at constant velocity along v (quasi-static, Coulomb
+friction with the table) presses the part back with a force of at most
+F = mu (m_O + m_G) g; in the gripper frame that is the potential P = F v.(x, y).  The
+samples, triangulation and alpha shape do not depend on v: they are built once and only
+the filtration and persistence are redone per direction.  A cage is reported only if the
+gripper can arrive there: the part's straight approach relative to the gripper, the ray
+from the cage pose along +v at fixed theta, is collision-free (checked exactly on the
+swept convex hulls of the part's pieces).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from .analysis import translation_is_free
+from .errors import ParameterError
+from .scene import Scene
+from .synthesis import Cage, CageComplex, Progress, Result
+
+__all__ = ["PushCage", "push_sweep", "approach_is_free"]
+
+
+@dataclass
+class PushCage(Cage):
+    """A cage for one push direction; ``energy`` is F times ``normalized_energy``."""
+
+    direction: np.ndarray = None  # type: ignore[assignment]
+    angle: float = 0.0
+    force: float = 1.0
+    reachable: bool = True
+
+    @property
+    def normalized_energy(self) -> float:
+        """Energy over the pushing force: the distance the part must travel against the push."""
+        return self.energy / self.force
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = super().to_dict()
+        d.update(direction=[float(v) for v in self.direction], angle=float(self.angle),
+                 normalized_energy=None if self.complete else float(self.normalized_energy),
+                 reachable=bool(self.reachable))
+        return d
+
+
+def approach_is_free(scene: Scene, pose, direction, threads: int = 0) -> bool:
+    """Exact test that the part can arrive at ``pose`` from far along ``+direction``.
+
+    The ray from ``pose`` along the unit ``direction`` (theta fixed) is followed until
+    the part's bounding circle is past every gripper vertex; the region swept meanwhile
+    is tested exactly.
+    """
+    v = np.asarray(direction, float)
+    v = v / np.linalg.norm(v)
+    pts = np.concatenate(scene.gripper)
+    reach = float(np.max((pts - np.asarray(pose[:2], float)) @ v)) + 2.0 * scene.rho
+    return translation_is_free(scene, np.asarray(pose, float), v * max(reach, scene.rho), threads)
+
+
+def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi / 4, samples: int = 200_000,
+               seed: int = 0, threshold: float = 0.0, filtration: str = "sharp", copies: int = 2,
+               lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99, periodic: bool = True,
+               top: Optional[int] = None, threads: int = 0, progress: Optional[Progress] = None,
+               cage_complex: Optional[CageComplex] = None) -> Result:
+    """Push-grasp synthesis over ``directions`` push directions in [nominal - phi, nominal + phi].
+
+    ``scene`` must have a push potential; its direction is the nominal one.  Returns a
+    :class:`~ebcage.synthesis.Result` whose cages are :class:`PushCage` (only reachable
+    ones), ranked by energy over all directions, and whose ``timings`` include
+    ``per_direction`` (seconds of filtration + persistence + extraction, each direction).
+
+    Examples
+    --------
+    >>> from ebcage import scenes
+    >>> res = push_sweep(scenes.load("v-push"), directions=3, samples=30_000)
+    >>> all(c.reachable for c in res.cages)
+    True
+    """
+    if scene.potential.kind != "push":
+        raise ParameterError("push synthesis needs a scene with a push potential "
+                             "(potential kind 'push', e.g. --potential push:direction=0,1)")
+    if isinstance(directions, bool) or not isinstance(directions, (int, np.integer)) or directions < 1:
+        raise ParameterError(f"directions must be a positive integer, got {directions!r}")
+    if not (math.isfinite(angle_limit) and 0 <= angle_limit <= math.pi):
+        raise ParameterError(f"angle limit must be in [0, pi], got {angle_limit}")
+    t0 = time.perf_counter()
+    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps,
+                                     nu=nu, periodic=periodic, threads=threads, progress=progress)
+    build = time.perf_counter() - t0
+    angles = np.linspace(-angle_limit, angle_limit, directions) if directions > 1 else np.zeros(1)
+    cages: List[PushCage] = []
+    per_direction, unreachable = [], 0
+    first: Optional[Result] = None
+    reported: List[Result] = []
+    for a in angles:
+        t1 = time.perf_counter()
+        scene_a = scene.with_potential(scene.potential.rotated(float(a)))
+        res = cc.cages(scene_a, threshold=threshold, rule=filtration)
+        v = np.asarray(scene_a.potential.direction)
+        for c in res.cages:
+            ok = approach_is_free(scene, c.pose, v, threads)
+            if not ok:
+                unreachable += 1
+                continue
+            cages.append(PushCage(pose=c.pose, energy=c.energy, birth=c.birth, death=c.death, node=c.node,
+                                  direction=v, angle=float(a), force=scene.potential.force, reachable=True))
+        per_direction.append(time.perf_counter() - t1)
+        if progress:
+            progress(f"direction {math.degrees(a):+.1f} deg", per_direction[-1])
+        first = first or res
+        reported.append(res)
+    cages.sort(key=lambda c: (-c.energy, c.angle, c.node))
+    if top is not None:
+        cages = cages[:top]
+    assert first is not None
+    # the persistence diagram shown is that of the best cage's direction
+    shown = reported[int(np.argmin(np.abs(angles - cages[0].angle)))] if cages else first
+    timings = dict(first.timings)
+    timings["per_direction"] = per_direction
+    timings["total"] = time.perf_counter() - t0
+    timings["build"] = build
+    stats = dict(first.stats, directions=int(directions), unreachable=unreachable)
+    params = dict(first.parameters, directions=int(directions), angle_limit=float(angle_limit))
+    out = Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=shown.pairs,
+                 reported_pairs=shown.reported_pairs)
+    out.sweep = [(float(a), r) for a, r in zip(angles, reported)]  # per-direction results
+    return out
