@@ -522,7 +522,7 @@ class Analysis:
 def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: int = 0,
             copies: int = 2, lam: float = 1.0, filtration: str = "sharp", upper: bool = True,
             time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
-            threads: int = 0, cage_complex=None, progress=None) -> Analysis:
+            threads: int = 0, cage_complex=None, progress=None, max_memory: Optional[float] = None) -> Analysis:
     """Certified lower bound and explicit upper bound on the escape energy of ``pose``.
 
     The lower bound is the level at which the pose's tetrahedron first joins the outside
@@ -561,7 +561,7 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
     if not free:
         return Analysis(scene, q, False, None, None, np.zeros((0, 3)), {"total": time.perf_counter() - t0})
     cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam,
-                                     threads=threads, progress=progress)
+                                     threads=threads, progress=progress, max_memory=max_memory)
     lower = cc.escape_lower_bound(q, scene, filtration)
     timings["lower"] = time.perf_counter() - t0
     esc = None

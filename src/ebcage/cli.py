@@ -69,7 +69,18 @@ def _add_run_options(p: argparse.ArgumentParser, samples: int) -> None:
     p.add_argument("--no-periodic", dest="periodic", action="store_false",
                    help="do not identify the theta copies (the papers' finite stack)")
     p.add_argument("--threads", type=_nonneg_int, default=0, help="threads (default: all cores)")
+    p.add_argument("--max-memory", type=_float, default=None, metavar="GB",
+                   help="refuse runs estimated above this memory (default 75%% of RAM)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def _gb(value):
+    if value is None:
+        return None
+    if value <= 0:
+        from .errors import ParameterError
+        raise ParameterError(f"--max-memory must be positive, got {value}")
+    return value * 1e9
 
 
 def _progress(quiet: bool):
@@ -100,7 +111,7 @@ def _run(args: argparse.Namespace, scene):
     return synthesize(scene, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
                       eps=args.eps, nu=args.nu, threshold=args.threshold, filtration=args.filtration,
                       periodic=args.periodic, top=args.top, threads=args.threads,
-                      progress=_progress(args.quiet))
+                      progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
 
 
 def cmd_synth(args: argparse.Namespace) -> int:
@@ -128,7 +139,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     res = push_sweep(scene, directions=args.directions, angle_limit=args.angle_limit, samples=args.samples,
                      seed=args.seed, threshold=args.threshold, filtration=args.filtration, copies=args.copies,
                      lam=args.lam, eps=args.eps, nu=args.nu, periodic=args.periodic, top=args.top,
-                     threads=args.threads, progress=_progress(args.quiet))
+                     threads=args.threads, progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
     f = scene.potential.force
     print(f"{scene.name}: {len(res.cages)} reachable push cage(s), force F = {f:.4g}, "
           f"{res.stats['unreachable']} unreachable dropped, {res.timings['total']:.2f} s "
@@ -154,7 +165,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         print(f"ebcage: {scene.name}: analysing pose {args.pose} with {args.samples} samples", file=sys.stderr)
     a = analyze(scene, args.pose, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
                 filtration=args.filtration, upper=not args.no_upper, time_limit=args.time_limit,
-                threads=args.threads, progress=_progress(args.quiet))
+                threads=args.threads, progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
     print(a.summary())
     print(f"time: lower {a.timings.get('lower', 0):.2f} s, upper {a.timings.get('upper', 0):.2f} s")
     for flag, write in (("out", a.to_json), ("plot", a.plot), ("animate", a.animate)):

@@ -67,7 +67,7 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
                seed: int = 0, threshold: float = 0.0, filtration: str = "sharp", copies: int = 2,
                lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99, periodic: bool = True,
                top: Optional[int] = None, threads: int = 0, progress: Optional[Progress] = None,
-               cage_complex: Optional[CageComplex] = None) -> Result:
+               cage_complex: Optional[CageComplex] = None, max_memory: Optional[float] = None) -> Result:
     """Push-grasp synthesis over ``directions`` push directions in [nominal - phi, nominal + phi].
 
     ``scene`` must have a push potential; its direction is the nominal one.  Returns a
@@ -91,7 +91,8 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
         raise ParameterError(f"angle limit must be in [0, pi], got {angle_limit}")
     t0 = time.perf_counter()
     cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps,
-                                     nu=nu, periodic=periodic, threads=threads, progress=progress)
+                                     nu=nu, periodic=periodic, threads=threads, progress=progress,
+                                     max_memory=max_memory)
     build = time.perf_counter() - t0
     angles = np.linspace(-angle_limit, angle_limit, directions) if directions > 1 else np.zeros(1)
     cages: List[PushCage] = []

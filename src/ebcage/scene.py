@@ -215,13 +215,17 @@ class Scene:
         """
         p = Path(path)
         try:
-            text = p.read_text()
+            text = p.read_text(encoding="utf-8")
         except OSError as e:
             raise SceneError(f"cannot read scene file {str(p)!r}: {e.strerror}") from None
+        except UnicodeDecodeError as e:
+            raise SceneError(f"{p.name}: not a UTF-8 text file (byte {e.start})") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
             raise SceneError(f"{p.name}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+        except RecursionError:
+            raise SceneError(f"{p.name}: JSON nested too deeply") from None
         try:
             return cls.from_dict(data)
         except SceneError as e:

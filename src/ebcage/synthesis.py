@@ -164,7 +164,8 @@ class CageComplex:
 
     def __init__(self, scene: Scene, samples: int = 200_000, seed: int = 0, copies: int = 2,
                  lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99,
-                 periodic: bool = True, threads: int = 0, progress: Optional[Progress] = None):
+                 periodic: bool = True, threads: int = 0, progress: Optional[Progress] = None,
+                 max_memory: Optional[float] = None):
         if not isinstance(scene, Scene):
             raise ParameterError("scene must be an ebcage.Scene")
         self.scene = scene
@@ -177,11 +178,14 @@ class CageComplex:
         self.threads = int(threads)
         self.timings: Dict[str, float] = {}
         say = progress or (lambda stage, seconds: None)
+        limit = default_memory_limit() if max_memory is None else float(max_memory)
+        check_memory(estimate_memory(self.samples, 0, copies), limit, "sampling")
         t0 = time.perf_counter()
 
         hits = sample_collisions(scene, self.samples, self.seed, self.threads)
         self.colliding = len(hits.poses)
         self.lifted: LiftedSamples = lift(hits.poses, hits.depth, scene.rho, self.lam, copies, self.eps, self.nu)
+        check_memory(estimate_memory(self.samples, self.lifted.samples, copies), limit, "triangulation")
         self.timings["sampling"] = time.perf_counter() - t0
         say("sampling", self.timings["sampling"])
 
@@ -311,6 +315,41 @@ class CageComplex:
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int))
 
 
+# Measured on the cup (2026-12): about 1.5 kB per lifted point for the triangulation, its
+# export and the dual graph, plus the drawn samples and the interpreter.
+_BYTES_PER_LIFTED = 1600
+_BYTES_PER_SAMPLE = 80
+_BASE_BYTES = 150e6
+
+
+def estimate_memory(samples: int, colliding: int, copies: int) -> float:
+    """Estimated peak memory in bytes of a run (``colliding`` may be 0 before sampling)."""
+    return _BASE_BYTES + _BYTES_PER_SAMPLE * samples + _BYTES_PER_LIFTED * colliding * (2 * copies + 1)
+
+
+def default_memory_limit() -> float:
+    """75 % of the machine's memory (bytes)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal:"):
+                    return 0.75 * float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os
+    try:
+        return 0.75 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return float("inf")
+
+
+def check_memory(estimate: float, limit: float, stage: str) -> None:
+    if estimate > limit:
+        raise ParameterError(
+            f"estimated memory {estimate / 1e9:.1f} GB for the {stage} exceeds the limit "
+            f"{limit / 1e9:.1f} GB; take fewer samples or raise --max-memory (GB)")
+
+
 def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, float],
             threshold: float, allowed: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Pairs to report and their energies, highest first, one per cage pose.
@@ -340,7 +379,8 @@ def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, floa
 def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int = 2, lam: float = 1.0,
                eps: Optional[float] = None, nu: float = 0.99, threshold: float = 0.0,
                filtration: str = "sharp", periodic: bool = True, top: Optional[int] = None,
-               threads: int = 0, progress: Optional[Progress] = None) -> Result:
+               threads: int = 0, progress: Optional[Progress] = None,
+               max_memory: Optional[float] = None) -> Result:
     """Synthesise energy-bounded cages of ``scene`` with EBCS-2D.
 
     Every reported ``energy`` is a certified lower bound on the minimum escape energy of
@@ -368,6 +408,9 @@ def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int 
         Keep only the best ``top`` cages.
     progress : callable, optional
         Called as ``progress(stage, seconds)`` after each stage.
+    max_memory : float, optional
+        Refuse (``ParameterError``) a run whose estimated memory exceeds this many bytes;
+        default 75 % of the machine's memory.
 
     Returns
     -------
@@ -381,7 +424,7 @@ def synthesize(scene: Scene, samples: int = 200_000, seed: int = 0, copies: int 
     True
     """
     cc = CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps, nu=nu,
-                     periodic=periodic, threads=threads, progress=progress)
+                     periodic=periodic, threads=threads, progress=progress, max_memory=max_memory)
     res = cc.cages(threshold=threshold, rule=filtration, top=top)
     if progress:
         for k in ("filtration", "persistence", "extraction"):
