@@ -227,7 +227,10 @@ class CageComplex:
         filt = filtration_values(self.graph, self.complex, self.lifted, gradient, rule, self.threads)
         t1 = time.perf_counter()
         a, b = gradient
-        cand = np.where(self.node_free, a * self.centroids[:, 0] + b * self.centroids[:, 1], np.inf)
+        # a centroid is a candidate only in a tetrahedron certified to belong to the periodic
+        # triangulation: elsewhere its node need not be the pose's true cell
+        ok = self.node_free & self.graph.node_certified
+        cand = np.where(ok, a * self.centroids[:, 0] + b * self.centroids[:, 1], np.inf)
         pairs = void_pairs(self.graph, filt, cand)
         t2 = time.perf_counter()
         return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
