@@ -73,3 +73,42 @@ def test_cli_push_output(tmp_path):
 def test_push_needs_a_push_potential():
     with pytest.raises(ebcage.ParameterError):
         push_sweep(scenes.load("cup"), samples=1000)
+
+
+def test_cli_composes_scenes_from_the_library_and_saves_them(tmp_path):
+    saved, out = tmp_path / "scene.json", tmp_path / "r.json"
+    assert main(["push", "--object", "L", "--gripper", "parallel-jaw:opening=0.12", "--potential",
+                 "push:direction=0,1", "--samples", "60000", "--directions", "3", "--quiet",
+                 "--save-scene", str(saved), "--out", str(out)]) == 0
+    s = Scene.from_json(saved)
+    assert s.potential.kind == "push" and len(s.gripper) >= 2
+    d = json.loads(out.read_text())
+    assert d["cages"] and d["cages"][0]["energy"] > 0
+    # the saved scene reproduces the run
+    assert main(["push", str(saved), "--samples", "60000", "--directions", "3", "--quiet",
+                 "--out", str(tmp_path / "again.json")]) == 0
+    again = json.loads((tmp_path / "again.json").read_text())
+    assert [c["energy"] for c in again["cages"]] == [c["energy"] for c in d["cages"]]
+
+
+def test_cli_sweep_of_a_gripper_parameter(tmp_path):
+    out, fig = tmp_path / "s.json", tmp_path / "s.png"
+    assert main(["sweep", "--object", "hex", "--gripper", "four-disc", "--potential", "none",
+                 "--param", "ring_radius=0.08:0.12:3", "--samples", "40000", "--quiet",
+                 "--out", str(out), "--plot", str(fig)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["value"] for r in rows] == pytest.approx([0.08, 0.10, 0.12])
+    assert rows[0]["complete"]  # discs close round the hexagon
+    assert fig.exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["synth", "--object", "hex"], "--gripper"),
+    (["synth", "cup", "--object", "hex", "--gripper", "yumi"], "not both"),
+    (["synth", "--object", "nope", "--gripper", "yumi"], "nope"),
+    (["sweep", "--object", "hex", "--gripper", "four-disc", "--param", "ring_radius=1:2"], "START:STOP:COUNT"),
+])
+def test_cli_composition_errors(args, message, capsys):
+    assert main(args + ["--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]

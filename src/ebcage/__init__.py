@@ -21,7 +21,7 @@ from .errors import EbcageError, GeometryError, ParameterError, SceneError  # no
 from .scene import Potential, Scene  # noqa: E402
 from .synthesis import Cage, CageComplex, Result, synthesize  # noqa: E402
 from .analysis import Analysis, analyze, escape_path  # noqa: E402
-from . import scenes  # noqa: E402
+from . import library, scenes  # noqa: E402
 
-__all__ = ["Scene", "Potential", "synthesize", "analyze", "Analysis", "escape_path", "CageComplex", "Result", "Cage", "scenes",
+__all__ = ["Scene", "Potential", "synthesize", "analyze", "Analysis", "escape_path", "library", "CageComplex", "Result", "Cage", "scenes",
            "EbcageError", "SceneError", "GeometryError", "ParameterError", "__version__"]

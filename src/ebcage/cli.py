@@ -92,6 +92,36 @@ def _progress(quiet: bool):
     return say
 
 
+def _scene_from_args(args: argparse.Namespace):
+    """The scene of a command: a file or built-in name, or --object/--gripper/--potential specs."""
+    specs = [getattr(args, k, None) for k in ("object", "gripper", "potential")]
+    if any(specs):
+        if getattr(args, "scene", None):
+            raise SceneError("give either a scene (file or name) or --object/--gripper/--potential, not both")
+        if not (specs[0] and specs[1]):
+            raise SceneError("--object and --gripper are both needed to compose a scene")
+        from .library import compose_scene
+        scene = compose_scene(specs[0], specs[1], specs[2] or "none")
+    elif getattr(args, "scene", None):
+        scene = _load_scene(args.scene)
+    else:
+        raise SceneError("no scene: give a scene file or built-in name, or --object and --gripper")
+    if getattr(args, "save_scene", None):
+        import json
+        from .io import write_text_atomic
+        write_text_atomic(args.save_scene, json.dumps(scene.to_dict(), indent=1) + "\n")
+        print(f"wrote {args.save_scene}")
+    return scene
+
+
+def _add_scene_options(p: argparse.ArgumentParser, what: str = "scene JSON file, or the name of a built-in scene") -> None:
+    p.add_argument("scene", nargs="?", help=what)
+    p.add_argument("--object", metavar="PART", help="compose: a library part, e.g. hex or L:size=0.08")
+    p.add_argument("--gripper", metavar="SPEC", help="compose: e.g. parallel-jaw:opening=0.12,finger_length=0.05")
+    p.add_argument("--potential", metavar="SPEC", help="compose: none, gravity or push:direction=0,1 (default none)")
+    p.add_argument("--save-scene", metavar="FILE.json", help="write the (composed) scene as JSON")
+
+
 def _load_scene(spec: str):
     from . import scenes
     from .scene import Scene
@@ -115,7 +145,7 @@ def _run(args: argparse.Namespace, scene):
 
 
 def cmd_synth(args: argparse.Namespace) -> int:
-    scene = _load_scene(args.scene)
+    scene = _scene_from_args(args)
     res = _run(args, scene)
     if args.upper_bound:
         res.add_upper_bounds(progress=not args.quiet)
@@ -132,7 +162,7 @@ def cmd_synth(args: argparse.Namespace) -> int:
 def cmd_push(args: argparse.Namespace) -> int:
     import math
     from .pushing import push_sweep
-    scene = _load_scene(args.scene)
+    scene = _scene_from_args(args)
     if not args.quiet:
         print(f"ebcage: {scene.name}: push sweep of {args.directions} directions within "
               f"+-{math.degrees(args.angle_limit):.1f} deg, {args.samples} samples", file=sys.stderr)
@@ -160,7 +190,7 @@ def cmd_push(args: argparse.Namespace) -> int:
 
 def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis import analyze
-    scene = _load_scene(args.scene)
+    scene = _scene_from_args(args)
     if not args.quiet:
         print(f"ebcage: {scene.name}: analysing pose {args.pose} with {args.samples} samples", file=sys.stderr)
     a = analyze(scene, args.pose, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
@@ -194,10 +224,80 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_scenes(args: argparse.Namespace) -> int:
     from . import scenes
+    from .library import list_library
+    print("Built-in scenes (use the name in place of a scene file):")
     for name in scenes.names():
         s = scenes.load(name)
-        print(f"{name:<12s} part {len(s.polygon)} vertices, {len(s.gripper)} gripper polygon(s), "
+        print(f"  {name:<12s} part {len(s.polygon)} vertices, {len(s.gripper)} gripper polygon(s), "
               f"potential {s.potential.kind}")
+    print()
+    print(list_library())
+    print("Compose with: ebcage synth --object PART --gripper SPEC --potential SPEC [--save-scene F.json]")
+    return 0
+
+
+def _parse_param_range(text: str):
+    """NAME=START:STOP:COUNT -> (name, values)."""
+    from .errors import ParameterError
+    name, sep, rng = text.partition("=")
+    parts = rng.split(":")
+    if not sep or not name or len(parts) != 3:
+        raise ParameterError(f"--param must be NAME=START:STOP:COUNT, got {text!r}")
+    try:
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ParameterError(f"--param must be NAME=START:STOP:COUNT with numbers, got {text!r}") from None
+    if n < 1 or not (np.isfinite(a) and np.isfinite(b)):
+        raise ParameterError(f"--param needs finite bounds and COUNT >= 1, got {text!r}")
+    return name.strip(), np.linspace(a, b, n)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Best certified energy per value of one gripper parameter."""
+    import json
+    from .library import compose_scene
+    from .errors import ParameterError
+    from .synthesis import synthesize
+    if not (args.object and args.gripper):
+        raise ParameterError("sweep needs --object PART and --gripper SPEC (the parameter is the gripper's)")
+    name, values = _parse_param_range(args.param)
+    base = args.gripper
+    rows = []
+    if not args.quiet:
+        print(f"ebcage: sweep of {name} over {len(values)} values, {args.samples} samples each", file=sys.stderr)
+    for i, v in enumerate(values):
+        spec = f"{base}{',' if ':' in base else ':'}{name}={v:.12g}"
+        scene = compose_scene(args.object, spec, args.potential or "none")
+        res = synthesize(scene, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
+                         eps=args.eps, nu=args.nu, threshold=args.threshold, filtration=args.filtration,
+                         periodic=args.periodic, threads=args.threads, max_memory=_gb(args.max_memory))
+        best = res.best
+        energy = None if best is None else (float("inf") if best.complete else best.energy)
+        rows.append({"value": float(v), "gripper": spec, "best_energy": energy, "cages": len(res.cages),
+                     "pose": None if best is None else [float(x) for x in best.pose],
+                     "seconds": res.timings["total"]})
+        if not args.quiet:
+            print(f"\r  {i + 1}/{len(values)}", end="", file=sys.stderr, flush=True)
+    if not args.quiet:
+        print(file=sys.stderr)
+    print(f"{name:>12s}  {'best energy':>14s}  cages")
+    for r in rows:
+        e = "-" if r["best_energy"] is None else ("complete" if r["best_energy"] == float("inf")
+                                                   else f"{r['best_energy']:.6g}")
+        print(f"{r['value']:>12.6g}  {e:>14s}  {r['cages']:>5d}")
+    if args.out:
+        from .io import write_text_atomic
+        clean = [dict(r, best_energy=None if r["best_energy"] == float("inf") else r["best_energy"],
+                      complete=r["best_energy"] == float("inf")) for r in rows]
+        write_text_atomic(args.out, json.dumps({"parameter": name, "object": args.object, "gripper": base,
+                                                "potential": args.potential or "none",
+                                                "samples": args.samples, "seed": args.seed, "rows": clean},
+                                               indent=1) + "\n")
+        print(f"wrote {args.out}")
+    if args.plot:
+        from .plotting import plot_sweep
+        plot_sweep(name, rows, args.plot, title=f"{args.object} in {base}")
+        print(f"wrote {args.plot}")
     return 0
 
 
@@ -206,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"ebcage {__version__}")
     sub = ap.add_subparsers(dest="command", parser_class=_Parser)
     p = sub.add_parser("synth", help="synthesise energy-bounded cages of a scene")
-    p.add_argument("scene", help="scene JSON file, or the name of a built-in scene")
+    _add_scene_options(p)
     _add_run_options(p, 200_000)
     p.add_argument("--out", metavar="RESULT.json", help="write the result as JSON")
     p.add_argument("--plot", metavar="FIG.png", help="write a figure of the cages and the diagram")
@@ -219,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
     d.set_defaults(func=cmd_demo)
     pp = sub.add_parser("push", help="push-grasp synthesis over a sweep of push directions")
-    pp.add_argument("scene", help="scene JSON file with a push potential, or a built-in scene name")
+    _add_scene_options(pp, "scene JSON file with a push potential, or a built-in scene name")
     pp.add_argument("--directions", type=_positive_int, default=5, metavar="P",
                     help="push directions in [nominal - PHI, nominal + PHI] (default 5)")
     pp.add_argument("--angle-limit", type=_float, default=0.7853981633974483, metavar="PHI",
@@ -230,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--show", type=_positive_int, default=5, help="cages printed (default 5)")
     pp.set_defaults(func=cmd_push)
     a = sub.add_parser("analyze", help="lower and upper bounds on the escape energy of one pose")
-    a.add_argument("scene", help="scene JSON file, or the name of a built-in scene")
+    _add_scene_options(a)
     a.add_argument("--pose", type=_float, nargs=3, required=True, metavar=("X", "Y", "THETA"))
     _add_run_options(a, 200_000)
     a.add_argument("--no-upper", action="store_true", help="skip the escape-path search")
@@ -240,7 +340,15 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--plot", metavar="FIG.png", help="draw the escape path")
     a.add_argument("--animate", metavar="OUT.gif", help="animate the escape path")
     a.set_defaults(func=cmd_analyze)
-    s = sub.add_parser("scenes", help="list the built-in scenes")
+    w = sub.add_parser("sweep", help="best certified energy against one gripper parameter")
+    _add_scene_options(w)
+    w.add_argument("--param", required=True, metavar="NAME=START:STOP:COUNT",
+                   help="gripper parameter and its values, e.g. opening=0.08:0.16:9")
+    _add_run_options(w, 100_000)
+    w.add_argument("--out", metavar="SWEEP.json")
+    w.add_argument("--plot", metavar="FIG.png")
+    w.set_defaults(func=cmd_sweep)
+    s = sub.add_parser("scenes", help="list the built-in scenes, grippers and parts")
     s.set_defaults(func=cmd_scenes)
     return ap
 
@@ -256,6 +364,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     except EbcageError as e:
         print(f"ebcage: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # output piped into e.g. head
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print("ebcage: interrupted; no result written", file=sys.stderr)
         return 130
