@@ -119,3 +119,17 @@ def test_same_seed_same_result_whatever_the_threads(name):
     a = ebcage.synthesize(s, samples=40_000, seed=5, threads=1).to_dict()
     b = ebcage.synthesize(s, samples=40_000, seed=5, threads=2).to_dict()
     assert json.dumps(strip_timings(a)) == json.dumps(strip_timings(b))
+
+
+def test_ctrl_c_stops_cleanly_and_writes_nothing(tmp_path):
+    import signal
+    import time
+    out = tmp_path / "r.json"
+    p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "3000000", "--out",
+                          str(out), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 130
+    assert "interrupted" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
