@@ -14,7 +14,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .synthesis import Result
 
 __all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result", "plot_escape_path",
-           "animate_escape_path", "plot_sweep"]
+           "animate_escape_path", "plot_sweep",
+           "plot_cspace_slice"]
 
 
 def _mpl():
@@ -156,12 +157,34 @@ def _path_frames(path: np.ndarray, frames: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, path[:, k]) for k in range(3)])
 
 
+def plot_cspace_slice(scene: "Scene", theta: float, ax: "Axes", levels: Sequence[float] = (),
+                      resolution: int = 300) -> None:
+    """The slice of configuration space at fixed ``theta``: forbidden reference-point positions
+    (grey) and the potential's level lines at ``levels`` (dashed)."""
+    pts = np.concatenate(scene.gripper)
+    lo, hi = pts.min(0) - scene.rho * 1.3, pts.max(0) + scene.rho * 1.3
+    xs, ys = np.linspace(lo[0], hi[0], resolution), np.linspace(lo[1], hi[1], resolution)
+    X, Y = np.meshgrid(xs, ys)
+    q = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, theta)])
+    blocked = (scene.penetration_depth(q) > 0).reshape(X.shape)
+    ax.contourf(X, Y, blocked.astype(float), levels=[0.5, 1.5], colors=["0.75"])
+    a, b = scene.gradient()
+    if levels and (a or b):
+        P = a * X + b * Y
+        cs = ax.contour(X, Y, P, levels=sorted(levels), colors=["tab:green", "tab:red"][:len(levels)],
+                        linestyles="--", linewidths=1)
+        ax.clabel(cs, fmt="%.3g", fontsize=7)
+    ax.set_aspect("equal")
+    ax.set_title(f"C-space slice at theta = {theta:.3f} rad (grey: collision)", fontsize=8)
+
+
 def plot_escape_path(analysis, path=None, frames: int = 12):
-    """The gripper, the part at intervals along the escape path and the centroid's track."""
+    """The gripper, the part at intervals along the escape path and the centroid's track;
+    beside it the configuration-space slice at the pose's angle with the two bound levels."""
     from matplotlib.patches import Polygon as Patch
     plt = _mpl()
     scene = analysis.scene
-    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    fig, (ax, cax) = plt.subplots(1, 2, figsize=(12, 5.5))
     plot_scene(scene, ax)
     track = np.asarray(analysis.path, float)
     ax.add_patch(Patch(scene.object_at(analysis.pose), closed=True, facecolor="tab:blue", alpha=0.45,
@@ -182,6 +205,12 @@ def plot_escape_path(analysis, path=None, frames: int = 12):
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(analysis.summary().replace("; ", "\n"), fontsize=8)
+    p0 = float(scene.potential_at(np.asarray(analysis.pose)))
+    levels = [p0 + v for v in (analysis.lower, analysis.upper) if v is not None and np.isfinite(v)]
+    plot_cspace_slice(scene, float(analysis.pose[2]), cax, levels)
+    cax.plot(analysis.pose[0], analysis.pose[1], "o", color="tab:blue", ms=5)
+    if len(track):
+        cax.plot(track[:, 0], track[:, 1], "-", color="tab:red", lw=1)
     fig.tight_layout()
     if path is not None:
         _save(fig, path)
