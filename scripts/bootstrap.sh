@@ -33,7 +33,7 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 pip_q() { "$VENV/bin/python" -m pip install -q --disable-pip-version-check "$@"; }
-reqs="scikit-build-core>=0.10 nanobind>=2.0 numpy>=1.22 shapely>=2.0 matplotlib>=3.5 cmake>=3.18 ninja"
+reqs="scikit-build-core>=0.10 nanobind>=2.0 numpy>=1.22 shapely>=2.0 matplotlib>=3.5 pymunk>=7 cmake>=3.18 ninja"
 case "$extras" in
   test) reqs="$reqs pytest>=7 gudhi>=3.8 hypothesis>=6" ;;
   bench) reqs="$reqs gudhi>=3.8" ;;

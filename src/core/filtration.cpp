@@ -88,6 +88,17 @@ double min_over_region(const Tri2 &t) {
   return best;
 }
 
+// Face opposite vertex j of tetrahedron i, vertex indices sorted so that both sides of a
+// face compute bit-identical values.
+std::array<std::int32_t, 3> sorted_face(const std::int32_t *tets, std::int64_t i, int j) {
+  std::array<std::int32_t, 3> f;
+  int n = 0;
+  for (int k = 0; k < 4; ++k)
+    if (k != j) f[n++] = tets[4 * i + k];
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
 double triangle_value(const double *p0, const double *p1, const double *p2, double r0, double r1,
                       double r2, double gx, double gy) {
   const double P0 = gx * p0[0] + gy * p0[1], P1 = gx * p1[0] + gy * p1[1],
@@ -125,12 +136,7 @@ void triangle_values_sharp(const double *xyz, const double *radius, double gx, d
   parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t i = b; i < e; ++i) {
       for (int j = 0; j < 4; ++j) {
-        // face opposite vertex j; sorted indices make both sides of a face compute identically
-        std::array<std::int32_t, 3> f;
-        int n = 0;
-        for (int k = 0; k < 4; ++k)
-          if (k != j) f[n++] = tets[4 * i + k];
-        std::sort(f.begin(), f.end());
+        const std::array<std::int32_t, 3> f = sorted_face(tets, i, j);
         out[4 * i + j] = triangle_value(&xyz[3 * f[0]], &xyz[3 * f[1]], &xyz[3 * f[2]], radius[f[0]],
                                         radius[f[1]], radius[f[2]], gx, gy);
       }
@@ -208,11 +214,7 @@ void triangle_values_cone(const double *xyz, const double *reach, double lam, do
         cones[k].d = reach[p];
       }
       for (int j = 0; j < 4; ++j) {
-        std::array<std::int32_t, 3> f;
-        int n = 0;
-        for (int k = 0; k < 4; ++k)
-          if (k != j) f[n++] = tets[4 * i + k];
-        std::sort(f.begin(), f.end());
+        const std::array<std::int32_t, 3> f = sorted_face(tets, i, j);
         const double *a = &xyz[3 * f[0]], *bb = &xyz[3 * f[1]], *c = &xyz[3 * f[2]];
         double v = triangle_value(a, bb, c, reach[f[0]] * shrink, reach[f[1]] * shrink,
                                   reach[f[2]] * shrink, gx, gy);

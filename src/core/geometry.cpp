@@ -49,6 +49,18 @@ double convex_depth(const double *a, int na, const double *b, int nb) {
   return std::min(da, db);
 }
 
+// Vertices of object piece p rotated by (c, s) = (cos, sin) and translated by (x, y), into buf.
+static void place_piece(const PieceSet &obj, std::int64_t p, double c, double s, double x, double y,
+                        std::vector<double> &buf) {
+  std::int64_t b = obj.off[p], n = obj.off[p + 1] - b;
+  buf.resize(2 * n);
+  for (std::int64_t i = 0; i < n; ++i) {
+    double vx = obj.xy[2 * (b + i)], vy = obj.xy[2 * (b + i) + 1];
+    buf[2 * i] = c * vx - s * vy + x;
+    buf[2 * i + 1] = s * vx + c * vy + y;
+  }
+}
+
 double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
                   std::vector<double> &buf) {
   const double c = std::cos(th), s = std::sin(th);
@@ -56,17 +68,12 @@ double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y,
   for (std::int64_t p = 0; p < obj.pieces(); ++p) {
     double pcx = c * obj.cx[p] - s * obj.cy[p] + x, pcy = s * obj.cx[p] + c * obj.cy[p] + y;
     bool transformed = false;
-    std::int64_t b = obj.off[p], n = obj.off[p + 1] - b;
+    const std::int64_t n = obj.off[p + 1] - obj.off[p];
     for (std::int64_t g = 0; g < grip.pieces(); ++g) {
       double dx = pcx - grip.cx[g], dy = pcy - grip.cy[g], rr = obj.rad[p] + grip.rad[g];
       if (dx * dx + dy * dy >= rr * rr) continue;  // bounding circles apart: no overlap
       if (!transformed) {
-        buf.resize(2 * n);
-        for (std::int64_t i = 0; i < n; ++i) {
-          double vx = obj.xy[2 * (b + i)], vy = obj.xy[2 * (b + i) + 1];
-          buf[2 * i] = c * vx - s * vy + x;
-          buf[2 * i + 1] = s * vx + c * vy + y;
-        }
+        place_piece(obj, p, c, s, x, y, buf);
         transformed = true;
       }
       std::int64_t gb = grip.off[g];
@@ -114,18 +121,13 @@ double pose_clearance(const PieceSet &obj, const PieceSet &grip, double x, doubl
   for (std::int64_t p = 0; p < obj.pieces() && best > 0; ++p) {
     double pcx = c * obj.cx[p] - s * obj.cy[p] + x, pcy = s * obj.cx[p] + c * obj.cy[p] + y;
     bool transformed = false;
-    std::int64_t b = obj.off[p], n = obj.off[p + 1] - b;
+    const std::int64_t n = obj.off[p + 1] - obj.off[p];
     for (std::int64_t g = 0; g < grip.pieces() && best > 0; ++g) {
       // bounding circles: the pair's distance is at least the gap between them
       double gap = std::hypot(pcx - grip.cx[g], pcy - grip.cy[g]) - (obj.rad[p] + grip.rad[g]);
       if (gap >= best) continue;
       if (!transformed) {
-        buf.resize(2 * n);
-        for (std::int64_t i = 0; i < n; ++i) {
-          double vx = obj.xy[2 * (b + i)], vy = obj.xy[2 * (b + i) + 1];
-          buf[2 * i] = c * vx - s * vy + x;
-          buf[2 * i + 1] = s * vx + c * vy + y;
-        }
+        place_piece(obj, p, c, s, x, y, buf);
         transformed = true;
       }
       std::int64_t gb = grip.off[g];

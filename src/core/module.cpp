@@ -37,6 +37,25 @@ PieceSet pieces(const In<double> &xy, const In<std::int64_t> &off) {
   require(off.ndim() == 1 && off.shape(0) >= 2, "piece offsets must have at least 2 entries");
   return PieceSet(xy.data(), std::int64_t(xy.shape(0)), off.data(), std::int64_t(off.shape(0)));
 }
+// Evaluates a per-pose kernel (depth, clearance) over all poses on the worker threads.
+template <class Kernel>
+nb::ndarray<nb::numpy, double> per_pose(const In<double> &obj_xy, const In<std::int64_t> &obj_off,
+                                        const In<double> &grip_xy, const In<std::int64_t> &grip_off,
+                                        const In<double> &poses, int threads, Kernel kernel) {
+  require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
+  PieceSet obj = pieces(obj_xy, obj_off), grip = pieces(grip_xy, grip_off);
+  std::int64_t n = std::int64_t(poses.shape(0));
+  std::vector<double> out(n);
+  const double *q = poses.data();
+  {
+    nb::gil_scoped_release release;
+    parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
+      std::vector<double> buf;
+      for (std::int64_t i = b; i < e; ++i) out[i] = kernel(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
+    });
+  }
+  return to_numpy(std::move(out), {std::size_t(n)});
+}
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -61,40 +80,14 @@ NB_MODULE(_core, m) {
 
   m.def("penetration_depth", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
                                 In<std::int64_t> grip_off, In<double> poses, int threads) {
-    require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
-    PieceSet obj = pieces(obj_xy, obj_off), grip = pieces(grip_xy, grip_off);
-    std::int64_t n = std::int64_t(poses.shape(0));
-    std::vector<double> out(n);
-    const double *q = poses.data();
-    {
-      nb::gil_scoped_release release;
-      parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
-        std::vector<double> buf;
-        for (std::int64_t i = b; i < e; ++i)
-          out[i] = pose_depth(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
-      });
-    }
-    return to_numpy(std::move(out), {std::size_t(n)});
+    return per_pose(obj_xy, obj_off, grip_xy, grip_off, poses, threads, pose_depth);
   }, "object_vertices"_a, "object_offsets"_a, "gripper_vertices"_a, "gripper_offsets"_a,
   "poses"_a, "threads"_a = 0,
   "Max over convex piece pairs of the exact translational penetration depth, per pose.");
 
   m.def("clearance", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
                         In<std::int64_t> grip_off, In<double> poses, int threads) {
-    require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
-    PieceSet obj = pieces(obj_xy, obj_off), grip = pieces(grip_xy, grip_off);
-    std::int64_t n = std::int64_t(poses.shape(0));
-    std::vector<double> out(n);
-    const double *q = poses.data();
-    {
-      nb::gil_scoped_release release;
-      parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
-        std::vector<double> buf;
-        for (std::int64_t i = b; i < e; ++i)
-          out[i] = pose_clearance(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
-      });
-    }
-    return to_numpy(std::move(out), {std::size_t(n)});
+    return per_pose(obj_xy, obj_off, grip_xy, grip_off, poses, threads, pose_clearance);
   }, "object_vertices"_a, "object_offsets"_a, "gripper_vertices"_a, "gripper_offsets"_a,
   "poses"_a, "threads"_a = 0,
   "Min over convex piece pairs of the Euclidean distance (0 if overlapping or touching), per pose;\n"

@@ -520,7 +520,8 @@ class Analysis:
 
 
 def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: int = 0,
-            copies: int = 2, lam: float = 1.0, filtration: str = "sharp", upper: bool = True,
+            copies: int = 2, lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99,
+            periodic: bool = True, filtration: str = "sharp", upper: bool = True,
             time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
             threads: int = 0, cage_complex=None, progress=None, max_memory: Optional[float] = None) -> Analysis:
     """Certified lower bound and explicit upper bound on the escape energy of ``pose``.
@@ -534,7 +535,7 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
     ----------
     scene : Scene
     pose : (x, y, theta)
-    samples, seed, copies, lam, filtration, threads
+    samples, seed, copies, lam, eps, nu, periodic, filtration, threads, max_memory
         As for :func:`ebcage.synthesize` (the lower bound from the same samples and seed
         is at least the energy that synthesis reports at its own poses).
     upper : bool
@@ -560,8 +561,9 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
     free = bool(scene.collision_free(q[None, :], threads)[0])
     if not free:
         return Analysis(scene, q, False, None, None, np.zeros((0, 3)), {"total": time.perf_counter() - t0})
-    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam,
-                                     threads=threads, progress=progress, max_memory=max_memory)
+    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps,
+                                     nu=nu, periodic=periodic, threads=threads, progress=progress,
+                                     max_memory=max_memory)
     lower = cc.escape_lower_bound(q, scene, filtration)
     timings["lower"] = time.perf_counter() - t0
     esc = None

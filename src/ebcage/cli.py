@@ -134,14 +134,31 @@ def _load_scene(spec: str):
                      f"(built-ins: {', '.join(scenes.names())})")
 
 
+def _complex_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of the sampled complex shared by every command."""
+    return dict(samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam, eps=args.eps,
+                nu=args.nu, periodic=args.periodic, threads=args.threads, max_memory=_gb(args.max_memory))
+
+
+def _synthesis_options(args: argparse.Namespace) -> dict:
+    return dict(_complex_options(args), threshold=args.threshold, filtration=args.filtration, top=args.top,
+                progress=_progress(args.quiet))
+
+
+def _write_outputs(args: argparse.Namespace, result) -> None:
+    """--out, --plot and (where the command has it) --animate."""
+    for flag, write in (("out", "to_json"), ("plot", "plot"), ("animate", "animate")):
+        target = getattr(args, flag, None)
+        if target:
+            getattr(result, write)(target)
+            print(f"wrote {target}")
+
+
 def _run(args: argparse.Namespace, scene):
     from .synthesis import synthesize
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
-    return synthesize(scene, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
-                      eps=args.eps, nu=args.nu, threshold=args.threshold, filtration=args.filtration,
-                      periodic=args.periodic, top=args.top, threads=args.threads,
-                      progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
+    return synthesize(scene, **_synthesis_options(args))
 
 
 def cmd_synth(args: argparse.Namespace) -> int:
@@ -150,12 +167,7 @@ def cmd_synth(args: argparse.Namespace) -> int:
     if args.upper_bound:
         res.add_upper_bounds(progress=not args.quiet)
     print(res.summary(top=args.show))
-    if args.out:
-        res.to_json(args.out)
-        print(f"wrote {args.out}")
-    if args.plot:
-        res.plot(args.plot)
-        print(f"wrote {args.plot}")
+    _write_outputs(args, res)
     return 0
 
 
@@ -166,10 +178,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"ebcage: {scene.name}: push sweep of {args.directions} directions within "
               f"+-{math.degrees(args.angle_limit):.1f} deg, {args.samples} samples", file=sys.stderr)
-    res = push_sweep(scene, directions=args.directions, angle_limit=args.angle_limit, samples=args.samples,
-                     seed=args.seed, threshold=args.threshold, filtration=args.filtration, copies=args.copies,
-                     lam=args.lam, eps=args.eps, nu=args.nu, periodic=args.periodic, top=args.top,
-                     threads=args.threads, progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
+    res = push_sweep(scene, directions=args.directions, angle_limit=args.angle_limit, **_synthesis_options(args))
     f = scene.potential.force
     print(f"{scene.name}: {len(res.cages)} reachable push cage(s), force F = {f:.4g}, "
           f"{res.stats['unreachable']} unreachable dropped, {res.timings['total']:.2f} s "
@@ -179,12 +188,7 @@ def cmd_push(args: argparse.Namespace) -> int:
         e = "complete cage" if c.complete else f"energy >= {c.energy:.6g} (u/F = {c.normalized_energy:.6g})"
         print(f"  #{i + 1}: push angle {math.degrees(c.angle):+.1f} deg, pose ({c.pose[0]:.4g}, {c.pose[1]:.4g}, "
               f"{c.pose[2]:.4f} rad)  {e}")
-    if args.out:
-        res.to_json(args.out)
-        print(f"wrote {args.out}")
-    if args.plot:
-        res.plot(args.plot)
-        print(f"wrote {args.plot}")
+    _write_outputs(args, res)
     return 0
 
 
@@ -193,16 +197,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     scene = _scene_from_args(args)
     if not args.quiet:
         print(f"ebcage: {scene.name}: analysing pose {args.pose} with {args.samples} samples", file=sys.stderr)
-    a = analyze(scene, args.pose, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
-                filtration=args.filtration, upper=not args.no_upper, time_limit=args.time_limit,
-                threads=args.threads, progress=_progress(args.quiet), max_memory=_gb(args.max_memory))
+    a = analyze(scene, args.pose, filtration=args.filtration, upper=not args.no_upper,
+                time_limit=args.time_limit, progress=_progress(args.quiet), **_complex_options(args))
     print(a.summary())
     print(f"time: lower {a.timings.get('lower', 0):.2f} s, upper {a.timings.get('upper', 0):.2f} s")
-    for flag, write in (("out", a.to_json), ("plot", a.plot), ("animate", a.animate)):
-        target = getattr(args, flag)
-        if target:
-            write(target)
-            print(f"wrote {target}")
+    _write_outputs(args, a)
     return 0
 
 
@@ -268,9 +267,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for i, v in enumerate(values):
         spec = f"{base}{',' if ':' in base else ':'}{name}={v:.12g}"
         scene = compose_scene(args.object, spec, args.potential or "none")
-        res = synthesize(scene, samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam,
-                         eps=args.eps, nu=args.nu, threshold=args.threshold, filtration=args.filtration,
-                         periodic=args.periodic, threads=args.threads, max_memory=_gb(args.max_memory))
+        res = synthesize(scene, threshold=args.threshold, filtration=args.filtration, **_complex_options(args))
         best = res.best
         energy = None if best is None else (float("inf") if best.complete else best.energy)
         rows.append({"value": float(v), "gripper": spec, "best_energy": energy, "cages": len(res.cages),
@@ -348,6 +345,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--out", metavar="SWEEP.json")
     w.add_argument("--plot", metavar="FIG.png")
     w.set_defaults(func=cmd_sweep)
+    from .simulation import add_cli as add_simulate
+    add_simulate(sub)
     s = sub.add_parser("scenes", help="list the built-in scenes, grippers and parts")
     s.set_defaults(func=cmd_scenes)
     return ap

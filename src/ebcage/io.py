@@ -2,12 +2,31 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Union
+from typing import Any, Union
 
-__all__ = ["write_text_atomic", "write_bytes_atomic"]
+__all__ = ["write_text_atomic", "write_bytes_atomic", "read_json"]
+
+
+def read_json(path: Union[str, Path], what: str = "scene file") -> Any:
+    """Parse a JSON file; every failure is a one-line :class:`~ebcage.errors.SceneError`."""
+    from .errors import SceneError
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise SceneError(f"cannot read {what} {str(p)!r}: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise SceneError(f"{p.name}: not a UTF-8 text file (byte {e.start})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise SceneError(f"{p.name}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except RecursionError:
+        raise SceneError(f"{p.name}: JSON nested too deeply") from None
 
 
 def write_bytes_atomic(path: Union[str, Path], data: bytes) -> None:

@@ -15,7 +15,6 @@ by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -213,19 +212,9 @@ class Scene:
         SceneError
             If the file cannot be read, is not valid JSON or is not a valid scene.
         """
+        from .io import read_json
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as e:
-            raise SceneError(f"cannot read scene file {str(p)!r}: {e.strerror}") from None
-        except UnicodeDecodeError as e:
-            raise SceneError(f"{p.name}: not a UTF-8 text file (byte {e.start})") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise SceneError(f"{p.name}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
-        except RecursionError:
-            raise SceneError(f"{p.name}: JSON nested too deeply") from None
+        data = read_json(p, "scene file")
         try:
             return cls.from_dict(data)
         except SceneError as e:

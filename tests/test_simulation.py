@@ -1,0 +1,229 @@
+"""Physics validation with pymunk (issue 5): certified bounds hold in simulation, escapes above
+the true escape energy happen, trials replay exactly, results do not depend on the job count."""
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymunk")
+
+import ebcage  # noqa: E402
+from ebcage import scenes, simulation as sim  # noqa: E402
+from ebcage.errors import EbcageError, ParameterError, SceneError  # noqa: E402
+
+CUP_U_STAR = 1.0 * 9.81 * 0.06                       # m g H, from rest
+REST = (0.0, 0.05 * math.cos(math.pi / 32), 0.0)    # the 32-gon flat on the cup's floor
+
+
+@pytest.fixture(scope="module")
+def cup():
+    return scenes.load("cup")
+
+
+@pytest.fixture(scope="module")
+def cup_result(cup):
+    return ebcage.synthesize(cup, samples=50_000, seed=0, threads=1)
+
+
+@pytest.fixture(scope="module")
+def vpush_result():
+    return ebcage.synthesize(scenes.load("v-push"), samples=50_000, seed=0, threads=1)
+
+
+def test_half_the_certified_energy_never_escapes(cup, cup_result):
+    best = cup_result.best
+    assert best is not None and not best.complete and 0 < best.energy <= CUP_U_STAR
+    (row,) = sim.perturb_trials(cup, best.pose, best.energy, [0.5], trials=200, seed=0)
+    assert row["trials"] == 200 and row["kinetic"] == pytest.approx(0.5 * best.energy)
+    assert row["successes"] == 200, f"escapes below the certified bound: {row['escaped_trials']}"
+    assert row["contradictions"] == []
+    # energy is conserved to well under the 50 % margin (measured: about 0.5 % of the kick)
+    assert row["max_drift"] < 0.02
+    assert row["ci_low"] > 0.98 and row["ci_high"] == 1.0
+
+
+def test_three_times_the_true_escape_energy_mostly_escapes(cup):
+    (row,) = sim.perturb_trials(cup, REST, CUP_U_STAR, [3.0], trials=30, seed=0)
+    assert row["rate"] < 0.5, row
+    assert row["max_drift"] < 0.02
+    assert row["mean_escape_time"] is not None and row["mean_escape_time"] < 10.0
+
+
+def test_kick_has_exactly_the_requested_kinetic_energy(cup):
+    m = sim._model(cup)
+    for trial in range(5):
+        tr = sim.replay_trial(cup, REST, trial, seed=4, energy=0.3, ratio=0.7, duration=0.01)
+        vx, vy, w = tr.info["velocity"]
+        ke = 0.5 * m.mass * (vx * vx + vy * vy) + 0.5 * m.moment * w * w
+        assert ke == pytest.approx(0.21, rel=1e-12)
+    # the moment is the polygon's polar moment about its centroid (disk: close to m r^2 / 2)
+    assert m.moment == pytest.approx(0.5 * 0.05 ** 2, rel=0.02)
+
+
+def test_part_outside_the_gripper_escapes_trivially(cup):
+    # far away: outside the grown bounding box from the start
+    (row,) = sim.perturb_trials(cup, (0.5, 0.05, 0.0), 0.1, [0.5], trials=3, seed=0)
+    assert row["successes"] == 0 and row["mean_escape_time"] == 0.0
+    # beside the cup, inside the box: it falls out under gravity within a fraction of a second
+    (row,) = sim.perturb_trials(cup, (0.16, 0.03, 0.0), 0.1, [0.01], trials=3, seed=0, warn=False)
+    assert row["successes"] == 0 and 0 < row["mean_escape_time"] < 0.5
+
+
+def test_escape_below_the_bound_is_reported_loudly(cup, capsys):
+    # a deliberately wrong "certified" energy (10x the truth): escapes at ratio 0.5 contradict it
+    rows = sim.perturb_trials(cup, REST, 10 * CUP_U_STAR, [0.5], trials=4, seed=0, duration=1.0)
+    assert rows[0]["contradictions"] == rows[0]["escaped_trials"] != []
+    err = capsys.readouterr().err
+    assert "CERTIFIED BOUND CONTRADICTED" in err and "seed 0" in err
+    assert f"trial index(es) {rows[0]['contradictions']}" in err
+
+
+def test_replay_is_bitwise_identical_and_matches_the_batch(cup):
+    rows = sim.perturb_trials(cup, REST, CUP_U_STAR, [2.0], trials=6, seed=7, duration=0.3)
+    esc = set(rows[0]["escaped_trials"])
+    assert 0 < len(esc) < 6
+    for trial in (min(esc), min(set(range(6)) - esc)):
+        a = sim.replay_trial(cup, REST, trial, seed=7, energy=CUP_U_STAR, ratio=2.0, duration=0.3)
+        b = sim.replay_trial(cup, REST, trial, seed=7, energy=CUP_U_STAR, ratio=2.0, duration=0.3)
+        for k in ("t", "poses", "gripper", "energy"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
+        assert a.success == (trial not in esc)
+        if not a.success:  # the replay escapes at the batch's escape time
+            assert a.time == pytest.approx(a.t[-1])
+        assert len(a.t) > 10 and a.poses.shape == (len(a.t), 3)
+    # a different seed is a different trial
+    c = sim.replay_trial(cup, REST, 0, seed=8, energy=CUP_U_STAR, ratio=2.0, duration=0.05)
+    d = sim.replay_trial(cup, REST, 0, seed=7, energy=CUP_U_STAR, ratio=2.0, duration=0.05)
+    assert not np.array_equal(c.poses, d.poses)
+
+
+def test_jobs_do_not_change_the_rows(cup, vpush_result):
+    kw = dict(trials=6, seed=3, duration=0.5)
+    a = sim.perturb_trials(cup, REST, CUP_U_STAR, [0.5, 2.5], jobs=1, **kw)
+    b = sim.perturb_trials(cup, REST, CUP_U_STAR, [0.5, 2.5], jobs=2, **kw)
+    assert a == b
+    assert json.loads(json.dumps(a)) == a  # JSON-serialisable as they are
+    s = vpush_result.scene
+    p1 = sim.push_trials(s, vpush_result.best.pose, (0, 1), 4, seed=1, jobs=1, baseline=True)
+    p2 = sim.push_trials(s, vpush_result.best.pose, (0, 1), 4, seed=1, jobs=2, baseline=True)
+    assert p1 == p2
+
+
+def test_complete_cage_uses_absolute_energies():
+    s = scenes.load("ring-spin")
+    (row,) = sim.perturb_trials(s, (0.0, 0.0, 0.0), None, [0.05], trials=3, seed=0, duration=0.5)
+    assert row["absolute"] and row["kinetic"] == 0.05 and row["energy"] is None
+    assert row["successes"] == 3 and row["contradictions"] == []
+
+
+def test_push_keeps_the_part_from_the_cage_pose_more_than_from_random(vpush_result):
+    s, best = vpush_result.scene, vpush_result.best
+    cage = sim.push_trials(s, best.pose, s.potential.direction, trials=40, seed=0, cage=0)
+    base = sim.push_trials(s, None, s.potential.direction, trials=40, seed=0, baseline=True)
+    assert cage["mode"] == "push" and base["mode"] == "push-baseline"
+    assert cage["rate"] >= 0.9, cage
+    assert base["rate"] < cage["rate"] - 0.2, base
+    tr = sim.replay_trial(s, best.pose, 0, seed=0, mode="push", record_every=50)
+    assert tr.success == (0 not in cage["failed_trials"])
+    # the gripper travelled the push distance along +y, and took the part with it
+    travel = tr.gripper[-1, :2] - tr.gripper[0, :2]
+    assert np.hypot(*travel) == pytest.approx(0.15, rel=1e-6) and travel[1] > 0.14
+    if tr.success:
+        assert tr.poses[-1, 1] - tr.poses[0, 1] > 0.1
+
+
+def test_bad_arguments(cup):
+    with pytest.raises(ParameterError):
+        sim.perturb_trials(cup, REST, 0.5, [0.0], trials=2)
+    with pytest.raises(ParameterError):
+        sim.perturb_trials(cup, REST, 0.5, [0.5], trials=0)
+    with pytest.raises(ParameterError):
+        sim.perturb_trials(cup, (0.0, 0.0, 0.0), 0.5, [0.5], trials=2)  # in the floor
+    with pytest.raises(ParameterError):
+        sim.perturb_trials(cup, REST, 0.5, [0.5], trials=2, dtt=1e-3)
+    with pytest.raises(ParameterError):
+        sim.push_trials(cup, REST, (0, 0), trials=2)
+    assert sim.parse_ratios("0.25:3:6") == [0.25, 0.8, 1.35, 1.9, 2.45, 3.0]
+    for bad in ("1:2", "0:1:3", "a:b:c", "1:2:0", "", "-1", "nan"):
+        with pytest.raises(ParameterError):
+            sim.parse_ratios(bad)
+
+
+def test_wilson_interval():
+    lo, hi = sim.wilson_interval(41, 100)
+    assert lo == pytest.approx(0.3187, abs=1e-4) and hi == pytest.approx(0.5080, abs=1e-4)
+    assert sim.wilson_interval(0, 10)[0] == 0.0 and sim.wilson_interval(10, 10)[1] == 1.0
+
+
+# ------------------------------------------------------------------------- CLI
+def _parser():
+    ap = argparse.ArgumentParser(prog="ebcage")
+    sub = ap.add_subparsers(dest="command")
+    sim.add_cli(sub)
+    return ap
+
+
+def _cli(*argv):
+    args = _parser().parse_args(list(argv))
+    return args.func(args)
+
+
+def test_cli_perturb_writes_json_plot_and_video(tmp_path, cup_result, capsys):
+    res = tmp_path / "cup.json"
+    cup_result.to_json(res)
+    out, fig, gif = tmp_path / "rows.json", tmp_path / "ret.png", tmp_path / "trial.gif"
+    code = _cli("simulate", str(res), "--mode", "perturb", "--trials", "3", "--energy-ratio", "0.5:2.5:2",
+                "--out", str(out), "--plot", str(fig), "--video", str(gif), "--quiet")
+    assert code == 0
+    d = json.loads(out.read_text())
+    assert d["mode"] == "perturb" and len(d["rows"]) == 2
+    assert [r["ratio"] for r in d["rows"]] == [0.5, 2.5] and d["rows"][0]["successes"] == 3
+    assert {"cage", "trials", "successes", "rate", "ci_low", "ci_high"} <= set(d["rows"][0])
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    text = capsys.readouterr().out
+    assert "perturb" in text and "95% CI" in text
+
+
+def test_cli_push_with_baseline(tmp_path, vpush_result, capsys):
+    res = tmp_path / "v.json"
+    vpush_result.to_json(res)
+    out = tmp_path / "push.json"
+    assert _cli("simulate", str(res), "--mode", "push", "--trials", "4", "--baseline", "--out", str(out),
+                "--quiet") == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["mode"] for r in rows] == ["push", "push-baseline"]
+
+
+def test_cli_bad_input(tmp_path, cup_result):
+    with pytest.raises(SceneError, match="cannot read"):
+        _cli("simulate", str(tmp_path / "missing.json"))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(SceneError, match="invalid JSON"):
+        _cli("simulate", str(bad))
+    bad.write_text(json.dumps({"cages": []}))
+    with pytest.raises(SceneError, match="not an ebcage result"):
+        _cli("simulate", str(bad))
+    d = json.loads(cup_result.to_json())
+    d["cages"][0]["pose"] = [0, 1]
+    bad.write_text(json.dumps(d))
+    with pytest.raises(SceneError, match="pose"):
+        _cli("simulate", str(bad))
+    d["cages"] = []
+    bad.write_text(json.dumps(d))
+    with pytest.raises(ParameterError, match="no cages"):
+        _cli("simulate", str(bad))
+    good = tmp_path / "good.json"
+    cup_result.to_json(good)
+    with pytest.raises(ParameterError, match="energy-ratio"):
+        _cli("simulate", str(good), "--energy-ratio", "1:2")
+    with pytest.raises(ParameterError, match="direction"):
+        _cli("simulate", str(good), "--mode", "push")  # gravity scene: no push direction
+    # every message is one line, and they are all EbcageErrors (the CLI exits 2 on them)
+    try:
+        _cli("simulate", str(good), "--energy-ratio", "0:1:3")
+    except EbcageError as e:
+        assert "\n" not in str(e)
