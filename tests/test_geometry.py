@@ -128,3 +128,44 @@ def test_invalid_polygons(bad, message):
         validate_polygon(bad)
     assert message in str(e.value)
     assert isinstance(e.value, ValueError)
+
+
+@pytest.mark.parametrize("name", ["L", "star", "hook", "random:seed=4,n=20,irregularity=0.8"])
+def test_depth_bound_is_sound_for_nonconvex_parts(name, rng):
+    """Every pose change with |dt| + rho |dtheta| below the depth bound stays in collision."""
+    from ebcage import Scene, library
+    part, _ = library.parse_part_spec(name)
+    s = Scene(part, library.parse_gripper_spec("barrett"))
+    grip = shapely.union_all([shapely.Polygon(g) for g in s.gripper])
+    q = np.column_stack([rng.uniform(-0.12, 0.12, 4000), rng.uniform(-0.05, 0.12, 4000), rng.uniform(0, 6.3, 4000)])
+    d = s.penetration_depth(q)
+    hit = np.flatnonzero(d > 1e-4)[:150]
+    assert len(hit) > 50
+    for i in hit:
+        for _ in range(4):
+            u = rng.normal(size=3)
+            u /= np.abs(u[:2]).sum() ** 0 * (np.hypot(u[0], u[1]) + s.rho * abs(u[2]))
+            q2 = q[i] + u * d[i] * rng.uniform(0.5, 0.999)
+            assert shapely.Polygon(s.object_at(q2)).intersection(grip).area > 0
+
+
+def test_inscribed_convex_piece_lies_in_the_polygon(rng):
+    import json
+    from pathlib import Path
+    from ebcage.geometry import inscribed_convex
+    polys = [validate_polygon(np.column_stack([np.cos(t) * r, np.sin(t) * r]))
+             for t, r in ((np.linspace(0, 2 * np.pi, 40, endpoint=False), rng.uniform(0.6, 1.0, 40)) for _ in range(20))]
+    butter = Path(__file__).resolve().parents[2] / "shared" / "data" / "mit-push-butter.json"
+    if butter.exists():
+        polys.append(validate_polygon(json.loads(butter.read_text())["polygon"]))
+    fractions = []
+    for p in polys:
+        c = inscribed_convex(p)
+        if c is None:
+            continue
+        sp, whole = shapely.Polygon(c), shapely.Polygon(p)
+        assert whole.contains(sp)
+        assert sp.convex_hull.area == pytest.approx(sp.area, rel=1e-9)
+        fractions.append(sp.area / whole.area)
+    assert len(fractions) >= 15
+    assert min(fractions) > 0.1 and np.mean(fractions) > 0.35

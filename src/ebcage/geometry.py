@@ -7,10 +7,12 @@ repeated and collinear consecutive vertices.
 
 from __future__ import annotations
 
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
+import shapely.ops
+import shapely.geometry.polygon
 
 from . import _core
 from .errors import GeometryError
@@ -23,6 +25,8 @@ __all__ = [
     "pack_pieces",
     "diameter",
     "transform_polygon",
+    "inscribed_convex",
+    "depth_pieces",
 ]
 
 # Collinearity test relative to the edge lengths: removes only vertices that change
@@ -180,3 +184,76 @@ def transform_polygon(local: np.ndarray, pose: Sequence[float]) -> np.ndarray:
     c, s = np.cos(th), np.sin(th)
     rot = np.array([[c, -s], [s, c]])
     return local @ rot.T + np.array([x, y])
+
+
+def inscribed_convex(poly: np.ndarray) -> Optional[np.ndarray]:
+    """A large convex polygon inside a counter-clockwise simple polygon, or None.
+
+    Starts from the convex hull and cuts it, at each vertex of the polygon that lies inside
+    it (reflex vertices first), along the line of one of that vertex's edges, keeping the
+    polygon's side (the cut that keeps more area); then along any edge still crossing it.
+    The result is verified to lie in the polygon (after shrinking it by a relative 1e-9), so
+    it can serve as an extra convex piece for depth bounds: any convex subset of the part
+    overlapping a convex subset of the gripper by depth d proves a collision for every
+    motion smaller than d.
+    """
+    outer = shapely.Polygon(poly)
+    P = outer.convex_hull
+    if P.area <= outer.area * (1 + 1e-12):
+        return None  # already convex
+    n = len(poly)
+    big = 4.0 * float(np.ptp(poly, axis=0).max())
+
+    def left_of(a, b):  # the half-plane left of the directed line a -> b
+        d = (b - a) / np.linalg.norm(b - a)
+        m = np.array([-d[1], d[0]])
+        return shapely.Polygon([a - big * d, a + big * d, a + big * d + big * m, a - big * d + big * m])
+
+    prev, nxt = np.roll(poly, 1, axis=0), np.roll(poly, -1, axis=0)
+    turn = (poly[:, 0] - prev[:, 0]) * (nxt[:, 1] - poly[:, 1]) - (poly[:, 1] - prev[:, 1]) * (nxt[:, 0] - poly[:, 0])
+    order = np.argsort(turn >= 0, kind="stable")  # reflex (right turn) first
+    for _round in range(3):
+        for i in order:
+            if not P.contains(shapely.Point(poly[i])) or P.exterior.distance(shapely.Point(poly[i])) == 0:
+                continue
+            best = None
+            for a, b in ((prev[i], poly[i]), (poly[i], nxt[i])):
+                Q = P.intersection(left_of(a, b))
+                if Q.geom_type == "Polygon" and not Q.is_empty and (best is None or Q.area > best.area):
+                    best = Q
+            if best is not None:
+                P = best
+        for i in range(n):  # edges still crossing the piece
+            a, b = poly[i], poly[(i + 1) % n]
+            if shapely.LineString([a, b]).crosses(P):
+                Q = P.intersection(left_of(a, b))
+                if Q.geom_type == "Polygon" and not Q.is_empty:
+                    P = Q
+        if P.difference(outer).area <= 1e-12 * outer.area:
+            break
+    if P.is_empty or P.geom_type != "Polygon":
+        return None
+    c = np.array(P.centroid.coords[0])
+    verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
+    verts = c + (verts - c) * (1 - 1e-9)
+    try:
+        verts = validate_polygon(verts, "inscribed convex piece")
+    except GeometryError:
+        return None
+    if not outer.contains(shapely.Polygon(verts)):
+        return None
+    return np.ascontiguousarray(verts)
+
+
+def depth_pieces(poly: np.ndarray, pieces: Sequence[np.ndarray]) -> List[np.ndarray]:
+    """The convex pieces used for penetration-depth bounds: the tiling ``pieces`` plus, when
+    it is much larger than every piece, a large inscribed convex polygon.
+
+    Depth bounds may use any convex subsets of the polygons (they need not tile); the
+    collision tests keep to the tiling.
+    """
+    extra = inscribed_convex(poly) if len(pieces) > 1 else None
+    if extra is None:
+        return list(pieces)
+    largest = max(abs(signed_area(p)) for p in pieces)
+    return list(pieces) + [extra] if signed_area(extra) > 1.5 * largest else list(pieces)

@@ -25,8 +25,8 @@ import numpy as np
 
 from . import _core
 from .errors import SceneError
-from .geometry import (area_centroid, convex_pieces, diameter, pack_pieces, transform_polygon,
-                       validate_polygon)
+from .geometry import (area_centroid, convex_pieces, depth_pieces, diameter, pack_pieces,
+                       transform_polygon, validate_polygon)
 
 __all__ = ["Potential", "Scene"]
 
@@ -266,20 +266,26 @@ class Scene:
         return self.gripper_diameter + self.object_diameter
 
     @cached_property
-    def _packed(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        obj = pack_pieces(convex_pieces(self.local_polygon))
-        grip = pack_pieces([p for g in self.gripper for p in convex_pieces(g)])
-        return obj + grip
-
-    @property
     def object_pieces(self) -> List[np.ndarray]:
-        xy, off = self._packed[0], self._packed[1]
-        return [xy[off[i]:off[i + 1]] for i in range(len(off) - 1)]
+        """Convex pieces tiling the part, relative to its centroid."""
+        return convex_pieces(self.local_polygon)
 
-    @property
+    @cached_property
     def gripper_pieces(self) -> List[np.ndarray]:
-        xy, off = self._packed[2], self._packed[3]
-        return [xy[off[i]:off[i + 1]] for i in range(len(off) - 1)]
+        """Convex pieces tiling the gripper polygons."""
+        return [p for g in self.gripper for p in convex_pieces(g)]
+
+    @cached_property
+    def _packed(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The tilings in the core's layout: exact collision and clearance tests."""
+        return pack_pieces(self.object_pieces) + pack_pieces(self.gripper_pieces)
+
+    @cached_property
+    def _packed_depth(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tilings plus large inscribed convex pieces: sharper penetration-depth bounds."""
+        obj = depth_pieces(self.local_polygon, self.object_pieces)
+        grip = [p for g in self.gripper for p in depth_pieces(g, convex_pieces(g))]
+        return pack_pieces(obj) + pack_pieces(grip)
 
     def gradient(self) -> Tuple[float, float]:
         """Coefficients (a, b) of the potential P = a x + b y of the part's centroid."""
@@ -307,12 +313,13 @@ class Scene:
         [0.25, 0.0]
         """
         q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
-        ox, oo, gx, go = self._packed
-        return _core.penetration_depth(ox, oo, gx, go, q, threads)
+        return _core.penetration_depth(*self._packed_depth, q, threads)
 
     def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
-        """True where the part's interior does not meet the gripper (touching is free)."""
-        return self.penetration_depth(poses, threads) <= 0.0
+        """True where the part's interior does not meet the gripper (touching is free):
+        exact separating-axis tests on the convex tilings."""
+        q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
+        return _core.penetration_depth(*self._packed, q, threads) <= 0.0
 
     def object_at(self, pose: Sequence[float]) -> np.ndarray:
         """Vertices of the part placed at ``pose``."""
