@@ -7,6 +7,12 @@ from ebcage import _core, scenes
 from ebcage.synthesis import CageComplex
 
 
+def rows_of(tets):
+    """Face rows (triangle opposite vertex j, then vertex j) of the tetrahedra, j = 0..3."""
+    from ebcage.persistence import _FACE_ROWS
+    return np.ascontiguousarray(tets[:, _FACE_ROWS].reshape(-1, 4), dtype=np.int32)
+
+
 def bary_grid(k):
     i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
     keep = i + j <= k
@@ -34,7 +40,7 @@ def test_sharp_value_below_dense_minimum(rng):
     for case in range(300):
         pts, radii, g = random_case(rng)
         tets = np.array([[0, 1, 2, 3]], dtype=np.int32)
-        fv = _core.triangle_values_sharp(pts, radii, g[0], g[1], tets)[0]
+        fv = _core.triangle_values_sharp(pts, radii, g[0], g[1], rows_of(tets))
         for j in range(4):
             idx = [v for v in range(4) if v != j]
             tri = pts[idx]
@@ -63,8 +69,8 @@ def test_cone_value_below_dense_minimum_outside_cones(rng):
         lam = rng.uniform(0.5, 2.0)
         reach = radii * np.sqrt(1 + 1 / lam ** 2)
         tets = np.array([[0, 1, 2, 3]], dtype=np.int32)
-        fv = _core.triangle_values_cone(pts, reach, lam, g[0], g[1], tets, 6)[0]
-        sharp = _core.triangle_values_sharp(pts, radii, g[0], g[1], tets)[0]
+        fv = _core.triangle_values_cone(pts, reach, lam, g[0], g[1], rows_of(tets), 6)
+        sharp = _core.triangle_values_sharp(pts, radii, g[0], g[1], rows_of(tets))
         for j in range(4):
             idx = [v for v in range(4) if v != j]
             x = bary @ pts[idx]

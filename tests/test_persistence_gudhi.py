@@ -74,23 +74,17 @@ def test_h2_pairs_equal_gudhi(rule, seed, n):
     cx = build_complex(lifted)
     gradient = tuple(rng.normal(size=2))
     g, filt, pairs = ours_h2(cx, lifted, gradient, rule)
-    # the full face table in the triangulation's indexing, for GUDHI
-    fv_all = np.full((len(cx.tets), 4), np.inf)
-    fv_all[g.node_tet] = filt.face_value
+    # GUDHI gets the value the dual graph used for each face (the cone value of a face depends
+    # on which coface computed it; the plain graph has one edge per face)
     vp = gradient[0] * lifted.points[:, 0] + gradient[1] * lifted.points[:, 1]
     tet_value = vp[cx.tets].min(axis=1)
-    if rule == "cone":
-        # the cone value of a face depends on which coface computed it: give GUDHI the value the
-        # dual graph used (one edge per face in the plain graph)
-        edge_val = filt.edge_value
-        fv_all[:] = np.inf
-        fv_all[g.node_tet[g.edge_node], g.edge_face] = edge_val
-        other = g.edge_other >= 0
-        nb = cx.neighbors[g.node_tet[g.edge_node[other]], g.edge_face[other]]
-        # the same face seen from the neighbour
-        for k, (t, e) in enumerate(zip(nb, np.flatnonzero(other))):
-            j = int(np.flatnonzero(cx.neighbors[t] == g.node_tet[g.edge_node[e]])[0])
-            fv_all[t, j] = edge_val[e]
+    fv_all = np.full((len(cx.tets), 4), np.inf)
+    own = g.node_tet[g.edge_node]
+    fv_all[own, g.edge_face] = filt.edge_value
+    other = np.flatnonzero(g.edge_other >= 0)
+    nb = cx.neighbors[own[other], g.edge_face[other]]
+    mirror = np.argmax(cx.neighbors[nb] == own[other][:, None], axis=1)
+    fv_all[nb, mirror] = filt.edge_value[other]
     iv = gudhi_h2(cx, lifted, fv_all, tet_value)
     g_birth, g_death = -iv[:, 0], -iv[:, 1]
     fin = g_birth < -LOW / 2

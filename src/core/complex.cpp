@@ -10,6 +10,9 @@
 
 #include <array>
 #include <chrono>
+#ifdef EBCAGE_HAVE_TBB
+#include <tbb/parallel_sort.h>
+#endif
 #include <utility>
 
 namespace ebcage {
@@ -78,45 +81,72 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
   auto t1 = Clock::now();
   // Canonical numbering (cells sorted by their sorted vertex indices, vertices sorted within a
   // cell) so that the output never depends on insertion order or thread count.
-  std::vector<std::pair<std::array<std::int32_t, 4>, Rt::Cell_handle>> order;
-  order.reserve(rt.number_of_finite_cells());
+  std::vector<Rt::Cell_handle> finite;
+  finite.reserve(rt.number_of_finite_cells());
   for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
     c->info() = -1;
-    if (rt.is_infinite(c)) continue;
-    std::array<std::int32_t, 4> q;
-    for (int j = 0; j < 4; ++j) q[j] = c->vertex(j)->info();
-    std::sort(q.begin(), q.end());
-    order.emplace_back(q, c);
+    if (!rt.is_infinite(c)) finite.push_back(c);
   }
-  std::sort(order.begin(), order.end(),
-            [](const auto &a, const auto &b) { return a.first < b.first; });
+  std::vector<std::pair<std::array<std::int32_t, 4>, Rt::Cell_handle>> order(finite.size());
+  parallel_for(std::int64_t(finite.size()), threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      std::array<std::int32_t, 4> q;
+      for (int j = 0; j < 4; ++j) q[j] = finite[i]->vertex(j)->info();
+      std::sort(q.begin(), q.end());
+      order[i] = {q, finite[i]};
+    }
+  });
+  std::vector<Rt::Cell_handle>().swap(finite);
+  auto by_vertices = [](const auto &a, const auto &b) { return a.first < b.first; };
+#ifdef EBCAGE_HAVE_TBB
+  if (threads != 1) tbb::parallel_sort(order.begin(), order.end(), by_vertices);
+  else
+#endif
+    std::sort(order.begin(), order.end(), by_vertices);
   const std::int32_t m = std::int32_t(order.size());
-  for (std::int32_t i = 0; i < m; ++i) order[i].second->info() = i;
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) order[i].second->info() = std::int32_t(i);
+  });
   out.tets.resize(4 * std::size_t(m));
   out.neighbors.resize(4 * std::size_t(m));
   out.tet_alpha.assign(m, 0);
   out.face_alpha.assign(4 * std::size_t(m), 0);
   std::vector<Rt::Cell_handle> cells(m);
   std::vector<int> slot(4 * std::size_t(m));  // CGAL vertex slot of our vertex j
-  for (std::int32_t i = 0; i < m; ++i) {
-    Rt::Cell_handle c = order[i].second;
-    cells[i] = c;
-    for (int j = 0; j < 4; ++j) {
-      int k = 0;
-      while (c->vertex(k)->info() != order[i].first[j]) ++k;
-      slot[4 * i + j] = k;
-      out.tets[4 * i + j] = order[i].first[j];
-      out.neighbors[4 * i + j] = c->neighbor(k)->info();
+  parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      Rt::Cell_handle c = order[i].second;
+      cells[i] = c;
+      for (int j = 0; j < 4; ++j) {
+        int k = 0;
+        while (c->vertex(k)->info() != order[i].first[j]) ++k;
+        slot[4 * i + j] = k;
+        out.tets[4 * i + j] = order[i].first[j];
+        out.neighbors[4 * i + j] = c->neighbor(k)->info();
+      }
     }
-  }
+  });
   std::vector<std::pair<std::array<std::int32_t, 4>, Rt::Cell_handle>>().swap(order);
   const K::Compare_weighted_squared_radius_3 radius_cmp =
       rt.geom_traits().compare_weighted_squared_radius_3_object();
   const K::Power_side_of_bounded_power_sphere_3 side =
       rt.geom_traits().power_side_of_bounded_power_sphere_3_object();
+  // An orthogonal sphere of radius^2 <= 0 has its centre in every vertex ball, so the balls
+  // meet pairwise; two balls clearly apart (a wide floating-point margin) settle the exact
+  // predicate's answer (LARGER) without evaluating it.
+  auto apart = [&](std::int32_t u, std::int32_t v) {
+    const double *a = &xyz[3 * std::size_t(u)], *b = &xyz[3 * std::size_t(v)];
+    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    double rr = std::sqrt(w[u]) + std::sqrt(w[v]);
+    return dx * dx + dy * dy + dz * dz > rr * rr * (1 + 1e-6) + 1e-300;
+  };
   // A tetrahedron is in the alpha = 0 complex iff its orthogonal sphere has radius^2 <= 0.
   parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t i = b; i < e; ++i) {
+      const std::int32_t *t = &out.tets[4 * i];
+      if (apart(t[0], t[1]) || apart(t[0], t[2]) || apart(t[0], t[3]) || apart(t[1], t[2]) ||
+          apart(t[1], t[3]) || apart(t[2], t[3]))
+        continue;
       const Rt::Cell_handle c = cells[i];
       out.tet_alpha[i] = radius_cmp(c->vertex(0)->point(), c->vertex(1)->point(),
                                     c->vertex(2)->point(), c->vertex(3)->point(), 0.0) != CGAL::LARGER;
@@ -129,12 +159,15 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
       const Rt::Cell_handle c = cells[i];
       for (int j = 0; j < 4; ++j) {
         std::int32_t nb = out.neighbors[4 * i + j];
+        if (nb >= 0 && nb < i) continue;  // classified from the other side
         bool in = out.tet_alpha[i] || (nb >= 0 && out.tet_alpha[nb]);
         if (!in) {
           const int k = slot[4 * i + j];
           const WP &p = c->vertex((k + 1) & 3)->point(), &q = c->vertex((k + 2) & 3)->point(),
                    &r = c->vertex((k + 3) & 3)->point();
-          if (radius_cmp(p, q, r, 0.0) != CGAL::LARGER) {
+          const std::int32_t u = c->vertex((k + 1) & 3)->info(), v = c->vertex((k + 2) & 3)->info(),
+                             x = c->vertex((k + 3) & 3)->info();
+          if (!apart(u, v) && !apart(u, x) && !apart(v, x) && radius_cmp(p, q, r, 0.0) != CGAL::LARGER) {
             bool attached = side(p, q, r, c->vertex(k)->point()) == CGAL::ON_BOUNDED_SIDE;
             if (!attached && nb >= 0) {
               const Rt::Cell_handle d = cells[nb];
@@ -145,6 +178,11 @@ RegularComplex build_regular_complex(const double *xyz, const double *w, std::in
           }
         }
         out.face_alpha[4 * i + j] = in;
+        if (nb >= 0) {  // the same face seen from the neighbour
+          int k = 0;
+          while (out.neighbors[4 * std::size_t(nb) + k] != i) ++k;
+          out.face_alpha[4 * std::size_t(nb) + k] = in;
+        }
       }
     }
   });

@@ -26,13 +26,14 @@ struct RegularComplex {
 RegularComplex build_regular_complex(const double *xyz, const double *w, std::int64_t n,
                                      int threads);
 
-// Sharper triangle value (notes 5b) for every face of the given tetrahedra.
+// Face rows are (a, b, c, d): the triangle abc of a tetrahedron and its opposite vertex d.
+// Sharper triangle value (notes 5b) of each face row.
 void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
-                           const std::int32_t *tets, std::int64_t m, double *out, int threads);
+                           const std::int32_t *faces, std::int64_t m, double *out, int threads);
 
 // Sharper value raised by the cone refinement (collision regions |dt| + rho|dtheta| < reach).
 void triangle_values_cone(const double *xyz, const double *reach, double lam, double gx, double gy,
-                          const std::int32_t *tets, std::int64_t m, int max_level, double *out,
+                          const std::int32_t *faces, std::int64_t m, int max_level, double *out,
                           int threads);
 
 // Dual graph of the complement: nodes are tetrahedra not in the alpha complex, edges are

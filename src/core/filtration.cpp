@@ -16,6 +16,7 @@ struct Tri2 {
   double r[3];     // ball radii (the balls are centred in the plane)
   double g[2];     // in-plane gradient of the potential
   double scale;
+  double len[3];   // edge lengths, edge i from corner i to corner i + 1
 };
 
 // Permissive membership tests: a boundary point that rounding pushes slightly out must still
@@ -24,9 +25,9 @@ inline bool in_triangle(const Tri2 &t, double x, double y) {
   double tol = 1e-9 * t.scale;
   for (int i = 0; i < 3; ++i) {
     const double *a = t.q[i], *b = t.q[(i + 1) % 3];
-    double ex = b[0] - a[0], ey = b[1] - a[1], len = std::hypot(ex, ey);
+    double ex = b[0] - a[0], ey = b[1] - a[1];
     // triangle is counter-clockwise: inside is left of every edge
-    if ((ex * (y - a[1]) - ey * (x - a[0])) < -tol * len) return false;
+    if ((ex * (y - a[1]) - ey * (x - a[0])) < -tol * t.len[i]) return false;
   }
   return true;
 }
@@ -36,16 +37,16 @@ inline bool outside_disk(const Tri2 &t, int k, double x, double y) {
   return dx * dx + dy * dy >= rr * rr;
 }
 inline bool valid(const Tri2 &t, double x, double y, int skip_a, int skip_b) {
-  if (!in_triangle(t, x, y)) return false;
   for (int k = 0; k < 3; ++k)
     if (k != skip_a && k != skip_b && !outside_disk(t, k, x, y)) return false;
-  return true;
+  return in_triangle(t, x, y);
 }
 
 double min_over_region(const Tri2 &t) {
   double best = kInf;
   auto consider = [&](double x, double y, int sa, int sb) {
-    if (valid(t, x, y, sa, sb)) best = std::min(best, t.g[0] * x + t.g[1] * y);
+    const double v = t.g[0] * x + t.g[1] * y;
+    if (v < best && valid(t, x, y, sa, sb)) best = v;  // only a lower value can matter
   };
   // edge / circle intersections
   for (int i = 0; i < 3; ++i) {
@@ -88,13 +89,10 @@ double min_over_region(const Tri2 &t) {
   return best;
 }
 
-// Face opposite vertex j of tetrahedron i, vertex indices sorted so that both sides of a
-// face compute bit-identical values.
-std::array<std::int32_t, 3> sorted_face(const std::int32_t *tets, std::int64_t i, int j) {
-  std::array<std::int32_t, 3> f;
-  int n = 0;
-  for (int k = 0; k < 4; ++k)
-    if (k != j) f[n++] = tets[4 * i + k];
+// The triangle of face row i (its first three vertices), sorted so that both sides of a face
+// compute bit-identical values.
+std::array<std::int32_t, 3> sorted_face(const std::int32_t *faces, std::int64_t i) {
+  std::array<std::int32_t, 3> f = {faces[4 * i], faces[4 * i + 1], faces[4 * i + 2]};
   std::sort(f.begin(), f.end());
   return f;
 }
@@ -123,6 +121,8 @@ double triangle_value(const double *p0, const double *p1, const double *p2, doub
   t.g[0] = gx * e1[0] + gy * e1[1];
   t.g[1] = gx * e2[0] + gy * e2[1];
   t.scale = scale;
+  for (int i = 0; i < 3; ++i)
+    t.len[i] = std::hypot(t.q[(i + 1) % 3][0] - t.q[i][0], t.q[(i + 1) % 3][1] - t.q[i][1]);
   double m = min_over_region(t);
   if (m == kInf) return kInf;  // the three balls cover the triangle
   // back off by a rounding margin; the true minimum is never below the vertex minimum
@@ -132,14 +132,12 @@ double triangle_value(const double *p0, const double *p1, const double *p2, doub
 }  // namespace
 
 void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
-                           const std::int32_t *tets, std::int64_t m, double *out, int threads) {
+                           const std::int32_t *faces, std::int64_t m, double *out, int threads) {
   parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t i = b; i < e; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        const std::array<std::int32_t, 3> f = sorted_face(tets, i, j);
-        out[4 * i + j] = triangle_value(&xyz[3 * f[0]], &xyz[3 * f[1]], &xyz[3 * f[2]], radius[f[0]],
-                                        radius[f[1]], radius[f[2]], gx, gy);
-      }
+      const std::array<std::int32_t, 3> f = sorted_face(faces, i);
+      out[i] = triangle_value(&xyz[3 * f[0]], &xyz[3 * f[1]], &xyz[3 * f[2]], radius[f[0]], radius[f[1]],
+                              radius[f[2]], gx, gy);
     }
   });
 }
@@ -201,33 +199,31 @@ double cone_bound(const double *p0, const double *p1, const double *p2, const Co
 }  // namespace
 
 void triangle_values_cone(const double *xyz, const double *reach, double lam, double gx, double gy,
-                          const std::int32_t *tets, std::int64_t m, int max_level, double *out,
+                          const std::int32_t *faces, std::int64_t m, int max_level, double *out,
                           int threads) {
   const double inv_lam = 1.0 / lam, shrink = 1.0 / std::sqrt(1.0 + 1.0 / (lam * lam));
   parallel_for(m, threads, [&](std::int64_t b, std::int64_t e) {
     std::vector<SubTri> heap;
     for (std::int64_t i = b; i < e; ++i) {
-      Cone cones[4];
+      Cone cones[4];  // the face's three vertices and the opposite vertex of its tetrahedron
       for (int k = 0; k < 4; ++k) {
-        std::int32_t p = tets[4 * i + k];
+        std::int32_t p = faces[4 * i + k];
         for (int d = 0; d < 3; ++d) cones[k].c[d] = xyz[3 * p + d];
         cones[k].d = reach[p];
       }
-      for (int j = 0; j < 4; ++j) {
-        const std::array<std::int32_t, 3> f = sorted_face(tets, i, j);
-        const double *a = &xyz[3 * f[0]], *bb = &xyz[3 * f[1]], *c = &xyz[3 * f[2]];
-        double v = triangle_value(a, bb, c, reach[f[0]] * shrink, reach[f[1]] * shrink,
-                                  reach[f[2]] * shrink, gx, gy);
-        if (v < kInf) {
-          double scale = 0;
-          for (int d = 0; d < 3; ++d)
-            scale = std::max(scale, std::max(std::fabs(a[d] - bb[d]), std::fabs(a[d] - c[d])));
-          double w = cone_bound(a, bb, c, cones, 4, inv_lam, gx, gy, max_level, heap);
-          if (w < kInf) w -= 1e-9 * std::hypot(gx, gy) * scale;
-          v = std::max(v, w);
-        }
-        out[4 * i + j] = v;
+      const std::array<std::int32_t, 3> f = sorted_face(faces, i);
+      const double *a = &xyz[3 * f[0]], *bb = &xyz[3 * f[1]], *c = &xyz[3 * f[2]];
+      double v = triangle_value(a, bb, c, reach[f[0]] * shrink, reach[f[1]] * shrink, reach[f[2]] * shrink,
+                                gx, gy);
+      if (v < kInf) {
+        double scale = 0;
+        for (int d = 0; d < 3; ++d)
+          scale = std::max(scale, std::max(std::fabs(a[d] - bb[d]), std::fabs(a[d] - c[d])));
+        double w = cone_bound(a, bb, c, cones, 4, inv_lam, gx, gy, max_level, heap);
+        if (w < kInf) w -= 1e-9 * std::hypot(gx, gy) * scale;
+        v = std::max(v, w);
       }
+      out[i] = v;
     }
   });
 }

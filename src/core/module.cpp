@@ -23,9 +23,10 @@ nb::ndarray<nb::numpy, T> to_numpy(std::vector<T> &&v, std::vector<std::size_t> 
   nb::capsule owner(heap, [](void *p) noexcept { delete static_cast<std::vector<T> *>(p); });
   return nb::ndarray<nb::numpy, T>(heap->data(), shape.size(), shape.data(), owner);
 }
+// A read-only numpy view of a vector owned by a bound object (kept alive by reference_internal).
 template <class T>
-nb::ndarray<nb::numpy, T> copy_numpy(const std::vector<T> &v, std::vector<std::size_t> shape) {
-  return to_numpy(std::vector<T>(v), std::move(shape));
+nb::ndarray<nb::numpy, const T> view(const std::vector<T> &v, std::vector<std::size_t> shape) {
+  return nb::ndarray<nb::numpy, const T>(v.data(), shape.size(), shape.data(), nb::handle());
 }
 
 void require(bool ok, const char *msg) {
@@ -37,6 +38,16 @@ PieceSet pieces(const In<double> &xy, const In<std::int64_t> &off) {
   require(off.ndim() == 1 && off.shape(0) >= 2, "piece offsets must have at least 2 entries");
   return PieceSet(xy.data(), std::int64_t(xy.shape(0)), off.data(), std::int64_t(off.shape(0)));
 }
+// Checks face rows (m, 4) of point indices; returns m.
+std::int64_t face_rows(const In<std::int32_t> &faces, const In<double> &xyz) {
+  require(faces.ndim() == 2 && faces.shape(1) == 4, "faces must have shape (m, 4): triangle and opposite vertex");
+  require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
+  std::int64_t mm = std::int64_t(faces.shape(0)), np = std::int64_t(xyz.shape(0));
+  const std::int32_t *t = faces.data();
+  for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "face vertex index out of range");
+  return mm;
+}
+
 // Evaluates a per-pose kernel (depth, clearance) over all poses on the worker threads.
 template <class Kernel>
 nb::ndarray<nb::numpy, double> per_pose(const In<double> &obj_xy, const In<std::int64_t> &obj_off,
@@ -104,10 +115,14 @@ NB_MODULE(_core, m) {
       .def_ro("n_vertices", &RegularComplex::n_vertices)
       .def_ro("seconds_triangulation", &RegularComplex::seconds_triangulation)
       .def_ro("seconds_alpha", &RegularComplex::seconds_alpha)
-      .def_prop_ro("tets", [](const RegularComplex &c) { return copy_numpy(c.tets, {c.tets.size() / 4, 4}); }, nb::rv_policy::move)
-      .def_prop_ro("neighbors", [](const RegularComplex &c) { return copy_numpy(c.neighbors, {c.neighbors.size() / 4, 4}); }, nb::rv_policy::move)
-      .def_prop_ro("tet_in_alpha", [](const RegularComplex &c) { return copy_numpy(c.tet_alpha, {c.tet_alpha.size()}); }, nb::rv_policy::move)
-      .def_prop_ro("face_in_alpha", [](const RegularComplex &c) { return copy_numpy(c.face_alpha, {c.face_alpha.size() / 4, 4}); }, nb::rv_policy::move)
+      .def_prop_ro("tets", [](const RegularComplex &c) { return view(c.tets, {c.tets.size() / 4, 4}); },
+                   nb::rv_policy::reference_internal)
+      .def_prop_ro("neighbors", [](const RegularComplex &c) { return view(c.neighbors, {c.neighbors.size() / 4, 4}); },
+                   nb::rv_policy::reference_internal)
+      .def_prop_ro("tet_in_alpha", [](const RegularComplex &c) { return view(c.tet_alpha, {c.tet_alpha.size()}); },
+                   nb::rv_policy::reference_internal)
+      .def_prop_ro("face_in_alpha", [](const RegularComplex &c) { return view(c.face_alpha, {c.face_alpha.size() / 4, 4}); },
+                   nb::rv_policy::reference_internal)
       .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a)
       .def("dual_graph_plain", [](const RegularComplex &c) {
         DualGraph g = dual_graph_plain(c);
@@ -138,36 +153,31 @@ NB_MODULE(_core, m) {
   "Regular triangulation of weighted points (weights = squared radii) and its alpha = 0 complex.");
 
   m.def("triangle_values_sharp", [](In<double> xyz, In<double> radius, double gx, double gy,
-                                    In<std::int32_t> tets, int threads) {
-    require(tets.ndim() == 2 && tets.shape(1) == 4, "tets must have shape (m, 4)");
-    std::int64_t mm = std::int64_t(tets.shape(0));
-    std::int64_t np = std::int64_t(xyz.shape(0));
-    const std::int32_t *t = tets.data();
-    for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "tet index out of range");
-    std::vector<double> out(4 * mm);
+                                    In<std::int32_t> faces, int threads) {
+    std::int64_t mm = face_rows(faces, xyz);
+    std::vector<double> out(mm);
     {
       nb::gil_scoped_release release;
-      triangle_values_sharp(xyz.data(), radius.data(), gx, gy, t, mm, out.data(), threads);
+      triangle_values_sharp(xyz.data(), radius.data(), gx, gy, faces.data(), mm, out.data(), threads);
     }
-    return to_numpy(std::move(out), {std::size_t(mm), 4});
-  }, "points"_a, "radii"_a, "gx"_a, "gy"_a, "tets"_a, "threads"_a = 0,
-  "Minimum of gx*x + gy*y over each face (opposite vertex j) minus its vertex balls; inf if covered.");
+    return to_numpy(std::move(out), {std::size_t(mm)});
+  }, "points"_a, "radii"_a, "gx"_a, "gy"_a, "faces"_a, "threads"_a = 0,
+  "Minimum of gx*x + gy*y over each triangle (rows a, b, c, opposite d) minus its vertex balls;\n"
+  "inf where the balls cover it.");
 
   m.def("triangle_values_cone", [](In<double> xyz, In<double> reach, double lam, double gx, double gy,
-                                   In<std::int32_t> tets, int max_level, int threads) {
-    require(tets.ndim() == 2 && tets.shape(1) == 4, "tets must have shape (m, 4)");
+                                   In<std::int32_t> faces, int max_level, int threads) {
     require(lam > 0 && max_level >= 0 && max_level <= 12, "need lam > 0 and 0 <= max_level <= 12");
-    std::int64_t mm = std::int64_t(tets.shape(0)), np = std::int64_t(xyz.shape(0));
-    const std::int32_t *t = tets.data();
-    for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "tet index out of range");
-    std::vector<double> out(4 * mm);
+    std::int64_t mm = face_rows(faces, xyz);
+    std::vector<double> out(mm);
     {
       nb::gil_scoped_release release;
-      triangle_values_cone(xyz.data(), reach.data(), lam, gx, gy, t, mm, max_level, out.data(), threads);
+      triangle_values_cone(xyz.data(), reach.data(), lam, gx, gy, faces.data(), mm, max_level, out.data(),
+                           threads);
     }
-    return to_numpy(std::move(out), {std::size_t(mm), 4});
-  }, "points"_a, "reach"_a, "lam"_a, "gx"_a, "gy"_a, "tets"_a, "max_level"_a = 6, "threads"_a = 0,
-  "Sharper face values raised by the double-cone collision regions of the tetrahedron's vertices.");
+    return to_numpy(std::move(out), {std::size_t(mm)});
+  }, "points"_a, "reach"_a, "lam"_a, "gx"_a, "gy"_a, "faces"_a, "max_level"_a = 6, "threads"_a = 0,
+  "Sharper triangle values raised by the double-cone collision regions of the four vertices.");
 
   m.def("void_persistence", [](In<double> node_value, In<std::int32_t> edge_node, In<std::int32_t> edge_other,
                                In<double> edge_value, In<double> candidate) {

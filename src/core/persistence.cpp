@@ -10,6 +10,9 @@
 #include <limits>
 #include <numeric>
 #include <unordered_map>
+#ifdef EBCAGE_HAVE_TBB
+#include <tbb/parallel_sort.h>
+#endif
 
 namespace ebcage {
 
@@ -163,9 +166,18 @@ Persistence void_persistence(const double *node_value, std::int64_t N, const std
     if (edge_other[e] >= 0) v = std::max(v, node_value[edge_other[e]]);
     ev[e] = v;
   }
-  std::stable_sort(order_n.begin(), order_n.end(),
-                   [&](std::int32_t a, std::int32_t b) { return node_value[a] < node_value[b]; });
-  std::stable_sort(order_e.begin(), order_e.end(), [&](std::int32_t a, std::int32_t b) { return ev[a] < ev[b]; });
+  // ties broken by index: the same order as a stable sort, whatever the sorting algorithm
+  auto by_node = [&](std::int32_t a, std::int32_t b) {
+    return node_value[a] < node_value[b] || (node_value[a] == node_value[b] && a < b);
+  };
+  auto by_edge = [&](std::int32_t a, std::int32_t b) { return ev[a] < ev[b] || (ev[a] == ev[b] && a < b); };
+#ifdef EBCAGE_HAVE_TBB
+  tbb::parallel_sort(order_n.begin(), order_n.end(), by_node);
+  tbb::parallel_sort(order_e.begin(), order_e.end(), by_edge);
+#else
+  std::sort(order_n.begin(), order_n.end(), by_node);
+  std::sort(order_e.begin(), order_e.end(), by_edge);
+#endif
 
   std::vector<std::int32_t> uf(N + 1), elder(N + 1), rank_(N + 1, 0), born(N + 1, -1);
   std::vector<std::int32_t> parent(N + 1, -1), best(N + 1, -1);

@@ -60,9 +60,10 @@ def build_complex(lifted: LiftedSamples, threads: int = 0) -> WeightedComplex:
             f"only {lifted.samples} sampled poses are in collision: too few for a triangulation "
             f"(at least {MIN_COLLIDING}); take more samples")
     core = _core.regular_complex(lifted.points, lifted.weights, threads)
+    # zero-copy read-only views of the core's arrays (0/1 bytes viewed as booleans)
     return WeightedComplex(core=core, tets=core.tets, neighbors=core.neighbors,
-                           tet_in_alpha=core.tet_in_alpha.astype(bool),
-                           face_in_alpha=core.face_in_alpha.astype(bool),
+                           tet_in_alpha=core.tet_in_alpha.view(bool),
+                           face_in_alpha=core.face_in_alpha.view(bool),
                            seconds_triangulation=core.seconds_triangulation,
                            seconds_alpha=core.seconds_alpha)
 

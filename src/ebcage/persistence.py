@@ -20,7 +20,7 @@ from .complex import DualGraph, WeightedComplex
 from .errors import ParameterError
 from .lifting import LiftedSamples
 
-__all__ = ["Filtration", "VoidPairs", "filtration_values", "face_values", "void_pairs"]
+__all__ = ["Filtration", "VoidPairs", "filtration_values", "face_values", "triangle_values", "void_pairs"]
 
 RULES = ("sharp", "cone", "vertex")
 
@@ -31,42 +31,49 @@ class Filtration:
 
     node_value: np.ndarray
     edge_value: np.ndarray
-    face_value: np.ndarray  # (N, 4): face opposite vertex j of each node tetrahedron
     rule: str
+
+
+# Face j of a tetrahedron as a row (triangle opposite vertex j, then vertex j).
+_FACE_ROWS = np.array([[1, 2, 3, 0], [0, 2, 3, 1], [0, 1, 3, 2], [0, 1, 2, 3]])
+
+
+def triangle_values(faces: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, float],
+                    rule: str = "sharp", threads: int = 0) -> np.ndarray:
+    """Filtration value of each face row (a, b, c, d): triangle abc of a tetrahedron whose
+    fourth vertex is d (only the cone rule looks at d)."""
+    a, b = gradient
+    faces = np.ascontiguousarray(faces, dtype=np.int32)
+    if rule == "sharp":
+        return _core.triangle_values_sharp(lifted.points, lifted.radii, float(a), float(b), faces, threads)
+    if rule == "cone":
+        reach = lifted.radii * np.sqrt(1.0 + 1.0 / lifted.lam ** 2)
+        return _core.triangle_values_cone(lifted.points, reach, lifted.lam, float(a), float(b), faces, 6, threads)
+    if rule == "vertex":
+        vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
+        return vp[faces[:, :3]].min(axis=1)
+    raise ParameterError(f"filtration rule must be one of {RULES}, got {rule!r}")
 
 
 def face_values(tets: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, float],
                 rule: str = "sharp", threads: int = 0) -> np.ndarray:
     """Value of the face opposite vertex j of each tetrahedron, shape (m, 4)."""
-    a, b = gradient
-    tets = np.ascontiguousarray(tets, dtype=np.int32)
-    if rule == "sharp":
-        return _core.triangle_values_sharp(lifted.points, lifted.radii, float(a), float(b), tets, threads)
-    if rule == "cone":
-        reach = lifted.radii * np.sqrt(1.0 + 1.0 / lifted.lam ** 2)
-        return _core.triangle_values_cone(lifted.points, reach, lifted.lam, float(a), float(b), tets,
-                                          6, threads)
-    if rule == "vertex":
-        vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
-        v = vp[tets]
-        out = np.empty_like(v)
-        for j in range(4):  # four columns, not a per-simplex loop
-            out[:, j] = np.delete(v, j, axis=1).min(axis=1)
-        return out
-    raise ParameterError(f"filtration rule must be one of {RULES}, got {rule!r}")
+    rows = np.asarray(tets)[:, _FACE_ROWS].reshape(-1, 4)
+    return triangle_values(rows, lifted, gradient, rule, threads).reshape(-1, 4)
 
 
 def filtration_values(graph: DualGraph, cx: WeightedComplex, lifted: LiftedSamples,
                       gradient: Tuple[float, float], rule: str = "sharp", threads: int = 0) -> Filtration:
-    """Values of the nodes and edges of the dual graph for the potential a x + b y."""
+    """Values of the nodes and edges of the dual graph for the potential a x + b y
+    (triangle values only for the faces that are edges)."""
     a, b = gradient
     node_tets = cx.tets[graph.node_tet]
     vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]
     node_value = vp[node_tets].min(axis=1)
-    fv = face_values(node_tets, lifted, gradient, rule, threads)
-    return Filtration(node_value=np.ascontiguousarray(node_value),
-                      edge_value=np.ascontiguousarray(fv[graph.edge_node, graph.edge_face]),
-                      face_value=fv, rule=rule)
+    rows = node_tets[graph.edge_node[:, None], _FACE_ROWS[graph.edge_face]]
+    edge_value = triangle_values(rows, lifted, gradient, rule, threads)
+    return Filtration(node_value=np.ascontiguousarray(node_value), edge_value=np.ascontiguousarray(edge_value),
+                      rule=rule)
 
 
 @dataclass

@@ -203,9 +203,18 @@ class CageComplex:
         # node centroids and their collision status do not depend on the potential
         t2 = time.perf_counter()
         node_tets = self.complex.tets[self.graph.node_tet]
-        self.centroids = self.lifted.points[node_tets].mean(axis=1)
+        # candidate poses: every node of the quotient; in the plain stack only the middle copy's
+        # (the others repeat them)
+        if self.periodic:
+            pick = np.arange(len(node_tets))
+        else:
+            z = self.lifted.points[node_tets, 2].mean(axis=1)
+            pick = np.flatnonzero((z >= 0) & (z < self.lifted.height))
+        self.centroids = np.zeros((len(node_tets), 3))
+        self.centroids[pick] = self.lifted.points[node_tets[pick]].mean(axis=1)
         self.node_poses = lifted_to_pose(self.centroids, self.lam, scene.rho)
-        self.node_free = scene.collision_free(self.node_poses, self.threads)
+        self.node_free = np.zeros(len(node_tets), dtype=bool)
+        self.node_free[pick] = scene.collision_free(self.node_poses[pick], self.threads)
         self.timings["centroids"] = time.perf_counter() - t2
         self._node_keys: Optional[Dict[tuple, int]] = None
         self.timings["build"] = time.perf_counter() - t0
@@ -294,10 +303,7 @@ class CageComplex:
         gradient = scene.gradient()
         filt, pairs, times = self.persistence(gradient, rule)
         t0 = time.perf_counter()
-        # without the periodic identification every cage recurs in each copy: report the middle one
-        in_middle = None if self.periodic else \
-            (self.centroids[:, 2] >= 0) & (self.centroids[:, 2] < self.lifted.height)
-        idx, energy = extract(pairs, self.centroids, gradient, threshold, in_middle)
+        idx, energy = extract(pairs, self.centroids, gradient, threshold)
         cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
                       birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
                  for k, i in enumerate(idx)]
@@ -354,12 +360,11 @@ def check_memory(estimate: float, limit: float, stage: str) -> None:
 
 
 def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, float],
-            threshold: float, allowed: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+            threshold: float) -> Tuple[np.ndarray, np.ndarray]:
     """Pairs to report and their energies, highest first, one per cage pose.
 
     Every void is examined: the core already found, for each, the lowest-potential
     collision-free tetrahedron centroid among its members; u = birth - P(centroid).
-    ``allowed`` optionally restricts the nodes that may be reported.
     """
     a, b = gradient
     has = pairs.best >= 0
@@ -367,8 +372,6 @@ def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, floa
     with np.errstate(invalid="ignore"):
         energy = np.where(pairs.complete, np.inf, pairs.birth - p_best)
     ok = has & (pairs.persistence > 0) & (energy > threshold)
-    if allowed is not None:
-        ok &= allowed[np.maximum(pairs.best, 0)]
     idx = np.flatnonzero(ok)
     # highest energy first; ties broken by node for determinism
     order = np.lexsort((pairs.best[idx], -energy[idx]))
