@@ -187,6 +187,18 @@ def worker_efficiency(scene: str, sizes: List[int], seeds: List[int], rule: str)
 
 
 # ----------------------------------------------------------------------------- driver
+PUSH_SAMPLES = 200_000
+
+
+def worker_push(samples: int, seed: int) -> Dict[str, Any]:
+    """Push sweep on v-push: the shared build against the per-direction work."""
+    from ebcage import scenes
+    from ebcage.pushing import push_sweep
+    res = push_sweep(scenes.load("v-push"), directions=5, samples=samples, seed=seed)
+    return {"build": res.timings["build"], "per_direction": res.timings["per_direction"],
+            "total": res.timings["total"], "cages": len(res.cages)}
+
+
 def spawn(args: List[str]) -> Dict[str, Any]:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
@@ -370,7 +382,12 @@ def main(argv=None) -> int:
     ap.add_argument("--diagram", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--gudhi-one", nargs=2, metavar=("SCENE", "SAMPLES"), help=argparse.SUPPRESS)
     ap.add_argument("--eff-one", nargs=3, metavar=("SCENE", "SIZES", "SEEDS"), help=argparse.SUPPRESS)
+    ap.add_argument("--push-one", type=int, metavar="SAMPLES", help=argparse.SUPPRESS)
+    ap.add_argument("--no-push", action="store_true", help="skip the push-direction overhead measurement")
     args = ap.parse_args(argv)
+    if args.push_one:
+        print(json.dumps(worker_push(args.push_one, args.seed)))
+        return 0
 
     if args.one:
         print(json.dumps(worker_pipeline(args.one[0], int(args.one[1]), args.seed, args.filtration,
@@ -557,6 +574,14 @@ def main(argv=None) -> int:
 
     # 5. profile ----------------------------------------------------------------------
     prof_rows = [r for r in rows if "profile" in r]
+    push = None
+    if not args.no_push:
+        print("\n## 6. Push sweep: shared build against each extra direction (v-push, 5 directions)")
+        push = spawn(["--push-one", str(PUSH_SAMPLES), "--seed", str(args.seed)])
+        per = push["per_direction"]
+        print(f"s = {PUSH_SAMPLES:,}: shared build {push['build']:.3f} s, per direction {min(per):.3f}-"
+              f"{max(per):.3f} s (mean {sum(per) / len(per):.3f} s = {100 * sum(per) / len(per) / push['build']:.0f} % "
+              f"of the build); total {push['total']:.3f} s for {len(per)} directions")
     if prof_rows:
         print("\n## 5. Where the time goes")
         for r in prof_rows:
@@ -581,7 +606,7 @@ def main(argv=None) -> int:
     meta["elapsed_seconds"] = elapsed
     meta["loadavg_end"] = loadavg()
     doc = {"meta": meta, "rows": rows, "exponents": exps, "gudhi": gpairs, "efficiency": eff_summary,
-           "targets": targets, "failures": failures}
+           "targets": targets, "push": push, "failures": failures}
     json_path.write_text(json.dumps(doc, indent=1, default=float) + "\n")
     md = [f"ebcage {meta.get('ebcage', '?')}, {meta['date'][:10]}, {meta['cores']} cores, filtration "
           f"{args.filtration}, seed {args.seed}; times in seconds, peak RSS per process.", ""]
@@ -599,6 +624,10 @@ def main(argv=None) -> int:
     if targets:
         md += ["", "| target | status | measured |", "|---|---|---|"]
         md += [f"| {t['target']} | {t['status']} | {t['detail']} |" for t in targets]
+    if push:
+        per = push["per_direction"]
+        md += ["", f"Push sweep (v-push, s = {PUSH_SAMPLES:,}, 5 directions): shared build {push['build']:.2f} s, "
+               f"then {sum(per) / len(per):.3f} s per direction."]
     md_path.write_text("\n".join(md) + "\n")
     print(f"\n# wrote {json_path}, {md_path}; {elapsed:.0f} s in all; load average at end {meta['loadavg_end']}")
     if failures:
