@@ -12,7 +12,7 @@ is its own.  Sections:
    floor: CGAL's regular triangulation alone of the same lifted weighted points, timed
    separately through the core (``_core.regular_complex(...).seconds_triangulation``,
    after the pipeline's own complex has been freed); "x floor" = end-to-end / floor.
-2. GUDHI baseline (``benchmarks/gudhi_pipeline.py``) at s <= --gudhi-max (200k), against
+2. GUDHI baseline (``benchmarks/gudhi_pipeline.py``) at s <= --gudhi-max (400k), against
    ``ebcage.synthesize(..., periodic=False)`` on the same samples and seed (GUDHI has no
    periodic identification).  Both best energies must agree within 1e-9 relative and both
    H2 diagrams must agree, else the run fails (exit status 1).
@@ -366,7 +366,7 @@ def main(argv=None) -> int:
     ap.add_argument("--filtration", default="sharp")
     ap.add_argument("--json", default=str(RESULTS / "latest.json"), help="write everything here (JSON)")
     ap.add_argument("--md", default=None, help="markdown tables (default: latest.md beside --json)")
-    ap.add_argument("--gudhi-max", type=int, default=200_000, help="largest s for the GUDHI baseline")
+    ap.add_argument("--gudhi-max", type=int, default=400_000, help="largest s for the GUDHI baseline")
     ap.add_argument("--no-gudhi", action="store_true")
     ap.add_argument("--eff-max", type=int, default=200_000, help="largest s of the efficiency study")
     ap.add_argument("--seeds", type=int, default=5, help="seeds of the efficiency study")

@@ -79,3 +79,23 @@ def test_synth_upper_bound_adds_upper_to_every_cage(tmp_path):
     assert d["cages"]
     for c in d["cages"]:
         assert c["upper"] is not None and c["energy"] <= c["upper"] and c["path_length"] >= 2
+
+
+def test_disk_in_a_v_under_push_bounds_bracket_the_exact_value():
+    """A 64-gon "disk" in a V pushed along the V's axis.  Over the inner tip of an arm (the arms'
+    highest corner, at height L cos(alpha)) the centroid must pass at least r_in and at most r
+    above it (inscribed and circumscribed disks), so u* from q0 lies in
+    [F (L cos a + r_in - y0), F (L cos a + r - y0)]."""
+    from ebcage.scenes import regular_polygon, v_block
+    alpha, L, t, r, F = np.radians(40), 0.12, 0.015, 0.03, 2.0
+    sides = 64
+    r_in = r * np.cos(np.pi / sides)
+    y0 = r / np.sin(alpha) + 1e-4  # the circumscribed disk clears both arms: collision-free
+    scene = ebcage.Scene(regular_polygon(sides, r), tuple(v_block(alpha, L, t)),
+                         Potential("push", direction=(0.0, 1.0), force=F), 1.0, "disk-in-v")
+    lo_star, hi_star = F * (L * np.cos(alpha) + r_in - y0), F * (L * np.cos(alpha) + r - y0)
+    a = ebcage.analyze(scene, (0.0, y0, 0.0), samples=200_000, seed=0)
+    assert a.collision_free and a.upper is not None
+    assert a.lower <= hi_star * (1 + 1e-12)
+    assert a.upper >= lo_star * (1 - 1e-12)
+    assert a.upper - a.lower <= 0.15 * lo_star
