@@ -51,8 +51,9 @@ __all__ = ["EscapePath", "escape_path", "clearance", "translation_is_free", "Ana
 
 # Steps of the lattice: (di, dj, dk) = +-x, +-y, +-theta.
 _STEPS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
-# Largest lattice (nodes) the dense search arrays may have.
+# Largest lattice (nodes) the dense search arrays may have, and the default resolution's aim.
 _MAX_LATTICE = 40_000_000
+_DEFAULT_LATTICE = 8_000_000
 
 
 @dataclass(frozen=True)
@@ -159,7 +160,12 @@ def translation_is_free(scene: Scene, pose: np.ndarray, d: np.ndarray, threads: 
 
 def _resolution(scene: Scene, resolution: Union[None, float, Sequence[float]]) -> Tuple[float, float]:
     if resolution is None:
-        h = scene.object_diameter / 32.0
+        # diameter/32, coarser only if the lattice over the reach box would pass _DEFAULT_LATTICE
+        # nodes (a small part in a large gripper): nodes ~ area * 2 pi rho / h^3
+        pts = np.concatenate(scene.gripper)
+        span = pts.max(0) - pts.min(0) + 4.0 * scene.rho
+        h_fit = (float(span[0] * span[1]) * 2.0 * math.pi * scene.rho / _DEFAULT_LATTICE) ** (1.0 / 3.0)
+        h = max(scene.object_diameter / 32.0, h_fit)
         return h, h / scene.rho
     if np.ndim(resolution) == 0:
         h = float(resolution)  # type: ignore[arg-type]

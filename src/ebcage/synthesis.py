@@ -127,6 +127,10 @@ class Result:
     def summary(self, top: int = 5) -> str:
         lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
                  f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
+        if self.stats.get("uncertified", 0) > 0.25 * max(1, self.stats.get("nodes", 1)):
+            lines.append(f"  note: {self.stats['uncertified']} of {self.stats['nodes']} tetrahedra could not be "
+                         "certified against the missing theta copies and were joined to the outside "
+                         "(sound, but bounds are lost): raise --copies")
         for i, c in enumerate(self.cages[:top]):
             e = "complete cage" if c.complete else f"energy >= {c.energy:.6g}"
             if c.path_length is not None:
@@ -174,7 +178,9 @@ class CageComplex:
             raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
         self.seed = int(seed)
         self.copies, self.lam, self.nu, self.periodic = copies, float(lam), float(nu), bool(periodic)
-        self.eps = 1e-9 * scene.half_width if eps is None else float(eps)
+        # rounding of depths grows with the coordinates' magnitude, not only the scene's size
+        far = float(np.abs(np.concatenate([scene.polygon, *scene.gripper])).max())
+        self.eps = 1e-9 * scene.half_width + 1e-12 * far if eps is None else float(eps)
         self.threads = int(threads)
         self.timings: Dict[str, float] = {}
         say = progress or (lambda stage, seconds: None)
