@@ -68,6 +68,7 @@ import numpy as np
 from .errors import ParameterError
 from .geometry import area_centroid, signed_area, validate_polygon
 from .scene import Potential, Scene
+from .scenes import regular_polygon as _ngon  # the one n-gon generator
 
 __all__ = [
     "Param", "GRIPPERS", "PARTS", "AREAL_DENSITY", "G",
@@ -184,11 +185,6 @@ def _segment_rect(p: np.ndarray, q: np.ndarray, width: float) -> np.ndarray:
     d = (q - p) / np.hypot(*(q - p))
     n = np.array([-d[1], d[0]]) * (width / 2.0)
     return np.array([p - n, q - n, q + n, p + n], float)
-
-
-def _ngon(n: int, radius: float, center: Sequence[float] = (0.0, 0.0), phase: float = 0.0) -> np.ndarray:
-    t = phase + 2.0 * np.pi * np.arange(n) / n
-    return np.column_stack([center[0] + radius * np.cos(t), center[1] + radius * np.sin(t)])
 
 
 def _knuckle(center: np.ndarray, width: float) -> np.ndarray:
@@ -496,7 +492,7 @@ def ellipse(width: float, height: float, sides: int = 64) -> np.ndarray:
 
 def regular_polygon(n: int, radius: float, phase: float = 0.0) -> np.ndarray:
     """Regular n-gon of circumradius ``radius`` centred at the origin, first vertex at ``phase``."""
-    return _ngon(n, radius, (0.0, 0.0), phase)
+    return _ngon(n, radius, phase=phase)
 
 
 #: Vertices of the ellipse parts ellip1-3.
