@@ -128,7 +128,5 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
     timings["build"] = build
     stats = dict(first.stats, directions=int(directions), unreachable=unreachable)
     params = dict(first.parameters, directions=int(directions), angle_limit=float(angle_limit))
-    out = Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=shown.pairs,
-                 reported_pairs=shown.reported_pairs)
-    out.sweep = [(float(a), r) for a, r in zip(angles, reported)]  # per-direction results
-    return out
+    return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=shown.pairs,
+                  reported_pairs=shown.reported_pairs, sweep=[(float(a), r) for a, r in zip(angles, reported)])

@@ -72,6 +72,7 @@ class Result:
     timings: Dict[str, float]
     pairs: VoidPairs = field(repr=False)
     reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
+    sweep: List[Tuple[float, "Result"]] = field(repr=False, default_factory=list)  # push: (angle, result)
 
     @property
     def best(self) -> Optional[Cage]:
