@@ -4,7 +4,6 @@ import pytest
 
 gudhi = pytest.importorskip("gudhi")
 
-from ebcage import _core  # noqa: E402
 from ebcage.complex import build_complex, dual_graph  # noqa: E402
 from ebcage.lifting import LiftedSamples  # noqa: E402
 from ebcage.persistence import filtration_values, void_pairs  # noqa: E402
