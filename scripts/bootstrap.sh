@@ -45,11 +45,13 @@ if [ ! -f "$stamp_deps" ]; then
   touch "$stamp_deps"
 fi
 
-# --- build and install the package (again only when a source file changed) -----------------
-hash=$( (cat pyproject.toml CMakeLists.txt; find src -type f \( -name '*.py' -o -name '*.cpp' -o -name '*.hpp' -o -name '*.json' -o -name 'py.typed' \) -print0 | sort -z | xargs -0 cat) | cksum | cut -d' ' -f1)
+# --- build and install the package (again only when the C++ core or the build changed) -----
+# An editable install: Python files are used from src/ as they are, the extension is rebuilt
+# (incrementally, in build/) only when a C++ or build file changes.
+hash=$( (cat pyproject.toml CMakeLists.txt; find src/core -type f -print0 | sort -z | xargs -0 cat) | cksum | cut -d' ' -f1)
 stamp="$VENV/.ebcage-build"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$hash" ] || ! "$VENV/bin/python" -c 'import ebcage._core' >/dev/null 2>&1; then
   say "building ebcage (C++ core, a minute on 2 cores)"
-  CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-2}" pip_q --no-build-isolation --no-deps .
+  CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-2}" pip_q --no-build-isolation --no-deps -e .
   echo "$hash" > "$stamp"
 fi

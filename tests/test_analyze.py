@@ -6,7 +6,8 @@ import pytest
 import shapely
 
 import ebcage
-from ebcage import Potential, scenes
+from ebcage import Potential
+from ebcage.library import scenes
 from ebcage.cli import main
 from ebcage.synthesis import CageComplex
 
@@ -86,7 +87,7 @@ def test_disk_in_a_v_under_push_bounds_bracket_the_exact_value():
     highest corner, at height L cos(alpha)) the centroid must pass at least r_in and at most r
     above it (inscribed and circumscribed disks), so u* from q0 lies in
     [F (L cos a + r_in - y0), F (L cos a + r - y0)]."""
-    from ebcage.scenes import regular_polygon, v_block
+    from ebcage.library.scenes import regular_polygon, v_block
     alpha, L, t, r, F = np.radians(40), 0.12, 0.015, 0.03, 2.0
     sides = 64
     r_in = r * np.cos(np.pi / sides)

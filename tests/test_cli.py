@@ -6,7 +6,7 @@ import sys
 import pytest
 
 import ebcage
-from ebcage import scenes
+from ebcage.library import scenes
 from ebcage.cli import main
 
 TOP_FIELDS = {"scene", "samples", "colliding", "copies", "seed", "rho", "cages", "timings"}

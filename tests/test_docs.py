@@ -1,14 +1,26 @@
-"""The examples in the docstrings run and say what they claim."""
+"""The examples in the docstrings run and say what they claim.
+
+Modules are found by walking the package, so a new module's examples are run without
+anyone adding it to a list."""
 import doctest
 import importlib
+import pkgutil
 
 import pytest
 
-MODULES = ["ebcage", "ebcage.geometry", "ebcage.scene", "ebcage.scenes", "ebcage.sampling",
-           "ebcage.lifting", "ebcage.synthesis", "ebcage.pushing", "ebcage.analysis", "ebcage.library"]
+import ebcage
+
+# the CLI and examples are exercised by their own tests; their docstrings hold no examples
+SKIP = ("ebcage.cli", "ebcage.examples")
+MODULES = sorted(m.name for m in pkgutil.walk_packages(ebcage.__path__, "ebcage.")
+                 if not m.name.startswith(SKIP) and m.name != "ebcage._core")
 
 
-@pytest.mark.parametrize("name", MODULES)
+def test_modules_found():
+    assert {"ebcage.synthesis", "ebcage.options", "ebcage.library.scenes"} <= set(MODULES)
+
+
+@pytest.mark.parametrize("name", ["ebcage", *MODULES])
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
     res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)

@@ -94,7 +94,7 @@ def test_clearance_multi_piece_is_min_over_pairs(rng):
 
 
 def test_clearance_scene_helper_and_touching():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     c = clearance(s, [CUP_POSE, (0.0, 0.06, 0.0), (0.0, 0.03, 0.0)])
     assert c[0] == 0.0  # resting on the floor: touching
     assert c[1] == pytest.approx(0.06 - CUP_POSE[1], abs=1e-12)  # floor below is nearest
@@ -104,7 +104,7 @@ def test_clearance_scene_helper_and_touching():
 # ------------------------------------------------------------------ escape path: the cup
 @pytest.fixture(scope="module")
 def cup_result():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     return s, escape_path(s, CUP_POSE)
 
 
@@ -152,7 +152,7 @@ def test_cup_exit_ray_is_free_and_does_not_raise_potential(cup_result):
 
 def test_coarse_lattice_uses_bisection_and_stays_free():
     # a coarse lattice makes many edges pass near the walls, where the direct test fails
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     res = escape_path(s, CUP_POSE, resolution=(0.011, 0.2))
     assert res.found
     assert res.upper >= CUP_TRUE * (1 - 1e-9)
@@ -162,7 +162,7 @@ def test_coarse_lattice_uses_bisection_and_stays_free():
 
 @pytest.mark.parametrize("name", ["v-gravity", "v-push"])
 def test_other_scenes_paths_are_free(name):
-    s = ebcage.scenes.load(name)
+    s = ebcage.library.scenes.load(name)
     pose = np.array([*s.centroid, 0.0])
     res = escape_path(s, pose, time_limit=30)
     assert res.found and res.upper >= 0
@@ -172,7 +172,7 @@ def test_other_scenes_paths_are_free(name):
 
 
 def test_push_in_oblique_direction():
-    s = ebcage.scenes.load("v-push")
+    s = ebcage.library.scenes.load("v-push")
     d = np.array([0.3, 1.0]) / np.hypot(0.3, 1.0)
     s2 = s.with_potential(ebcage.Potential("push", direction=tuple(d)))
     pose = np.array([*s.centroid, 0.0])
@@ -183,7 +183,7 @@ def test_push_in_oblique_direction():
 
 
 def test_pose_beyond_reach_is_its_own_path():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     q = (1.0, 1.0, 0.3)
     res = escape_path(s, q)
     assert res.found and res.upper == 0.0 and res.path.tolist() == [list(q)]
@@ -191,7 +191,7 @@ def test_pose_beyond_reach_is_its_own_path():
 
 # ------------------------------------------------------------------ honest failure
 def test_ring_has_no_escape_and_the_search_ends():
-    s = ebcage.scenes.load("ring")
+    s = ebcage.library.scenes.load("ring")
     res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=20_000, time_limit=10)
     assert not res.found and res.upper is None
     assert res.path.shape == (1, 3)
@@ -199,20 +199,20 @@ def test_ring_has_no_escape_and_the_search_ends():
 
 
 def test_ring_spin_has_no_escape():
-    s = ebcage.scenes.load("ring-spin")
+    s = ebcage.library.scenes.load("ring-spin")
     res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=200_000, time_limit=20)
     assert not res.found and res.upper is None
 
 
 def test_budget_exhaustion_is_reported():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     res = escape_path(s, CUP_POSE, max_nodes=50)
     assert not res.found and res.upper is None and not res.exhausted
     assert res.expanded <= 50
 
 
 def test_pose_in_collision_raises():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     with pytest.raises(ParameterError, match="collision"):
         escape_path(s, (0.0, 0.02, 0.0))
 
@@ -220,13 +220,13 @@ def test_pose_in_collision_raises():
 @pytest.mark.parametrize("kwargs", [dict(resolution=-1.0), dict(resolution=(0.01,)), dict(max_nodes=0),
                                     dict(time_limit=0.0)])
 def test_bad_parameters_raise(kwargs):
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     with pytest.raises(ParameterError):
         escape_path(s, CUP_POSE, **kwargs)
 
 
 def test_bad_pose_raises():
-    s = ebcage.scenes.load("cup")
+    s = ebcage.library.scenes.load("cup")
     with pytest.raises(ParameterError):
         escape_path(s, (0.0, float("nan"), 0.0))
     with pytest.raises(ParameterError):

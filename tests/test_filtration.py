@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 import shapely
 
-from ebcage import _core, scenes
+from ebcage import _core
+from ebcage.library import scenes
 from ebcage.synthesis import CageComplex
 
 

@@ -72,7 +72,7 @@ def test_pose_depth_is_max_over_piece_pairs(rng):
 
 
 def test_penetration_depth_independent_of_threads(rng):
-    from ebcage import scenes
+    from ebcage.library import scenes
     s = scenes.load("cup")
     q = np.column_stack([rng.uniform(-0.2, 0.2, 5000), rng.uniform(-0.1, 0.2, 5000), rng.uniform(0, 6.3, 5000)])
     assert np.array_equal(s.penetration_depth(q, threads=1), s.penetration_depth(q, threads=2))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import ebcage
-from ebcage import Potential, Scene, scenes
+from ebcage import Potential, Scene
+from ebcage.library import scenes
 from ebcage.cli import main
 from ebcage.pushing import approach_is_free, push_sweep
 

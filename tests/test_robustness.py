@@ -9,7 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ebcage
-from ebcage import Potential, Scene, _core, scenes
+from ebcage import Potential, Scene, _core
+from ebcage.library import scenes
 from ebcage.errors import EbcageError
 from ebcage.geometry import convex_pieces, transform_polygon, validate_polygon
 
@@ -139,7 +140,7 @@ def test_random_small_scenes_energies_below_an_escape_path(seed):
     """Every reported energy is at most an independent upper bound (an explicit escape path)."""
     from ebcage.analysis import escape_path
     rng = np.random.default_rng(seed)
-    part = ebcage.scenes.regular_polygon(int(rng.integers(3, 7)), 0.03)
+    part = ebcage.library.scenes.regular_polygon(int(rng.integers(3, 7)), 0.03)
     grip = [random_convex(rng, 5, scale=0.03, center=rng.uniform(-0.08, 0.08, 2)) for _ in range(3)]
     grip = [g for g in grip if shapely.Polygon(g).area > 1e-5] or [random_convex(rng, 5, 0.03)]
     s = Scene(part, tuple(grip), Potential("gravity"), 1.0, "random")

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import ebcage
-from ebcage import scenes
-from ebcage.scenes import cup_escape_energy
+from ebcage.library import scenes
+from ebcage.library.scenes import cup_escape_energy
 
 H, W, R_DISK, SIDES = 0.06, 0.07, 0.05, 32
 

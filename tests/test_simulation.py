@@ -1,6 +1,5 @@
 """Physics validation with pymunk (issue 5): certified bounds hold in simulation, escapes above
 the true escape energy happen, trials replay exactly, results do not depend on the job count."""
-import argparse
 import json
 import math
 
@@ -10,7 +9,8 @@ import pytest
 pytest.importorskip("pymunk")
 
 import ebcage  # noqa: E402
-from ebcage import scenes, simulation as sim  # noqa: E402
+from ebcage import simulation as sim  # noqa: E402
+from ebcage.library import scenes  # noqa: E402
 from ebcage.errors import EbcageError, ParameterError, SceneError  # noqa: E402
 
 CUP_U_STAR = 1.0 * 9.81 * 0.06                       # m g H, from rest
@@ -159,10 +159,8 @@ def test_wilson_interval():
 
 # ------------------------------------------------------------------------- CLI
 def _parser():
-    ap = argparse.ArgumentParser(prog="ebcage")
-    sub = ap.add_subparsers(dest="command")
-    sim.add_cli(sub)
-    return ap
+    from ebcage.cli import build_parser
+    return build_parser()
 
 
 def _cli(*argv):

@@ -9,19 +9,21 @@ energy that knocks the part out of the gripper.
 Examples
 --------
 >>> import ebcage
->>> scene = ebcage.scenes.load("cup")
+>>> scene = ebcage.library.scenes.load("cup")
 >>> result = ebcage.synthesize(scene, samples=20_000, seed=0)
 >>> result.best is not None
 True
 """
 
-__version__ = "0.1.0"
+from ._version import __version__
+from .errors import EbcageError, GeometryError, ParameterError, SceneError, SoundnessError
+from .scene import Potential, Scene
+from .options import ComplexOptions
+from .results import Cage, PushCage, Result
+from .synthesis import CageComplex, synthesize
+from .analysis import Analysis, analyze, escape_path
+from . import library
 
-from .errors import EbcageError, GeometryError, ParameterError, SceneError  # noqa: E402
-from .scene import Potential, Scene  # noqa: E402
-from .synthesis import Cage, CageComplex, Result, synthesize  # noqa: E402
-from .analysis import Analysis, analyze, escape_path  # noqa: E402
-from . import library, scenes  # noqa: E402
-
-__all__ = ["Scene", "Potential", "synthesize", "analyze", "Analysis", "escape_path", "library", "CageComplex", "Result", "Cage", "scenes",
-           "EbcageError", "SceneError", "GeometryError", "ParameterError", "__version__"]
+__all__ = ["Scene", "Potential", "ComplexOptions", "synthesize", "analyze", "Analysis", "escape_path", "library",
+           "CageComplex", "Result", "Cage", "PushCage", "EbcageError", "SceneError", "GeometryError",
+           "ParameterError", "SoundnessError", "__version__"]

@@ -25,7 +25,7 @@ Examples
 --------
 >>> import ebcage
 >>> from ebcage.analysis import escape_path
->>> scene = ebcage.scenes.load("cup")
+>>> scene = ebcage.library.scenes.load("cup")
 >>> res = escape_path(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0))
 >>> res.found, bool(res.upper >= 9.81 * 0.06)
 (True, True)
@@ -38,13 +38,17 @@ import itertools
 import math
 import time
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _core
-from .errors import ParameterError
+from ._checks import check_pose
+from .errors import ParameterError, SoundnessError
 from .geometry import pack_pieces
+from .options import ComplexOptions
+from .results import Result
+from .synthesis import CageComplex, Progress
 from .scene import Scene
 
 __all__ = ["EscapePath", "escape_path", "clearance", "translation_is_free", "Analysis", "analyze"]
@@ -111,7 +115,7 @@ def clearance(scene: Scene, poses: np.ndarray, threads: int = 0) -> np.ndarray:
     Examples
     --------
     >>> import ebcage
-    >>> s = ebcage.scenes.load("cup")
+    >>> s = ebcage.library.scenes.load("cup")
     >>> round(float(clearance(s, [[0.0, 0.06, 0.0]])[0]), 6)  # 0.06 - 0.05 cos(pi/32) above the floor
     0.010241
     """
@@ -229,7 +233,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     Examples
     --------
     >>> import ebcage
-    >>> scene = ebcage.scenes.load("cup")
+    >>> scene = ebcage.library.scenes.load("cup")
     >>> res = escape_path(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0))
     >>> bool(9.81 * 0.06 <= res.upper <= 1.1 * 9.81 * 0.06)
     True
@@ -500,7 +504,7 @@ class Analysis:
         import json
         text = json.dumps(self.to_dict(), indent=1)
         if path is not None:
-            from .io import write_text_atomic
+            from ._files import write_text_atomic
             write_text_atomic(path, text + "\n")
         return text
 
@@ -525,11 +529,11 @@ class Analysis:
         animate_escape_path(self, path, frames=frames, fps=fps)
 
 
-def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: int = 0,
-            copies: int = 2, lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99,
-            periodic: bool = True, filtration: str = "sharp", upper: bool = True,
-            time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
-            threads: int = 0, cage_complex=None, progress=None, max_memory: Optional[float] = None) -> Analysis:
+def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOptions] = None, *,
+            upper: bool = True, time_limit: float = 60.0,
+            resolution: Union[None, float, Sequence[float]] = None,
+            cage_complex: Optional["CageComplex"] = None, progress: Optional[Progress] = None,
+            **overrides: Any) -> Analysis:
     """Certified lower bound and explicit upper bound on the escape energy of ``pose``.
 
     The lower bound is the level at which the pose's tetrahedron first joins the outside
@@ -541,9 +545,10 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
     ----------
     scene : Scene
     pose : (x, y, theta)
-    samples, seed, copies, lam, eps, nu, periodic, filtration, threads, max_memory
-        As for :func:`ebcage.synthesize` (the lower bound from the same samples and seed
-        is at least the energy that synthesis reports at its own poses).
+    options : ComplexOptions, optional
+        As for :func:`ebcage.synthesize`, with the same keyword overrides (the lower bound
+        from the same samples and seed is at least the energy that synthesis reports at its
+        own poses).
     upper : bool
         Also search an escape path.
     time_limit, resolution
@@ -554,23 +559,20 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
     Examples
     --------
     >>> import ebcage
-    >>> a = ebcage.analyze(ebcage.scenes.load("cup"), (0.0, 0.0498, 0.0), samples=50_000)
+    >>> a = ebcage.analyze(ebcage.library.scenes.load("cup"), (0.0, 0.0498, 0.0), samples=50_000)
     >>> bool(a.lower <= 9.81 * 0.06 <= a.upper)
     True
     """
-    from .synthesis import CageComplex
-    q = np.asarray(pose, dtype=float).reshape(-1)
-    if q.shape != (3,) or not np.all(np.isfinite(q)):
-        raise ParameterError("pose must be three finite numbers x y theta")
+    q = check_pose(pose)
+    opts = ComplexOptions.merge(options, overrides)
+    threads = opts.threads
     timings = {}
     t0 = time.perf_counter()
     free = bool(scene.collision_free(q[None, :], threads)[0])
     if not free:
         return Analysis(scene, q, False, None, None, np.zeros((0, 3)), {"total": time.perf_counter() - t0})
-    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps,
-                                     nu=nu, periodic=periodic, threads=threads, progress=progress,
-                                     max_memory=max_memory)
-    lower = cc.escape_lower_bound(q, scene, filtration)
+    cc = cage_complex or CageComplex(scene, opts, progress=progress)
+    lower = cc.escape_lower_bound(q, scene, opts.filtration)
     timings["lower"] = time.perf_counter() - t0
     esc = None
     up, path = None, np.zeros((0, 3))
@@ -581,6 +583,32 @@ def analyze(scene: Scene, pose: Sequence[float], samples: int = 200_000, seed: i
         if esc.found:
             up, path = esc.upper, esc.path
             if not math.isinf(lower) and up < lower - 1e-9 * max(1.0, abs(up)):
-                raise AssertionError(f"soundness violation: lower bound {lower} above upper bound {up}")
+                raise SoundnessError(f"lower bound {lower} of pose {q.tolist()} is above the escape "
+                                     f"path's upper bound {up}")
     timings["total"] = time.perf_counter() - t0
     return Analysis(scene, q, True, lower, up, path, timings, esc)
+
+
+def add_upper_bounds(result: Result, time_limit: float = 60.0,
+                     progress: Optional[Callable[[int, int], None]] = None) -> None:
+    """Search an explicit escape path from every cage of ``result``.
+
+    Sets ``cage.upper`` (None when no path was found within ``time_limit`` seconds per cage)
+    and ``cage.path_length``, and ``result.timings["upper_bound"]``.  ``progress(done, total)``
+    is called after each cage.
+
+    Raises
+    ------
+    SoundnessError
+        If a path's highest potential is below a cage's certified lower bound.
+    """
+    t0 = time.perf_counter()
+    for i, c in enumerate(result.cages):
+        esc = escape_path(result.scene, c.pose, time_limit=time_limit)
+        c.upper, c.path_length = (esc.upper if esc.found else None), len(esc.path)
+        if esc.found and not c.complete and esc.upper < c.energy - 1e-9 * max(1.0, abs(c.energy)):
+            raise SoundnessError(f"lower bound {c.energy} of the cage at {list(map(float, c.pose))} "
+                                 f"is above the escape path's {esc.upper}")
+        if progress is not None:
+            progress(i + 1, len(result.cages))
+    result.timings["upper_bound"] = time.perf_counter() - t0

@@ -22,3 +22,11 @@ class GeometryError(SceneError):
 
 class ParameterError(EbcageError):
     """A run parameter (sample count, copies, lambda, ...) is out of range."""
+
+
+class SoundnessError(RuntimeError):
+    """A certified lower bound was contradicted (for example by an explicit escape path).
+
+    This is never caused by bad input: it means a bug in ebcage, and the CLI reports it with
+    exit status 3.  Please report the scene, the command and the seed.
+    """

@@ -18,6 +18,8 @@ from . import _core
 from .errors import GeometryError
 
 __all__ = [
+    "regular_polygon",
+    "rectangle",
     "validate_polygon",
     "signed_area",
     "area_centroid",
@@ -33,6 +35,18 @@ __all__ = [
 # the polygon by a rounding error.
 _COLLINEAR_RTOL = 1e-12
 
+
+
+def regular_polygon(n: int, radius: float, center: Tuple[float, float] = (0.0, 0.0),
+                    phase: float = 0.0) -> np.ndarray:
+    """Regular n-gon with circumradius ``radius`` (counter-clockwise)."""
+    t = phase + 2.0 * np.pi * np.arange(n) / n
+    return np.column_stack([center[0] + radius * np.cos(t), center[1] + radius * np.sin(t)])
+
+
+def rectangle(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """Axis-aligned rectangle with corners (x0, y0) and (x1, y1), counter-clockwise."""
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
 
 def signed_area(poly: np.ndarray) -> float:
     """Signed area of a polygon (positive when counter-clockwise).

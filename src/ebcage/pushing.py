@@ -14,39 +14,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Any, Dict, List, Optional
 
 import numpy as np
 
 from .analysis import translation_is_free
+from ._checks import check_int, check_number
 from .errors import ParameterError
+from .options import ComplexOptions
 from .scene import Scene
-from .synthesis import Cage, CageComplex, Progress, Result
+from .results import PushCage, Result
+from .synthesis import CageComplex, Progress
 
-__all__ = ["PushCage", "push_sweep", "approach_is_free"]
+__all__ = ["push_sweep", "approach_is_free"]
 
-
-@dataclass
-class PushCage(Cage):
-    """A cage for one push direction; ``energy`` is F times ``normalized_energy``."""
-
-    direction: np.ndarray = None  # type: ignore[assignment]
-    angle: float = 0.0
-    force: float = 1.0
-    reachable: bool = True
-
-    @property
-    def normalized_energy(self) -> float:
-        """Energy over the pushing force: the distance the part must travel against the push."""
-        return self.energy / self.force
-
-    def to_dict(self) -> Dict[str, Any]:
-        d = super().to_dict()
-        d.update(direction=[float(v) for v in self.direction], angle=float(self.angle),
-                 normalized_energy=None if self.complete else float(self.normalized_energy),
-                 reachable=bool(self.reachable))
-        return d
+MAX_DIRECTIONS = 10_000
 
 
 def approach_is_free(scene: Scene, pose, direction, threads: int = 0) -> bool:
@@ -63,11 +45,10 @@ def approach_is_free(scene: Scene, pose, direction, threads: int = 0) -> bool:
     return translation_is_free(scene, np.asarray(pose, float), v * max(reach, scene.rho), threads)
 
 
-def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi / 4, samples: int = 200_000,
-               seed: int = 0, threshold: float = 0.0, filtration: str = "sharp", copies: int = 2,
-               lam: float = 1.0, eps: Optional[float] = None, nu: float = 0.99, periodic: bool = True,
-               top: Optional[int] = None, threads: int = 0, progress: Optional[Progress] = None,
-               cage_complex: Optional[CageComplex] = None, max_memory: Optional[float] = None) -> Result:
+def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi / 4,
+               options: Optional[ComplexOptions] = None, *, threshold: float = 0.0, top: Optional[int] = None,
+               progress: Optional[Progress] = None, cage_complex: Optional[CageComplex] = None,
+               **overrides: Any) -> Result:
     """Push-grasp synthesis over ``directions`` push directions in [nominal - phi, nominal + phi].
 
     ``scene`` must have a push potential; its direction is the nominal one.  Returns a
@@ -77,7 +58,7 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
 
     Examples
     --------
-    >>> from ebcage import scenes
+    >>> from ebcage.library import scenes
     >>> res = push_sweep(scenes.load("v-push"), directions=3, samples=30_000)
     >>> all(c.reachable for c in res.cages)
     True
@@ -85,19 +66,15 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
     if scene.potential.kind != "push":
         raise ParameterError("push synthesis needs a scene with a push potential "
                              "(potential kind 'push', e.g. --potential push:direction=0,1)")
-    if isinstance(directions, bool) or not isinstance(directions, (int, np.integer)) or directions < 1:
-        raise ParameterError(f"directions must be a positive integer, got {directions!r}")
-    if not (math.isfinite(angle_limit) and 0 <= angle_limit <= math.pi):
-        raise ParameterError(f"angle limit must be in [0, pi], got {angle_limit}")
+    directions = check_int(directions, "directions", 1, MAX_DIRECTIONS)
+    angle_limit = check_number(angle_limit, "angle_limit", minimum=0.0, maximum=math.pi)
     t0 = time.perf_counter()
-    cc = cage_complex or CageComplex(scene, samples=samples, seed=seed, copies=copies, lam=lam, eps=eps,
-                                     nu=nu, periodic=periodic, threads=threads, progress=progress,
-                                     max_memory=max_memory)
+    cc = cage_complex or CageComplex(scene, options, progress=progress, **overrides)
+    threads, filtration = cc.threads, overrides.get("filtration", cc.options.filtration)
     build = time.perf_counter() - t0
     angles = np.linspace(-angle_limit, angle_limit, directions) if directions > 1 else np.zeros(1)
     cages: List[PushCage] = []
     per_direction, unreachable = [], 0
-    first: Optional[Result] = None
     reported: List[Result] = []
     for a in angles:
         t1 = time.perf_counter()
@@ -114,12 +91,11 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
         per_direction.append(time.perf_counter() - t1)
         if progress:
             progress(f"direction {math.degrees(a):+.1f} deg", per_direction[-1])
-        first = first or res
         reported.append(res)
+    first = reported[0]
     cages.sort(key=lambda c: (-c.energy, c.angle, c.node))
     if top is not None:
         cages = cages[:top]
-    assert first is not None
     # the persistence diagram shown is that of the best cage's direction
     shown = reported[int(np.argmin(np.abs(angles - cages[0].angle)))] if cages else first
     timings = dict(first.timings)

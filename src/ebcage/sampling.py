@@ -6,12 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from ._checks import check_int
+from .options import MAX_SAMPLES
 from .scene import Scene
 
 __all__ = ["CollisionSamples", "sample_poses", "sample_collisions"]
 
-MAX_SAMPLES = 50_000_000
 
 
 @dataclass
@@ -23,16 +23,6 @@ class CollisionSamples:
     drawn: int          # number of poses drawn in the workspace
 
 
-def check_samples(samples: object) -> int:
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
-        raise ParameterError(f"samples must be an integer, got {samples!r}")
-    if samples <= 0:
-        raise ParameterError(f"samples must be positive, got {samples}")
-    if samples > MAX_SAMPLES:
-        raise ParameterError(f"samples={samples} is more than the supported {MAX_SAMPLES}")
-    return int(samples)
-
-
 def sample_poses(scene: Scene, samples: int, seed: int = 0) -> np.ndarray:
     """Uniform poses in W = [-l, l]^2 x [0, 2 pi) centred on the gripper.
 
@@ -40,11 +30,11 @@ def sample_poses(scene: Scene, samples: int, seed: int = 0) -> np.ndarray:
 
     Examples
     --------
-    >>> from ebcage import scenes
+    >>> from ebcage.library import scenes
     >>> sample_poses(scenes.load("cup"), 4, seed=1).shape
     (4, 3)
     """
-    n = check_samples(samples)
+    n = check_int(samples, "samples", 1, MAX_SAMPLES)
     rng = np.random.default_rng(seed)
     l = scene.half_width
     q = rng.random((n, 3))

@@ -212,7 +212,7 @@ class Scene:
         SceneError
             If the file cannot be read, is not valid JSON or is not a valid scene.
         """
-        from .io import read_json
+        from ._files import read_json
         p = Path(path)
         data = read_json(p, "scene file")
         try:

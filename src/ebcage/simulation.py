@@ -91,12 +91,12 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from .errors import ParameterError, SceneError
-from .io import read_json
+from ._files import read_json
 from .scene import Scene
 
 __all__ = ["perturb_trials", "push_trials", "replay_trial", "Trajectory", "wilson_interval",
            "format_table", "plot_retention", "save_video", "parse_ratios", "load_result",
-           "add_cli", "cmd_simulate", "PERTURB_DEFAULTS", "PUSH_DEFAULTS"]
+           "PERTURB_DEFAULTS", "PUSH_DEFAULTS"]
 
 #: Default physics settings of the perturbation trials (see the module docstring).
 PERTURB_DEFAULTS: Dict[str, Any] = {"dt": 2e-4, "iterations": 200, "duration": 10.0, "slop": None}
@@ -717,7 +717,7 @@ def perturb_trials(scene: Scene, pose: Sequence[float], energy: Optional[float],
 
     Examples
     --------
-    >>> from ebcage import scenes
+    >>> from ebcage.library import scenes
     >>> s = scenes.load("cup")
     >>> rows = perturb_trials(s, [0, 0.0499, 0], 0.5886, [0.5], trials=2, duration=0.2)
     >>> rows[0]["successes"]
@@ -1108,110 +1108,3 @@ def load_result(path: Union[str, Path]) -> Tuple[Scene, List[Dict[str, Any]]]:
             raise SceneError(f"{p.name}: cages[{i}].energy must be a positive number or null, got {e!r}")
         out.append({"pose": list(pose), "energy": None if e is None else float(e)})
     return scene, out
-
-
-def add_cli(subparsers) -> argparse.ArgumentParser:
-    """Register the ``simulate`` subcommand on an argparse ``subparsers`` object.
-
-    The handler (:func:`cmd_simulate`) is set as ``func`` and returns an exit code; bad input
-    raises :class:`~ebcage.errors.ParameterError` or :class:`~ebcage.errors.SceneError`.
-    """
-    from .cli import _nonneg_int, _positive_int
-    p = subparsers.add_parser(
-        "simulate", help="validate cages of a result in a physics simulation (pymunk)",
-        description="Physics validation of the cages of a result file. perturb: random impulses of "
-                    "kinetic energy ratio x certified bound at each cage pose, static gripper, "
-                    "elastic frictionless contacts; retention = trials the part stays. push: "
-                    "top-down pushing on a table with friction, pose noise and a lateral "
-                    "disturbance; success = the part is still in the gripper at the end.")
-    p.add_argument("result", metavar="RESULT.json", help="result written by 'ebcage synth --out'")
-    p.add_argument("--mode", choices=("perturb", "push"), default="perturb", help="experiment (perturb)")
-    p.add_argument("--trials", type=_positive_int, default=100, metavar="N",
-                   help="trials per cage and ratio (100)")
-    p.add_argument("--energy-ratio", dest="energy_ratio", default="0.25:3:6", metavar="A:B:K",
-                   help="perturb: K kinetic energies from A to B times the certified bound, or a comma "
-                        "list (0.25:3:6); absolute energies for complete cages")
-    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="random seed (0)")
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="J",
-                   help="worker processes; results do not depend on it (1)")
-    p.add_argument("--cages", type=_positive_int, default=1, metavar="K", help="simulate the K best cages (1)")
-    p.add_argument("--direction", default=None, metavar="VX,VY",
-                   help="push: push direction in the gripper frame (default: the scene's push direction)")
-    p.add_argument("--distance", type=float, default=0.15, metavar="D", help="push: distance pushed (0.15)")
-    p.add_argument("--baseline", action="store_true",
-                   help="push: also push from random gripper poses around the part, for comparison")
-    p.add_argument("--out", metavar="FILE.json", help="write the rows as JSON")
-    p.add_argument("--plot", metavar="FIG.png", help="write a figure (retention against energy ratio)")
-    p.add_argument("--video", metavar="OUT.gif",
-                   help="write an animated GIF of one trial of the first cage (perturb: the first "
-                        "escape at the highest ratio, else trial 0; push: the first failure, else trial 0)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_simulate)
-    return p
-
-
-def _parse_direction(text: str) -> Tuple[float, float]:
-    try:
-        vx, vy = (float(v) for v in text.split(","))
-    except ValueError:
-        raise ParameterError(f"bad --direction {text!r}: expected VX,VY") from None
-    if not (math.isfinite(vx) and math.isfinite(vy)) or (vx == 0 and vy == 0):
-        raise ParameterError(f"bad --direction {text!r}: must be finite and non-zero")
-    return vx, vy
-
-
-def cmd_simulate(args: argparse.Namespace) -> int:
-    """Handler of ``ebcage simulate``; returns the exit code (0; 1 when a certified bound was
-    contradicted)."""
-    from . import __version__
-    from .io import write_text_atomic
-    ratios = parse_ratios(args.energy_ratio) if args.mode == "perturb" else None
-    scene, cages = load_result(args.result)
-    if not cages:
-        raise ParameterError(f"{Path(args.result).name}: the result has no cages to simulate")
-    cages = cages[:args.cages]
-    progress = not args.quiet
-    rows: List[Dict[str, Any]] = []
-    if args.mode == "perturb":
-        assert ratios is not None
-        for k, c in enumerate(cages):
-            rows.extend(perturb_trials(scene, c["pose"], c["energy"], ratios, args.trials, seed=args.seed,
-                                       jobs=args.jobs, cage=k, progress=progress))
-    else:
-        direction = _parse_direction(args.direction) if args.direction else _push_direction(scene)
-        if not (math.isfinite(args.distance) and args.distance > 0):
-            raise ParameterError(f"--distance must be positive, got {args.distance}")
-        for k, c in enumerate(cages):
-            rows.append(push_trials(scene, c["pose"], direction, args.trials, distance=args.distance,
-                                    seed=args.seed, jobs=args.jobs, cage=k, progress=progress))
-        if args.baseline:
-            rows.append(push_trials(scene, None, direction, args.trials, distance=args.distance,
-                                    seed=args.seed, jobs=args.jobs, baseline=True, progress=progress))
-    print(format_table(rows))
-    if args.out:
-        settings = _settings(PERTURB_DEFAULTS if args.mode == "perturb" else PUSH_DEFAULTS, _model(scene), {})
-        doc = {"ebcage": __version__, "result": str(args.result), "scene": scene.name, "mode": args.mode,
-               "seed": args.seed, "settings": settings, "rows": rows}
-        write_text_atomic(args.out, json.dumps(doc, indent=1) + "\n")
-        print(f"wrote {args.out}")
-    if args.plot:
-        import matplotlib.pyplot as plt
-        fig = plot_retention(rows, args.plot)
-        plt.close(fig)
-        print(f"wrote {args.plot}")
-    if args.video:
-        c = cages[0]
-        if args.mode == "perturb":
-            assert ratios is not None
-            row = [r for r in rows if r["cage"] == 0][-1]
-            trial = row["escaped_trials"][0] if row["escaped_trials"] else 0
-            traj = replay_trial(scene, c["pose"], trial, args.seed, mode="perturb", energy=c["energy"],
-                                ratio=row["ratio"], record_every=20)
-        else:
-            row = rows[0]
-            trial = row["failed_trials"][0] if row["failed_trials"] else 0
-            traj = replay_trial(scene, c["pose"], trial, args.seed, mode="push", direction=row["direction"],
-                                distance=args.distance, record_every=10)
-        save_video(scene, traj, args.video)
-        print(f"wrote {args.video} (trial {trial})")
-    return 1 if any(r.get("contradictions") for r in rows) else 0

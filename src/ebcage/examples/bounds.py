@@ -8,7 +8,7 @@ import ebcage
 
 
 def main() -> None:
-    scene = ebcage.scenes.load("cup")
+    scene = ebcage.library.scenes.load("cup")
     rest = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)  # the disk lying flat on the cup's floor
     a = ebcage.analyze(scene, rest, samples=200_000, seed=0)
     print(a.summary())

@@ -8,7 +8,7 @@ import ebcage
 
 
 def main(samples: int = 200_000) -> None:
-    scene = ebcage.scenes.load("cup")
+    scene = ebcage.library.scenes.load("cup")
     result = ebcage.synthesize(scene, samples=samples, seed=0)
     print(result.summary())
     u_star = scene.mass * scene.potential.g * 0.06  # the walls are 6 cm high

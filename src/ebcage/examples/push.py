@@ -7,7 +7,7 @@ from ebcage.pushing import push_sweep
 
 
 def main() -> None:
-    scene = ebcage.scenes.load("v-push")
+    scene = ebcage.library.scenes.load("v-push")
     result = push_sweep(scene, directions=5, samples=200_000, seed=0)
     for cage in result.cages[:5]:
         print(f"push angle {cage.angle:+.3f} rad: the part must travel {cage.normalized_energy * 100:.2f} cm "

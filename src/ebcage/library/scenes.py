@@ -5,7 +5,7 @@ The scenes ship as JSON files in ``ebcage/data/scenes`` (the format of
 
 Examples
 --------
->>> from ebcage import scenes
+>>> from ebcage.library import scenes
 >>> "cup" in scenes.names()
 True
 >>> scenes.load("cup").potential.kind
@@ -20,8 +20,9 @@ from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
-from .errors import SceneError
-from .scene import Potential, Scene
+from ..errors import SceneError
+from ..geometry import rectangle, regular_polygon
+from ..scene import Potential, Scene
 
 __all__ = ["names", "load", "regular_polygon", "u_cup", "ring", "v_block", "cup_scene",
            "ring_scene", "frame", "frame_scene", "cup_escape_energy"]
@@ -41,22 +42,11 @@ def load(name: str) -> Scene:
     return Scene.from_dict(json.loads(path.read_text()))
 
 
-def regular_polygon(n: int, radius: float, center: Tuple[float, float] = (0.0, 0.0),
-                    phase: float = 0.0) -> np.ndarray:
-    """Regular n-gon with circumradius ``radius`` (counter-clockwise)."""
-    t = phase + 2.0 * np.pi * np.arange(n) / n
-    return np.column_stack([center[0] + radius * np.cos(t), center[1] + radius * np.sin(t)])
-
-
-def _rect(x0: float, y0: float, x1: float, y1: float) -> List[List[float]]:
-    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
-
-
 def u_cup(inner_half_width: float, wall_height: float, thickness: float) -> List[List[List[float]]]:
     """A U-shaped cup: floor top at y = 0, inner walls at x = +-inner_half_width,
     wall tops at y = wall_height; three rectangles."""
     w, H, t = inner_half_width, wall_height, thickness
-    return [_rect(-w - t, -t, w + t, 0.0), _rect(-w - t, 0.0, -w, H), _rect(w, 0.0, w + t, H)]
+    return [rectangle(-w - t, -t, w + t, 0.0).tolist(), rectangle(-w - t, 0.0, -w, H).tolist(), rectangle(w, 0.0, w + t, H).tolist()]
 
 
 def ring(inner_radius: float, thickness: float, segments: int = 12) -> List[List[List[float]]]:
@@ -116,15 +106,15 @@ def ring_scene(part_radius: float = 0.03, inner_radius: float = 0.05, thickness:
 def frame(inner_width: float, inner_height: float, thickness: float) -> List[List[List[float]]]:
     """A closed rectangular frame centred at the origin: four rectangles."""
     w, h, t = inner_width / 2, inner_height / 2, thickness
-    return [_rect(-w - t, -h - t, w + t, -h), _rect(-w - t, h, w + t, h + t),
-            _rect(-w - t, -h, -w, h), _rect(w, -h, w + t, h)]
+    return [rectangle(-w - t, -h - t, w + t, -h).tolist(), rectangle(-w - t, h, w + t, h + t).tolist(),
+            rectangle(-w - t, -h, -w, h).tolist(), rectangle(w, -h, w + t, h).tolist()]
 
 
 def frame_scene(bar: Tuple[float, float] = (0.10, 0.03), inner: Tuple[float, float] = (0.12, 0.05),
                 thickness: float = 0.01) -> Scene:
     """A bar inside a closed rectangular frame that is too narrow for it to turn round."""
     bw, bh = bar
-    return Scene(polygon=np.array(_rect(-bw / 2, -bh / 2, bw / 2, bh / 2)),
+    return Scene(polygon=rectangle(-bw / 2, -bh / 2, bw / 2, bh / 2),
                  gripper=tuple(frame(inner[0], inner[1], thickness)), potential=Potential("none"),
                  name="ring")
 

@@ -10,8 +10,8 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
-    from .scene import Scene
-    from .synthesis import Result
+    from ..scene import Scene
+    from ..synthesis import Result
 
 __all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result", "plot_escape_path",
            "animate_escape_path", "plot_sweep",
@@ -248,7 +248,7 @@ def animate_escape_path(analysis, path, frames: int = 60, fps: int = 15) -> None
     anim = FuncAnimation(fig, update, frames=len(poses), blit=True)
     import tempfile
     from pathlib import Path as _P
-    from .io import write_bytes_atomic
+    from .._files import write_bytes_atomic
     with tempfile.TemporaryDirectory() as d:
         tmp = _P(d) / "anim.gif"
         anim.save(tmp, writer=PillowWriter(fps=fps))
@@ -258,7 +258,7 @@ def animate_escape_path(analysis, path, frames: int = 60, fps: int = 15) -> None
 
 def _save(fig, path) -> None:
     import io as _io
-    from .io import write_bytes_atomic
+    from .._files import write_bytes_atomic
     buf = _io.BytesIO()
     fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130)
     write_bytes_atomic(path, buf.getvalue())

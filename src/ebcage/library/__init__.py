@@ -65,10 +65,10 @@ from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from .errors import ParameterError
-from .geometry import area_centroid, signed_area, validate_polygon
-from .scene import Potential, Scene
-from .scenes import regular_polygon as _ngon  # the one n-gon generator
+from ..errors import ParameterError
+from ..geometry import area_centroid, rectangle as _rect, regular_polygon as _ngon, signed_area, validate_polygon
+from ..scene import Potential, Scene
+from . import scenes
 
 __all__ = [
     "Param", "GRIPPERS", "PARTS", "AREAL_DENSITY", "G",
@@ -176,10 +176,6 @@ def _require(ok: bool, label: str, message: str) -> None:
 
 
 # -------------------------------------------------------------- polygon kit
-def _rect(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
-    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
-
-
 def _segment_rect(p: np.ndarray, q: np.ndarray, width: float) -> np.ndarray:
     """Rectangle of the given width around the segment pq (counter-clockwise)."""
     d = (q - p) / np.hypot(*(q - p))

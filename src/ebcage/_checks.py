@@ -1,0 +1,119 @@
+"""Argument checks shared by every public entry point, with one message style.
+
+Each check takes the value and the name of the parameter as the user wrote it (``"samples"``,
+``"--threads"``, ``"cages[2].pose"``) and returns the value converted to a plain Python type,
+or raises :class:`~ebcage.errors.ParameterError` naming that parameter.  Booleans are never
+accepted as numbers; NumPy scalars are.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import numbers
+from typing import Any, Iterable, Optional, Sequence, Tuple, Type
+
+import numpy as np
+
+from .errors import EbcageError, ParameterError
+
+__all__ = ["check_int", "check_number", "check_bool", "check_choice", "check_pose", "check_vector",
+           "check_keys", "did_you_mean"]
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def check_int(value: Any, name: str, minimum: Optional[int] = None, maximum: Optional[int] = None,
+              error: Type[EbcageError] = ParameterError) -> int:
+    """An integer (Python or NumPy) in ``[minimum, maximum]``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise error(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if minimum is not None and v < minimum:
+        what = {0: "non-negative", 1: "positive"}.get(minimum, f">= {minimum}")
+        raise error(f"{name} must be {what}, got {v}")
+    if maximum is not None and v > maximum:
+        raise error(f"{name} must be at most {maximum}, got {v}")
+    return v
+
+
+def check_number(value: Any, name: str, *, positive: bool = False, nonnegative: bool = False,
+                 minimum: Optional[float] = None, maximum: Optional[float] = None,
+                 error: Type[EbcageError] = ParameterError) -> float:
+    """A finite real number; ``positive`` (> 0), ``nonnegative`` (>= 0), or in [minimum, maximum]."""
+    if not _is_real(value):
+        raise error(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise error(f"{name} is too large, got {value!r}") from None
+    if not math.isfinite(v):
+        raise error(f"{name} must be finite, got {v}")
+    if positive and not v > 0:
+        raise error(f"{name} must be positive, got {v}")
+    if nonnegative and not v >= 0:
+        raise error(f"{name} must be non-negative, got {v}")
+    if minimum is not None and v < minimum:
+        raise error(f"{name} must be at least {minimum}, got {v}")
+    if maximum is not None and v > maximum:
+        raise error(f"{name} must be at most {maximum}, got {v}")
+    return v
+
+
+def check_bool(value: Any, name: str, error: Type[EbcageError] = ParameterError) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be true or false, got {value!r}")
+    return bool(value)
+
+
+def check_choice(value: Any, name: str, choices: Sequence[str],
+                 error: Type[EbcageError] = ParameterError) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise error(f"{name} must be one of {', '.join(choices)}, got {value!r}{did_you_mean(value, choices)}")
+    return value
+
+
+def check_vector(value: Any, name: str, size: int, error: Type[EbcageError] = ParameterError) -> np.ndarray:
+    """``size`` finite real numbers, as a float array."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != size \
+            or not all(_is_real(v) for v in np.asarray(value, dtype=object).reshape(-1)) \
+            or np.asarray(value, dtype=object).shape != (size,):
+        raise error(f"{name} must be {size} numbers, got {value!r}")
+    try:
+        arr = np.array([float(v) for v in value], dtype=float)
+    except OverflowError:
+        raise error(f"{name} has a number too large, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+def check_pose(value: Any, name: str = "pose", error: Type[EbcageError] = ParameterError) -> np.ndarray:
+    """A pose (x, y, theta): three finite numbers."""
+    try:
+        return check_vector(value, name, 3, error)
+    except EbcageError:
+        raise error(f"{name} must be three finite numbers x, y, theta, got {value!r}") from None
+
+
+def did_you_mean(word: Any, choices: Iterable[str]) -> str:
+    """`` (did you mean 'force'?)`` when a close match exists, else an empty string."""
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_keys(d: dict, name: str, allowed: Iterable[str], error: Type[EbcageError] = ParameterError,
+               required: Tuple[str, ...] = ()) -> None:
+    """Refuse keys of ``d`` outside ``allowed`` (with a did-you-mean hint) and missing ``required`` ones."""
+    allowed = list(allowed)
+    for key in d:
+        if key not in allowed:
+            raise error(f"{name}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                        f"allowed: {', '.join(allowed)}")
+    for key in required:
+        if key not in d:
+            raise error(f"{name}: missing key {key!r}")

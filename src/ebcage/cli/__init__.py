@@ -1,0 +1,55 @@
+"""The command-line tool ``ebcage``: one module per command, sharing ``_common``.
+
+Nothing outside this package imports it; it is the top of the layering.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import List, Optional
+
+from .._version import __version__
+from ..errors import EbcageError, SoundnessError
+from . import analyze, demo, push, scenes, simulate, sweep, synth
+from ._common import EXIT_USAGE, Parser
+
+__all__ = ["main", "build_parser"]
+
+#: The commands, in the order ``ebcage --help`` lists them.
+COMMANDS = (synth, demo, push, analyze, sweep, simulate, scenes)
+EXIT_SOUNDNESS = 3
+
+
+def build_parser() -> Parser:
+    ap = Parser(prog="ebcage", description="Energy-bounded caging grasps for planar grippers (EBCS-2D).")
+    ap.add_argument("--version", action="version", version=f"ebcage {__version__}")
+    sub = ap.add_subparsers(dest="command", parser_class=Parser)
+    for command in COMMANDS:
+        command.register(sub)
+    return ap
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if not getattr(args, "func", None):
+        ap.print_help()
+        return EXIT_USAGE
+    try:
+        return args.func(args)
+    except EbcageError as e:
+        print(f"ebcage: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except SoundnessError as e:
+        print(f"ebcage: soundness violation (a bug, please report it): {e}", file=sys.stderr)
+        return EXIT_SOUNDNESS
+    except BrokenPipeError:  # output piped into e.g. head
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("ebcage: interrupted; no result written", file=sys.stderr)
+        return 130
+    except MemoryError:
+        print("ebcage: error: out of memory; take fewer samples", file=sys.stderr)
+        return 1

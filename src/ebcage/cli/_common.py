@@ -1,0 +1,158 @@
+"""What the commands share: the parser class, argument types, option groups, scene loading
+and output writing.  Nothing outside ``ebcage.cli`` imports this package."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Callable, List, NoReturn, Optional
+
+from .._files import write_text_atomic
+from ..errors import ParameterError, SceneError
+from ..library import compose_scene, scenes
+from ..options import FILTRATIONS, ComplexOptions
+from ..scene import Scene
+
+EXIT_USAGE = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line, with no usage dump."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"ebcage: error: {message} (see 'ebcage {self.prog.split()[-1]} --help')\n"
+                  if " " in self.prog else f"ebcage: error: {message}\n")
+
+
+def int_at_least(minimum: int, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer >= ``minimum``, described as ``what`` in errors."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
+        return v
+    return parse
+
+
+positive_int = int_at_least(1, "a positive integer")
+nonneg_int = int_at_least(0, "a non-negative integer")
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+    return v
+
+
+def add_run_options(p: argparse.ArgumentParser, samples: int) -> None:
+    """The options of the complex (:class:`~ebcage.options.ComplexOptions`) and --quiet."""
+    p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
+                   help=f"poses drawn in the workspace (default {samples})")
+    p.add_argument("--copies", type=nonneg_int, default=2, metavar="R",
+                   help="copies of the samples above and below along theta (default 2)")
+    p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--threshold", type=finite_float, default=0.0, metavar="U",
+                   help="report cages with energy above U (default 0)")
+    p.add_argument("--top", type=positive_int, default=None, metavar="K", help="keep the K best cages")
+    p.add_argument("--lambda", dest="lam", type=finite_float, default=1.0, metavar="L",
+                   help="theta scale of the lift, z = L rho theta (default 1)")
+    p.add_argument("--eps", type=finite_float, default=None, help="depth margin (default 1e-9 of the workspace)")
+    p.add_argument("--nu", type=finite_float, default=0.99, help="radius factor in (0, 1] (default 0.99)")
+    p.add_argument("--filtration", choices=FILTRATIONS, default="sharp",
+                   help="triangle values: sharp (default), cone (tighter, slower) or vertex (papers)")
+    p.add_argument("--no-periodic", dest="periodic", action="store_false",
+                   help="do not identify the theta copies (the papers' finite stack)")
+    p.add_argument("--threads", type=nonneg_int, default=0, help="threads (default: all cores)")
+    p.add_argument("--max-memory", type=finite_float, default=None, metavar="GB",
+                   help="refuse runs estimated above this memory (default 75%% of RAM)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def add_scene_options(p: argparse.ArgumentParser,
+                      what: str = "scene JSON file, or the name of a built-in scene") -> None:
+    p.add_argument("scene", nargs="?", help=what)
+    p.add_argument("--object", metavar="PART", help="compose: a library part, e.g. hex or L:size=0.08")
+    p.add_argument("--gripper", metavar="SPEC", help="compose: e.g. parallel-jaw:opening=0.12,finger_length=0.05")
+    p.add_argument("--potential", metavar="SPEC", help="compose: none, gravity or push:direction=0,1 (default none)")
+    p.add_argument("--save-scene", metavar="FILE.json", help="write the (composed) scene as JSON")
+
+
+def complex_options(args: argparse.Namespace) -> ComplexOptions:
+    """The :class:`ComplexOptions` of a command's arguments."""
+    if args.max_memory is not None and args.max_memory <= 0:
+        raise ParameterError(f"--max-memory must be positive, got {args.max_memory}")
+    return ComplexOptions(samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam, eps=args.eps,
+                          nu=args.nu, filtration=args.filtration, periodic=args.periodic, threads=args.threads,
+                          max_memory=None if args.max_memory is None else args.max_memory * 1e9)
+
+
+def progress_printer(quiet: bool) -> Optional[Callable[[str, float], None]]:
+    """A ``progress(stage, seconds)`` callback printing one line per stage to stderr."""
+    if quiet:
+        return None
+
+    def say(stage: str, seconds: float) -> None:
+        print(f"  {stage:<14s}{seconds:8.3f} s", file=sys.stderr, flush=True)
+    return say
+
+
+def count_printer(label: str, quiet: bool) -> Optional[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback printing ``label done/total`` on one stderr line."""
+    if quiet:
+        return None
+
+    def say(done: int, total: int) -> None:
+        print(f"\r  {label}  {done}/{total}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+    return say
+
+
+def load_scene(spec: str) -> Scene:
+    """A scene file, or the name of a built-in scene."""
+    p = Path(spec)
+    if p.exists() or spec.endswith(".json"):
+        return Scene.from_json(p)
+    if spec in scenes.names():
+        return scenes.load(spec)
+    raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
+                     f"(built-ins: {', '.join(scenes.names())})")
+
+
+def scene_from_args(args: argparse.Namespace) -> Scene:
+    """The scene of a command: a file or built-in name, or --object/--gripper/--potential specs."""
+    specs = [getattr(args, k, None) for k in ("object", "gripper", "potential")]
+    if any(specs):
+        if getattr(args, "scene", None):
+            raise SceneError("give either a scene (file or name) or --object/--gripper/--potential, not both")
+        if not (specs[0] and specs[1]):
+            raise SceneError("--object and --gripper are both needed to compose a scene")
+        scene = compose_scene(specs[0], specs[1], specs[2] or "none")
+    elif getattr(args, "scene", None):
+        scene = load_scene(args.scene)
+    else:
+        raise SceneError("no scene: give a scene file or built-in name, or --object and --gripper")
+    if getattr(args, "save_scene", None):
+        write_text_atomic(args.save_scene, json.dumps(scene.to_dict(), indent=1) + "\n")
+        print(f"wrote {args.save_scene}")
+    return scene
+
+
+def write_outputs(args: argparse.Namespace, result: Any) -> List[str]:
+    """--out, --plot and (where the command has it) --animate; returns the paths written."""
+    written = []
+    for flag, write in (("out", "to_json"), ("plot", "plot"), ("animate", "animate")):
+        target = getattr(args, flag, None)
+        if target:
+            getattr(result, write)(target)
+            print(f"wrote {target}")
+            written.append(target)
+    return written

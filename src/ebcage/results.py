@@ -1,0 +1,142 @@
+"""What a run returns: cages with their certified energies, and the result of a run.
+
+:class:`Cage` (one pose and its bound), :class:`PushCage` (the same for one push direction)
+and :class:`Result` (the cages of a run, its parameters, statistics and timings, and the H2
+pairs they were read from), with their JSON form.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+from ._files import write_text_atomic
+from ._version import __version__
+from .persistence import VoidPairs
+from .scene import Scene
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["Cage", "PushCage", "Result"]
+
+
+@dataclass
+class Cage:
+    """An energy-bounded cage: a collision-free pose and a certified lower bound ``energy``
+    on its minimum escape energy (``inf`` for a complete cage)."""
+
+    pose: np.ndarray
+    energy: float
+    birth: float
+    death: float
+    node: int = -1
+    upper: Optional[float] = None       # from an explicit escape path, if searched
+    path_length: Optional[int] = None   # poses on that path
+
+    @property
+    def complete(self) -> bool:
+        return math.isinf(self.energy)
+
+    @property
+    def persistence(self) -> float:
+        return self.birth - self.death
+
+    def to_dict(self) -> Dict[str, Any]:
+        fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
+        d = {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
+             "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
+             "persistence": fin(self.persistence)}
+        if self.path_length is not None:
+            d["upper"] = None if self.upper is None else float(self.upper)
+            d["path_length"] = self.path_length
+        return d
+
+
+@dataclass
+class Result:
+    """Outcome of a synthesis run: the cages (highest energy first) and how they were found."""
+
+    scene: Scene
+    cages: List[Cage]
+    parameters: Dict[str, Any]
+    stats: Dict[str, Any]
+    timings: Dict[str, float]
+    pairs: VoidPairs = field(repr=False)
+    reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
+    sweep: List[Tuple[float, "Result"]] = field(repr=False, default_factory=list)  # push: (angle, result)
+
+    @property
+    def best(self) -> Optional[Cage]:
+        return self.cages[0] if self.cages else None
+
+    def to_dict(self) -> Dict[str, Any]:
+        p = self.parameters
+        d: Dict[str, Any] = {
+            "ebcage": __version__,
+            "scene": self.scene.to_dict(),
+            "samples": p["samples"], "colliding": self.stats["colliding"], "copies": p["copies"],
+            "seed": p["seed"], "rho": self.scene.rho,
+            "lambda": p["lam"], "eps": p["eps"], "nu": p["nu"], "filtration": p["filtration"],
+            "periodic": p["periodic"], "threshold": p["threshold"],
+            "potential": self.scene.potential.to_dict(),
+            "stats": self.stats,
+            "cages": [c.to_dict() for c in self.cages],
+            "timings": {k: [round(x, 6) for x in v] if isinstance(v, list) else round(v, 6)
+                        for k, v in self.timings.items()},
+        }
+        return d
+
+    def to_json(self, path: Union[str, Path, None] = None, indent: int = 1) -> str:
+        """The result as JSON text; with ``path``, also written there (atomically)."""
+        text = json.dumps(self.to_dict(), indent=indent)
+        if path is not None:
+            write_text_atomic(path, text + "\n")
+        return text
+
+    def plot(self, path: Union[str, Path, None] = None, top: int = 6) -> "Figure":
+        """Figure: the gripper with the part at the best cages, and the H2 persistence diagram."""
+        from .plotting import plot_result
+        return plot_result(self, path=path, top=top)
+
+    def summary(self, top: int = 5) -> str:
+        lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
+                 f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
+        if self.stats.get("uncertified", 0) > 0.25 * max(1, self.stats.get("nodes", 1)):
+            lines.append(f"  note: {self.stats['uncertified']} of {self.stats['nodes']} tetrahedra could not be "
+                         "certified against the missing theta copies and were joined to the outside "
+                         "(sound, but bounds are lost): raise --copies")
+        for i, c in enumerate(self.cages[:top]):
+            e = "complete cage" if c.complete else f"energy >= {c.energy:.6g}"
+            if c.path_length is not None:
+                e += ", no escape path found" if c.upper is None else f", <= {c.upper:.6g} (escape path)"
+            x, y, th = c.pose
+            lines.append(f"  #{i + 1}: pose ({x:.4g}, {y:.4g}, {th:.4f} rad)  {e}")
+        return "\n".join(lines)
+
+
+@dataclass
+class PushCage(Cage):
+    """A cage for one push direction; ``energy`` is F times ``normalized_energy``."""
+
+    direction: np.ndarray = None  # type: ignore[assignment]
+    angle: float = 0.0
+    force: float = 1.0
+    reachable: bool = True
+
+    @property
+    def normalized_energy(self) -> float:
+        """Energy over the pushing force: the distance the part must travel against the push."""
+        return self.energy / self.force
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = super().to_dict()
+        d.update(direction=[float(v) for v in self.direction], angle=float(self.angle),
+                 normalized_energy=None if self.complete else float(self.normalized_energy),
+                 reachable=bool(self.reachable))
+        return d
