@@ -87,7 +87,8 @@ def worker_pipeline(scene: str, samples: int, seed: int, rule: str, periodic: bo
 
     import numpy as np
 
-    from ebcage import _core, scenes
+    from ebcage import _core
+    from ebcage.library import scenes
     from ebcage.synthesis import CageComplex
     s = scenes.load(scene)
     best = None
@@ -149,7 +150,7 @@ def worker_pipeline(scene: str, samples: int, seed: int, rule: str, periodic: bo
 def worker_gudhi(scene: str, samples: int, seed: int, diagram: Optional[str]) -> Dict[str, Any]:
     import numpy as np
 
-    from ebcage import scenes
+    from ebcage.library import scenes
     from ebcage.lifting import lift
     from ebcage.sampling import sample_collisions
 
@@ -177,7 +178,7 @@ def worker_gudhi(scene: str, samples: int, seed: int, diagram: Optional[str]) ->
 
 def worker_efficiency(scene: str, sizes: List[int], seeds: List[int], rule: str) -> Dict[str, Any]:
     import ebcage
-    from ebcage import scenes
+    from ebcage.library import scenes
     s = scenes.load(scene)
     out = {}
     for seed in seeds:
@@ -192,7 +193,7 @@ PUSH_SAMPLES = 200_000
 
 def worker_push(samples: int, seed: int) -> Dict[str, Any]:
     """Push sweep on v-push: the shared build against the per-direction work."""
-    from ebcage import scenes
+    from ebcage.library import scenes
     from ebcage.pushing import push_sweep
     res = push_sweep(scenes.load("v-push"), directions=5, samples=samples, seed=seed)
     return {"build": res.timings["build"], "per_direction": res.timings["per_direction"],

@@ -28,7 +28,8 @@ def main(argv=None) -> int:
     import pymunk
 
     import ebcage
-    from ebcage import scenes, simulation as sim
+    from ebcage import simulation as sim
+    from ebcage.library import scenes
 
     print(f"# ebcage simulation benchmark, {time.strftime('%Y-%m-%d')}, "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, jobs {args.jobs}, "
