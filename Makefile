@@ -7,6 +7,8 @@ demo:
 
 test:
 	@scripts/bootstrap.sh test
+	@.venv/bin/ruff check src tests benchmarks
+	@.venv/bin/lint-imports --no-cache >/dev/null || .venv/bin/lint-imports --no-cache
 	@.venv/bin/python -m pytest tests
 
 bench:

@@ -150,11 +150,10 @@ def worker_pipeline(scene: str, samples: int, seed: int, rule: str, periodic: bo
 def worker_gudhi(scene: str, samples: int, seed: int, diagram: Optional[str]) -> Dict[str, Any]:
     import numpy as np
 
+    from benchmarks import gudhi_pipeline
     from ebcage.library import scenes
     from ebcage.lifting import lift
     from ebcage.sampling import sample_collisions
-
-    from benchmarks import gudhi_pipeline
     s = scenes.load(scene)
     t0 = time.perf_counter()
     # the lift of CageComplex's defaults: copies 2, lambda 1, eps 1e-9 l, nu 0.99
@@ -285,7 +284,8 @@ def pipeline_table(rows: List[Dict[str, Any]], md: bool) -> List[str]:
         fl = r.get("floor", {}).get("seconds_triangulation")
         lines.append([r["scene"], f"{r['samples']:,}", f"{r['colliding']:,}", f"{r['lifted']:,}",
                       f"{r['tetrahedra']:,}", f"{r['voids']:,}"] + [f"{t[k]:.3f}" for k in STAGES] +
-                     [f"{r['cpu'] / r['wall']:.2f}","-" if fl is None else f"{fl:.3f}", "-" if fl is None else f"{t['total'] / fl:.2f}",
+                     [f"{r['cpu'] / r['wall']:.2f}", "-" if fl is None else f"{fl:.3f}",
+                      "-" if fl is None else f"{t['total'] / fl:.2f}",
                       f"{r['peak_mb']:.0f}", fmt_u(r["best_energy"])])
     if md:
         out = ["| " + " | ".join(cols) + " |", "|" + "|".join(["---"] + ["--:"] * (len(cols) - 1)) + "|"]

@@ -12,7 +12,10 @@ say() { echo "bootstrap: $*" >&2; }
 
 # --- system packages -----------------------------------------------------------------------
 need=()
-for pkg in libcgal-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev g++ make; do
+sys_pkgs="libcgal-dev libgmp-dev libmpfr-dev libboost-dev libtbb-dev g++ make"
+# the browser tests of the HTML reports drive Debian's Chromium through its chromedriver
+[ "$extras" = test ] && sys_pkgs="$sys_pkgs chromium chromium-driver"
+for pkg in $sys_pkgs; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
 done
 if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then need+=(python3-venv); fi
@@ -34,9 +37,11 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 pip_q() { "$VENV/bin/python" -m pip install -q --disable-pip-version-check "$@"; }
 reqs="scikit-build-core>=0.10 nanobind>=2.0 numpy>=1.22 shapely>=2.0 matplotlib>=3.5 pymunk>=7 cmake>=3.18 ninja"
+# the optional features (pyproject's extras): import, batch, optimize, report, planning
+optional="trimesh>=4 rtree scipy networkx manifold3d ezdxf>=1.1 svgelements>=1.9 yourdfpy>=0.0.56 distributed>=2024.1 dask-jobqueue>=0.8 pyyaml>=6 pyarrow>=14 pandas>=2 optuna>=3.5 plotly>=5.18 jinja2>=3.1 ompl>=1.7"
 case "$extras" in
-  test) reqs="$reqs pytest>=7 gudhi>=3.8 hypothesis>=6" ;;
-  bench) reqs="$reqs gudhi>=3.8" ;;
+  test) reqs="$reqs $optional pytest>=7 pytest-timeout gudhi>=3.8 hypothesis>=6 selenium>=4.10 jsonschema>=4 ruff>=0.5 import-linter>=2" ;;
+  bench) reqs="$reqs $optional gudhi>=3.8" ;;
 esac
 stamp_deps="$VENV/.ebcage-deps-$(echo "$reqs" | cksum | cut -d' ' -f1)"
 if [ ! -f "$stamp_deps" ]; then

@@ -7,8 +7,8 @@ import shapely
 
 import ebcage
 from ebcage import Potential
-from ebcage.library import scenes
 from ebcage.cli import main
+from ebcage.library import scenes
 from ebcage.synthesis import CageComplex
 
 H = 0.06

@@ -6,8 +6,8 @@ import sys
 import pytest
 
 import ebcage
-from ebcage.library import scenes
 from ebcage.cli import main
+from ebcage.library import scenes
 
 TOP_FIELDS = {"scene", "samples", "colliding", "copies", "seed", "rho", "cages", "timings"}
 TIMING_FIELDS = {"sampling", "triangulation", "alpha", "filtration", "persistence", "extraction", "total"}

@@ -3,10 +3,9 @@ import numpy as np
 import pytest
 import shapely
 
+from conftest import random_convex
 from ebcage import GeometryError, _core
 from ebcage.geometry import area_centroid, convex_pieces, signed_area, validate_polygon
-
-from conftest import random_convex
 
 
 def minkowski_depth(a, b):
@@ -152,9 +151,11 @@ def test_depth_bound_is_sound_for_nonconvex_parts(name, rng):
 def test_inscribed_convex_piece_lies_in_the_polygon(rng):
     import json
     from pathlib import Path
+
     from ebcage.geometry import inscribed_convex
     polys = [validate_polygon(np.column_stack([np.cos(t) * r, np.sin(t) * r]))
-             for t, r in ((np.linspace(0, 2 * np.pi, 40, endpoint=False), rng.uniform(0.6, 1.0, 40)) for _ in range(20))]
+             for t, r in ((np.linspace(0, 2 * np.pi, 40, endpoint=False), rng.uniform(0.6, 1.0, 40))
+                          for _ in range(20))]
     butter = Path(__file__).resolve().parents[2] / "shared" / "data" / "mit-push-butter.json"
     if butter.exists():
         polys.append(validate_polygon(json.loads(butter.read_text())["polygon"]))

@@ -7,8 +7,8 @@ import pytest
 
 import ebcage
 from ebcage import Potential, Scene
-from ebcage.library import scenes
 from ebcage.cli import main
+from ebcage.library import scenes
 from ebcage.pushing import approach_is_free, push_sweep
 
 

@@ -9,12 +9,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ebcage
+from conftest import random_convex
 from ebcage import Potential, Scene, _core
-from ebcage.library import scenes
 from ebcage.errors import EbcageError
 from ebcage.geometry import convex_pieces, transform_polygon, validate_polygon
-
-from conftest import random_convex
+from ebcage.library import scenes
 
 
 def moved(scene, angle=0.0, shift=(0.0, 0.0), scale=1.0, potential=None):
@@ -138,7 +137,7 @@ def test_persistence_pairs_are_ordered(seed, n):
 @given(st.integers(0, 1000))
 def test_random_small_scenes_energies_below_an_escape_path(seed):
     """Every reported energy is at most an independent upper bound (an explicit escape path)."""
-    from ebcage.analysis import escape_path
+    from ebcage.escape import escape_path
     rng = np.random.default_rng(seed)
     part = ebcage.library.scenes.regular_polygon(int(rng.integers(3, 7)), 0.03)
     grip = [random_convex(rng, 5, scale=0.03, center=rng.uniform(-0.08, 0.08, 2)) for _ in range(3)]

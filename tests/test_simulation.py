@@ -10,8 +10,8 @@ pytest.importorskip("pymunk")
 
 import ebcage  # noqa: E402
 from ebcage import simulation as sim  # noqa: E402
-from ebcage.library import scenes  # noqa: E402
 from ebcage.errors import EbcageError, ParameterError, SceneError  # noqa: E402
+from ebcage.library import scenes  # noqa: E402
 
 CUP_U_STAR = 1.0 * 9.81 * 0.06                       # m g H, from rest
 REST = (0.0, 0.05 * math.cos(math.pi / 32), 0.0)    # the 32-gon flat on the cup's floor

@@ -15,14 +15,15 @@ Examples
 True
 """
 
+from . import library
 from ._version import __version__
+from .analysis import Analysis, analyze
 from .errors import EbcageError, GeometryError, ParameterError, SceneError, SoundnessError
-from .scene import Potential, Scene
+from .escape import escape_path
 from .options import ComplexOptions
 from .results import Cage, PushCage, Result
+from .scene import Potential, Scene
 from .synthesis import CageComplex, synthesize
-from .analysis import Analysis, analyze, escape_path
-from . import library
 
 __all__ = ["Scene", "Potential", "ComplexOptions", "synthesize", "analyze", "Analysis", "escape_path", "library",
            "CageComplex", "Result", "Cage", "PushCage", "EbcageError", "SceneError", "GeometryError",

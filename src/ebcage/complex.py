@@ -1,5 +1,6 @@
 """Stage 3: the weighted Delaunay (regular) triangulation, its alpha = 0 complex, and
-the dual graph of the complement on which persistence runs (notes sections 4 and 5)."""
+the dual graph of the complement on which persistence runs (notes sections 4 and 5).
+"""
 
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ class WeightedComplex:
 @dataclass
 class DualGraph:
     """Nodes: tetrahedra outside A (``node_tet``); edges: faces (``edge_node``, ``edge_face``)
-    joining ``edge_node`` to ``edge_other`` (-1: the outside)."""
+    joining ``edge_node`` to ``edge_other`` (-1: the outside).
+    """
 
     node_tet: np.ndarray
     edge_node: np.ndarray

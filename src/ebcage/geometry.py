@@ -11,13 +11,14 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
-import shapely.ops
 import shapely.geometry.polygon
+import shapely.ops
 
 from . import _core
 from .errors import GeometryError
 
 __all__ = [
+    "convex_hull",
     "regular_polygon",
     "rectangle",
     "validate_polygon",
@@ -47,6 +48,19 @@ def regular_polygon(n: int, radius: float, center: Tuple[float, float] = (0.0, 0
 def rectangle(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
     """Axis-aligned rectangle with corners (x0, y0) and (x1, y1), counter-clockwise."""
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull of points (GEOS), counter-clockwise, without collinear vertices.
+
+    Its vertices are input points, unchanged.  Collinear or coincident input gives fewer
+    than three points.
+    """
+    hull = shapely.MultiPoint(np.asarray(points, float)).convex_hull
+    if hull.geom_type != "Polygon":
+        return np.asarray(hull.coords, float)
+    ring = np.asarray(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
+    return _drop_collinear(ring)
 
 def signed_area(poly: np.ndarray) -> float:
     """Signed area of a polygon (positive when counter-clockwise).

@@ -41,7 +41,8 @@ _FACE_ROWS = np.array([[1, 2, 3, 0], [0, 2, 3, 1], [0, 1, 3, 2], [0, 1, 2, 3]])
 def triangle_values(faces: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, float],
                     rule: str = "sharp", threads: int = 0) -> np.ndarray:
     """Filtration value of each face row (a, b, c, d): triangle abc of a tetrahedron whose
-    fourth vertex is d (only the cone rule looks at d)."""
+    fourth vertex is d (only the cone rule looks at d).
+    """
     a, b = gradient
     faces = np.ascontiguousarray(faces, dtype=np.int32)
     if rule == "sharp":
@@ -65,7 +66,8 @@ def face_values(tets: np.ndarray, lifted: LiftedSamples, gradient: Tuple[float, 
 def filtration_values(graph: DualGraph, cx: WeightedComplex, lifted: LiftedSamples,
                       gradient: Tuple[float, float], rule: str = "sharp", threads: int = 0) -> Filtration:
     """Values of the nodes and edges of the dual graph for the potential a x + b y
-    (triangle values only for the faces that are edges)."""
+    (triangle values only for the faces that are edges).
+    """
     a, b = gradient
     node_tets = cx.tets[graph.node_tet]
     vp = a * lifted.points[:, 0] + b * lifted.points[:, 1]

@@ -14,16 +14,16 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, List, Optional
 
 import numpy as np
 
-from .analysis import translation_is_free
 from ._checks import check_int, check_number
+from .clearance import translation_is_free
 from .errors import ParameterError
 from .options import ComplexOptions
-from .scene import Scene
 from .results import PushCage, Result
+from .scene import Scene
 from .synthesis import CageComplex, Progress
 
 __all__ = ["push_sweep", "approach_is_free"]

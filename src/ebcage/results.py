@@ -29,7 +29,8 @@ __all__ = ["Cage", "PushCage", "Result"]
 @dataclass
 class Cage:
     """An energy-bounded cage: a collision-free pose and a certified lower bound ``energy``
-    on its minimum escape energy (``inf`` for a complete cage)."""
+    on its minimum escape energy (``inf`` for a complete cage).
+    """
 
     pose: np.ndarray
     energy: float

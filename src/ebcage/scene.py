@@ -25,8 +25,15 @@ import numpy as np
 
 from . import _core
 from .errors import SceneError
-from .geometry import (area_centroid, convex_pieces, depth_pieces, diameter, pack_pieces,
-                       transform_polygon, validate_polygon)
+from .geometry import (
+    area_centroid,
+    convex_pieces,
+    depth_pieces,
+    diameter,
+    pack_pieces,
+    transform_polygon,
+    validate_polygon,
+)
 
 __all__ = ["Potential", "Scene"]
 
@@ -80,7 +87,8 @@ class Potential:
     @classmethod
     def from_dict(cls, d: Any, object_mass: float = 1.0) -> "Potential":
         """Parse the JSON shape; a push may give ``friction`` and ``gripper_mass`` instead of
-        ``force``, then F = mu (m_O + m_G) g with the part's mass ``object_mass``."""
+        ``force``, then F = mu (m_O + m_G) g with the part's mass ``object_mass``.
+        """
         if not isinstance(d, Mapping):
             raise SceneError("potential must be an object with a 'kind'")
         kind = d.get("kind")
@@ -317,7 +325,8 @@ class Scene:
 
     def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
         """True where the part's interior does not meet the gripper (touching is free):
-        exact separating-axis tests on the convex tilings."""
+        exact separating-axis tests on the convex tilings.
+        """
         q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
         return _core.penetration_depth(*self._packed, q, threads) <= 0.0
 

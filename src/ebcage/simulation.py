@@ -78,7 +78,6 @@ as absolute kinetic energies (in the scene's units, joules for the built-ins) an
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -90,8 +89,8 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .errors import ParameterError, SceneError
 from ._files import read_json
+from .errors import ParameterError, SceneError
 from .scene import Scene
 
 __all__ = ["perturb_trials", "push_trials", "replay_trial", "Trajectory", "wilson_interval",
@@ -145,7 +144,8 @@ def wilson_interval(successes: int, trials: int, z: float = _Z95) -> Tuple[float
 
 def _polygon_moment(local: np.ndarray, mass: float) -> float:
     """Polar moment of inertia of a uniform polygon about its centroid (vertices relative
-    to the centroid)."""
+    to the centroid).
+    """
     x, y = local[:, 0], local[:, 1]
     xn, yn = np.roll(x, -1), np.roll(y, -1)
     cross = x * yn - xn * y
@@ -156,7 +156,8 @@ def _polygon_moment(local: np.ndarray, mass: float) -> float:
 
 def _mean_radius(local: np.ndarray, n: int = 400) -> float:
     """Mean distance of the part's area from its centroid (grid quadrature): the lever arm
-    of the table's friction torque at uniform pressure."""
+    of the table's friction torque at uniform pressure.
+    """
     from matplotlib.path import Path as MplPath
     lo, hi = local.min(0), local.max(0)
     h = (hi - lo) / n
@@ -313,7 +314,8 @@ class _Recorder:
 def _impulse(model: _Model, rng: np.random.Generator, kinetic: float) -> Tuple[float, float, float]:
     """A velocity (vx, vy, w) of kinetic energy exactly ``kinetic``, in a direction uniform on
     the unit sphere of the kinetic-energy metric: u uniform on S^2, v = sqrt(2E/m) (u0, u1),
-    w = sqrt(2E/I) u2.  The translation share 1 - u2^2 has mean 2/3 (equipartition)."""
+    w = sqrt(2E/I) u2.  The translation share 1 - u2^2 has mean 2/3 (equipartition).
+    """
     u = rng.standard_normal(3)
     u /= math.sqrt(float(u @ u))
     vs = math.sqrt(2.0 * kinetic / model.mass)
@@ -324,7 +326,8 @@ def _impulse(model: _Model, rng: np.random.Generator, kinetic: float) -> Tuple[f
 def _stepper(space):
     """``space.step``, or once the space is checked, Chipmunk's ``cpSpaceStep`` called directly
     (the same computation without pymunk's per-call bookkeeping, which only matters when
-    callbacks add or remove objects; ours do not)."""
+    callbacks add or remove objects; ours do not).
+    """
     try:
         from pymunk._chipmunk_cffi import lib
         raw = space._space
@@ -616,7 +619,8 @@ class _Progress:
 def _run(kind: str, scene: Scene, tasks: List[Tuple[Any, ...]], kwargs: Dict[str, Any], jobs: int,
          progress: bool, label: str) -> List[Any]:
     """Run ``tasks`` in chunks, in this process (jobs=1) or in ``jobs`` processes; the results
-    come back in task order whatever ``jobs``."""
+    come back in task order whatever ``jobs``.
+    """
     sj = _scene_json(scene)
     bar = _Progress(len(tasks), label, progress)
     if jobs <= 1 or len(tasks) <= 1:

@@ -12,11 +12,11 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from ._checks import check_choice, check_int, check_number
+from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
-from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .lifting import LiftedSamples, lift, lifted_to_pose
+from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .persistence import Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result
 from .sampling import sample_collisions
@@ -111,7 +111,8 @@ class CageComplex:
     def persistence(self, gradient: Tuple[float, float], rule: Optional[str] = None
                     ) -> Tuple[Filtration, VoidPairs, Dict[str, float]]:
         """Filtration values and H2 pairs for the potential a x + b y (``rule``: default the
-        options' filtration)."""
+        options' filtration).
+        """
         rule = self.options.filtration if rule is None else check_choice(rule, "filtration", FILTRATIONS)
         t0 = time.perf_counter()
         filt = filtration_values(self.graph, self.complex, self.lifted, gradient, rule, self.threads)
@@ -148,7 +149,8 @@ class CageComplex:
 
     def _class_keys(self, tets: np.ndarray) -> np.ndarray:
         """Translation-class keys of tetrahedra: sorted (sample, copy - anchor copy) codes,
-        the same canonical key as the core's periodic dual graph."""
+        the same canonical key as the core's periodic dual graph.
+        """
         k, R = self.lifted.samples, self.copies
         sample, copy = tets % k, tets // k - R
         # anchor: the copy of the vertex with the smallest (sample, copy)
@@ -161,7 +163,8 @@ class CageComplex:
                            rule: Optional[str] = None) -> float:
         """Certified lower bound on the minimum escape energy of a collision-free ``pose``:
         the level at which its tetrahedron first joins the outside, minus P(pose) (notes
-        section 4); ``inf`` for a complete cage, 0 when nothing can be certified."""
+        section 4); ``inf`` for a complete cage, 0 when nothing can be certified.
+        """
         scene = self.scene if scene is None else scene
         if not scene.collision_free(np.array([pose], float))[0]:
             raise ParameterError(f"pose {list(map(float, pose))} is in collision")
@@ -215,7 +218,8 @@ def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, floa
     """
     a, b = gradient
     has = pairs.best >= 0
-    p_best = np.where(has, a * centroids[np.maximum(pairs.best, 0), 0] + b * centroids[np.maximum(pairs.best, 0), 1], 0.0)
+    at = centroids[np.maximum(pairs.best, 0)]
+    p_best = np.where(has, a * at[:, 0] + b * at[:, 1], 0.0)
     with np.errstate(invalid="ignore"):
         energy = np.where(pairs.complete, np.inf, pairs.birth - p_best)
     ok = has & (pairs.persistence > 0) & (energy > threshold)

@@ -1,5 +1,6 @@
 """What the commands share: the parser class, argument types, option groups, scene loading
-and output writing.  Nothing outside ``ebcage.cli`` imports this package."""
+and output writing.  Nothing outside ``ebcage.cli`` imports this package.
+"""
 
 from __future__ import annotations
 

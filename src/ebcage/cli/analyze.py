@@ -6,8 +6,15 @@ import argparse
 import sys
 
 from ..analysis import analyze
-from ._common import (add_run_options, add_scene_options, complex_options, finite_float, progress_printer,
-                      scene_from_args, write_outputs)
+from ._common import (
+    add_run_options,
+    add_scene_options,
+    complex_options,
+    finite_float,
+    progress_printer,
+    scene_from_args,
+    write_outputs,
+)
 
 
 def register(sub: "argparse._SubParsersAction") -> None:

@@ -9,8 +9,16 @@ import sys
 import numpy as np
 
 from ..pushing import push_sweep
-from ._common import (add_run_options, add_scene_options, complex_options, finite_float, positive_int,
-                      progress_printer, scene_from_args, write_outputs)
+from ._common import (
+    add_run_options,
+    add_scene_options,
+    complex_options,
+    finite_float,
+    positive_int,
+    progress_printer,
+    scene_from_args,
+    write_outputs,
+)
 
 
 def register(sub: "argparse._SubParsersAction") -> None:

@@ -11,9 +11,21 @@ from typing import Any, Dict, List, Tuple
 from .._files import write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
-from ..simulation import (PERTURB_DEFAULTS, PUSH_DEFAULTS, _model, _push_direction, _settings, format_table,
-                          load_result, parse_ratios, perturb_trials, plot_retention, push_trials, replay_trial,
-                          save_video)
+from ..simulation import (
+    PERTURB_DEFAULTS,
+    PUSH_DEFAULTS,
+    _model,
+    _push_direction,
+    _settings,
+    format_table,
+    load_result,
+    parse_ratios,
+    perturb_trials,
+    plot_retention,
+    push_trials,
+    replay_trial,
+    save_video,
+)
 from ._common import nonneg_int, positive_int
 
 
@@ -63,7 +75,8 @@ def parse_direction(text: str) -> Tuple[float, float]:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``ebcage simulate``; returns the exit code (0; 1 when a certified bound was
-    contradicted)."""
+    contradicted).
+    """
     ratios = parse_ratios(args.energy_ratio) if args.mode == "perturb" else []
     scene, cages = load_result(args.result)
     if not cages:

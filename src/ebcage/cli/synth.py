@@ -9,8 +9,16 @@ from ..analysis import add_upper_bounds
 from ..results import Result
 from ..scene import Scene
 from ..synthesis import synthesize
-from ._common import (add_run_options, add_scene_options, complex_options, count_printer, positive_int,
-                      progress_printer, scene_from_args, write_outputs)
+from ._common import (
+    add_run_options,
+    add_scene_options,
+    complex_options,
+    count_printer,
+    positive_int,
+    progress_printer,
+    scene_from_args,
+    write_outputs,
+)
 
 
 def register(sub: "argparse._SubParsersAction") -> None:

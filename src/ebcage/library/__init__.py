@@ -66,9 +66,11 @@ from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ..errors import ParameterError
-from ..geometry import area_centroid, rectangle as _rect, regular_polygon as _ngon, signed_area, validate_polygon
+from ..geometry import area_centroid, signed_area, validate_polygon
+from ..geometry import rectangle as _rect
+from ..geometry import regular_polygon as _ngon
 from ..scene import Potential, Scene
-from . import scenes
+from . import scenes  # noqa: F401 - ebcage.library.scenes
 
 __all__ = [
     "Param", "GRIPPERS", "PARTS", "AREAL_DENSITY", "G",
@@ -293,7 +295,8 @@ def zymark(opening: float = 0.12, finger_width: float = 0.015, finger_length: fl
 def _finger(base: np.ndarray, side: float, lengths: Tuple[float, float], angles_deg: Tuple[float, float],
             width: float) -> List[np.ndarray]:
     """Two links from ``base``; angles from +y, positive towards the hand's axis (side -1:
-    a left finger bending towards +x).  Links are rectangles; knuckles fill the joints."""
+    a left finger bending towards +x).  Links are rectangles; knuckles fill the joints.
+    """
     a1 = math.radians(angles_deg[0])
     a2 = a1 + math.radians(angles_deg[1])
     d1 = np.array([-side * math.sin(a1), math.cos(a1)])
@@ -481,7 +484,8 @@ def right_triangle(a: float, b: float) -> np.ndarray:
 
 def ellipse(width: float, height: float, sides: int = 64) -> np.ndarray:
     """Ellipse of axes ``width`` (x) and ``height`` (y) as an inscribed ``sides``-gon whose
-    vertices include the four axis ends (so the bounding box is exact when 4 divides sides)."""
+    vertices include the four axis ends (so the bounding box is exact when 4 divides sides).
+    """
     t = 2.0 * np.pi * np.arange(sides) / sides
     return np.column_stack([width / 2.0 * np.cos(t), height / 2.0 * np.sin(t)])
 
@@ -780,7 +784,8 @@ def part_names() -> List[str]:
 def _split_spec(spec: Any, kind: str) -> Tuple[str, List[Tuple[str, List[str]]]]:
     """``"name:k=v,k=v1,v2"`` -> ("name", [("k", ["v"]), ("k", ["v1", "v2"])]).
 
-    A comma-separated item without ``=`` continues the previous key's value (for vectors)."""
+    A comma-separated item without ``=`` continues the previous key's value (for vectors).
+    """
     if not isinstance(spec, str):
         raise ParameterError(f"{kind} spec must be a string, got {type(spec).__name__}")
     name, sep, rest = spec.strip().partition(":")

@@ -44,9 +44,11 @@ def load(name: str) -> Scene:
 
 def u_cup(inner_half_width: float, wall_height: float, thickness: float) -> List[List[List[float]]]:
     """A U-shaped cup: floor top at y = 0, inner walls at x = +-inner_half_width,
-    wall tops at y = wall_height; three rectangles."""
+    wall tops at y = wall_height; three rectangles.
+    """
     w, H, t = inner_half_width, wall_height, thickness
-    return [rectangle(-w - t, -t, w + t, 0.0).tolist(), rectangle(-w - t, 0.0, -w, H).tolist(), rectangle(w, 0.0, w + t, H).tolist()]
+    return [rectangle(-w - t, -t, w + t, 0.0).tolist(), rectangle(-w - t, 0.0, -w, H).tolist(),
+            rectangle(w, 0.0, w + t, H).tolist()]
 
 
 def ring(inner_radius: float, thickness: float, segments: int = 12) -> List[List[List[float]]]:

@@ -10,6 +10,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
     from ..scene import Scene
     from ..synthesis import Result
 
@@ -160,7 +161,8 @@ def _path_frames(path: np.ndarray, frames: int) -> np.ndarray:
 def plot_cspace_slice(scene: "Scene", theta: float, ax: "Axes", levels: Sequence[float] = (),
                       resolution: int = 300) -> None:
     """The slice of configuration space at fixed ``theta``: forbidden reference-point positions
-    (grey) and the potential's level lines at ``levels`` (dashed)."""
+    (grey) and the potential's level lines at ``levels`` (dashed).
+    """
     pts = np.concatenate(scene.gripper)
     lo, hi = pts.min(0) - scene.rho * 1.3, pts.max(0) + scene.rho * 1.3
     xs, ys = np.linspace(lo[0], hi[0], resolution), np.linspace(lo[1], hi[1], resolution)
@@ -180,7 +182,8 @@ def plot_cspace_slice(scene: "Scene", theta: float, ax: "Axes", levels: Sequence
 
 def plot_escape_path(analysis, path=None, frames: int = 12):
     """The gripper, the part at intervals along the escape path and the centroid's track;
-    beside it the configuration-space slice at the pose's angle with the two bound levels."""
+    beside it the configuration-space slice at the pose's angle with the two bound levels.
+    """
     from matplotlib.patches import Polygon as Patch
     plt = _mpl()
     scene = analysis.scene
@@ -248,6 +251,7 @@ def animate_escape_path(analysis, path, frames: int = 60, fps: int = 15) -> None
     anim = FuncAnimation(fig, update, frames=len(poses), blit=True)
     import tempfile
     from pathlib import Path as _P
+
     from .._files import write_bytes_atomic
     with tempfile.TemporaryDirectory() as d:
         tmp = _P(d) / "anim.gif"
@@ -258,6 +262,7 @@ def animate_escape_path(analysis, path, frames: int = 60, fps: int = 15) -> None
 
 def _save(fig, path) -> None:
     import io as _io
+
     from .._files import write_bytes_atomic
     buf = _io.BytesIO()
     fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130)
