@@ -24,6 +24,7 @@ __all__ = [
     "validate_polygon",
     "signed_area",
     "area_centroid",
+    "polar_moment",
     "convex_pieces",
     "pack_pieces",
     "diameter",
@@ -92,6 +93,24 @@ def area_centroid(poly: np.ndarray) -> np.ndarray:
     cx = ((x + xn) * cross).sum() / (6.0 * a)
     cy = ((y + yn) * cross).sum() / (6.0 * a)
     return np.array([cx, cy]) + o
+
+
+def polar_moment(poly: np.ndarray, mass: float = 1.0) -> float:
+    """Polar moment of inertia about the origin of a uniform polygon of mass ``mass``.
+
+    Give the vertices relative to the centroid for the moment about the centroid.
+
+    Examples
+    --------
+    >>> round(polar_moment(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)), 12)  # (a^2 + b^2)/12
+    0.666666666667
+    """
+    x, y = poly[:, 0], poly[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = cross.sum() / 2.0
+    j = ((x * x + x * xn + xn * xn + y * y + y * yn + yn * yn) * cross).sum() / 12.0
+    return float(mass * j / area)
 
 
 def diameter(points: np.ndarray) -> float:
