@@ -35,9 +35,11 @@ from .geometry import (
     validate_polygon,
 )
 
-__all__ = ["Potential", "Scene"]
+__all__ = ["G", "Potential", "Scene"]
 
-_G = 9.81
+#: Standard gravity (m/s^2): the one value of g (gravity, and the friction rule of a push).
+G = 9.81
+_G = G
 
 
 def _number(value: Any, what: str, positive: bool = False) -> float:
