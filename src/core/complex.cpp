@@ -42,10 +42,49 @@ struct RegularComplex::Impl {
 #endif
 };
 
+namespace {
+// Cell containing the point, chosen independently of the walk's start: a point strictly inside
+// a cell has one; on a shared face, edge or vertex the finite incident cell of lowest index
+// wins.  -1 outside the convex hull.  `hint` is updated to the located cell.
+std::int32_t locate_canonical(const Rt &rt, double x, double y, double z, Rt::Cell_handle &hint) {
+  Rt::Locate_type lt;
+  int li, lj;
+  Rt::Cell_handle c = rt.locate(WP(K::Point_3(x, y, z), 0.0), lt, li, lj, hint);
+  hint = c;
+  if (lt == Rt::OUTSIDE_CONVEX_HULL || lt == Rt::OUTSIDE_AFFINE_HULL) return -1;
+  std::int32_t best = -1;
+  auto take = [&](Rt::Cell_handle d) {
+    if (!rt.is_infinite(d) && (best < 0 || d->info() < best)) best = d->info();
+  };
+  if (lt == Rt::CELL) {
+    take(c);
+  } else if (lt == Rt::FACET) {
+    take(c);
+    take(c->neighbor(li));
+  } else if (lt == Rt::EDGE) {
+    Rt::Cell_circulator it = rt.incident_cells(c, li, lj), end = it;
+    do { take(it); } while (++it != end);
+  } else {  // VERTEX
+    std::vector<Rt::Cell_handle> around;
+    rt.incident_cells_threadsafe(c->vertex(li), std::back_inserter(around));
+    for (Rt::Cell_handle d : around) take(d);
+  }
+  return best;
+}
+}  // namespace
+
 std::int64_t RegularComplex::locate(double x, double y, double z) const {
-  Rt::Cell_handle c = impl->rt.locate(WP(K::Point_3(x, y, z), 0.0));
-  if (impl->rt.is_infinite(c)) return -1;
-  return c->info();
+  Rt::Cell_handle hint;
+  return locate_canonical(impl->rt, x, y, z, hint);
+}
+
+void RegularComplex::locate_many(const double *xyz, std::int64_t n, int threads, std::int32_t *out) const {
+  // Concurrent walks only read the triangulation; the answer does not depend on the hint.
+  parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
+    Rt::Cell_handle hint;
+    for (std::int64_t i = b; i < e; ++i)
+      out[i] = locate_canonical(impl->rt, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], hint);
+  });
 }
 
 RegularComplex build_regular_complex(const double *xyz, const double *w, std::int64_t n,

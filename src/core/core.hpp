@@ -20,6 +20,8 @@ struct RegularComplex {
   struct Impl;
   std::shared_ptr<Impl> impl;            // the CGAL triangulation, kept for point location
   std::int64_t locate(double x, double y, double z) const;  // finite cell index or -1
+  // locate() of n points (xyz, n x 3) into out (n), on up to `threads` threads
+  void locate_many(const double *xyz, std::int64_t n, int threads, std::int32_t *out) const;
   double seconds_triangulation = 0, seconds_alpha = 0;
 };
 

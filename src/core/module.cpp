@@ -1,4 +1,5 @@
 // nanobind bindings of the ebcage core: numpy arrays in, numpy arrays out.
+#include "class_key.hpp"
 #include "core.hpp"
 
 #include <nanobind/nanobind.h>
@@ -123,7 +124,20 @@ NB_MODULE(_core, m) {
                    nb::rv_policy::reference_internal)
       .def_prop_ro("face_in_alpha", [](const RegularComplex &c) { return view(c.face_alpha, {c.face_alpha.size() / 4, 4}); },
                    nb::rv_policy::reference_internal)
-      .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a)
+      .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a,
+           "Index of the finite cell containing the point (-1 outside the convex hull); on a shared\n"
+           "face, edge or vertex the incident finite cell of lowest index.")
+      .def("locate_many", [](const RegularComplex &c, In<double> xyz, int threads) {
+        require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
+        std::int64_t n = std::int64_t(xyz.shape(0));
+        std::vector<std::int32_t> out(n);
+        {
+          nb::gil_scoped_release release;
+          c.locate_many(xyz.data(), n, threads, out.data());
+        }
+        return to_numpy(std::move(out), {std::size_t(n)});
+      }, "points"_a, "threads"_a = 0,
+      "locate() of each row of points (n, 3), in parallel; int32 cell indices, -1 outside.")
       .def("dual_graph_plain", [](const RegularComplex &c) {
         DualGraph g = dual_graph_plain(c);
         std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
@@ -142,6 +156,27 @@ NB_MODULE(_core, m) {
                               to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
                               g.missing_translates, g.uncertified, to_numpy(std::move(g.node_certified), {nn}));
       }, "points"_a, "weights"_a, "samples"_a, "copies"_a, "height"_a);
+
+  m.def("class_keys", [](In<std::int32_t> tets, std::int64_t samples, int copies) {
+    require(tets.ndim() == 2 && tets.shape(1) == 4, "tetrahedra must have shape (m, 4)");
+    require(samples > 0 && copies >= 0, "need samples > 0 and copies >= 0");
+    std::int64_t mm = std::int64_t(tets.shape(0)), np = samples * (2 * std::int64_t(copies) + 1);
+    const std::int32_t *t = tets.data();
+    for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "vertex index out of range");
+    std::vector<std::int64_t> out(4 * mm);
+    {
+      nb::gil_scoped_release release;
+      for (std::int64_t i = 0; i < mm; ++i) {
+        int anchor;
+        ClassKey k = class_key(&t[4 * i], samples, copies, anchor);
+        std::copy(k.begin(), k.end(), &out[4 * i]);
+      }
+    }
+    return to_numpy(std::move(out), {std::size_t(mm), 4});
+  }, "tets"_a, "samples"_a, "copies"_a,
+  "Translation-class keys (m, 4) of tetrahedra of the periodic stack (points copy-major,\n"
+  "`samples` per copy, copies -R..R): equal rows iff one tetrahedron is a translate of the other.\n"
+  "The same key as dual_graph_periodic's.");
 
   m.def("regular_complex", [](In<double> xyz, In<double> w, int threads) {
     require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");

@@ -1,5 +1,6 @@
 // H2 persistence of the decreasing filtration by duality (notes section 4): union-find on the
 // graph whose nodes are the tetrahedra outside the complex and whose edges are its faces.
+#include "class_key.hpp"
 #include "core.hpp"
 
 #include <CGAL/Interval_nt.h>
@@ -83,38 +84,18 @@ DualGraph dual_graph_periodic(const RegularComplex &c, const double *xyz, const 
                               std::int64_t samples, int R, double height) {
   DualGraph g;
   const std::int64_t m = std::int64_t(c.tet_alpha.size());
-  const std::int64_t span = 4 * R + 3;  // copy offsets of a canonical key lie in [-2R-1, 2R+1]
   const double wmax = *std::max_element(w, w + c.n_points);
   const double zlo = -R * height * (1 - 1e-12), zhi = (R + 1) * height * (1 - 1e-12);
 
-  // canonical key of the translation class: (sample, copy - anchor copy), sorted
-  using Key = std::array<std::int64_t, 4>;
   auto key_of = [&](std::int64_t i, int &anchor) {
-    std::array<std::pair<std::int64_t, std::int64_t>, 4> v;
-    for (int j = 0; j < 4; ++j) {
-      std::int64_t p = c.tets[4 * i + j];
-      v[j] = {p % samples, p / samples - R};
-    }
-    std::sort(v.begin(), v.end());
-    anchor = int(v[0].second);
-    Key k;
-    for (int j = 0; j < 4; ++j) k[j] = v[j].first * span + (v[j].second - anchor + 2 * R + 1);
-    std::sort(k.begin(), k.end());
-    return k;
+    return class_key(&c.tets[4 * i], samples, R, anchor);
   };
-  struct KeyHash {
-    std::size_t operator()(const Key &k) const {
-      std::size_t h = 1469598103934665603ull;
-      for (auto x : k) h = (h ^ std::size_t(x)) * 1099511628211ull;
-      return h;
-    }
-  };
-  std::unordered_map<Key, std::int32_t, KeyHash> central;
+  std::unordered_map<ClassKey, std::int32_t, ClassKeyHash> central;
   std::vector<std::int32_t> node_of(m, -1);
   for (std::int64_t i = 0; i < m; ++i) {
     if (c.tet_alpha[i]) continue;
     int anchor;
-    Key k = key_of(i, anchor);
+    ClassKey k = key_of(i, anchor);
     if (anchor != 0) continue;
     node_of[i] = std::int32_t(g.node_tet.size());
     central.emplace(k, node_of[i]);

@@ -12,7 +12,8 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ._checks import check_choice, check_int, check_number
+from . import _core
+from ._checks import check_choice, check_int, check_number, check_pose
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose
@@ -96,7 +97,7 @@ class CageComplex:
         self.node_free = np.zeros(len(node_tets), dtype=bool)
         self.node_free[pick] = scene.collision_free(self.node_poses[pick], self.threads)
         self.timings["centroids"] = time.perf_counter() - t2
-        self._node_keys: Optional[Dict[tuple, int]] = None
+        self._node_lookup: Optional[Tuple[np.ndarray, np.ndarray]] = None  # for nodes_at
         self.timings["build"] = time.perf_counter() - t0
 
     @property
@@ -132,32 +133,57 @@ class CageComplex:
 
         Returns (-1, False) when the pose lies outside every node tetrahedron.
         """
-        x, y, th = (float(v) for v in pose)
-        z = self.lam * self.scene.rho * float(np.mod(th, 2.0 * np.pi))
-        cell = self.complex.core.locate(x, y, z)
-        if cell < 0:
-            return -1, False
+        nodes, certified = self.nodes_at(check_pose(pose)[None, :])
+        return int(nodes[0]), bool(certified[0])
+
+    def nodes_at(self, poses) -> Tuple[np.ndarray, np.ndarray]:
+        """:meth:`node_at` of each row of ``poses`` (n, 3): node indices (-1: none) and
+        certified flags, located in parallel in the compiled core.
+        """
+        q = np.asarray(poses, dtype=float)
+        if q.ndim != 2 or q.shape[1] != 3 or not np.isfinite(q).all():
+            raise ParameterError(f"poses must be an (n, 3) array of finite x, y, theta, got shape {q.shape}")
+        z = self.lam * self.scene.rho * np.mod(q[:, 2], 2.0 * np.pi)
+        cells = self.complex.core.locate_many(np.column_stack([q[:, 0], q[:, 1], z]), self.threads)
+        nodes = np.full(len(q), -1, dtype=np.int64)
+        inside = np.flatnonzero(cells >= 0)
+        if self._node_lookup is None:
+            self._node_lookup = self._build_node_lookup()
         if not self.periodic:
-            hit = np.flatnonzero(self.graph.node_tet == cell)
-            return (int(hit[0]), True) if len(hit) else (-1, False)
-        keys = self._class_keys(self.complex.tets[[cell]])[0]
-        if self._node_keys is None:
-            self._node_keys = {k: i for i, k in enumerate(map(tuple, self._class_keys(
-                self.complex.tets[self.graph.node_tet]).tolist()))}
-        node = self._node_keys.get(tuple(keys.tolist()), -1)
-        return node, bool(node >= 0 and self.graph.node_certified[node])
+            nodes[inside] = self._node_lookup[0][cells[inside]]
+            return nodes, nodes >= 0
+        # a cell's node is the one whose tetrahedron has the same translation-class key
+        sorted_keys, order = self._node_lookup
+        keys = self._key_rows(self._class_keys(self.complex.tets[cells[inside]]))
+        if len(sorted_keys):
+            at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+            found = sorted_keys[at] == keys
+            nodes[inside[found]] = order[at[found]]
+        certified = (nodes >= 0) & self.graph.node_certified[np.maximum(nodes, 0)]
+        return nodes, certified
+
+    def _build_node_lookup(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Plain stack: (node of each tetrahedron, -1 if none).  Periodic: the nodes' class keys
+        sorted, and the node of each sorted key.
+        """
+        if not self.periodic:
+            node_of = np.full(len(self.complex.tets), -1, dtype=np.int64)
+            node_of[self.graph.node_tet] = np.arange(len(self.graph.node_tet))
+            return node_of, np.empty(0, dtype=np.int64)
+        keys = self._key_rows(self._class_keys(self.complex.tets[self.graph.node_tet]))
+        order = np.argsort(keys, kind="stable")
+        return keys[order], order
+
+    @staticmethod
+    def _key_rows(keys: np.ndarray) -> np.ndarray:
+        """Rows of an int64 (m, 4) key array as single comparable items, for sorting and search."""
+        return np.ascontiguousarray(keys, dtype=np.int64).view(np.dtype((np.void, 32))).ravel()
 
     def _class_keys(self, tets: np.ndarray) -> np.ndarray:
-        """Translation-class keys of tetrahedra: sorted (sample, copy - anchor copy) codes,
-        the same canonical key as the core's periodic dual graph.
+        """Translation-class keys of tetrahedra (m, 4): the core's canonical key, the one its
+        periodic dual graph identifies translates by.
         """
-        k, R = self.lifted.samples, self.copies
-        sample, copy = tets % k, tets // k - R
-        # anchor: the copy of the vertex with the smallest (sample, copy)
-        lexi = sample.astype(np.int64) * (2 * R + 1) + (copy + R)
-        anchor = copy[np.arange(len(tets)), np.argmin(lexi, axis=1)]
-        key = sample.astype(np.int64) * (4 * R + 3) + (copy - anchor[:, None] + 2 * R + 1)
-        return np.sort(key, axis=1)
+        return _core.class_keys(np.ascontiguousarray(tets, dtype=np.int32), self.lifted.samples, self.copies)
 
     def escape_lower_bound(self, pose: Sequence[float], scene: Optional[Scene] = None,
                            rule: Optional[str] = None) -> float:
