@@ -80,7 +80,11 @@ NB_MODULE(_core, m) {
 
   m.def("convex_partition", [](In<double> xy, const std::string &method) {
     require(xy.ndim() == 2 && xy.shape(1) == 2, "polygon must have shape (n, 2)");
-    auto parts = convex_partition(xy.data(), std::int64_t(xy.shape(0)), method);
+    std::vector<std::vector<double>> parts;
+    {
+      nb::gil_scoped_release release;
+      parts = convex_partition(xy.data(), std::int64_t(xy.shape(0)), method);
+    }
     nb::list out;
     for (auto &p : parts) {
       std::size_t k = p.size() / 2;
@@ -139,7 +143,11 @@ NB_MODULE(_core, m) {
       }, "points"_a, "threads"_a = 0,
       "locate() of each row of points (n, 3), in parallel; int32 cell indices, -1 outside.")
       .def("dual_graph_plain", [](const RegularComplex &c) {
-        DualGraph g = dual_graph_plain(c);
+        DualGraph g;
+        {
+          nb::gil_scoped_release release;
+          g = dual_graph_plain(c);
+        }
         std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
         return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
                               to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
@@ -150,7 +158,11 @@ NB_MODULE(_core, m) {
         require(std::int64_t(xyz.shape(0)) == c.n_points && std::int64_t(w.shape(0)) == c.n_points,
                 "points do not match the complex");
         require(samples > 0 && c.n_points == samples * (2 * R + 1), "points are not 2R+1 copies of the samples");
-        DualGraph g = dual_graph_periodic(c, xyz.data(), w.data(), samples, R, height);
+        DualGraph g;
+        {
+          nb::gil_scoped_release release;
+          g = dual_graph_periodic(c, xyz.data(), w.data(), samples, R, height);
+        }
         std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
         return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
                               to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
