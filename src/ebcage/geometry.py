@@ -2,7 +2,10 @@
 
 Polygons are ``(n, 2)`` float arrays of vertices.  After :func:`validate_polygon`
 they are simple, counter-clockwise, finite, of non-zero area, and free of
-repeated and collinear consecutive vertices.
+repeated and collinear consecutive vertices.  A polygon with holes is a shell and a tuple of
+holes, each a polygon of that form (counter-clockwise too: a hole is stored as the region it
+removes); :func:`validate_polygon_with_holes` checks that the holes lie strictly inside the
+shell and are pairwise disjoint.
 """
 
 from __future__ import annotations
@@ -31,12 +34,16 @@ __all__ = [
     "transform_polygon",
     "inscribed_convex",
     "depth_pieces",
+    "validate_polygon_with_holes",
+    "area_with_holes",
+    "area_centroid_with_holes",
+    "convex_pieces_with_holes",
+    "to_shapely",
 ]
 
 # Collinearity test relative to the edge lengths: removes only vertices that change
 # the polygon by a rounding error.
 _COLLINEAR_RTOL = 1e-12
-
 
 
 def regular_polygon(n: int, radius: float, center: Tuple[float, float] = (0.0, 0.0),
@@ -177,6 +184,154 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
+def to_shapely(shell: np.ndarray, holes: Sequence[np.ndarray] = ()) -> "shapely.Polygon":
+    """The shapely Polygon of a shell and its holes."""
+    return shapely.Polygon(shell, [np.asarray(h) for h in holes])
+
+
+def validate_polygon_with_holes(shell: object, holes: Sequence[object] = (),
+                                what: str = "polygon") -> Tuple[np.ndarray, Tuple[np.ndarray, ...]]:
+    """Check a polygon with holes and return ``(shell, holes)`` normalised.
+
+    Each ring is validated like :func:`validate_polygon` (and made counter-clockwise); every
+    hole must lie strictly inside the shell and the holes must be pairwise disjoint (no
+    touching), so that the region is an open set bounded by disjoint simple rings.
+
+    Raises
+    ------
+    GeometryError
+        For an invalid ring, a hole reaching or crossing the shell, or touching holes.
+
+    Examples
+    --------
+    >>> sq = [[0, 0], [4, 0], [4, 4], [0, 4]]
+    >>> shell, holes = validate_polygon_with_holes(sq, [[[1, 1], [1, 2], [2, 2], [2, 1]]])
+    >>> len(holes), signed_area(holes[0])
+    (1, 1.0)
+    >>> validate_polygon_with_holes(sq, [[[3, 3], [5, 3], [5, 5], [3, 5]]])
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.GeometryError: polygon.holes[0]: hole is not strictly inside the shell
+    """
+    outer = validate_polygon(shell, what if not len(holes) else f"{what} (shell)")
+    if isinstance(holes, np.ndarray) and holes.ndim == 2:
+        raise GeometryError(f"{what}: holes must be a list of polygons, got one polygon")
+    rings = tuple(validate_polygon(h, f"{what}.holes[{i}]") for i, h in enumerate(holes))
+    if rings:
+        shell_poly = shapely.Polygon(outer)
+        boundary = shell_poly.exterior
+        hole_polys = [shapely.Polygon(h) for h in rings]
+        for i, h in enumerate(hole_polys):
+            if not shell_poly.contains(h) or boundary.distance(h) <= 0:
+                raise GeometryError(f"{what}.holes[{i}]: hole is not strictly inside the shell")
+        tree = shapely.STRtree(hole_polys)
+        for i, j in zip(*tree.query(hole_polys, predicate="intersects")):
+            if i < j:
+                raise GeometryError(f"{what}.holes[{i}] and holes[{j}] overlap or touch")
+    return outer, rings
+
+
+def area_with_holes(shell: np.ndarray, holes: Sequence[np.ndarray] = ()) -> float:
+    """Area of a validated polygon with holes (shell area minus the holes' areas)."""
+    return signed_area(shell) - sum(signed_area(h) for h in holes)
+
+
+def area_centroid_with_holes(shell: np.ndarray, holes: Sequence[np.ndarray] = ()) -> np.ndarray:
+    """Area centroid of a validated polygon with holes.
+
+    Examples
+    --------
+    >>> sq = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
+    >>> area_centroid_with_holes(sq, [np.array([[2, 0.5], [3.5, 0.5], [3.5, 3.5], [2, 3.5]])]).round(4).tolist()
+    [1.7065, 2.0]
+    """
+    if not len(holes):
+        return area_centroid(shell)
+    areas = [signed_area(shell)] + [-signed_area(h) for h in holes]
+    cents = [area_centroid(shell)] + [area_centroid(h) for h in holes]
+    # moments about the shell's first vertex, for accuracy far from the origin
+    o = shell[0]
+    m = sum(a * (c - o) for a, c in zip(areas, cents))
+    return m / sum(areas) + o
+
+
+def convex_pieces_with_holes(shell: np.ndarray, holes: Sequence[np.ndarray] = (),
+                             method: str = "auto") -> List[np.ndarray]:
+    """Convex pieces that tile a validated polygon with holes exactly.
+
+    Without holes this is :func:`convex_pieces` (CGAL).  With holes: GEOS's constrained
+    Delaunay triangulation of the region (no Steiner points: the pieces' vertices are the
+    input vertices), then Hertel-Mehlhorn merging, removing a diagonal whenever the two pieces
+    it separates form a convex polygon; the area of the pieces is checked against the region's.
+
+    Examples
+    --------
+    >>> sq = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
+    >>> hole = np.array([[1, 1], [3, 1], [3, 3], [1, 3]], float)
+    >>> pieces = convex_pieces_with_holes(sq, [hole])
+    >>> len(pieces) <= 8, sum(signed_area(p) for p in pieces)
+    (True, 12.0)
+    """
+    if not len(holes):
+        return convex_pieces(shell, method)
+    region = to_shapely(shell, holes)
+    tris = shapely.constrained_delaunay_triangles(region)
+    index: dict = {}
+    verts: List[Tuple[float, float]] = []
+
+    def vid(xy) -> int:
+        key = (float(xy[0]), float(xy[1]))
+        if key not in index:
+            index[key] = len(verts)
+            verts.append(key)
+        return index[key]
+
+    pieces: dict = {}
+    for k, t in enumerate(shapely.get_parts(tris)):
+        c = np.asarray(t.exterior.coords)[:3]
+        if (c[1, 0] - c[0, 0]) * (c[2, 1] - c[0, 1]) - (c[1, 1] - c[0, 1]) * (c[2, 0] - c[0, 0]) < 0:
+            c = c[::-1]
+        pieces[k] = [vid(v) for v in c]
+    xy = np.asarray(verts, float)
+    owner = {}  # directed edge -> piece holding it
+    for k, cyc in pieces.items():
+        for a, b in zip(cyc, cyc[1:] + cyc[:1]):
+            owner[(a, b)] = k
+    diagonals = sorted({(a, b) for (a, b) in owner if (b, a) in owner and a < b},
+                       key=lambda e: -float(np.hypot(*(xy[e[0]] - xy[e[1]]))))
+
+    def convex_at(prev: int, at: int, nxt: int) -> bool:
+        u, v = xy[at] - xy[prev], xy[nxt] - xy[at]
+        return u[0] * v[1] - u[1] * v[0] >= 0.0
+
+    for a, b in diagonals:
+        p, q = owner.get((a, b)), owner.get((b, a))
+        if p is None or q is None or p == q:
+            continue
+        P, Q = pieces[p], pieces[q]
+        i, j = P.index(a), Q.index(b)
+        # P runs a -> b; walk P from b round to a, then Q from a round to b
+        p_path = P[(i + 1):] + P[:(i + 1)]      # b ... a
+        q_path = Q[(j + 1):] + Q[:(j + 1)]      # a ... b
+        merged = p_path + q_path[1:-1]
+        m = len(merged)
+        ia, ib = len(p_path) - 1, 0
+        if not (convex_at(merged[ia - 1], merged[ia], merged[(ia + 1) % m])
+                and convex_at(merged[ib - 1], merged[ib], merged[(ib + 1) % m])):
+            continue
+        del pieces[q]
+        del owner[(a, b)], owner[(b, a)]
+        pieces[p] = merged
+        for u, v in zip(merged, merged[1:] + merged[:1]):
+            owner[(u, v)] = p
+    out = [_drop_collinear(np.ascontiguousarray(xy[cyc])) for cyc in pieces.values()]
+    total = sum(signed_area(c) for c in out)
+    if not abs(total - region.area) <= 1e-9 * region.area:
+        raise GeometryError(f"convex decomposition lost area ({total} of {region.area}); "
+                            "the polygon is too degenerate")
+    return out
+
+
 def _drop_collinear(arr: np.ndarray) -> np.ndarray:
     while len(arr) >= 3:
         prev, nxt = np.roll(arr, 1, axis=0), np.roll(arr, -1, axis=0)
@@ -292,14 +447,53 @@ def inscribed_convex(poly: np.ndarray) -> Optional[np.ndarray]:
     return np.ascontiguousarray(verts)
 
 
-def depth_pieces(poly: np.ndarray, pieces: Sequence[np.ndarray]) -> List[np.ndarray]:
+def _avoid_holes(piece: np.ndarray, shell: np.ndarray, holes: Sequence[np.ndarray]) -> Optional[np.ndarray]:
+    """Cut a convex piece inside ``shell`` so that it misses every hole, verified in the region."""
+    P = shapely.Polygon(piece)
+    big = 4.0 * float(np.ptp(shell, axis=0).max())
+    for h in holes:
+        H = shapely.Polygon(h)
+        if not P.intersects(H):
+            continue
+        hull = convex_hull(h)  # the hole lies left of each hull edge: keep the right side
+        best = None
+        for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+            d = (b - a) / np.linalg.norm(b - a)
+            m = np.array([d[1], -d[0]])
+            half = shapely.Polygon([a - big * d, a + big * d, a + big * d + big * m, a - big * d + big * m])
+            Q = P.intersection(half)
+            if Q.geom_type == "Polygon" and not Q.is_empty and (best is None or Q.area > best.area):
+                best = Q
+        if best is None:
+            return None
+        P = best
+    c = np.array(P.centroid.coords[0])
+    verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
+    verts = c + (verts - c) * (1 - 1e-9)
+    try:
+        verts = validate_polygon(verts, "inscribed convex piece")
+    except GeometryError:
+        return None
+    if not to_shapely(shell, holes).contains(shapely.Polygon(verts)):
+        return None
+    return np.ascontiguousarray(verts)
+
+
+def depth_pieces(poly: np.ndarray, pieces: Sequence[np.ndarray],
+                 holes: Sequence[np.ndarray] = ()) -> List[np.ndarray]:
     """The convex pieces used for penetration-depth bounds: the tiling ``pieces`` plus, when
     it is much larger than every piece, a large inscribed convex polygon.
 
     Depth bounds may use any convex subsets of the polygons (they need not tile); the
-    collision tests keep to the tiling.
+    collision tests keep to the tiling.  With ``holes``, the inscribed piece of the shell is
+    cut clear of every hole (along an edge of the hole's convex hull) and verified to lie in
+    the region.
     """
     extra = inscribed_convex(poly) if len(pieces) > 1 else None
+    if extra is None and len(holes) and len(pieces) > 1:
+        extra = np.ascontiguousarray(poly) if len(convex_hull(poly)) == len(poly) else None
+    if extra is not None and len(holes):
+        extra = _avoid_holes(extra, poly, holes)
     if extra is None:
         return list(pieces)
     largest = max(abs(signed_area(p)) for p in pieces)

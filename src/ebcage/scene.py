@@ -3,11 +3,19 @@
 The JSON shape (stable; other tools read it)::
 
     {"name": "cup",
-     "object":  {"polygon": [[x, y], ...], "mass": 1.0},
-     "gripper": {"polygons": [[[x, y], ...], ...]},
+     "object":  {"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...], "mass": 1.0},
+     "gripper": {"polygons": [[[x, y], ...] | {"polygon": [[x, y], ...], "holes": [...]}, ...]},
      "potential": {"kind": "gravity", "g": 9.81}
                 | {"kind": "push", "direction": [vx, vy], "force": 1.0}
                 | {"kind": "none"}}
+
+``holes`` are optional (a washer, a slotted part, a ring-shaped finger).  Optional keys written by
+:mod:`ebcage.importing`: ``object.reference`` (the pose reference point when it is not the area
+centroid of ``polygon``: the centroid of the original part of a simplified scene), ``original``
+(the unsimplified ``object`` and ``gripper``: collision tests use it) and ``source`` (where the
+geometry came from, tolerances, stable poses).  A scene file whose ``object`` or ``gripper``
+is a file reference (``{"file": "part.stl", ...}``) is read by
+:func:`ebcage.importing.load_scene`; :meth:`Scene.from_json` refuses it with a pointer there.
 
 Pose convention: a pose ``(x, y, theta)`` rotates the part about its area centroid
 by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
@@ -26,13 +34,13 @@ import numpy as np
 from . import _core
 from .errors import SceneError
 from .geometry import (
-    area_centroid,
-    convex_pieces,
+    area_centroid_with_holes,
+    convex_pieces_with_holes,
     depth_pieces,
     diameter,
     pack_pieces,
     transform_polygon,
-    validate_polygon,
+    validate_polygon_with_holes,
 )
 
 __all__ = ["G", "Potential", "Scene"]
@@ -51,6 +59,12 @@ def _number(value: Any, what: str, positive: bool = False) -> float:
     if positive and not v > 0:
         raise SceneError(f"{what} must be positive, got {value}")
     return v
+
+
+def _hole_list(value: Any, what: str) -> Tuple[Any, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise SceneError(f"{what} must be a list of polygons")
+    return tuple(value)
 
 
 @dataclass(frozen=True)
@@ -162,6 +176,19 @@ class Scene:
     mass : float
         Mass of the part (used by gravity).
     name : str
+    holes : sequence of array_like
+        Holes of the part (strictly inside ``polygon``, pairwise disjoint).
+    gripper_holes : sequence of sequences of array_like, optional
+        Holes of each gripper polygon (one sequence per polygon).
+    reference : array_like, shape (2,), optional
+        The pose reference point, when it is not the area centroid (a simplified part keeps
+        its original's centroid).
+    original : Scene, optional
+        The unsimplified geometry: exact collision tests (and the convex tilings) use it, while
+        the penetration-depth bounds use this scene's (simplified, inner) polygons.  Sound
+        because the simplified part and gripper lie inside the original ones.
+    source : dict, optional
+        JSON-serialisable provenance (files, options, tolerances, stable poses).
 
     Examples
     --------
@@ -178,16 +205,56 @@ class Scene:
     potential: Potential = field(default_factory=Potential)
     mass: float = 1.0
     name: str = "scene"
+    holes: Tuple[np.ndarray, ...] = ()
+    gripper_holes: Optional[Tuple[Tuple[np.ndarray, ...], ...]] = None
+    reference: Optional[np.ndarray] = None
+    original: Optional["Scene"] = None
+    source: Optional[Dict[str, Any]] = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "polygon", validate_polygon(self.polygon, "object.polygon"))
+        shell, holes = validate_polygon_with_holes(self.polygon, list(self.holes), "object.polygon")
+        object.__setattr__(self, "polygon", shell)
+        object.__setattr__(self, "holes", holes)
         if len(self.gripper) == 0:
             raise SceneError("gripper.polygons is empty: a gripper needs at least one polygon")
-        grip = tuple(validate_polygon(p, f"gripper.polygons[{i}]") for i, p in enumerate(self.gripper))
-        object.__setattr__(self, "gripper", grip)
+        gh = self.gripper_holes if self.gripper_holes is not None else [()] * len(self.gripper)
+        if len(gh) != len(self.gripper):
+            raise SceneError(f"gripper_holes has {len(gh)} entries for {len(self.gripper)} gripper polygons")
+        shapes = [validate_polygon_with_holes(p, list(h), f"gripper.polygons[{i}]")
+                  for i, (p, h) in enumerate(zip(self.gripper, gh))]
+        object.__setattr__(self, "gripper", tuple(s for s, _ in shapes))
+        object.__setattr__(self, "gripper_holes", tuple(h for _, h in shapes))
         _number(self.mass, "object.mass", positive=True)
         if not isinstance(self.potential, Potential):
             raise SceneError("potential must be a Potential")
+        if self.reference is not None:
+            ref = np.asarray(self.reference, float)
+            if ref.shape != (2,) or not np.all(np.isfinite(ref)):
+                raise SceneError("object.reference must be two finite numbers [x, y]")
+            object.__setattr__(self, "reference", ref)
+        if self.original is not None and not isinstance(self.original, Scene):
+            raise SceneError("original must be a Scene")
+
+    def __repr__(self) -> str:
+        holes = sum(len(h) for h in self.gripper_holes)
+        return (f"<Scene {self.name!r}: part {len(self.polygon)} vertices"
+                f"{f' + {len(self.holes)} hole(s)' if self.holes else ''}, mass {self.mass:g}; "
+                f"gripper {len(self.gripper)} polygon(s){f' + {holes} hole(s)' if holes else ''}; "
+                f"potential {self.potential.kind}{'; simplified' if self.original is not None else ''}>")
+
+    def plot(self, path: Optional[Union[str, Path]] = None, ax: Any = None, pose: Optional[Sequence[float]] = None):
+        """Preview: the gripper, the part at its nominal pose (or ``pose``), the sampling window,
+        the potential's arrow and, for a mesh part, its other stable poses.
+
+        Writes ``path`` if given; returns the matplotlib Figure.
+        """
+        from .plotting.scene import plot_scene_preview
+        return plot_scene_preview(self, path=path, ax=ax, pose=pose)
+
+    def _repr_png_(self) -> Optional[bytes]:
+        """Jupyter shows a scene as its preview figure."""
+        from .plotting.scene import scene_png
+        return scene_png(self)
 
     # ------------------------------------------------------------------ I/O
     @classmethod
@@ -199,19 +266,47 @@ class Scene:
         if not isinstance(name, str):
             raise SceneError("name must be a string")
         obj = d.get("object")
+        grip = d.get("gripper")
+        for key, part in (("object", obj), ("gripper", grip)):
+            if isinstance(part, Mapping) and ("file" in part or "files" in part):
+                raise SceneError(f"{key} refers to a file ({part.get('file', part.get('files'))!r}): read "
+                                 "such scenes with ebcage.importing.load_scene(path)")
         if not isinstance(obj, Mapping):
             raise SceneError("object is missing or not an object with a 'polygon'")
         if "polygon" not in obj:
             raise SceneError("object.polygon is missing")
         mass = _number(obj.get("mass", 1.0), "object.mass", positive=True)
-        grip = d.get("gripper")
+        holes = _hole_list(obj.get("holes", []), "object.holes")
+        reference = obj.get("reference")
         if not isinstance(grip, Mapping) or "polygons" not in grip:
             raise SceneError("gripper is missing or has no 'polygons'")
         polys = grip["polygons"]
         if not isinstance(polys, list):
             raise SceneError("gripper.polygons must be a list of polygons")
+        shells, gholes = [], []
+        for i, g in enumerate(polys):
+            if isinstance(g, Mapping):
+                if "polygon" not in g:
+                    raise SceneError(f"gripper.polygons[{i}] has no 'polygon'")
+                shells.append(g["polygon"])
+                gholes.append(_hole_list(g.get("holes", []), f"gripper.polygons[{i}].holes"))
+            else:
+                shells.append(g)
+                gholes.append(())
         pot = Potential.from_dict(d.get("potential", {"kind": "none"}), object_mass=mass)
-        return cls(polygon=obj["polygon"], gripper=tuple(polys), potential=pot, mass=mass, name=name)
+        original = None
+        if d.get("original") is not None:
+            orig = d["original"]
+            if not isinstance(orig, Mapping):
+                raise SceneError("original must be an object with 'object' and 'gripper'")
+            original = cls.from_dict({"name": name, "object": {**orig.get("object", {}), "mass": mass},
+                                      "gripper": orig.get("gripper"), "potential": pot.to_dict()})
+        source = d.get("source")
+        if source is not None and not isinstance(source, Mapping):
+            raise SceneError("source must be an object")
+        return cls(polygon=obj["polygon"], gripper=tuple(shells), potential=pot, mass=mass, name=name,
+                   holes=holes, gripper_holes=tuple(gholes), reference=reference, original=original,
+                   source=None if source is None else dict(source))
 
     @classmethod
     def from_json(cls, path: Union[str, Path]) -> "Scene":
@@ -230,22 +325,39 @@ class Scene:
         except SceneError as e:
             raise type(e)(f"{p.name}: {e}") from None
 
+    def _geometry_dict(self) -> Dict[str, Any]:
+        obj: Dict[str, Any] = {"polygon": self.polygon.tolist()}
+        if self.holes:
+            obj["holes"] = [h.tolist() for h in self.holes]
+        polys = [{"polygon": g.tolist(), "holes": [h.tolist() for h in gh]} if gh else g.tolist()
+                 for g, gh in zip(self.gripper, self.gripper_holes)]
+        return {"object": obj, "gripper": {"polygons": polys}}
+
     def to_dict(self) -> Dict[str, Any]:
-        return {
-            "name": self.name,
-            "object": {"polygon": self.polygon.tolist(), "mass": self.mass},
-            "gripper": {"polygons": [g.tolist() for g in self.gripper]},
-            "potential": self.potential.to_dict(),
-        }
+        geom = self._geometry_dict()
+        geom["object"]["mass"] = self.mass
+        if self.reference is not None:
+            geom["object"]["reference"] = self.reference.tolist()
+        d: Dict[str, Any] = {"name": self.name, **geom, "potential": self.potential.to_dict()}
+        if self.original is not None:
+            d["original"] = self.original._geometry_dict()
+        if self.source is not None:
+            d["source"] = self.source
+        return d
 
     def with_potential(self, potential: Potential) -> "Scene":
-        return Scene(self.polygon, self.gripper, potential, self.mass, self.name)
+        original = None if self.original is None else self.original.with_potential(potential)
+        return Scene(self.polygon, self.gripper, potential, self.mass, self.name, holes=self.holes,
+                     gripper_holes=self.gripper_holes, reference=self.reference, original=original,
+                     source=self.source)
 
     # ------------------------------------------------------- derived geometry
     @cached_property
     def centroid(self) -> np.ndarray:
-        """Area centroid of the part: its reference point."""
-        return area_centroid(self.polygon)
+        """The part's reference point: its area centroid (holes removed), or ``reference``."""
+        if self.reference is not None:
+            return self.reference
+        return area_centroid_with_holes(self.polygon, self.holes)
 
     @cached_property
     def local_polygon(self) -> np.ndarray:
@@ -253,9 +365,19 @@ class Scene:
         return self.polygon - self.centroid
 
     @cached_property
+    def local_holes(self) -> Tuple[np.ndarray, ...]:
+        """The part's holes relative to the centroid."""
+        return tuple(h - self.centroid for h in self.holes)
+
+    @cached_property
     def rho(self) -> float:
-        """Largest distance from the centroid to a vertex of the part."""
-        return float(np.hypot(*self.local_polygon.T).max())
+        """Largest distance from the reference point to a point of the part (to a vertex of its
+        shell; of the original's shell when the scene is simplified, which bounds both).
+        """
+        r = float(np.hypot(*self.local_polygon.T).max())
+        if self.original is not None:
+            r = max(r, float(np.hypot(*(self.original.polygon - self.centroid).T).max()))
+        return r
 
     @cached_property
     def object_diameter(self) -> float:
@@ -277,13 +399,31 @@ class Scene:
 
     @cached_property
     def object_pieces(self) -> List[np.ndarray]:
-        """Convex pieces tiling the part, relative to its centroid."""
-        return convex_pieces(self.local_polygon)
+        """Convex pieces tiling the part (holes excluded), relative to its reference point; of
+        the original part when the scene is simplified (exact tests use the real geometry).
+        """
+        if self.original is not None:
+            return [p + (self.original.centroid - self.centroid) for p in self.original.object_pieces]
+        return self._own_object_pieces
+
+    @cached_property
+    def _own_object_pieces(self) -> List[np.ndarray]:
+        return convex_pieces_with_holes(self.local_polygon, self.local_holes)
 
     @cached_property
     def gripper_pieces(self) -> List[np.ndarray]:
-        """Convex pieces tiling the gripper polygons."""
-        return [p for g in self.gripper for p in convex_pieces(g)]
+        """Convex pieces tiling the gripper polygons (of the original gripper when simplified)."""
+        if self.original is not None:
+            return self.original.gripper_pieces
+        return self._own_gripper_pieces
+
+    @cached_property
+    def _own_gripper_tilings(self) -> List[List[np.ndarray]]:
+        return [convex_pieces_with_holes(g, h) for g, h in zip(self.gripper, self.gripper_holes)]
+
+    @cached_property
+    def _own_gripper_pieces(self) -> List[np.ndarray]:
+        return [p for tiling in self._own_gripper_tilings for p in tiling]
 
     @cached_property
     def _packed(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -293,8 +433,9 @@ class Scene:
     @cached_property
     def _packed_depth(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Tilings plus large inscribed convex pieces: sharper penetration-depth bounds."""
-        obj = depth_pieces(self.local_polygon, self.object_pieces)
-        grip = [p for g in self.gripper for p in depth_pieces(g, convex_pieces(g))]
+        obj = depth_pieces(self.local_polygon, self._own_object_pieces, self.local_holes)
+        grip = [p for g, h, tiling in zip(self.gripper, self.gripper_holes, self._own_gripper_tilings)
+                for p in depth_pieces(g, tiling, h)]
         return pack_pieces(obj) + pack_pieces(grip)
 
     def gradient(self) -> Tuple[float, float]:
@@ -333,5 +474,9 @@ class Scene:
         return _core.penetration_depth(*self._packed, q, threads) <= 0.0
 
     def object_at(self, pose: Sequence[float]) -> np.ndarray:
-        """Vertices of the part placed at ``pose``."""
+        """Vertices of the part's shell placed at ``pose``."""
         return transform_polygon(self.local_polygon, pose)
+
+    def holes_at(self, pose: Sequence[float]) -> List[np.ndarray]:
+        """The part's holes placed at ``pose``."""
+        return [transform_polygon(h, pose) for h in self.local_holes]

@@ -1,0 +1,159 @@
+"""File specs ``path[:key=value,...]`` and their typed options, shared by the loaders."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+
+from .._checks import check_keys
+from ..errors import ParameterError, SceneError
+
+__all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
+           "Options", "UNITS", "resolve_path"]
+
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
+OUTLINE_SUFFIXES = (".dxf", ".svg", ".wkt", ".geojson")
+URDF_SUFFIXES = (".urdf",)
+FILE_SUFFIXES = MESH_SUFFIXES + OUTLINE_SUFFIXES + URDF_SUFFIXES
+
+#: metres per file unit
+UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "in": 0.0254}
+
+_SPEC = re.compile(r"^(?P<path>.*?(?:" + "|".join(re.escape(s) for s in FILE_SUFFIXES) + r"))(?::(?P<opts>.*))?$",
+                   re.IGNORECASE)
+
+
+def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
+    """``"part.stl:units=mm,stable_pose=1"`` -> ``("part.stl", {"units": "mm", "stable_pose": "1"})``;
+    None when ``spec`` does not name a file of a known type (then it is a library spec).
+
+    A value may hold commas when the following items have no ``=`` (``offset=0.01,0``).
+
+    Examples
+    --------
+    >>> split_file_spec("my-gripper.urdf:opening=0.06,height=0.01")
+    ('my-gripper.urdf', {'opening': '0.06', 'height': '0.01'})
+    >>> split_file_spec("parallel-jaw:opening=0.1") is None
+    True
+    """
+    m = _SPEC.match(spec.strip())
+    if not m:
+        return None
+    path, rest = m.group("path"), m.group("opts")
+    opts: Dict[str, str] = {}
+    if rest is not None:
+        last = None
+        for token in rest.split(","):
+            token = token.strip()
+            if "=" in token:
+                key, _, value = token.partition("=")
+                key = key.strip().replace("-", "_")
+                if not key:
+                    raise ParameterError(f"{path}: missing option name before '=' in {spec!r}")
+                if key in opts:
+                    raise ParameterError(f"{path}: option {key!r} given twice")
+                opts[key] = value.strip()
+                last = key
+            elif last is not None and token:
+                opts[last] += "," + token
+            else:
+                raise ParameterError(f"{path}: expected key=value after ':', got {token!r} in {spec!r}")
+    return path, opts
+
+
+def resolve_path(path: Union[str, Path], base_dir: Optional[Union[str, Path]], what: str) -> Path:
+    """The file ``path`` (relative to ``base_dir`` if given), which must exist."""
+    p = Path(path).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    if not p.is_file():
+        raise SceneError(f"{what}: no such file {str(p)!r}")
+    return p
+
+
+class Options:
+    """Typed access to a loader's options (strings from a spec, or JSON values), with a check
+    that no unknown option was given.
+    """
+
+    def __init__(self, values: Mapping[str, Any], label: str) -> None:
+        self.values = dict(values)
+        self.label = label
+        self.known: list = []
+
+    def _raw(self, key: str) -> Any:
+        self.known.append(key)
+        return self.values.get(key)
+
+    def has(self, key: str) -> bool:
+        self.known.append(key)
+        return key in self.values
+
+    def number(self, key: str, default: Optional[float] = None, *, positive: bool = False,
+               nonnegative: bool = False) -> Optional[float]:
+        raw = self._raw(key)
+        if raw is None:
+            return default
+        try:
+            v = float(raw) if not isinstance(raw, bool) else float("nan")
+        except (TypeError, ValueError):
+            raise ParameterError(f"{self.label}: {key} must be a number, got {raw!r}") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{self.label}: {key} must be a finite number, got {raw!r}")
+        if positive and not v > 0:
+            raise ParameterError(f"{self.label}: {key} must be > 0, got {v:g}")
+        if nonnegative and not v >= 0:
+            raise ParameterError(f"{self.label}: {key} must be >= 0, got {v:g}")
+        return v
+
+    def integer(self, key: str, default: Optional[int] = None, minimum: int = 0) -> Optional[int]:
+        raw = self._raw(key)
+        if raw is None:
+            return default
+        try:
+            v = int(raw) if not isinstance(raw, (bool, float)) else int("x")
+        except (TypeError, ValueError):
+            raise ParameterError(f"{self.label}: {key} must be an integer, got {raw!r}") from None
+        if v < minimum:
+            raise ParameterError(f"{self.label}: {key} must be >= {minimum}, got {v}")
+        return v
+
+    def vector(self, key: str, size: int, default: Optional[Sequence[float]] = None) -> Optional[Tuple[float, ...]]:
+        raw = self._raw(key)
+        if raw is None:
+            return None if default is None else tuple(default)
+        items = raw.split(",") if isinstance(raw, str) else raw
+        try:
+            v = tuple(float(x) for x in items)
+        except (TypeError, ValueError):
+            v = ()
+        if len(v) != size or not all(math.isfinite(x) for x in v):
+            raise ParameterError(f"{self.label}: {key} must be {size} numbers, got {raw!r}")
+        return v
+
+    def choice(self, key: str, choices: Iterable[str], default: str) -> str:
+        raw = self._raw(key)
+        choices = list(choices)
+        if raw is None:
+            return default
+        if raw not in choices:
+            raise ParameterError(f"{self.label}: {key} must be one of {', '.join(choices)}, got {raw!r}")
+        return str(raw)
+
+    def text(self, key: str, default: Optional[str] = None) -> Optional[str]:
+        raw = self._raw(key)
+        if raw is None:
+            return default
+        if not isinstance(raw, str):
+            raise ParameterError(f"{self.label}: {key} must be a string, got {raw!r}")
+        return raw
+
+    def units(self) -> float:
+        """Metres per file unit (option ``units``, default ``m``)."""
+        return UNITS[self.choice("units", UNITS, "m")]
+
+    def finish(self, extra: Iterable[str] = ()) -> None:
+        """Refuse options no one asked for (with a did-you-mean hint)."""
+        check_keys(self.values, self.label, list(dict.fromkeys(self.known + list(extra))), ParameterError)

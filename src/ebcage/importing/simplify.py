@@ -1,0 +1,260 @@
+"""Sound simplification: inner approximations of polygons (with holes) to a vertex budget.
+
+The rings are oriented with the region on their left (shell counter-clockwise, holes
+clockwise).  Two moves each remove one triangle T from the region and nothing else:
+
+- *ear removal* at a convex vertex v between u and w (a left turn) replaces uv, vw by the
+  chord uw: T = uvw.  When the closed T holds no other vertex of any ring, T lies in the
+  region (no edge can enter it without a vertex inside: uv and vw are boundary edges and a
+  segment cannot cross uw twice).
+- *edge collapse* of an edge bc between two reflex vertices (right turns; a concave run of
+  the shell, or any stretch of a convex hole) replaces a-b-c-d by a-x-d, x where the lines
+  ab and dc meet beyond b and c: T = bxc, which lies in the region when it holds no other
+  vertex and no edge crosses bx or xc.  x is nudged by a relative 1e-12 to the region side of
+  both lines, so rounding can only remove a little more.
+
+Smallest triangles first (Visvalingam's order), until the budget is met.  The result is a
+region inside the original (checked with shapely): the shell moves inwards and holes grow.
+
+Why it is sound: with a part O' inside O and a gripper G' inside G, every pose free for
+(O, G) is free for (O', G'), so escaping the simplified scene is no harder than escaping the
+real one and its certified lower bounds are lower bounds for the real scene.  The simplified
+scene keeps the original part's centroid and mass as its reference and does its exact
+collision tests on the original geometry (:class:`~ebcage.scene.Scene` ``original``), so the
+cage poses it reports are collision-free for the real part and gripper.
+"""
+
+from __future__ import annotations
+
+import heapq
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import shapely
+
+from ..errors import GeometryError
+from ..geometry import to_shapely, validate_polygon_with_holes
+from ..scene import Scene
+
+__all__ = ["DEFAULT_MAX_VERTICES", "simplify_inner", "simplify_scene_geometry"]
+
+#: vertices per polygon (shell and holes together) above which imported polygons are simplified
+DEFAULT_MAX_VERTICES = 120
+
+
+def _cross(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> float:
+    return float((v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]))
+
+
+def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,
+                   tolerance: Optional[float] = None) -> Tuple[np.ndarray, Tuple[np.ndarray, ...], float]:
+    """An inner approximation of a validated polygon with holes, with at most ``max_vertices``
+    vertices in all (if reachable: every ring keeps at least 3), or fewer when every further
+    removal would move the boundary by more than ``tolerance``.
+
+    Returns
+    -------
+    (shell, holes, hausdorff)
+        The simplified region (validated) and its Hausdorff distance to the original.
+
+    Raises
+    ------
+    GeometryError
+        If the result is not inside the original (never expected; checked with shapely).
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    >>> disc = np.column_stack([np.cos(t), np.sin(t)])
+    >>> shell, holes, h = simplify_inner(disc, (), 24)
+    >>> len(shell), shapely.Polygon(disc).covers(shapely.Polygon(shell)), h < 0.05
+    (24, True, True)
+    """
+    # rings oriented with the region on their left: shell CCW, holes CW
+    rings = [np.asarray(shell, float)] + [np.asarray(h, float)[::-1] for h in holes]
+    n0 = sum(len(r) for r in rings)
+    cap = 2 * n0  # edge collapses add one vertex and remove two
+    pts = np.zeros((cap, 2))
+    pts[:n0] = np.concatenate(rings)
+    ring_of = np.zeros(cap, int)
+    ring_of[:n0] = np.concatenate([np.full(len(r), k) for k, r in enumerate(rings)])
+    start = np.cumsum([0] + [len(r) for r in rings])
+    nxt = np.arange(cap) + 1
+    prv = np.arange(cap) - 1
+    for k in range(len(rings)):
+        nxt[start[k + 1] - 1] = start[k]
+        prv[start[k]] = start[k + 1] - 1
+    alive = np.zeros(cap, bool)
+    alive[:n0] = True
+    count = n0
+    size = np.diff(start).copy()
+    total = int(size.sum())
+    version = np.zeros(cap, int)
+    tol = np.inf if tolerance is None else float(tolerance)
+    scale = float(np.ptp(pts[:n0], axis=0).max())
+
+    def turn(v: int) -> float:
+        return _cross(pts[prv[v]], pts[v], pts[nxt[v]])
+
+    def collapse_point(b: int) -> Optional[np.ndarray]:
+        """x for collapsing the edge b -> nxt[b], or None."""
+        a, c = prv[b], nxt[b]
+        d = nxt[c]
+        if d == a or turn(b) >= 0 or turn(c) >= 0:
+            return None
+        u, w = pts[b] - pts[a], pts[c] - pts[d]
+        den = u[0] * w[1] - u[1] * w[0]
+        if den == 0:
+            return None
+        r = pts[c] - pts[b]
+        s_ = (r[0] * w[1] - r[1] * w[0]) / den   # x = b + s u = c + t w
+        t_ = (r[0] * u[1] - r[1] * u[0]) / den
+        if not (s_ > 0 and t_ > 0):
+            return None
+        x = pts[b] + s_ * u
+        nu = np.array([-u[1], u[0]]) / np.hypot(*u)          # left of a -> b
+        nw = np.array([w[1], -w[0]]) / np.hypot(*w)          # left of c -> d
+        return x + 1e-12 * scale * (nu + nw)
+
+    def candidates(v: int) -> List[Tuple[float, int, int]]:
+        """(area, vertex, move) for removing v (move 0) or collapsing the edge v -> next (move 1)."""
+        out = []
+        c = turn(v)
+        if c > 0:
+            out.append((0.5 * c, 0))
+        x = collapse_point(v)
+        if x is not None:
+            out.append((0.5 * abs(_cross(pts[v], x, pts[nxt[v]])), 1))
+        return [(area, v, move) for area, move in out]
+
+    def clear(tri: np.ndarray, skip: Sequence[int], cuts: Sequence[Tuple[np.ndarray, np.ndarray]]) -> bool:
+        idx = np.flatnonzero(alive)
+        q = pts[idx]
+        a, b, c = tri
+        d1 = (b[0] - a[0]) * (q[:, 1] - a[1]) - (b[1] - a[1]) * (q[:, 0] - a[0])
+        d2 = (c[0] - b[0]) * (q[:, 1] - b[1]) - (c[1] - b[1]) * (q[:, 0] - b[0])
+        d3 = (a[0] - c[0]) * (q[:, 1] - c[1]) - (a[1] - c[1]) * (q[:, 0] - c[0])
+        sgn = 1.0 if _cross(a, b, c) > 0 else -1.0
+        inside = (sgn * d1 >= 0) & (sgn * d2 >= 0) & (sgn * d3 >= 0) & ~np.isin(idx, skip)
+        if inside.any():
+            return False
+        if cuts:  # no boundary edge may cross the new segments
+            p, r = pts[idx], pts[nxt[idx]]
+            for s0, s1 in cuts:
+                e = s1 - s0
+                o1 = e[0] * (p[:, 1] - s0[1]) - e[1] * (p[:, 0] - s0[0])
+                o2 = e[0] * (r[:, 1] - s0[1]) - e[1] * (r[:, 0] - s0[0])
+                f = r - p
+                o3 = f[:, 0] * (s0[1] - p[:, 1]) - f[:, 1] * (s0[0] - p[:, 0])
+                o4 = f[:, 0] * (s1[1] - p[:, 1]) - f[:, 1] * (s1[0] - p[:, 0])
+                hit = (o1 * o2 < 0) & (o3 * o4 < 0)
+                if hit.any():
+                    return False
+        return True
+
+    heap: List[Tuple[float, int, int, int]] = []
+    for v in range(n0):
+        for area, _, move in candidates(v):
+            heap.append((area, v, move, 0))
+    heapq.heapify(heap)
+    blocked: List[int] = []
+    removed_since = 0
+    while total > max_vertices:
+        if not heap:
+            if not blocked or removed_since == 0:
+                break
+            for v in set(blocked):
+                if alive[v]:
+                    for area, _, move in candidates(v):
+                        heapq.heappush(heap, (area, v, move, version[v]))
+            blocked, removed_since = [], 0
+            continue
+        _, v, move, ver = heapq.heappop(heap)
+        if not alive[v] or ver != version[v] or size[ring_of[v]] <= 3 + move * 0:
+            continue
+        if move == 0:
+            u, w = prv[v], nxt[v]
+            if turn(v) <= 0:
+                continue
+            chord = float(np.hypot(*(pts[w] - pts[u])))
+            if chord == 0 or turn(v) / chord > tol or not clear(pts[[u, v, w]], [u, v, w], []):
+                blocked.append(v)
+                continue
+            alive[v] = False
+            nxt[u], prv[w] = w, u
+            size[ring_of[v]] -= 1
+            total -= 1
+            touched = [u, w]
+        else:
+            b, c = v, nxt[v]
+            a, d = prv[b], nxt[c]
+            x = collapse_point(b)
+            if x is None or size[ring_of[b]] <= 3:
+                continue
+            bc = float(np.hypot(*(pts[c] - pts[b])))
+            if bc == 0 or abs(_cross(pts[b], pts[c], x)) / bc > tol \
+                    or not clear(np.array([pts[b], x, pts[c]]), [a, b, c, d], [(pts[b], x), (x, pts[c])]):
+                blocked.append(v)
+                continue
+            k = count
+            count += 1
+            pts[k], ring_of[k], alive[k] = x, ring_of[b], True
+            alive[b] = alive[c] = False
+            nxt[a], prv[k], nxt[k], prv[d] = k, a, d, k
+            size[ring_of[k]] -= 1
+            total -= 1
+            touched = [a, k, d]
+        removed_since += 1
+        for y in touched:
+            version[y] += 1
+            for z in (y, prv[y]):  # the moves at y and the edge collapse ending at y
+                for area, _, mv in candidates(z):
+                    heapq.heappush(heap, (area, z, mv, version[z]))
+    out = []
+    for k in range(len(rings)):
+        v0 = int(np.flatnonzero(alive & (ring_of == k))[0])
+        ring, v = [v0], nxt[v0]
+        while v != v0:
+            ring.append(v)
+            v = nxt[v]
+        out.append(pts[ring] if k == 0 else pts[ring][::-1])
+    new_shell, new_holes = validate_polygon_with_holes(out[0], out[1:], "simplified polygon")
+    before, after = to_shapely(shell, holes), to_shapely(new_shell, new_holes)
+    if not before.covers(after):
+        raise GeometryError("simplified polygon is not inside the original (a bug; simplify with max_vertices=0)")
+    return new_shell, new_holes, float(shapely.hausdorff_distance(before.boundary, after.boundary))
+
+
+def _count(shell: np.ndarray, holes: Sequence[np.ndarray]) -> int:
+    return len(shell) + sum(len(h) for h in holes)
+
+
+def simplify_scene_geometry(exact: Scene, part_budget: int, gripper_budget: int
+                            ) -> Optional[Tuple[Tuple[np.ndarray, Tuple[np.ndarray, ...]],
+                                                List[Tuple[np.ndarray, Tuple[np.ndarray, ...]]], Dict[str, Any]]]:
+    """Inner approximations of the part and each gripper polygon over their budgets (0: no
+    limit), with a record of what changed; None when nothing needs simplifying.
+    """
+    record: Dict[str, Any] = {"method": "inner ear removal (simplified polygons lie inside the originals)",
+                              "max_vertices": {"object": part_budget, "gripper": gripper_budget}}
+    changed = False
+    part = (exact.polygon, exact.holes)
+    if part_budget and _count(*part) > part_budget:
+        shell, holes, h = simplify_inner(*part, part_budget)
+        record["object"] = {"vertices": [_count(*part), _count(shell, holes)], "hausdorff": h}
+        part, changed = (shell, holes), True
+    shapes = []
+    for i, (g, gh) in enumerate(zip(exact.gripper, exact.gripper_holes)):
+        if gripper_budget and _count(g, gh) > gripper_budget:
+            shell, holes, h = simplify_inner(g, gh, gripper_budget)
+            record.setdefault("gripper", {})[str(i)] = {"vertices": [_count(g, gh), _count(shell, holes)],
+                                                        "hausdorff": h}
+            shapes.append((shell, holes))
+            changed = True
+        else:
+            shapes.append((g, gh))
+    if not changed:
+        return None
+    record["tolerance"] = max([record.get("object", {}).get("hausdorff", 0.0)]
+                              + [r["hausdorff"] for r in record.get("gripper", {}).values()])
+    return part, shapes, record
