@@ -60,6 +60,7 @@ class Analysis:
                 "collision_free": self.collision_free, "lower": lower,
                 "upper": None if self.upper is None else float(self.upper),
                 "complete": self.complete, "path": np.asarray(self.path, float).tolist(),
+                "upper_method": None if self.escape is None or not self.escape.found else self.escape.method,
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
     def to_json(self, path=None) -> str:
@@ -114,7 +115,9 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     upper : bool
         Also search an escape path.
     time_limit, resolution
-        Budget and lattice of the escape-path search.
+        Budget and first lattice of the escape-path search (:func:`~ebcage.escape.escape_path`);
+        lattices along the gripper's edges, then one finer lattice, are tried until the
+        upper bound is within 10 % of the lower one or a path is found, within the budget.
     cage_complex : CageComplex, optional
         Reuse an already built complex (its parameters then apply).
 
@@ -140,7 +143,8 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     up, path = None, np.zeros((0, 3))
     if upper:
         t1 = time.perf_counter()
-        esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads)
+        esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads,
+                          good_enough=_good_enough(lower), refinements=1)
         timings["upper"] = time.perf_counter() - t1
         if esc.found:
             up, path = esc.upper, esc.path
@@ -149,6 +153,15 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
                                      f"path's upper bound {up}")
     timings["total"] = time.perf_counter() - t0
     return Analysis(scene, q, True, lower, up, path, timings, esc)
+
+
+#: An upper bound within this factor of the certified lower bound ends the escape-path search
+#: early (a bracket of 10 %); otherwise finer lattices are tried within the time limit.
+GOOD_ENOUGH = 1.0 / 0.9
+
+
+def _good_enough(lower: float) -> Optional[float]:
+    return lower * GOOD_ENOUGH if math.isfinite(lower) and lower > 0 else None
 
 
 def add_upper_bounds(result: Result, time_limit: float = 60.0,
@@ -166,7 +179,8 @@ def add_upper_bounds(result: Result, time_limit: float = 60.0,
     """
     t0 = time.perf_counter()
     for i, c in enumerate(result.cages):
-        esc = escape_path(result.scene, c.pose, time_limit=time_limit)
+        esc = escape_path(result.scene, c.pose, time_limit=time_limit, good_enough=_good_enough(c.energy),
+                          refinements=1)
         c.upper, c.path_length = (esc.upper if esc.found else None), len(esc.path)
         if esc.found and not c.complete and esc.upper < c.energy - 1e-9 * max(1.0, abs(c.energy)):
             raise SoundnessError(f"lower bound {c.energy} of the cage at {list(map(float, c.pose))} "
