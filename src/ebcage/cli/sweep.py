@@ -1,84 +1,154 @@
-"""``ebcage sweep``: the best certified energy against one gripper parameter."""
+"""``ebcage sweep``: the best certified energy against one parameter of the part or the gripper."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
-from typing import Tuple
-
-import numpy as np
+from pathlib import Path
+from typing import Dict, Optional
 
 from .._files import write_text_atomic
 from ..errors import ParameterError
-from ..library import compose_scene
-from ..synthesis import synthesize
-from ._common import add_run_options, add_scene_options, complex_options
+from ..library.sweep import MAX_SWEEP_RUNS, MAX_SWEEP_SEEDS, MAX_SWEEP_VALUES, SweepResult, parse_sweep_param, sweep
+from ._common import add_run_options, complex_options, count_printer, load_scene, positive_int
+
+DEFAULT_SAMPLES = 100_000
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+EPILOG = f"""\
+The swept parameter: --param [gripper.|part.]NAME=START:STOP:COUNT takes COUNT evenly spaced
+values from START to STOP (COUNT <= {MAX_SWEEP_VALUES}); a plain NAME is the gripper's, as before.
+Examples: --param gripper.opening=0.08:0.16:9, --param part.size=0.06:0.10:5,
+--param part.seed=0:9:10 (ten random polygons).
+
+The scene: --object PART and --gripper SPEC are library specs (see 'ebcage scenes'); the swept
+one must be a spec. A SCENE (file or built-in name) may stand in for the other one and gives
+the potential unless --potential is given: 'ebcage sweep cup.json --gripper parallel-jaw
+--param opening=0.08:0.16:5' sweeps the gripper around the file's part. A push potential
+given by friction keeps F = mu (m_O + m_G) g with each part's own mass.
+
+Seeds: each value runs --seeds K syntheses (seeds S, S+1, ...; at most {MAX_SWEEP_SEEDS}, and
+at most {MAX_SWEEP_RUNS} syntheses in all). The table, the JSON (--out) and the plot (--plot;
+.png, .pdf or .svg) give the mean, standard deviation, minimum and maximum over the seeds of
+the best certified energy (0 when a run finds no cage; complete cages are counted apart); the
+plot's bars span min to max and its energy axis starts at zero.
+
+Under a push potential a cage counts only if the gripper can arrive there, as in 'ebcage
+push': the part's straight approach along the push direction must be collision-free; the
+unreachable cages are dropped and counted.
+
+Samples: {DEFAULT_SAMPLES} per synthesis by default (synth's is 200000: a sweep runs many).
+"""
 
 
 def register(sub: "argparse._SubParsersAction") -> None:
-    w = sub.add_parser("sweep", help="best certified energy against one gripper parameter")
-    add_scene_options(w)
-    w.add_argument("--param", required=True, metavar="NAME=START:STOP:COUNT",
-                   help="gripper parameter and its values, e.g. opening=0.08:0.16:9")
-    add_run_options(w, 100_000)
-    w.add_argument("--out", metavar="SWEEP.json")
-    w.add_argument("--plot", metavar="FIG.png")
+    w = sub.add_parser("sweep", help="best certified energy against one parameter of the part or gripper",
+                       description="Best certified energy against one parameter of the part or the "
+                                   "gripper, over several seeds.",
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    w.add_argument("scene", nargs="?",
+                   help="scene JSON file or built-in scene name giving the part or the gripper that is "
+                        "not a spec (and the potential, unless --potential)")
+    w.add_argument("--object", metavar="PART", help="library part spec, e.g. L:size=0.08")
+    w.add_argument("--gripper", metavar="SPEC", help="library gripper spec, e.g. parallel-jaw:finger_length=0.05")
+    w.add_argument("--potential", metavar="SPEC",
+                   help="none, gravity or push:direction=0,1 (default: the scene's, else none)")
+    w.add_argument("--param", required=True, metavar="[gripper.|part.]NAME=START:STOP:COUNT",
+                   help="the swept parameter and its values, e.g. gripper.opening=0.08:0.16:9")
+    w.add_argument("--seeds", type=positive_int, default=1, metavar="K",
+                   help="seeds per value, S to S+K-1 (default 1)")
+    add_run_options(w, DEFAULT_SAMPLES)
+    for action in w._actions:  # a sweep keeps the best cage of each run: --top does not apply
+        if action.dest == "top":
+            action.help = argparse.SUPPRESS
+    w.add_argument("--out", metavar="SWEEP.json", help="write the rows as JSON")
+    w.add_argument("--plot", metavar="FIG.png", help="write the figure (.png, .pdf or .svg)")
     w.set_defaults(func=run)
 
 
-def parse_param_range(text: str) -> Tuple[str, np.ndarray]:
-    """NAME=START:STOP:COUNT -> (name, values)."""
-    name, sep, rng = text.partition("=")
-    parts = rng.split(":")
-    if not sep or not name or len(parts) != 3:
-        raise ParameterError(f"--param must be NAME=START:STOP:COUNT, got {text!r}")
-    try:
-        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
-    except ValueError:
-        raise ParameterError(f"--param must be NAME=START:STOP:COUNT with numbers, got {text!r}") from None
-    if n < 1 or not (np.isfinite(a) and np.isfinite(b)):
-        raise ParameterError(f"--param needs finite bounds and COUNT >= 1, got {text!r}")
-    return name.strip(), np.linspace(a, b, n)
+def _check_output(path: Optional[str], flag: str, inputs: Dict[str, Path],
+                  formats: Optional[tuple] = None) -> None:
+    """Refuse, before any computing, an output path that cannot or must not be written."""
+    if not path:
+        return
+    p = Path(path)
+    if formats is not None and p.suffix.lower() not in formats:
+        raise ParameterError(f"{flag} {path}: unsupported format {p.suffix or '(none)'!r}; "
+                             f"use {', '.join(formats)}")
+    if p.exists() and not p.is_file():
+        raise ParameterError(f"{flag} {path}: exists and is not a regular file")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(f"{flag} {path}: no directory {str(parent)!r}")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(f"{flag} {path}: directory {str(parent)!r} is not writable")
+    for what, q in inputs.items():
+        if p.exists() and q.exists() and os.path.samefile(p, q):
+            raise ParameterError(f"{flag} {path}: is the input {what}; refusing to overwrite it")
+
+
+def _energy(value: Optional[float], digits: int = 6) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def print_table(result: SweepResult) -> None:
+    """The sweep as a table on stdout."""
+    d = result.to_dict()
+    k = len(result.seeds)
+    pot = result.potential.get("kind", "none")
+    print(f"sweep of {result.parameter.label}" + (f" ({result.unit})" if result.unit else "")
+          + f": {len(result.rows)} value(s) x {k} seed(s) {result.seeds[0]}..{result.seeds[-1]}, "
+          f"{result.samples} samples each; {result.part} in {result.gripper}, potential {pot}"
+          + ("; unreachable push cages dropped" if pot == "push" else ""))
+    name = result.parameter.label
+    if k == 1:
+        print(f"{name:>16s}  {'best energy':>14s}  {'cages':>5s}  {'unreachable':>11s}")
+    else:
+        print(f"{name:>16s}  {'mean':>11s}  {'std':>10s}  {'min':>10s}  {'max':>10s}  {'complete':>8s}  "
+              f"{'cages':>5s}  {'unreachable':>11s}")
+    for r, raw in zip(d["rows"], result.rows):
+        cages = sum(run["cages"] for run in r["runs"])
+        dropped = sum(run["unreachable"] for run in r["runs"])
+        if k == 1:
+            e = raw["runs"][0]["best_energy"]
+            shown = ("complete" if math.isinf(e) else f"{e:.6g}" if cages else
+                     "0 (none reachable)" if dropped else "0 (no cage)")
+            print(f"{r['value']:>16.6g}  {shown:>14s}  {cages:>5d}  {dropped:>11d}")
+        else:
+            print(f"{r['value']:>16.6g}  {_energy(r['mean']):>11s}  {_energy(r['std'], 4):>10s}  "
+                  f"{_energy(r['min']):>10s}  {_energy(r['max']):>10s}  {r['complete_seeds']:>4d}/{k:<3d}  "
+                  f"{cages:>5d}  {dropped:>11d}")
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (args.object and args.gripper):
-        raise ParameterError("sweep needs --object PART and --gripper SPEC (the parameter is the gripper's)")
-    name, values = parse_param_range(args.param)
-    options = complex_options(args)
-    base = args.gripper
-    rows = []
+    if args.top is not None:
+        raise ParameterError("sweep keeps the best cage of each run; --top does not apply")
+    param = parse_sweep_param(args.param)
+    if args.seeds > MAX_SWEEP_SEEDS:
+        raise ParameterError(f"--seeds must be at most {MAX_SWEEP_SEEDS}, got {args.seeds}")
+    if args.scene and args.object and args.gripper:
+        raise ParameterError("give a SCENE for the part or the gripper, or both --object and --gripper, "
+                             "not all three")
+    base = load_scene(args.scene) if args.scene else None
+    inputs = {"scene": Path(args.scene)} if args.scene else {}
+    _check_output(args.out, "--out", inputs)
+    _check_output(args.plot, "--plot", inputs, FIGURE_FORMATS)
+    if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
+        raise ParameterError("--out and --plot name the same file")
     if not args.quiet:
-        print(f"ebcage: sweep of {name} over {len(values)} values, {args.samples} samples each", file=sys.stderr)
-    for i, v in enumerate(values):
-        spec = f"{base}{',' if ':' in base else ':'}{name}={v:.12g}"
-        scene = compose_scene(args.object, spec, args.potential or "none")
-        res = synthesize(scene, options, threshold=args.threshold)
-        best = res.best
-        energy = None if best is None else (float("inf") if best.complete else best.energy)
-        rows.append({"value": float(v), "gripper": spec, "best_energy": energy, "cages": len(res.cages),
-                     "pose": None if best is None else [float(x) for x in best.pose],
-                     "seconds": res.timings["total"]})
-        if not args.quiet:
-            print(f"\r  {i + 1}/{len(values)}", end="", file=sys.stderr, flush=True)
-    if not args.quiet:
-        print(file=sys.stderr)
-    print(f"{name:>12s}  {'best energy':>14s}  cages")
-    for r in rows:
-        e = "-" if r["best_energy"] is None else ("complete" if r["best_energy"] == float("inf")
-                                                   else f"{r['best_energy']:.6g}")
-        print(f"{r['value']:>12.6g}  {e:>14s}  {r['cages']:>5d}")
+        print(f"ebcage: sweep of {param.label} over {len(param.values)} value(s) x {args.seeds} seed(s), "
+              f"{args.samples} samples each", file=sys.stderr)
+    result = sweep(param, args.object, args.gripper, args.potential, base=base, options=complex_options(args),
+                   seeds=args.seeds, threshold=args.threshold, progress=count_printer("runs", args.quiet))
+    print_table(result)
     if args.out:
-        clean = [dict(r, best_energy=None if r["best_energy"] == float("inf") else r["best_energy"],
-                      complete=r["best_energy"] == float("inf")) for r in rows]
-        write_text_atomic(args.out, json.dumps({"parameter": name, "object": args.object, "gripper": base,
-                                                "potential": args.potential or "none",
-                                                "samples": args.samples, "seed": args.seed, "rows": clean},
-                                               indent=1) + "\n")
+        write_text_atomic(args.out, json.dumps(result.to_dict(), indent=1) + "\n")
         print(f"wrote {args.out}")
     if args.plot:
-        from ..plotting import plot_sweep
-        plot_sweep(name, rows, args.plot, title=f"{args.object} in {base}")
+        from ..plotting.sweep import plot_sweep
+        plot_sweep(result, args.plot)
         print(f"wrote {args.plot}")
     return 0

@@ -8,7 +8,8 @@ must be collision-free (:func:`~ebcage.pushing.approach_is_free`); the unreachab
 counted and dropped.  The best certified energy of a run is that of its best (reachable)
 cage, ``inf`` for a complete cage, and 0 when no cage is found (nothing is certified).
 Across seeds, each value reports the mean, standard deviation, minimum and maximum of the
-finite ones and how many seeds gave a complete cage.  Every scene is built (and so every
+finite ones (``best_energy`` is the mean) and how many seeds gave a complete cage
+(``complete``: all of them).  Every scene is built (and so every
 value checked) before the first synthesis starts.
 
 Examples
@@ -91,7 +92,7 @@ def parse_sweep_param(text: Any, what: str = "--param") -> SweepParam:
                              f"got {text!r}") from None
     start = check_number(start, f"{what} START")
     stop = check_number(stop, f"{what} STOP")
-    count = _check_count(count, f"{what} COUNT", MAX_SWEEP_VALUES, "values")
+    count = _check_count(count, f"{what} COUNT", MAX_SWEEP_VALUES, "values x seeds")
     values = np.linspace(start, stop, count) if count > 1 else np.array([start])
     return SweepParam(target, name, [float(v) for v in values])
 
@@ -99,7 +100,7 @@ def parse_sweep_param(text: Any, what: str = "--param") -> SweepParam:
 def _check_count(value: Any, name: str, cap: int, what: str) -> int:
     v = check_int(value, name, 1)
     if v > cap:
-        raise ParameterError(f"{name} must be at most {cap} ({what}: each is a full synthesis per seed), got {v}")
+        raise ParameterError(f"{name} must be at most {cap} (each of the {what} costs a full synthesis), got {v}")
     return v
 
 
@@ -121,6 +122,7 @@ class SweepResult:
     potential: Dict[str, Any]
     seeds: List[int]
     samples: int
+    unit: str = ""
     rows: List[Dict[str, Any]] = field(default_factory=list)
     seconds: float = 0.0
 
@@ -136,7 +138,7 @@ class SweepResult:
             return x
         return {"parameter": self.parameter.label, "target": self.parameter.target, "name": self.parameter.name,
                 "part": self.part, "gripper": self.gripper, "potential": self.potential, "seeds": self.seeds,
-                "samples": self.samples, "seconds": self.seconds, "rows": clean(self.rows)}
+                "samples": self.samples, "unit": self.unit, "seconds": self.seconds, "rows": clean(self.rows)}
 
 
 def _summary(energies: Sequence[float]) -> Dict[str, Any]:
@@ -147,7 +149,9 @@ def _summary(energies: Sequence[float]) -> Dict[str, Any]:
     else:
         stats = {"mean": float(finite.mean()), "std": float(finite.std(ddof=1)) if len(finite) > 1 else 0.0,
                  "min": float(finite.min()), "max": float(finite.max())}
-    return dict(stats, complete_seeds=complete, finite_seeds=int(len(finite)))
+    # best_energy and complete keep the one-seed reading of earlier sweep files
+    return dict(stats, best_energy=stats["mean"], complete=complete == len(energies), complete_seeds=complete,
+                finite_seeds=int(len(finite)))
 
 
 def sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] = None,
@@ -226,7 +230,7 @@ def sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] 
     seed_list = [opts.seed + k for k in range(seeds)]
     out = SweepResult(param, labels[0]["part"] if part is None else part,
                       labels[0]["gripper"] if gripper is None else gripper,
-                      scenes[0].potential.to_dict(), seed_list, opts.samples)
+                      scenes[0].potential.to_dict(), seed_list, opts.samples, params[param.name].unit)
     done = 0
     for v, scene, shown in zip(param.values, scenes, labels):
         push = scene.potential.kind == "push"

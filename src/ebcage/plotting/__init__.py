@@ -270,26 +270,5 @@ def _save(fig, path) -> None:
     _mpl().close(fig)
 
 
-def plot_sweep(name: str, rows, path=None, title: str = ""):
-    """Best certified energy against a gripper parameter (complete cages drawn at the top)."""
-    plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    x = np.array([r["value"] for r in rows])
-    e = np.array([np.nan if r["best_energy"] is None else r["best_energy"] for r in rows], float)
-    fin = np.isfinite(e)
-    ax.plot(x[fin], e[fin], "o-", color="tab:blue", label="best certified energy")
-    if np.any(np.isinf(e)):
-        top = np.nanmax(e[fin]) * 1.1 if fin.any() else 1.0
-        ax.scatter(x[np.isinf(e)], np.full(np.isinf(e).sum(), top), marker="^", color="tab:red",
-                   label="complete cage")
-    none = np.isnan(e)
-    if none.any():
-        ax.scatter(x[none], np.zeros(none.sum()), marker="x", color="0.4", label="no cage")
-    ax.set_xlabel(name)
-    ax.set_ylabel("energy")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    if path is not None:
-        _save(fig, path)
-    return fig
+# at the end: plotting/sweep.py takes _mpl and _save from this module
+from .sweep import plot_sweep  # noqa: E402

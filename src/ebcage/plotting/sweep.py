@@ -1,0 +1,75 @@
+"""Figure of a parameter sweep: the best certified energy against the swept parameter, with
+the spread over seeds as error bars (the energy axis starts at zero).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Dict, Optional, Union
+
+import numpy as np
+
+from . import _mpl, _save
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from ..library.sweep import SweepResult
+
+__all__ = ["plot_sweep"]
+
+_UNITS = {"m": "m", "deg": "degrees", "kg/m^2": "kg/m$^2$"}
+
+
+def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Path, None] = None,
+               title: Optional[str] = None) -> "Figure":
+    """Mean best certified energy over the seeds at each value (bars: min to max over the
+    seeds), complete cages as triangles above the finite ones, values without any cage as
+    crosses on zero.
+
+    ``sweep`` is a :class:`~ebcage.library.sweep.SweepResult` or its ``to_dict()`` (a sweep
+    JSON file read back).
+    """
+    d = sweep if isinstance(sweep, dict) else sweep.to_dict()
+    rows = d["rows"]
+    seeds = len(d.get("seeds") or [0])
+    x = np.array([r["value"] for r in rows], float)
+    mean = np.array([np.nan if r["mean"] is None else r["mean"] for r in rows], float)
+    lo = np.array([np.nan if r["min"] is None else r["min"] for r in rows], float)
+    hi = np.array([np.nan if r["max"] is None else r["max"] for r in rows], float)
+    complete = np.array([r["complete_seeds"] for r in rows], int)
+    cages = np.array([sum(run["cages"] for run in r["runs"]) for r in rows], int)
+
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    fin = np.isfinite(mean)
+    what = "best certified energy" if seeds == 1 else f"mean over {seeds} seeds (bars: min to max)"
+    if fin.any():
+        ax.errorbar(x[fin], mean[fin], yerr=[mean[fin] - lo[fin], hi[fin] - mean[fin]], fmt="o-",
+                    color="tab:blue", ecolor="tab:blue", capsize=3, lw=1.2, label=what)
+    top = float(np.nanmax(hi)) * 1.15 if fin.any() and np.nanmax(hi) > 0 else 1.0
+    if (complete > 0).any():
+        k = complete > 0
+        ax.scatter(x[k], np.full(k.sum(), top), marker="^", color="tab:red", zorder=3,
+                   label="complete cage (some seeds)" if seeds > 1 else "complete cage")
+        for xi, ci in zip(x[k], complete[k]):
+            if seeds > 1:
+                ax.annotate(f"{ci}/{seeds}", (xi, top), textcoords="offset points", xytext=(0, 5),
+                            ha="center", fontsize=7, color="tab:red")
+    none = cages == 0
+    if none.any():
+        ax.scatter(x[none], np.zeros(none.sum()), marker="x", color="0.4", zorder=3, label="no cage")
+    unit = _UNITS.get(d.get("unit", ""), d.get("unit", ""))
+    ax.set_xlabel(f"{d['parameter']}" + (f" ({unit})" if unit else ""))
+    ax.set_ylabel("best certified escape energy (J)")
+    ax.set_ylim(bottom=0.0, top=top * 1.12)
+    if title is None:
+        title = (f"Best certified energy against {d['parameter']}: {d['part']} in {d['gripper']}, "
+                 f"potential {d['potential'].get('kind', '?')}\n{seeds} seed(s) x {d['samples']} samples")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    if path is not None:
+        _save(fig, path)
+    return fig
