@@ -1,6 +1,7 @@
 """The gripper/part/potential library: valid scenes, published dimensions, spec parsing,
 the friction force model, and two end-to-end syntheses."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -315,3 +316,76 @@ def test_parallel_jaw_pushing_the_L_gives_an_energy_bounded_cage():
     # y to at most 0.05 + rho
     assert abs(x) < 0.06 and -0.05 < y < 0.05
     assert best.energy <= 1.0 * (0.05 + s.rho - y)
+
+
+# ------------------------------------------------- docs written from the registry
+def _sections(doc):
+    """{section title: its lines} of a NumPy docstring (a title is underlined with dashes)."""
+    lines = doc.splitlines()
+    out, title = {}, None
+    for i, line in enumerate(lines):
+        if i + 1 < len(lines) and line.strip() and set(lines[i + 1].strip()) == {"-"}:
+            title = line.strip()
+            out[title] = []
+        elif title is not None and not (line.strip() and set(line.strip()) == {"-"}):
+            out[title].append(line)
+    return out
+
+
+@pytest.mark.parametrize("name,fn", list(L.GRIPPERS.items()) + list(L.PARTS.items()))
+def test_parameters_docstring_is_written_from_the_checks(name, fn):
+    import inspect
+    sig = inspect.signature(fn)
+    sections = _sections(fn.__doc__)
+    order = list(sections)
+    if not fn.params:
+        assert "Parameters" not in sections
+        return
+    # the source docstring has no Parameters section of its own: the generated one is the only one
+    assert "Parameters" not in (fn.__wrapped__.__doc__ or "")
+    assert order.index("Parameters") < order.index("Examples")
+    entries = [line for line in sections["Parameters"] if line and not line.startswith(" ")]
+    assert [e.split(" : ")[0] for e in entries] == list(sig.parameters)  # every parameter, in order
+    text = "\n".join(sections["Parameters"])
+    for p in fn.params:
+        kind = "int" if p.integer else "float"
+        assert f"{p.name} : {kind}" in text
+        entry = text.split(f"{p.name} : {kind}\n", 1)[1].splitlines()[0]
+        default = sig.parameters[p.name].default
+        shown = f"{default:g}" if isinstance(default, float) else str(default)
+        assert entry.rstrip(".").endswith(f"default {shown}")
+        # the documented bound is the bound enforced: a value just past it is refused with that text
+        if p.low is not None:
+            assert p.range_text() in entry
+            bad = p.low if p.low_open else p.low - 1
+            with pytest.raises(ParameterError, match=f"{p.name} must be {re.escape(p.range_text())}"):
+                fn(**{p.name: bad})
+        if p.also:
+            assert p.also in entry
+
+
+def test_readme_table_is_the_registry_table():
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    begin = "<!-- library table: written by ebcage.library.markdown_table(); tests/test_library.py checks it -->\n"
+    end = "<!-- end of library table -->"
+    assert readme.count(begin) == 1 and readme.count(end) == 1
+    table = readme.split(begin, 1)[1].split(end, 1)[0]
+    assert table == L.markdown_table()
+    for name, fn in list(L.GRIPPERS.items()) + list(L.PARTS.items()):  # every generator, every parameter
+        row = next(line for line in table.splitlines() if line.startswith(f"| `{name}` |"))
+        for p in fn.params:
+            assert f"`{p.name}` " in row
+
+
+def test_one_gravity_and_one_friction_rule():
+    from ebcage import scene
+    assert L.G is scene.G == 9.81
+    assert L.push_force(0.3, 1.2, 0.4, 2.0) == scene.Potential.friction_force(0.3, 1.2, 0.4, 2.0)
+    assert L.parse_potential_spec("gravity").g == scene.G
+
+
+def test_with_param_replaces_or_appends():
+    assert L.with_param("star", "points", 6.0, "part") == "star:points=6"
+    assert L.with_param("star:points=5,outer_radius=0.06", "points", 7, "part") == "star:points=7,outer_radius=0.06"
+    assert len(L.parse_part_spec(L.with_param("star:points=5", "points", 7.0, "part"))[0]) == 14

@@ -62,7 +62,7 @@ def parallel_jaw(opening: float = 0.12, finger_width: float = 0.02, finger_lengt
 
 
 @parametric(
-    "gripper", "zymark", "parallel gripper with inward finger-tip pads, in the style of the Zymark Zymate",
+    "gripper", "zymark", "parallel jaws with inward pads at the finger tips, in the style of the Zymark Zymate",
     Param("opening", "gap between the finger faces (behind the pads)", 0.0, low_open=True),
     Param("finger_width", "finger thickness along x", 0.0, low_open=True),
     Param("finger_length", "finger length along +y, from the palm face", 0.0, low_open=True),
@@ -119,7 +119,9 @@ def _finger(base: np.ndarray, side: float, lengths: Tuple[float, float], angles_
 
 
 @parametric(
-    "gripper", "barrett", "three-finger hand in a fixed preshape, in the style of the Barrett hand",
+    "gripper", "barrett",
+    "three two-link fingers in a fixed preshape (F1, F2 at the palm ends, thumb F3 in the middle), "
+    "in the style of the Barrett hand",
     Param("palm_width", "palm width along x; F1 and F2 stand at its ends", 0.0, low_open=True,
           also="> link_width"),
     Param("palm_thickness", "palm thickness along y", 0.0, low_open=True),
@@ -186,7 +188,9 @@ def barrett(palm_width: float = 0.20, palm_thickness: float = 0.025, link_width:
 
 
 @parametric(
-    "gripper", "four-disc", "four disc fingers on a ring (two behind the part, two in front)",
+    "gripper", "four-disc",
+    "four disc fingers (32-gons by default) at 45, 135, 225 and 315 deg on a ring: two behind the "
+    "part, two in front",
     Param("disc_radius", "radius of each disc finger", 0.0, low_open=True, also="< ring_radius"),
     Param("ring_radius", "distance of the disc centres from the origin", 0.0, low_open=True),
     Param("sides", "vertices of each disc polygon", 8, 1024, integer=True, unit=""),
@@ -226,7 +230,7 @@ _YUMI_CHAMFER = 0.002
 
 
 @parametric(
-    "gripper", "yumi", "two ABB YuMi-style finger footprints (10.9 x 21.2 mm) at a finger travel",
+    "gripper", "yumi", "two ABB YuMi-style finger footprints (10.9 x 21.2 mm, generated outline) at a finger travel",
     Param("travel", "travel of each finger from closed (opening = 2 travel)", 0.0, YUMI_MAX_TRAVEL),
 )
 def yumi(travel: float = 0.0125) -> Polygons:

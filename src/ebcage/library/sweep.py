@@ -250,7 +250,8 @@ def sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] 
             done += 1
             if progress is not None:
                 progress(done, runs)
-        row = {"value": float(v), "part": shown["part"], "gripper": shown["gripper"], "runs": runs_v}
+        row = {"value": float(v), "part": shown["part"], "gripper": shown["gripper"], "mass": scene.mass,
+               "potential": scene.potential.to_dict(), "runs": runs_v}
         row.update(_summary([r["best_energy"] for r in runs_v]))
         out.rows.append(row)
     out.seconds = time.perf_counter() - t0
