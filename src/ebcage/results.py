@@ -105,6 +105,30 @@ class Result:
         from .plotting import plot_result
         return plot_result(self, path=path, top=top)
 
+    def __repr__(self) -> str:
+        best = self.best
+        b = "no cage" if best is None else \
+            ("best: complete cage" if best.complete else f"best energy >= {best.energy:.6g}")
+        return (f"<Result {self.scene.name!r}: {len(self.cages)} cage(s), {b}; "
+                f"{self.parameters.get('samples', '?')} samples, seed {self.parameters.get('seed', '?')}>")
+
+    def report(self, path: Union[str, Path], **options: Any) -> Path:
+        """Write the interactive HTML report of this run (:func:`ebcage.report.run_report`):
+        one self-contained file, no network needed to open it.
+        """
+        from .report import run_report
+        return run_report(self, path, **options)
+
+    def _repr_html_(self) -> Optional[str]:
+        """Jupyter shows a result as its interactive report; None (the plain repr) without
+        the report extra.
+        """
+        try:
+            from .report import notebook_html
+            return notebook_html(self)
+        except ImportError:  # pragma: no cover - without ebcage[report]
+            return None
+
     def summary(self, top: int = 5) -> str:
         lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
                  f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]

@@ -480,3 +480,13 @@ class Scene:
     def holes_at(self, pose: Sequence[float]) -> List[np.ndarray]:
         """The part's holes placed at ``pose``."""
         return [transform_polygon(h, pose) for h in self.local_holes]
+
+    def _repr_html_(self) -> Optional[str]:
+        """Jupyter shows a scene as its interactive page (plotly); None (the plain repr) without
+        the report extra.
+        """
+        try:
+            from .report import notebook_html
+            return notebook_html(self)
+        except ImportError:  # pragma: no cover - without ebcage[report]
+            return None

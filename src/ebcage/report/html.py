@@ -1,0 +1,122 @@
+"""The report as one self-contained HTML file: a jinja2 template, the data as JSON and plotly.js
+inlined, so that the file opens from disk with no server and makes no network request.
+
+Examples
+--------
+>>> page = render_page({"kind": "scene", "title": "t <1>", "scene": {}, "problems": []})
+>>> page.startswith("<!DOCTYPE html>"), "t &lt;1&gt;" in page, "<script src" in page
+(True, True, False)
+"""
+
+from __future__ import annotations
+
+import html as _html
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Dict, Union
+
+from .._files import write_text_atomic
+from ..errors import EbcageError
+
+__all__ = ["render_page", "write_page", "iframe", "MissingExtra"]
+
+_TEMPLATES = Path(__file__).with_name("templates")
+
+
+class MissingExtra(EbcageError, ImportError):
+    """An optional dependency of the report (plotly, jinja2) is not installed."""
+
+
+def _missing(what: str) -> MissingExtra:
+    return MissingExtra(f"the report needs {what}: install ebcage[report] (pip install 'ebcage[report]')")
+
+
+@lru_cache(maxsize=1)
+def _environment():
+    try:
+        import jinja2
+    except ImportError:  # pragma: no cover - exercised only without the extra
+        raise _missing("jinja2") from None
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(_TEMPLATES)), autoescape=True,
+                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+
+
+@lru_cache(maxsize=1)
+def plotly_js() -> str:
+    """plotly.js, minified, as shipped by the plotly package (inlined into every page)."""
+    try:
+        from plotly.offline import get_plotlyjs
+    except ImportError:  # pragma: no cover
+        raise _missing("plotly") from None
+    return get_plotlyjs()
+
+
+def _finite(obj: Any) -> Any:
+    """JSON has no inf/nan: turn them into None."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def data_json(data: Dict[str, Any]) -> str:
+    """The page's data as compact JSON that is safe inside a ``<script>`` element."""
+    text = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False, default=_default)
+    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+
+
+def _default(obj: Any) -> Any:
+    import numpy as np
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def render_page(data: Dict[str, Any]) -> str:
+    """The HTML page of a report's data (``kind`` "run", "scene" or "batch")."""
+    from markupsafe import Markup
+    env = _environment()
+    kind = data.get("kind", "run")
+    scripts = ["common.js", "batch.js" if kind == "batch" else "report.js"]
+    app = "\n".join((_TEMPLATES / s).read_text(encoding="utf-8") for s in scripts)
+    sub = data.get("subtitle") or _subtitle(data)
+    return env.get_template("report.html.j2").render(
+        kind=kind, title=data.get("title", "ebcage report"), subtitle=sub, version=data.get("version", ""),
+        css=Markup((_TEMPLATES / "report.css").read_text(encoding="utf-8")),
+        plotly_js=Markup(plotly_js()), data_json=Markup(data_json(data)), app_js=Markup(app))
+
+
+def _subtitle(data: Dict[str, Any]) -> str:
+    if data.get("kind") != "run":
+        return ""
+    cages, prm = data.get("cages", []), data.get("parameters", {})
+    best = cages[0] if cages else None
+    if best is None:
+        b = "no cage found"
+    elif best["complete"]:
+        b = "best: a complete cage"
+    else:
+        b = f"best certified energy {best['energy']:.6g}"
+    pot = data.get("scene", {}).get("potential", {}).get("kind", "?")
+    return f"{len(cages)} cage(s); {b}; potential {pot}; {prm.get('samples', '?')} samples, seed {prm.get('seed', '?')}"
+
+
+def write_page(data: Dict[str, Any], path: Union[str, Path]) -> Path:
+    """Render ``data`` and write the page to ``path`` atomically; returns the path."""
+    write_text_atomic(path, render_page(data))
+    return Path(path)
+
+
+def iframe(page: str, height: int = 900) -> str:
+    """A page wrapped for Jupyter's ``_repr_html_``: an isolated ``<iframe srcdoc=...>``, so the
+    inlined plotly.js and the page's script run in their own document.
+    """
+    return (f'<iframe srcdoc="{_html.escape(page, quote=True)}" style="width:100%;height:{height}px;border:0" '
+            'sandbox="allow-scripts allow-downloads"></iframe>')

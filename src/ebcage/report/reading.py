@@ -1,0 +1,238 @@
+"""Reading a result file back for a report, with every problem either shown or one line.
+
+A result of another ebcage version still gives a report, with the difference shown at the top;
+a result without its scene (an old file) needs ``scene``; the full persistence diagram, which a
+result file does not store, is recomputed by a rerun from the file's own seed and options
+(deterministic whatever the thread count) and checked against the file's cages.
+
+Examples
+--------
+>>> import json, tempfile, os
+>>> from ebcage import synthesize
+>>> from ebcage.library import scenes
+>>> res = synthesize(scenes.load("cup"), samples=20_000, seed=1)
+>>> with tempfile.TemporaryDirectory() as d:
+...     _ = res.to_json(os.path.join(d, "r.json"))
+...     back = read_result(os.path.join(d, "r.json"), rerun=False)
+>>> len(back.result.cages) == len(res.cages), back.problems
+(True, [])
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Union
+
+import numpy as np
+
+from .._files import read_json
+from .._version import __version__
+from ..errors import SceneError
+from ..options import ComplexOptions
+from ..results import Cage, PushCage, Result
+from ..scene import Scene
+from ..synthesis import synthesize
+from .data import sha256_text
+
+__all__ = ["ReadResult", "read_result", "read_simulation", "load_scene_spec"]
+
+
+@dataclass
+class ReadResult:
+    """A result read back: the :class:`Result` (``pairs`` from a rerun, else None), its JSON
+    form ``doc`` with cleaned cages, the problems to show, and the input files' hashes.
+    """
+
+    result: Result
+    doc: Dict[str, Any]
+    problems: List[str] = field(default_factory=list)
+    inputs: Dict[str, str] = field(default_factory=dict)
+    rerun: Optional[str] = None  # what the rerun found, for the provenance
+
+
+def _file_hash(p: Path) -> str:
+    import hashlib
+    return hashlib.sha256(p.read_bytes()).hexdigest()
+
+
+def load_scene_spec(spec: Union[str, Path]) -> Scene:
+    """A scene file, or the name of a built-in scene."""
+    from ..library import scenes
+    p = Path(spec)
+    if p.exists() or str(spec).endswith(".json"):
+        return Scene.from_json(p)
+    if str(spec) in scenes.names():
+        return scenes.load(str(spec))
+    raise SceneError(f"no scene file {str(spec)!r} and no built-in scene of that name")
+
+
+def _number(v: Any, what: str, name: str, allow_none: bool = True) -> Optional[float]:
+    if v is None and allow_none:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise SceneError(f"{name}: {what} must be a finite number{' or null' if allow_none else ''}, got {v!r}")
+    return float(v)
+
+
+def _clean_cages(raw: Any, name: str) -> List[Dict[str, Any]]:
+    if not isinstance(raw, list):
+        raise SceneError(f"{name}: 'cages' must be a list")
+    out = []
+    for i, c in enumerate(raw):
+        if not isinstance(c, dict) or not isinstance(c.get("pose"), list) or len(c["pose"]) != 3:
+            raise SceneError(f"{name}: cages[{i}] needs a 'pose' [x, y, theta]")
+        pose = [_number(v, f"cages[{i}].pose", name, False) for v in c["pose"]]
+        d = dict(c, pose=pose)
+        for k in ("energy", "birth", "death", "persistence", "upper", "normalized_energy", "angle"):
+            if k in c:
+                d[k] = _number(c[k], f"cages[{i}].{k}", name)
+        d["complete"] = d.get("energy") is None
+        if "direction" in c:
+            v = c["direction"]
+            if not (isinstance(v, list) and len(v) == 2):
+                raise SceneError(f"{name}: cages[{i}].direction must be [vx, vy]")
+            d["direction"] = [_number(x, f"cages[{i}].direction", name, False) for x in v]
+        out.append(d)
+    return out
+
+
+def _cage_objects(cages: List[Dict[str, Any]]) -> List[Cage]:
+    objs: List[Cage] = []
+    for c in cages:
+        e = math.inf if c.get("energy") is None else c["energy"]
+        birth = math.inf if c.get("birth") is None else c["birth"]
+        death = c.get("death") if c.get("death") is not None else math.nan
+        kw = dict(pose=np.array(c["pose"]), energy=e, birth=birth, death=death)
+        if "direction" in c:
+            objs.append(PushCage(**kw, direction=np.array(c["direction"]), angle=c.get("angle") or 0.0,
+                                 reachable=bool(c.get("reachable", True))))
+        else:
+            objs.append(Cage(**kw))
+        if "upper" in c:
+            objs[-1].upper, objs[-1].path_length = c["upper"], c.get("path_length")
+    return objs
+
+
+def _same_cages(a: List[Dict[str, Any]], b: List[Cage]) -> bool:
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if not np.allclose(x["pose"], y.pose, rtol=1e-9, atol=1e-12):
+            return False
+        ex = math.inf if x.get("energy") is None else x["energy"]
+        if not (ex == y.energy or math.isclose(ex, y.energy, rel_tol=1e-9, abs_tol=1e-12)):
+            return False
+    return True
+
+
+def read_result(path: Union[str, Path], scene: Union[None, str, Path, Scene] = None, rerun: bool = True,
+                threads: int = 0) -> ReadResult:
+    """Read a result JSON (``ebcage synth --out``) for a report.
+
+    Parameters
+    ----------
+    path : path
+    scene : Scene or path or built-in name, optional
+        The scene, needed when the file has none (old results); when the file has one too and
+        they differ, the given one is drawn and the difference is shown.
+    rerun : bool
+        Recompute the complex from the file's seed and options to get the whole persistence
+        diagram (a result file keeps only the reported pairs).
+    threads : int
+        Threads of the rerun (the result does not depend on it).
+
+    Raises
+    ------
+    SceneError
+        One line, for a file that is not an ebcage result or has no usable scene.
+    """
+    p = Path(path)
+    name = p.name
+    doc = read_json(p, "result file")
+    if not isinstance(doc, dict) or "cages" not in doc:
+        raise SceneError(f"{name}: not an ebcage result (needs 'cages'; write one with "
+                         "'ebcage synth SCENE --out RESULT.json')")
+    problems: List[str] = []
+    inputs = {f"result file {name} sha256": _file_hash(p)}
+    version = doc.get("ebcage")
+    if version != __version__:
+        problems.append(f"{name} was written by ebcage {version or '(unknown version)'}, this report by "
+                        f"{__version__}: fields may differ; what could be read is shown")
+    recorded = None
+    if "scene" in doc:
+        try:
+            recorded = Scene.from_dict(doc["scene"])
+        except SceneError as e:
+            if scene is None:
+                raise SceneError(f"{name}: scene: {e}") from None
+            problems.append(f"{name}: its scene is unreadable ({e}); the given scene is drawn")
+    if isinstance(scene, Scene):
+        given = scene
+    elif scene is not None:
+        given = load_scene_spec(scene)
+        sp = Path(scene)
+        if sp.exists():
+            inputs[f"scene file {sp.name} sha256"] = _file_hash(sp)
+    else:
+        given = None
+    if given is None and recorded is None:
+        raise SceneError(f"{name} has no 'scene' (an old result?): give the scene with --scene SCENE")
+    if given is not None and recorded is not None and \
+            sha256_text(str(given.to_dict())) != sha256_text(str(recorded.to_dict())):
+        problems.append(f"the given scene differs from the one recorded in {name}; the given one is drawn")
+    the_scene = given if given is not None else recorded
+    cages = _clean_cages(doc["cages"], name)
+    doc = dict(doc, cages=cages)
+    timings = doc.get("timings") if isinstance(doc.get("timings"), dict) else {}
+    stats = doc.get("stats") if isinstance(doc.get("stats"), dict) else {}
+    doc.update(timings=timings, stats=stats)
+    params = {"samples": doc.get("samples"), "seed": doc.get("seed"), "copies": doc.get("copies"),
+              "lam": doc.get("lambda"), "eps": doc.get("eps"), "nu": doc.get("nu"),
+              "filtration": doc.get("filtration"), "periodic": doc.get("periodic"),
+              "threshold": doc.get("threshold", 0.0)}
+    result = Result(scene=the_scene, cages=_cage_objects(cages), parameters=params, stats=stats,
+                    timings=timings, pairs=None)  # type: ignore[arg-type]
+    out = ReadResult(result, doc, problems, inputs)
+    if rerun:
+        _rerun(out, name, threads)
+    return out
+
+
+def _rerun(out: ReadResult, name: str, threads: int) -> None:
+    """Fill ``out.result.pairs`` by recomputing the complex, or say why not."""
+    doc = out.doc
+    if any("direction" in c for c in doc["cages"]) or doc.get("sweep"):
+        out.rerun = "not rerun (a push sweep): the diagram shows the reported pairs only"
+        return
+    keys = ("samples", "seed", "copies", "lambda", "eps", "nu", "filtration", "periodic")
+    if any(doc.get(k) is None for k in keys):
+        out.rerun = "not rerun (the file lacks the run's options): the diagram shows the reported pairs only"
+        return
+    try:
+        opts = ComplexOptions(samples=doc["samples"], seed=doc["seed"], copies=doc["copies"], lam=doc["lambda"],
+                              eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"],
+                              periodic=doc["periodic"], threads=threads)
+        again = synthesize(out.result.scene, opts, threshold=float(doc.get("threshold") or 0.0))
+    except (ValueError, TypeError) as e:  # EbcageError is a ValueError
+        out.problems.append(f"rerunning {name} failed ({e}); the diagram shows the reported pairs only")
+        out.rerun = "rerun failed"
+        return
+    out.result.pairs = again.pairs
+    if _same_cages(doc["cages"], again.cages):
+        out.rerun = f"rerun from seed {doc['seed']}: the same {len(again.cages)} cage(s)"
+    else:
+        out.problems.append(f"rerunning {name} from its seed and options gave {len(again.cages)} cage(s) that differ "
+                            f"from the file's {len(doc['cages'])}: the diagram's density is from the rerun")
+        out.rerun = "rerun: different cages"
+
+
+def read_simulation(path: Union[str, Path]) -> List[Dict[str, Any]]:
+    """The rows of ``ebcage simulate --out`` (one line :class:`SceneError` otherwise)."""
+    p = Path(path)
+    d = read_json(p, "simulation file")
+    rows = d.get("rows") if isinstance(d, dict) else None
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and "rate" in r for r in rows):
+        raise SceneError(f"{p.name}: not an 'ebcage simulate --out' file (needs 'rows' with 'rate')")
+    return rows
