@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ebcage
-from conftest import random_convex
+from _shapes import random_convex
 from ebcage import Potential, Scene, _core
 from ebcage.errors import EbcageError
 from ebcage.geometry import convex_pieces, transform_polygon, validate_polygon
@@ -146,7 +146,10 @@ def test_random_small_scenes_energies_below_an_escape_path(seed):
     res = ebcage.synthesize(s, samples=30_000, seed=seed)
     for c in res.cages[:3]:
         esc = escape_path(s, c.pose, time_limit=20)
-        if esc.found:
+        if c.complete:  # no escape at any energy: a path would contradict the certificate
+            assert not esc.found, (seed, c.pose)
+        else:  # three bounded fingers: the part can always leave, and the path must be found
+            assert esc.found, (seed, c.pose)
             assert c.energy <= esc.upper * (1 + 1e-9)
 
 
