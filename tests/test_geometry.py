@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import shapely
 
-from conftest import random_convex
+from _shapes import random_convex
 from ebcage import GeometryError, _core
 from ebcage.geometry import area_centroid, convex_pieces, signed_area, validate_polygon
 
