@@ -1,4 +1,4 @@
-"""Benchmark of the physics validation (ebcage.simulation): trials per second.
+"""Benchmark of the physics validation (ebcage.sim): trials per second.
 
     python -m benchmarks.simulation                    # 20 perturb trials per ratio, 100 push trials
     python -m benchmarks.simulation --trials 50 --jobs 2
@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     import pymunk
 
     import ebcage
-    from ebcage import simulation as sim
+    from ebcage import sim
     from ebcage.library import scenes
 
     print(f"# ebcage simulation benchmark, {time.strftime('%Y-%m-%d')}, "

@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("pymunk")
 
 import ebcage  # noqa: E402
-from ebcage import simulation as sim  # noqa: E402
+from ebcage import sim  # noqa: E402
 from ebcage.errors import EbcageError, ParameterError, SceneError  # noqa: E402
 from ebcage.library import scenes  # noqa: E402
 
@@ -52,7 +52,7 @@ def test_three_times_the_true_escape_energy_mostly_escapes(cup):
 
 
 def test_kick_has_exactly_the_requested_kinetic_energy(cup):
-    m = sim._model(cup)
+    m = sim.scene_model(cup)
     for trial in range(5):
         tr = sim.replay_trial(cup, REST, trial, seed=4, energy=0.3, ratio=0.7, duration=0.01)
         vx, vy, w = tr.info["velocity"]
@@ -71,11 +71,13 @@ def test_part_outside_the_gripper_escapes_trivially(cup):
     assert row["successes"] == 0 and 0 < row["mean_escape_time"] < 0.5
 
 
-def test_escape_below_the_bound_is_reported_loudly(cup, capsys):
+def test_escape_below_the_bound_is_reported_loudly(cup, caplog):
     # a deliberately wrong "certified" energy (10x the truth): escapes at ratio 0.5 contradict it
-    rows = sim.perturb_trials(cup, REST, 10 * CUP_U_STAR, [0.5], trials=4, seed=0, duration=1.0)
+    # (reported as a warning of the "ebcage.sim" logger: Python prints it on stderr by default)
+    with caplog.at_level("WARNING", logger="ebcage.sim"):
+        rows = sim.perturb_trials(cup, REST, 10 * CUP_U_STAR, [0.5], trials=4, seed=0, duration=1.0)
     assert rows[0]["contradictions"] == rows[0]["escaped_trials"] != []
-    err = capsys.readouterr().err
+    err = caplog.text
     assert "CERTIFIED BOUND CONTRADICTED" in err and "seed 0" in err
     assert f"trial index(es) {rows[0]['contradictions']}" in err
 

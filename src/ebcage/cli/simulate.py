@@ -5,28 +5,28 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import sys
 from pathlib import Path
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from .._files import write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
-from ..simulation import (
-    PERTURB_DEFAULTS,
-    PUSH_DEFAULTS,
-    _model,
-    _push_direction,
-    _settings,
+from ..plotting.simulation import VIDEO_FORMATS, check_figure_path, check_video_path, plot_retention, save_video
+from ..sim import (
     format_table,
     load_result,
     parse_ratios,
     perturb_trials,
-    plot_retention,
+    physics_settings,
+    push_direction,
     push_trials,
     replay_trial,
-    save_video,
 )
-from ._common import nonneg_int, positive_int
+from ._common import count_printer, nonneg_int, positive_int
+
+EXIT_INTERRUPTED = 130
 
 
 def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParser:
@@ -36,7 +36,10 @@ def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParse
                     "kinetic energy ratio x certified bound at each cage pose, static gripper, "
                     "elastic frictionless contacts; retention = trials the part stays. push: "
                     "top-down pushing on a table with friction, pose noise and a lateral "
-                    "disturbance; success = the part is still in the gripper at the end.")
+                    "disturbance; success = the part is still in the gripper at the end. "
+                    "Every output path is checked before the trials run; a symbolic link given as "
+                    "an output is followed (its target is replaced), an input file is never "
+                    "overwritten.")
     p.add_argument("result", metavar="RESULT.json", help="result written by 'ebcage synth --out'")
     p.add_argument("--mode", choices=("perturb", "push"), default="perturb", help="experiment (perturb)")
     p.add_argument("--trials", type=positive_int, default=100, metavar="N",
@@ -50,20 +53,24 @@ def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParse
     p.add_argument("--cages", type=positive_int, default=1, metavar="K", help="simulate the K best cages (1)")
     p.add_argument("--direction", default=None, metavar="VX,VY",
                    help="push: push direction in the gripper frame (default: the scene's push direction)")
-    p.add_argument("--distance", type=float, default=0.15, metavar="D", help="push: distance pushed (0.15)")
+    p.add_argument("--distance", type=float, default=0.15, metavar="D", help="push: distance pushed in m (0.15)")
     p.add_argument("--baseline", action="store_true",
                    help="push: also push from random gripper poses around the part, for comparison")
-    p.add_argument("--out", metavar="FILE.json", help="write the rows as JSON")
-    p.add_argument("--plot", metavar="FIG.png", help="write a figure (retention against energy ratio)")
+    p.add_argument("--out", metavar="FILE.json", help="write the rows and the physics settings as JSON")
+    p.add_argument("--plot", metavar="FIG.png",
+                   help="write a figure (retention against energy ratio; push success rates); the "
+                        "format follows the extension: .png, .pdf, .svg, ...")
     p.add_argument("--video", metavar="OUT.gif",
-                   help="write an animated GIF of one trial of the first cage (perturb: the first "
-                        "escape at the highest ratio, else trial 0; push: the first failure, else trial 0)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+                   help="write an animation of one trial of the first cage (perturb: the first "
+                        "escape at the highest ratio, else trial 0; push: the first failure, else "
+                        f"trial 0), with a scale bar and the force arrow: {', '.join(VIDEO_FORMATS)}")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
     return p
 
 
 def parse_direction(text: str) -> Tuple[float, float]:
+    """``VX,VY`` as two finite numbers, not both zero."""
     try:
         vx, vy = (float(v) for v in text.split(","))
     except ValueError:
@@ -73,44 +80,114 @@ def parse_direction(text: str) -> Tuple[float, float]:
     return vx, vy
 
 
+def output_path(text: str, flag: str, inputs: Sequence[str]) -> Path:
+    """The file an output option will write, checked before any computation.
+
+    A symbolic link is followed (the returned path is its target).  Refused, with one line
+    naming ``flag``: an empty path, a directory, anything that exists and is not a regular
+    file, an input file, a file that is not writable, and a directory that cannot be created
+    or written.
+    """
+    if not text:
+        raise ParameterError(f"{flag}: empty path")
+    p = Path(text)
+    if p.is_symlink() and not p.exists():
+        raise ParameterError(f"{flag} {text!r}: a symbolic link to nothing")
+    target = p.resolve() if p.is_symlink() else p.absolute()
+    if target.exists():
+        if target.is_dir():
+            raise ParameterError(f"{flag} {text!r}: is a directory")
+        if not target.is_file():
+            raise ParameterError(f"{flag} {text!r}: exists and is not a regular file")
+        for source in inputs:
+            if Path(source).exists() and target.samefile(source):
+                raise ParameterError(f"{flag} {text!r}: is the input file; refusing to overwrite it")
+        if not os.access(target, os.W_OK):
+            raise ParameterError(f"{flag} {text!r}: file is not writable")
+    folder = target.parent
+    while not folder.exists():   # missing directories are created, below the first existing one
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ParameterError(f"{flag} {text!r}: {str(folder)!r} is not a directory")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ParameterError(f"{flag} {text!r}: directory {str(folder)!r} is not writable")
+    return target
+
+
+def _outputs(args: argparse.Namespace) -> Dict[str, Path]:
+    """Every output path of the command, checked (formats included), by option."""
+    outputs: Dict[str, Path] = {}
+    for flag in ("out", "plot", "video"):
+        text = getattr(args, flag)
+        if text is None:
+            continue
+        if flag == "plot":
+            check_figure_path(text, "--plot")
+        elif flag == "video":
+            check_video_path(text, "--video", require_writer=True)
+        target = output_path(text, f"--{flag}", [args.result])
+        for other, path in outputs.items():
+            if path == target:
+                raise ParameterError(f"--{flag} and --{other} name the same file {text!r}")
+        outputs[flag] = target
+    return outputs
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``ebcage simulate``; returns the exit code (0; 1 when a certified bound was
-    contradicted).
+    contradicted; 130 when interrupted).
     """
     ratios = parse_ratios(args.energy_ratio) if args.mode == "perturb" else []
+    direction: Optional[Tuple[float, float]] = parse_direction(args.direction) if args.direction else None
+    if not (math.isfinite(args.distance) and args.distance > 0):
+        raise ParameterError(f"--distance must be positive, got {args.distance}")
+    outputs = _outputs(args)
     scene, cages = load_result(args.result)
     if not cages:
         raise ParameterError(f"{Path(args.result).name}: the result has no cages to simulate")
     cages = cages[:args.cages]
-    progress = not args.quiet
+    if args.mode == "push" and direction is None:
+        direction = push_direction(scene)
     rows: List[Dict[str, Any]] = []
     if args.mode == "perturb":
         for k, c in enumerate(cages):
             rows.extend(perturb_trials(scene, c["pose"], c["energy"], ratios, args.trials, seed=args.seed,
-                                       jobs=args.jobs, cage=k, progress=progress))
+                                       jobs=args.jobs, cage=k,
+                                       progress=count_printer(f"perturb cage {k}: trials", args.quiet)))
     else:
-        direction = parse_direction(args.direction) if args.direction else _push_direction(scene)
-        if not (math.isfinite(args.distance) and args.distance > 0):
-            raise ParameterError(f"--distance must be positive, got {args.distance}")
         for k, c in enumerate(cages):
             rows.append(push_trials(scene, c["pose"], direction, args.trials, distance=args.distance,
-                                    seed=args.seed, jobs=args.jobs, cage=k, progress=progress))
+                                    seed=args.seed, jobs=args.jobs, cage=k,
+                                    progress=count_printer(f"push cage {k}: trials", args.quiet)))
         if args.baseline:
             rows.append(push_trials(scene, None, direction, args.trials, distance=args.distance,
-                                    seed=args.seed, jobs=args.jobs, baseline=True, progress=progress))
+                                    seed=args.seed, jobs=args.jobs, baseline=True,
+                                    progress=count_printer("push from random poses: trials", args.quiet)))
     print(format_table(rows))
-    if args.out:
-        settings = _settings(PERTURB_DEFAULTS if args.mode == "perturb" else PUSH_DEFAULTS, _model(scene), {})
+    written: List[str] = []
+    try:
+        _write(args, outputs, scene, cages, rows, written)
+    except KeyboardInterrupt:
+        what = f"wrote {', '.join(written)} only" if written else "no output file written"
+        print(f"ebcage: interrupted; {what}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 1 if any(r.get("contradictions") for r in rows) else 0
+
+
+def _write(args: argparse.Namespace, outputs: Dict[str, Path], scene: Any, cages: List[Dict[str, Any]],
+           rows: List[Dict[str, Any]], written: List[str]) -> None:
+    if "out" in outputs:
+        settings = physics_settings(scene, args.mode)
         doc = {"ebcage": __version__, "result": str(args.result), "scene": scene.name, "mode": args.mode,
                "seed": args.seed, "settings": settings, "rows": rows}
-        write_text_atomic(args.out, json.dumps(doc, indent=1) + "\n")
+        write_text_atomic(outputs["out"], json.dumps(doc, indent=1) + "\n")
+        written.append(args.out)
         print(f"wrote {args.out}")
-    if args.plot:
-        import matplotlib.pyplot as plt
-        fig = plot_retention(rows, args.plot)
-        plt.close(fig)
+    if "plot" in outputs:
+        plot_retention(rows, outputs["plot"])
+        written.append(args.plot)
         print(f"wrote {args.plot}")
-    if args.video:
+    if "video" in outputs:
         c = cages[0]
         if args.mode == "perturb":
             row = [r for r in rows if r["cage"] == 0][-1]
@@ -122,6 +199,6 @@ def run(args: argparse.Namespace) -> int:
             trial = row["failed_trials"][0] if row["failed_trials"] else 0
             traj = replay_trial(scene, c["pose"], trial, args.seed, mode="push", direction=row["direction"],
                                 distance=args.distance, record_every=10)
-        save_video(scene, traj, args.video)
+        save_video(scene, traj, outputs["video"])
+        written.append(args.video)
         print(f"wrote {args.video} (trial {trial})")
-    return 1 if any(r.get("contradictions") for r in rows) else 0

@@ -1,0 +1,120 @@
+"""Running trials in chunks, in this process or in a pool of worker processes.
+
+The results come back in task order whatever the number of jobs, so a batch does not depend
+on it.  Workers ignore SIGINT (Ctrl-C reaches the whole process group of a terminal): the
+parent alone receives the :class:`KeyboardInterrupt`, terminates the workers at once and
+re-raises it, so nothing is left running and no worker prints a traceback.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import multiprocessing
+import signal
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
+
+from ..errors import ParameterError
+
+__all__ = ["run_chunks", "Worker", "Progress"]
+
+#: ``worker(scene_json, tasks, settings) -> results``: a module-level function (picklable).
+Worker = Callable[[str, List[Tuple[Any, ...]], Dict[str, Any]], List[Any]]
+#: ``progress(done, total)``: called with the number of finished trials.
+Progress = Callable[[int, int], None]
+
+_SIGMASK = hasattr(signal, "pthread_sigmask")
+
+
+def _ignore_interrupts() -> None:
+    """Pool initializer: SIGINT is the parent's to handle.  It was blocked while the worker
+    started (so that a Ctrl-C in that window cannot raise in it); ignoring it discards a
+    pending one, then it is unblocked.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if _SIGMASK:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def _call(job: Tuple[int, Worker, str, List[Tuple[Any, ...]], Dict[str, Any]]) -> Tuple[int, List[Any]]:
+    index, worker, scene_json, tasks, settings = job
+    return index, worker(scene_json, tasks, settings)
+
+
+def run_chunks(worker: Worker, scene_json: str, tasks: Sequence[Tuple[Any, ...]], settings: Dict[str, Any],
+               jobs: int = 1, progress: Optional[Progress] = None) -> List[Any]:
+    """``worker`` over ``tasks`` in chunks; the results in task order.
+
+    Parameters
+    ----------
+    worker : callable
+        ``worker(scene_json, chunk, settings)`` returns one result per task of ``chunk``.
+    scene_json : str
+        The scene, as :func:`~ebcage.sim.model.scene_json`.
+    tasks : sequence of tuple
+    settings : dict
+        Passed to every call of ``worker``.
+    jobs : int
+        Worker processes; 1 runs in this process.
+    progress : callable, optional
+        ``progress(done, total)``, called with 0 once the work starts and after every chunk.
+
+    Returns
+    -------
+    list
+        The results, in the order of ``tasks``.
+
+    Examples
+    --------
+    >>> run_chunks(lambda s, chunk, kw: [t[0] * kw["k"] for t in chunk], "{}", [(1,), (2,), (3,)], {"k": 10})
+    [10, 20, 30]
+    """
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"progress must be a function progress(done, total) or None, got {progress!r}")
+    tasks = list(tasks)
+    total = len(tasks)
+    report = progress if progress is not None else (lambda done, total: None)
+    if jobs <= 1 or total <= 1:
+        report(0, total)
+        out: List[Any] = []
+        chunk = max(1, min(25, total // 20 or 1))
+        for i in range(0, total, chunk):
+            out.extend(worker(scene_json, tasks[i:i + chunk], settings))
+            report(len(out), total)
+        return out
+    chunk = max(1, math.ceil(total / (jobs * 8)))
+    pieces = [tasks[i:i + chunk] for i in range(0, total, chunk)]
+    results: List[List[Any]] = [[] for _ in pieces]
+    pool = None
+    try:
+        with _interrupts_blocked():   # a Ctrl-C meanwhile is raised once the pool exists
+            pool = multiprocessing.get_context().Pool(min(jobs, len(pieces)), initializer=_ignore_interrupts)
+        report(0, total)
+        done = 0
+        jobs_in = [(i, worker, scene_json, p, settings) for i, p in enumerate(pieces)]
+        for i, res in pool.imap_unordered(_call, jobs_in):
+            results[i] = res
+            done += len(pieces[i])
+            report(done, total)
+        pool.close()
+    except BaseException:
+        if pool is not None:
+            pool.terminate()   # cancel the queued chunks and stop the running ones now
+        raise
+    finally:
+        if pool is not None:
+            pool.join()
+    return [r for part in results for r in part]
+
+
+@contextlib.contextmanager
+def _interrupts_blocked() -> Iterator[None]:
+    """Block SIGINT in this thread (and so in the processes forked or spawned meanwhile)."""
+    if not _SIGMASK:  # pragma: no cover - not POSIX
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
