@@ -1,20 +1,72 @@
-"""Reading and writing files: atomic writes so that an interrupted run leaves nothing partial."""
+"""Reading and writing files: nothing partial, nothing clobbered, nothing lost.
+
+Writes are atomic: the data go to a temporary file beside the target (named
+``.NAME.PID.ebcage-tmp-XXXX``), are flushed to disk, and the file is renamed into place, so an
+interrupted run leaves either the old file or the new one.  New files get the permissions the
+umask allows (as any tool's); a replaced file keeps its mode.  A symbolic link is followed: the
+file it points to is replaced, the link stays.  A path that exists and is not a regular file (a
+directory, a device, a FIFO) is refused, and so is writing over an input file.  Temporary files
+left by a killed writer (whose process no longer runs) are removed by the next write beside them.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> write_text_atomic(d / "a.json", "{}")
+>>> check_output_path(d, "--out")
+Traceback (most recent call last):
+...
+ebcage.errors.ParameterError: --out: ... is a directory, not a file
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
-from typing import Any, Union
+from typing import Any, Iterable, Optional, Sequence, Union
 
-__all__ = ["write_text_atomic", "write_bytes_atomic", "read_json"]
+from .errors import ParameterError, SceneError
+
+__all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "check_output_path", "check_input_file",
+           "MAX_INPUT_BYTES"]
+
+PathLike = Union[str, Path]
+_TEMP_MARK = ".ebcage-tmp-"
+#: Input files larger than this are refused (a scene or result file is a few MB at most).
+MAX_INPUT_BYTES = 1 << 30
 
 
-def read_json(path: Union[str, Path], what: str = "scene file") -> Any:
-    """Parse a JSON file; every failure is a one-line :class:`~ebcage.errors.SceneError`."""
-    from .errors import SceneError
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def check_input_file(path: PathLike, what: str = "scene file") -> Path:
+    """An existing regular file of reasonable size; otherwise a one-line :class:`SceneError`.
+
+    FIFOs and devices are refused (reading one could block forever).
+    """
     p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as e:
+        raise SceneError(f"cannot read {what} {str(p)!r}: {e.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise SceneError(f"{what} {str(p)!r} is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise SceneError(f"{what} {str(p)!r} is not a regular file")
+    if st.st_size > MAX_INPUT_BYTES:
+        raise SceneError(f"{what} {str(p)!r} is {st.st_size / 1e9:.1f} GB: too large")
+    return p
+
+
+def read_json(path: PathLike, what: str = "scene file") -> Any:
+    """Parse a JSON file; every failure is a one-line :class:`~ebcage.errors.SceneError`."""
+    p = check_input_file(path, what)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as e:
@@ -29,22 +81,118 @@ def read_json(path: Union[str, Path], what: str = "scene file") -> Any:
         raise SceneError(f"{p.name}: JSON nested too deeply") from None
 
 
-def write_bytes_atomic(path: Union[str, Path], data: bytes) -> None:
-    """Write to a temporary file beside ``path`` and rename it into place."""
+def check_output_path(path: PathLike, what: str = "output", inputs: Iterable[PathLike] = (),
+                      suffixes: Optional[Sequence[str]] = None) -> Path:
+    """Check, before any work, that ``path`` can be written; returns the path to write.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        How the user named it, for the message (``"--out"``).
+    inputs : iterable of paths
+        Files the run reads: writing over one of them is refused.
+    suffixes : sequence of str, optional
+        Accepted file name endings (lower case, with the dot).
+
+    Raises
+    ------
+    ParameterError
+        A directory, device or FIFO at the path, an input file, a suffix not accepted, or a
+        folder that cannot be created or written.
+    """
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
+    if str(path) == "":
+        raise ParameterError(f"{what}: empty file name")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise ParameterError(f"{what}: {str(p)!r} has an unsupported format {p.suffix or '(none)'!r}; "
+                             f"use one of {', '.join(suffixes)}")
+    target = Path(os.path.realpath(p))
+    if target.exists():
+        st = target.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise ParameterError(f"{what}: {str(p)!r} is a directory, not a file")
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError(f"{what}: {str(p)!r} exists and is not a regular file; refusing to replace it")
+        for src in inputs:
+            try:
+                if os.path.samefile(target, src):
+                    raise ParameterError(f"{what}: {str(p)!r} is an input of this run; refusing to overwrite it")
+            except OSError:
+                continue
+    ancestor = target.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ParameterError(f"{what}: cannot create {str(p)!r}: {str(ancestor)!r} is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ParameterError(f"{what}: cannot write {str(p)!r}: permission denied in {str(ancestor)!r}")
+    return target
+
+
+def _remove_stale_temps(folder: Path, name: str) -> None:
+    """Temporary files of ours for ``name`` whose writing process is gone."""
+    for tmp in folder.glob(f".{name}.*{_TEMP_MARK}*"):
+        try:
+            pid = int(tmp.name[len(name) + 2:].split(".", 1)[0])
+        except ValueError:
+            continue
+        if pid == os.getpid():
+            continue
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+        except OSError:
+            pass  # alive (another user's process): leave it
+
+
+def write_bytes_atomic(path: PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (see the module docstring).
+
+    Raises
+    ------
+    ParameterError
+        If the path cannot be written (see :func:`check_output_path`).
+    """
+    target = check_output_path(path)
+    folder = target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ParameterError(f"cannot create folder {str(folder)!r}: {e.strerror}") from None
+    _remove_stale_temps(folder, target.name)
+    mode = stat.S_IMODE(target.stat().st_mode) if target.exists() else 0o666 & ~_umask()
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}{_TEMP_MARK}", dir=folder)
+    except OSError as e:
+        raise ParameterError(f"cannot write {str(path)!r}: {e.strerror}") from None
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
-        os.replace(tmp, p)
+            f.flush()
+            os.fchmod(f.fileno(), mode)
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
     except BaseException:
         try:
             os.unlink(tmp)
         except OSError:
             pass
         raise
+    try:  # make the rename itself durable
+        dfd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
 
 
-def write_text_atomic(path: Union[str, Path], text: str) -> None:
+def write_text_atomic(path: PathLike, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
     write_bytes_atomic(path, text.encode("utf-8"))
