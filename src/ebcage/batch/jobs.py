@@ -1,0 +1,374 @@
+"""Running one job of a batch, and running it isolated in a child process.
+
+:func:`run_job` runs the analyses of one :class:`~ebcage.batch.spec.Job` in this process and
+returns its outcome: a plain dict ``{"row": ..., "cages": [...], "result": ...}`` (the row of
+the jobs table, the rows of the cages table, the job's full result document).
+:func:`execute` is what the executor runs on a worker: the same in a forked child, so that a
+job that raises, runs past its time limit, grows past its memory limit or crashes the
+interpreter becomes a failed outcome with the reason, and the worker goes on.
+
+Examples
+--------
+>>> from ebcage.batch.spec import BatchSpec
+>>> job = BatchSpec.from_dict({"parts": ["tri1"], "grippers": ["parallel-jaw:opening=0.14"],
+...                            "potentials": ["gravity"], "options": {"samples": 10000}}).jobs()[0]
+>>> out = run_job(job, threads=1)
+>>> out["row"]["status"], out["row"]["cages"] == len(out["cages"])
+('done', True)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import select
+import signal
+import socket
+import time
+import traceback
+import uuid
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Union
+
+from .._files import read_json, write_text_atomic
+from ..errors import EbcageError, SceneError, SoundnessError
+from ..options import ComplexOptions
+from ..scene import Scene
+from .spec import Job, is_file_ref
+
+__all__ = ["run_job", "execute", "resolve_scene", "failed_outcome", "stamp", "write_job_result", "result_path"]
+
+#: Reasons of a failed job (the ``reason`` column).
+REASONS = ("error", "soundness", "timeout", "memory", "crashed", "worker-died")
+
+
+def _geometry_importer():
+    """``ebcage.importing.compose_scene`` if that room exists in this version, else None."""
+    try:
+        from ..importing import compose_scene
+    except ImportError:  # not in this version (or not importable): library specs and scene files only
+        return None
+    return compose_scene
+
+
+def _library_compose(part: str, gripper: str, potential: str, base_dir: Path) -> Scene:
+    """Library specs, or scene JSON files whose object (part) or gripper is taken."""
+    from ..library import parse_gripper_spec, parse_part_spec, parse_potential_spec
+    if is_file_ref(part):
+        if not part.endswith(".json"):
+            raise SceneError(f"part {part!r}: reading geometry files needs ebcage.importing (not in this version)")
+        s = Scene.from_json(base_dir / part)
+        polygon, mass = s.local_polygon, s.mass
+    else:
+        polygon, mass = parse_part_spec(part)
+    if is_file_ref(gripper):
+        if not gripper.endswith(".json"):
+            raise SceneError(f"gripper {gripper!r}: reading geometry files needs ebcage.importing")
+        grip = Scene.from_json(base_dir / gripper).gripper
+    else:
+        grip = parse_gripper_spec(gripper)
+    pot = parse_potential_spec(potential, object_mass=mass)
+    return Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, name=f"{part} in {gripper}")
+
+
+def resolve_scene(job: Job) -> Scene:
+    """The scene of a job: a scene file or built-in scene, or part x gripper x potential."""
+    base = Path(job.base_dir)
+    c = job.content
+    if c["scene"] is not None:
+        if is_file_ref(c["scene"]):
+            return Scene.from_json(base / c["scene"])
+        from ..library import scenes
+        if c["scene"] not in scenes.names():
+            raise SceneError(f"no built-in scene {c['scene']!r} (built-ins: {', '.join(scenes.names())})")
+        return scenes.load(c["scene"])
+    importer = _geometry_importer()
+    if importer is not None:
+        return importer(c["part"], c["gripper"], c["potential"], base)
+    return _library_compose(c["part"], c["gripper"], c["potential"], base)
+
+
+def _options(job: Job, threads: int) -> ComplexOptions:
+    o = job.content["options"]
+    return ComplexOptions(samples=o["samples"], seed=job.seed, copies=o["copies"], lam=o["lambda"], eps=o["eps"],
+                          nu=o["nu"], filtration=o["filtration"], periodic=o["periodic"], threads=threads,
+                          max_memory=None if o["max_memory"] is None else o["max_memory"] * 1e9)
+
+
+def _sim_functions():
+    """``(perturb_trials, push_trials)`` of ebcage.sim, or of ebcage.simulation while it moves there."""
+    try:
+        from ..sim import perturb_trials, push_trials
+    except ImportError:
+        from ..simulation import perturb_trials, push_trials
+    return perturb_trials, push_trials
+
+
+def _finite(v: Optional[float]) -> Optional[float]:
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
+
+
+def result_path(job_id: str) -> str:
+    """Where the full result of a job goes, relative to the results folder."""
+    return f"jobs/{job_id}.json"
+
+
+def _base_row(job: Job) -> Dict[str, Any]:
+    c = job.content
+    o = c["options"]
+    row: Dict[str, Any] = {"job_id": job.id, "part": c["part"], "gripper": c["gripper"], "potential": c["potential"],
+                           "part_spec": job.entry.get("part"), "gripper_spec": job.entry.get("gripper"),
+                           "scene": c["scene"], "replicate": c["replicate"], "seed": job.seed,
+                           "samples": o["samples"], "analyses": ",".join(c["order"]),
+                           "result_path": result_path(job.id)}
+    for k, v in job.params.items():
+        row[k] = v
+    return row
+
+
+def run_job(job: Job, threads: int = 1, worker: str = "") -> Dict[str, Any]:
+    """Run one job here; the outcome (``row``, ``cages``, ``result``).  Errors propagate."""
+    t0 = time.perf_counter()
+    scene = resolve_scene(job)
+    opts = _options(job, threads)
+    o, settings = job.content["options"], job.content["analyses"]
+    timings: Dict[str, float] = {}
+    if "push" in settings:
+        from ..pushing import push_sweep
+        p = settings["push"]
+        res = push_sweep(scene, p["directions"], p["angle_limit"], opts, threshold=o["threshold"], top=o["top"])
+    else:
+        from ..synthesis import synthesize
+        res = synthesize(scene, opts, threshold=o["threshold"], top=o["top"])
+    timings["synth"] = time.perf_counter() - t0
+    if "upper" in settings and res.cages:
+        from ..analysis import add_upper_bounds
+        t1 = time.perf_counter()
+        u = settings["upper"]
+        add_upper_bounds(replace(res, cages=res.cages[:u["cages"]]), time_limit=u["time_limit"])
+        timings["upper"] = time.perf_counter() - t1
+    sim_rows: List[Dict[str, Any]] = []
+    if "simulate" in settings and res.cages:
+        t1 = time.perf_counter()
+        sim_rows = _simulate(scene, res, settings["simulate"], job.seed)
+        timings["simulate"] = time.perf_counter() - t1
+    timings["total"] = time.perf_counter() - t0
+    best = res.best
+    row = _base_row(job)
+    row.update(status="done", reason=None, error=None, cages=len(res.cages),
+               complete_cages=sum(c.complete for c in res.cages),
+               best_energy=None if best is None else float(best.energy),
+               best_complete=None if best is None else bool(best.complete),
+               upper_bound=None if best is None else _finite(best.upper),
+               colliding=int(res.stats["colliding"]), time_synth=timings["synth"],
+               time_upper=timings.get("upper"), time_simulate=timings.get("simulate"), time_job=timings["total"],
+               worker=worker or socket.gethostname())
+    if sim_rows:
+        trials = sum(r["trials"] for r in sim_rows)
+        row.update(sim_trials=trials, sim_rate=sum(r["successes"] for r in sim_rows) / trials,
+                   sim_contradictions=sum(len(r.get("contradictions", [])) for r in sim_rows))
+    cages = []
+    for rank, c in enumerate(res.cages):
+        d = c.to_dict()
+        cages.append({"job_id": job.id, "rank": rank, "x": d["pose"][0], "y": d["pose"][1], "theta": d["pose"][2],
+                      "energy": float(c.energy), "complete": d["complete"], "birth": float(c.birth),
+                      "death": d["death"], "upper": d.get("upper"), "angle": d.get("angle"),
+                      "normalized_energy": d.get("normalized_energy")})
+    result = {"job": job.to_dict(), "status": "done", "result": res.to_dict(), "simulation": sim_rows,
+              "timings": timings}
+    return {"row": row, "cages": cages, "result": result}
+
+
+def _simulate(scene: Scene, res: Any, s: Dict[str, Any], seed: int) -> List[Dict[str, Any]]:
+    perturb_trials, push_trials = _sim_functions()
+    best = res.best
+    energy = None if best.complete else float(best.energy)
+    if s["mode"] == "push":
+        if scene.potential.kind != "push":
+            raise SceneError("simulate.mode push needs a push potential")
+        direction = getattr(best, "direction", None)
+        if direction is None:
+            direction = scene.potential.direction
+        return [push_trials(scene, best.pose, direction, s["trials"], distance=s["distance"], seed=seed, cage=0)]
+    return perturb_trials(scene, best.pose, energy, s["ratios"], s["trials"], seed=seed, cage=0, warn=False)
+
+
+def failed_outcome(job: Job, reason: str, error: str, detail: str = "", worker: str = "",
+                   seconds: Optional[float] = None) -> Dict[str, Any]:
+    """The outcome of a job that did not finish: a failed row, no cages."""
+    row = _base_row(job)
+    row.update(status="failed", reason=reason, error=error, worker=worker, time_job=seconds)
+    return {"row": row, "cages": [], "result": {"job": job.to_dict(), "status": "failed", "reason": reason,
+                                                 "error": error, "detail": detail}}
+
+
+def _reason(e: BaseException) -> str:
+    if isinstance(e, SoundnessError):
+        return "soundness"
+    if isinstance(e, MemoryError):
+        return "memory"
+    return "error"
+
+
+def _describe(e: BaseException) -> str:
+    text = str(e).strip().splitlines()[0] if str(e).strip() else ""
+    return text if isinstance(e, EbcageError) else f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def _rss_bytes(pid: int) -> int:
+    try:
+        with open(f"/proc/{pid}/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float] = None,
+            memory: Optional[float] = None, isolate: bool = True) -> Dict[str, Any]:
+    """Run a job (given as :meth:`Job.to_dict`) and return its outcome; never raises for the job.
+
+    With ``isolate`` (POSIX), the job runs in a forked child: past ``timeout`` seconds or
+    ``memory`` bytes of resident memory the child is killed, and a child killed by a signal
+    (a crash) is reported with that signal.  The outcome carries ``attempt_id``.
+    """
+    job = Job.from_dict(job_dict)
+    worker = _worker_name()
+    t0 = time.perf_counter()
+    if not isolate or not hasattr(os, "fork"):
+        try:
+            out = run_job(job, threads, worker)
+        except Exception as e:
+            out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
+                                 time.perf_counter() - t0)
+        return stamp(out)
+    _preload()
+    ppid = os.getpid()
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: run, send the pickled outcome, leave without cleanup
+        code = 0
+        try:
+            os.close(r)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch driver decides when to stop
+            _die_with_parent(ppid)
+            try:
+                out = run_job(job, threads, worker)
+            except BaseException as e:  # noqa: B902 - everything is reported
+                out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
+                                     time.perf_counter() - t0)
+            data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+            view = memoryview(data)
+            while view:
+                view = view[os.write(w, view):]
+        except BaseException:
+            code = 1
+        finally:
+            os._exit(code)
+    os.close(w)
+    chunks: List[bytes] = []
+    reason = None
+    deadline = None if timeout is None else t0 + timeout
+    try:
+        while True:
+            wait = 0.2 if memory else None
+            if deadline is not None:
+                left = deadline - time.perf_counter()
+                if left <= 0:
+                    reason = "timeout"
+                    break
+                wait = left if wait is None else min(wait, left)
+            ready, _, _ = select.select([r], [], [], wait)
+            if ready:
+                data = os.read(r, 1 << 20)
+                if not data:
+                    break
+                chunks.append(data)
+            elif memory and _rss_bytes(pid) > memory:
+                reason = "memory"
+                break
+    finally:
+        if reason is not None:
+            os.kill(pid, signal.SIGKILL)
+        os.close(r)
+        _, status = os.waitpid(pid, 0)
+    seconds = time.perf_counter() - t0
+    if reason == "timeout":
+        return stamp(failed_outcome(job, "timeout", f"exceeded the job time limit of {timeout:g} s",
+                                       worker=worker, seconds=seconds))
+    if reason == "memory":
+        return stamp(failed_outcome(job, "memory", f"exceeded the job memory limit of {memory / 1e9:.3g} GB",
+                                       worker=worker, seconds=seconds))
+    try:
+        return stamp(pickle.loads(b"".join(chunks)))
+    except Exception:
+        if os.WIFSIGNALED(status):
+            sig = os.WTERMSIG(status)
+            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+            what = f"the job process was killed by {name}" + (" (out of memory?)" if sig == signal.SIGKILL else "")
+        else:
+            what = f"the job process exited with status {os.WEXITSTATUS(status)} without a result"
+        return stamp(failed_outcome(job, "crashed", what, worker=worker, seconds=seconds))
+
+
+def _die_with_parent(ppid: int) -> None:
+    """Linux: the child is killed when the thread that forked it dies (a worker shut down)."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != ppid:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def stamp(out: Dict[str, Any]) -> Dict[str, Any]:
+    out["row"]["attempt_id"] = uuid.uuid4().hex[:12]
+    out["row"]["finished_at"] = time.time()
+    return out
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}"
+
+
+_PRELOADED = False
+
+
+def _preload() -> None:
+    """Import what a job uses before forking, so the child never waits on an import lock."""
+    global _PRELOADED
+    if not _PRELOADED:
+        from .. import analysis, library, pushing, synthesis  # noqa: F401
+        _PRELOADED = True
+
+
+def write_job_result(results_dir: Union[str, Path], outcome: Dict[str, Any]) -> Path:
+    """Write a job's full result document atomically to ``results_dir/jobs/<id>.json``."""
+    import json
+    path = Path(results_dir) / outcome["row"]["result_path"]
+    doc = dict(outcome["result"], attempt_id=outcome["row"].get("attempt_id"))
+    write_text_atomic(path, json.dumps(doc, indent=1, default=_json_default) + "\n")
+    return path
+
+
+def _json_default(v: Any) -> Any:
+    try:
+        import numpy as np
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    raise TypeError(f"{type(v).__name__} is not JSON serialisable")
+
+
+def read_job_result(results_dir: Union[str, Path], job_id: str) -> Dict[str, Any]:
+    """The full result document of a job."""
+    return read_json(Path(results_dir) / result_path(job_id), "job result")

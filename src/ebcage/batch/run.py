@@ -1,0 +1,346 @@
+"""Running a batch on any ``concurrent.futures.Executor`` (Dask by default), resumably.
+
+:func:`run` expands the batch into jobs, skips those the results folder already holds
+(failed ones too, unless ``retry_failed``), submits the rest to the executor, and commits
+every outcome as it arrives (see :mod:`ebcage.batch.store`).  With no executor it starts a
+``distributed.LocalCluster`` (one single-threaded worker process per core; each job's core
+threads = cores / workers so nothing oversubscribes), or connects to ``scheduler``, or starts
+the dask-jobqueue cluster of the batch file's ``cluster`` section.
+
+:func:`summary_tables` and :func:`summary` read a results folder back: the best energy per part
+and gripper, the trend over each grid parameter, the failures by reason.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import logging
+import math
+import os
+import signal
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
+
+from ..errors import ParameterError
+from .jobs import execute, failed_outcome, stamp, write_job_result
+from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
+from .store import JOB_COLUMNS, Store, load, load_cages
+
+__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor"]
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where a running batch is: jobs done, failed and remaining (of this run), skipped
+    (already in the folder), seconds since the start and the estimated seconds left.
+    """
+
+    done: int
+    failed: int
+    remaining: int
+    skipped: int
+    total: int
+    elapsed: float
+    eta: Optional[float]
+
+
+@dataclass(frozen=True)
+class BatchRun:
+    """What :func:`run` did.  ``table()`` reads the jobs table back."""
+
+    out: Path
+    total: int
+    skipped: int
+    done: int
+    failed: int
+    seconds: float
+    interrupted: bool = False
+
+    def table(self):
+        return load(self.out)
+
+    def cages(self):
+        return load_cages(self.out)
+
+
+class BatchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run`: the finished jobs are kept; ``run`` says how many."""
+
+    def __init__(self, run: BatchRun) -> None:
+        super().__init__(f"batch interrupted: {run.done + run.failed} job(s) of this run kept in {run.out}")
+        self.run = run
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C meanwhile (main thread only): worker processes started now inherit it,
+    so only the driver reacts to Ctrl-C; cleanup is not interrupted twice.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@contextlib.contextmanager
+def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None,
+                  cluster: Optional[Dict[str, Any]] = None) -> Iterator[Tuple[cf.Executor, int]]:
+    """A Dask executor and the core threads per job: ``scheduler`` (an address), the
+    dask-jobqueue ``cluster`` of a batch file, or a LocalCluster of ``workers`` (default: cores).
+    """
+    try:
+        import dask
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - an extra
+        raise ParameterError("batches run on Dask: install ebcage[batch]") from None
+    cores = os.cpu_count() or 1
+    with contextlib.ExitStack() as stack:
+        if scheduler is not None:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout="15s"))
+            except (OSError, TimeoutError) as e:
+                raise ParameterError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e})") from None
+            threads = _threads_on_cluster(client)
+        elif cluster is not None:
+            try:
+                import dask_jobqueue
+            except ImportError:  # pragma: no cover - an extra
+                raise ParameterError("cluster: needs dask-jobqueue: install ebcage[batch]") from None
+            cls = getattr(dask_jobqueue, CLUSTER_KINDS[cluster["kind"]])
+            try:
+                jq = stack.enter_context(cls(**cluster["options"]))
+            except (TypeError, ValueError) as e:
+                raise ParameterError(f"cluster.options: {e}") from None
+            jq.scale(jobs=cluster["jobs"])
+            client = stack.enter_context(Client(jq))
+            threads = 1  # one task per core of each job: cores = processes x threads
+        else:
+            n = workers or cores
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                                  "distributed.admin.system-monitor.gil.enabled": False}), _sigint_ignored():
+                lc = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                      host="127.0.0.1", dashboard_address=None,
+                                                      silence_logs=logging.ERROR))
+                client = stack.enter_context(Client(lc))
+            threads = max(1, cores // n)
+        yield client.get_executor(pure=False), threads
+        with _sigint_ignored():
+            stack.close()
+
+
+def _threads_on_cluster(client: Any) -> int:
+    """Core threads per job: a host's cores over the task slots of its workers (at least 1)."""
+    try:
+        info = client.scheduler_info()["workers"]
+        cpus = client.run(os.cpu_count)
+    except Exception:  # pragma: no cover - the cluster answers later
+        return 1
+    slots: Dict[str, int] = {}
+    host_cpus: Dict[str, int] = {}
+    for addr, w in info.items():
+        host = w.get("host", addr)
+        slots[host] = slots.get(host, 0) + int(w.get("nthreads", 1))
+        host_cpus[host] = int(cpus.get(addr) or 1)
+    return min((max(1, host_cpus[h] // slots[h]) for h in slots), default=1)
+
+
+def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf.Executor] = None, *,
+        out: Union[str, Path, None] = None, workers: Optional[int] = None, scheduler: Optional[str] = None,
+        job_timeout: Optional[float] = None, job_memory: Optional[float] = None, retry_failed: bool = False,
+        threads: Optional[int] = None, isolate: bool = True,
+        progress: Optional[Callable[[Progress], None]] = None) -> BatchRun:
+    """Run a batch into the results folder ``out``, resuming what it already holds.
+
+    Parameters
+    ----------
+    spec : BatchSpec, path or dict
+        The batch (a YAML/JSON file, or its dictionary).
+    executor : concurrent.futures.Executor, optional
+        Where jobs run: a Dask ``Client.get_executor()``, a ``ProcessPoolExecutor``, ...
+        Default: a ``distributed.LocalCluster`` (or ``scheduler``, or the batch's ``cluster``).
+    out : path
+        The results folder (default: the batch file's ``out``).
+    workers : int, optional
+        Workers of the default LocalCluster (default: cores).
+    scheduler : str, optional
+        Address of a running Dask scheduler, ``tcp://HOST:PORT``.
+    job_timeout, job_memory : float, optional
+        Seconds and bytes (resident) a job may take; past them it is killed and recorded as
+        failed (needs ``isolate``).  Default: the batch file's ``job_timeout``, no memory limit.
+    retry_failed : bool
+        Run again the jobs that failed before (finished ones are always skipped).
+    threads : int, optional
+        Core threads per job (default: cores per worker of the default cluster, else 1).
+    isolate : bool
+        Run each job in a forked child of the worker (POSIX), so that timeouts, memory limits
+        and crashes fail the job and not the worker.
+    progress : callable, optional
+        Called with a :class:`Progress` after each finished job (and about once a second).
+
+    Returns
+    -------
+    BatchRun
+
+    Raises
+    ------
+    BatchInterrupted
+        On Ctrl-C, after cancelling the pending jobs and committing the finished ones.
+    """
+    spec = load_spec(spec)
+    out = out if out is not None else spec.data.get("out")
+    if out is None:
+        raise ParameterError("no results folder: give out (--out)")
+    if job_timeout is None:
+        job_timeout = spec.data.get("job_timeout")
+    jobs = spec.jobs()
+    t0 = time.perf_counter()
+    with Store(out, spec.data["grid"]) as store:
+        have = store.finished()
+        todo = [j for j in jobs if not (j.id in have and have[j.id]["seed"] == j.seed and
+                                        (have[j.id]["status"] == "done" or not retry_failed))]
+        store.write_manifest(spec.data, str(spec.base_dir), [j.to_dict() for j in jobs])
+        skipped = len(jobs) - len(todo)
+        counts = {"done": 0, "failed": 0}
+        started = [t0]
+
+        def report() -> None:
+            if progress is not None:
+                n = counts["done"] + counts["failed"]
+                elapsed = time.perf_counter() - t0
+                left = len(todo) - n
+                # the rate since the workers were ready (cluster start-up is not a job)
+                eta = (time.perf_counter() - started[0]) / n * left if n else None
+                progress(Progress(counts["done"], counts["failed"], left, skipped, len(jobs), elapsed, eta))
+
+        interrupted = False
+        try:
+            if todo:
+                with contextlib.ExitStack() as stack:
+                    if executor is None:
+                        ex, auto_threads = stack.enter_context(
+                            dask_executor(scheduler, workers, spec.data.get("cluster")))
+                    else:
+                        ex, auto_threads = executor, 1
+                    started[0] = time.perf_counter()
+                    report()
+                    _drive(ex, todo, store, counts, report, threads or auto_threads, job_timeout, job_memory,
+                           isolate)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            with _sigint_ignored():
+                store.compact()
+        result = BatchRun(Path(out), len(jobs), skipped, counts["done"], counts["failed"],
+                          time.perf_counter() - t0, interrupted)
+    if interrupted:
+        raise BatchInterrupted(result)
+    return result
+
+
+def _drive(ex: cf.Executor, todo: List[Job], store: Store, counts: Dict[str, int], report: Callable[[], None],
+           threads: int, timeout: Optional[float], memory: Optional[float], isolate: bool) -> None:
+    pending: Dict[cf.Future, Job] = {}
+    try:
+        for job in todo:
+            pending[ex.submit(execute, job.to_dict(), threads, timeout, memory, isolate)] = job
+        while pending:
+            finished, _ = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
+            outcomes = []
+            for fut in finished:
+                job = pending.pop(fut)
+                if fut.cancelled():
+                    continue
+                exc = fut.exception()
+                if exc is None:
+                    outcome = fut.result()
+                else:
+                    died = type(exc).__name__ in ("KilledWorker", "BrokenProcessPool")
+                    outcome = stamp(failed_outcome(job, "worker-died" if died else "error",
+                                                   f"{type(exc).__name__}: {exc}".splitlines()[0]))
+                write_job_result(store.root, outcome)
+                outcomes.append(outcome)
+                counts["done" if outcome["row"]["status"] == "done" else "failed"] += 1
+            store.append(outcomes)
+            if len(list((store.root / "parts").glob("jobs-*.parquet"))) >= 256:
+                store.compact()
+            report()
+    finally:
+        for fut in pending:
+            fut.cancel()
+
+
+# ---------------------------------------------------------------------- summary
+def summary_tables(results: Union[str, Path, Any]) -> Dict[str, Any]:
+    """DataFrames of a results folder (or of its jobs table): ``best`` (best energy per part x
+    gripper, inf = complete cage, NaN = no cage), ``trends`` (per grid key and value: jobs,
+    median and max best energy), ``failures`` (per reason: count and one error).
+    """
+    import pandas as pd
+    df = load(results) if isinstance(results, (str, Path)) else results
+    part = df["part_spec"].fillna(df["scene"]).fillna(df["part"]).fillna("?")
+    grip = df["gripper_spec"].fillna(df["gripper"]).fillna("(scene)")
+    done = df["status"] == "done"
+    energy = df["best_energy"].where(done)
+    best = pd.DataFrame({"part": part, "gripper": grip, "e": energy}).pivot_table(
+        index="part", columns="gripper", values="e", aggfunc="max", sort=False, dropna=False)
+    trends = []
+    keys = [c for c in df.columns if c not in JOB_COLUMNS]
+    keys += [c for c in ("samples",) if df[c].nunique() > 1]
+    for key in keys:
+        for value, g in df.groupby(key, sort=True):
+            e = g["best_energy"][g["status"] == "done"]
+            fin = e[e.apply(lambda v: v is not None and not math.isinf(v))].dropna()
+            trends.append({"parameter": key, "value": value, "jobs": len(g), "done": int(len(e)),
+                           "median_energy": float(fin.median()) if len(fin) else math.nan,
+                           "max_energy": float(e.max()) if e.notna().any() else math.nan,
+                           "complete": int((e == math.inf).sum())})
+    failed = df[df["status"] != "done"]
+    failures = pd.DataFrame([{"reason": r, "jobs": len(g), "example": str(g["error"].iloc[0])}
+                             for r, g in failed.groupby("reason", sort=True)], columns=["reason", "jobs", "example"])
+    return {"best": best, "trends": pd.DataFrame(trends, columns=["parameter", "value", "jobs", "done",
+                                                                  "median_energy", "max_energy", "complete"]),
+            "failures": failures, "jobs": df}
+
+
+def _fmt_energy(v: float) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return "complete" if math.isinf(v) else f"{v:.4g}"
+
+
+def summary(results: Union[str, Path, Any]) -> str:
+    """A text summary of a results folder: counts, the best-energy table, trends, failures."""
+    t = summary_tables(results)
+    df = t["jobs"]
+    n_done = int((df["status"] == "done").sum())
+    lines = [f"{len(df)} job(s): {n_done} done, {len(df) - n_done} failed"]
+    best = t["best"]
+    if len(best):
+        lines.append("")
+        lines.append("best certified energy per part (rows) and gripper (columns); - = no cage:")
+        width = max([len(str(c)) for c in best.columns] + [8])
+        pw = max([len(str(i)) for i in best.index] + [4])
+        lines.append(" " * (pw + 2) + "  ".join(f"{str(c):>{width}s}" for c in best.columns))
+        for part, r in best.iterrows():
+            lines.append(f"{str(part):<{pw}s}  " + "  ".join(f"{_fmt_energy(v):>{width}s}" for v in r.values))
+    if len(t["trends"]):
+        lines.append("")
+        lines.append("parameter trends (median / max best energy over the jobs with that value):")
+        for r in t["trends"].itertuples(index=False):
+            lines.append(f"  {r.parameter} = {r.value}: {r.done}/{r.jobs} done, median "
+                         f"{_fmt_energy(r.median_energy)}, max {_fmt_energy(r.max_energy)}"
+                         + (f", {r.complete} complete" if r.complete else ""))
+    if len(t["failures"]):
+        lines.append("")
+        lines.append("failures by reason:")
+        for r in t["failures"].itertuples(index=False):
+            lines.append(f"  {r.reason}: {r.jobs} (e.g. {r.example})")
+    return "\n".join(lines)
