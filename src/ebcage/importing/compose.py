@@ -163,10 +163,12 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
 
 
 def _label(item: Any) -> str:
-    if isinstance(item, (str, os.PathLike)):
-        return os.fspath(item).strip()
-    if isinstance(item, Mapping) and "file" in item:
-        return str(item["file"])
+    ref = _file_ref(item) if isinstance(item, (str, os.PathLike, Mapping)) else None
+    if ref is not None:  # the file's name (not its directory) and its options
+        opts = ",".join(f"{k}={v}" for k, v in ref[1].items())
+        return Path(ref[0]).name + (f":{opts}" if opts else "")
+    if isinstance(item, str):
+        return item.strip()
     if isinstance(item, (list, tuple)):
         return "+".join(_label(x) for x in item)
     return type(item).__name__

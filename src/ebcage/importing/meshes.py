@@ -1,0 +1,231 @@
+"""Parts and grippers from triangle meshes (STL, OBJ, PLY, GLB, OFF) with trimesh.
+
+A part rests on the table (the plane z = 0) in one of its *stable poses*
+(``trimesh.poses.compute_stable_poses``: the faces of the convex hull the centre of mass
+projects into, with the probability of landing on each from a random orientation, quasi-
+statically).  Its planar footprint is either the *silhouette* (the union of its faces
+projected onto the table: what a gripper sliding on the table sweeps against) or the
+*section* at ``section_height`` (fingers meeting the part at that height).  A gripper mesh is
+used in its own frame (x, y on the table, z up) and gives one polygon per connected region.
+
+Options (lengths in metres; ``units`` is what the file's numbers are: ``m``, ``mm``, ``cm``,
+``in``; a warning flags sizes that look implausible for the units given):
+
+- part: ``stable_pose`` (index, most probable first; default 0), ``section_height``,
+  ``units``, ``density`` (kg/m^3, default 1000) or ``mass`` (kg), ``max_vertices``;
+- gripper: ``height`` (section; default: projection), ``units``, ``max_vertices``.
+
+The part is centred at its area centroid (the pose reference point), like the library parts.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any, Dict, List, Tuple
+
+import numpy as np
+
+from ..errors import EbcageError, GeometryError, SceneError
+from ..geometry import area_centroid_with_holes, area_with_holes
+from ._options import Options, resolve_path
+from ._types import PlanarGripper, PlanarPart, Shape, shapes_from_rings, shapes_from_shapely
+
+__all__ = ["load_mesh", "stable_poses", "silhouette", "section", "part_from_mesh", "gripper_from_mesh",
+           "DEFAULT_DENSITY"]
+
+#: kg/m^3 when a mesh part gives neither ``density`` nor ``mass`` (water; most plastics are 900-1400)
+DEFAULT_DENSITY = 1000.0
+#: stable poses kept as alternatives in the scene's source (for the preview)
+_ALTERNATIVES = 4
+
+
+def _trimesh():
+    try:
+        import trimesh
+    except ImportError:
+        raise EbcageError("reading meshes needs trimesh: pip install ebcage[mesh]") from None
+    return trimesh
+
+
+def load_mesh(path: Path, scale: float = 1.0, what: str = "mesh") -> Any:
+    """A trimesh.Trimesh from a file (scenes are concatenated), scaled to metres."""
+    trimesh = _trimesh()
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as e:  # trimesh raises many kinds on corrupt files
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise SceneError(f"{what}: cannot read mesh {path.name!r}: {msg}") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise SceneError(f"{what}: {path.name!r} holds no triangles (corrupt or empty mesh)")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise SceneError(f"{what}: {path.name!r} has non-finite vertex coordinates")
+    if scale != 1.0:
+        mesh.apply_scale(scale)
+    return mesh
+
+
+def _check_size(size: float, units: str, what: str) -> None:
+    if size > 3.0 or size < 0.002:
+        warnings.warn(f"{what}: the geometry is {size:.4g} m across with units={units}; "
+                      "is that the right unit (units=mm|cm|m|in)?", UserWarning, stacklevel=3)
+
+
+def stable_poses(mesh: Any, what: str = "mesh") -> Tuple[np.ndarray, np.ndarray]:
+    """``(transforms (n, 4, 4), probabilities (n,))`` of a closed mesh, most probable first;
+    each transform puts the mesh on the table z = 0.
+    """
+    trimesh = _trimesh()
+    if not mesh.is_watertight:
+        raise GeometryError(f"{what}: the mesh is not closed (watertight), so it has no volume or stable "
+                            "poses; repair it or give the part as an outline")
+    T, p = trimesh.poses.compute_stable_poses(mesh, n_samples=1, sigma=0.0)
+    if len(T) == 0:
+        raise GeometryError(f"{what}: the mesh has no stable pose on a table")
+    order = np.argsort(-np.asarray(p), kind="stable")
+    return np.asarray(T)[order], np.asarray(p)[order]
+
+
+def silhouette(mesh: Any, what: str = "mesh") -> List[Shape]:
+    """The projection of a mesh onto the plane z = 0: the union of its projected faces."""
+    import shapely
+    tri = mesh.vertices[mesh.faces][:, :, :2]
+    a = 0.5 * np.abs((tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1])
+                     - (tri[:, 1, 1] - tri[:, 0, 1]) * (tri[:, 2, 0] - tri[:, 0, 0]))
+    tri = tri[a > 1e-14 * float(np.ptp(mesh.vertices[:, :2], axis=0).max()) ** 2]
+    if len(tri) == 0:
+        raise GeometryError(f"{what}: the mesh projects to nothing (it is flat and vertical)")
+    union = shapely.union_all(shapely.polygons(tri))
+    # drop slivers the union can leave along shared edges, far below any real feature
+    return shapes_from_shapely(_clean(union), what)
+
+
+def _clean(geom: Any) -> Any:
+    import shapely
+    parts = [p for p in shapely.get_parts(geom) if p.geom_type == "Polygon" and p.area > 1e-12 * geom.area]
+    out = []
+    for p in parts:
+        holes = [r for r in p.interiors if shapely.Polygon(r).area > 1e-9 * p.area]
+        out.append(shapely.Polygon(p.exterior, holes))
+    return shapely.MultiPolygon(out) if len(out) > 1 else out[0]
+
+
+def section(mesh: Any, height: float, what: str = "mesh") -> List[Shape]:
+    """The section of a closed mesh by the plane z = ``height`` (polygons with holes)."""
+    zmin, zmax = float(mesh.bounds[0, 2]), float(mesh.bounds[1, 2])
+    if not zmin < height < zmax:
+        raise GeometryError(f"{what}: section height {height:g} m is outside the mesh, which spans "
+                            f"z = {zmin:g} to {zmax:g} m")
+    sec = mesh.section(plane_origin=[0.0, 0.0, height], plane_normal=[0.0, 0.0, 1.0])
+    if sec is None or len(sec.entities) == 0:
+        raise GeometryError(f"{what}: no section at height {height:g} m")
+    rings = []
+    for entity, curve in zip(sec.entities, sec.discrete):
+        if not entity.closed:
+            raise GeometryError(f"{what}: the section at height {height:g} m is not closed (the mesh has holes)")
+        rings.append(np.asarray(curve)[:-1, :2])
+    return shapes_from_rings(rings, what)
+
+
+def _footprint_record(shapes: List[Shape]) -> List[List[List[float]]]:
+    import shapely
+    out = []
+    for shell, _ in shapes:  # a light outline for the preview only
+        p = shapely.Polygon(shell).simplify(0.002 * float(np.ptp(shell, axis=0).max()))
+        out.append(np.round(np.asarray(p.exterior.coords)[:-1], 6).tolist())
+    return out
+
+
+def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPart:
+    """The footprint of a mesh part in one of its stable poses (see the module docstring).
+
+    Raises
+    ------
+    EbcageError
+        For a missing or corrupt file, an open mesh, a stable-pose index out of range, a section
+        height outside the part or a footprint of several separate pieces.
+    """
+    p = resolve_path(path, base_dir, "object")
+    opts = Options(options, f"object {p.name}")
+    unit_name = opts.choice("units", ("m", "mm", "cm", "in"), "m")
+    units = opts.units()
+    index = opts.integer("stable_pose", 0)
+    height = opts.number("section_height", positive=True)
+    density = opts.number("density", positive=True)
+    mass = opts.number("mass", positive=True)
+    budget = opts.integer("max_vertices")
+    opts.finish()
+    if density is not None and mass is not None:
+        raise SceneError(f"{opts.label}: give density or mass, not both")
+    what = f"object {p.name}"
+    mesh = load_mesh(p, units, what)
+    _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
+    T, prob = stable_poses(mesh, what)
+    if index >= len(T):
+        raise SceneError(f"{what}: stable_pose {index} does not exist; the mesh has {len(T)} stable pose(s) "
+                         f"(0 to {len(T) - 1})")
+
+    def footprint(k: int) -> List[Shape]:
+        m = mesh.copy()
+        m.apply_transform(T[k])
+        if height is None:
+            return silhouette(m, what)
+        top = float(m.bounds[1, 2])
+        if height >= top:
+            raise GeometryError(f"{what}: section_height {height:g} m is above the part, which is {top:.4g} m "
+                                f"high in stable pose {k}")
+        return section(m, height, what)
+
+    shapes = footprint(index)
+    if len(shapes) != 1:
+        raise GeometryError(f"{what}: the footprint has {len(shapes)} separate pieces in stable pose {index}; "
+                            "a part must be one piece (try another stable_pose or section_height)")
+    shell, holes = shapes[0]
+    c = area_centroid_with_holes(shell, holes)
+    shell, holes = shell - c, tuple(h - c for h in holes)
+    if mass is None:
+        mass = float(mesh.volume) * (DEFAULT_DENSITY if density is None else density)
+    source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name, "stable_pose": index,
+                              "probability": float(prob[index]),
+                              "footprint": "silhouette" if height is None else "section",
+                              "area": area_with_holes(shell, holes), "volume": float(mesh.volume)}
+    if height is not None:
+        source["section_height"] = height
+    if budget is not None:
+        source["max_vertices"] = budget
+    alternatives = []
+    for k in range(min(len(T), _ALTERNATIVES + 1)):
+        if k == index:
+            continue
+        try:
+            alt = footprint(k)
+        except EbcageError:
+            continue
+        ac = area_centroid_with_holes(*alt[0])
+        alternatives.append({"stable_pose": k, "probability": float(prob[k]),
+                             "polygons": _footprint_record([(s - ac, h) for s, h in alt])})
+    return PlanarPart(shell, holes, mass=mass, source=source, alternatives=alternatives)
+
+
+def gripper_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarGripper:
+    """The polygons of a gripper mesh in its own frame: its section at ``height`` or its projection."""
+    p = resolve_path(path, base_dir, "gripper")
+    opts = Options(options, f"gripper {p.name}")
+    unit_name = opts.choice("units", ("m", "mm", "cm", "in"), "m")
+    units = opts.units()
+    height = opts.number("height", positive=True)
+    budget = opts.integer("max_vertices")
+    opts.finish()
+    what = f"gripper {p.name}"
+    mesh = load_mesh(p, units, what)
+    _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
+    shapes = silhouette(mesh, what) if height is None else section(mesh, height, what)
+    source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name,
+                              "footprint": "projection" if height is None else "section"}
+    if height is not None:
+        source["height"] = height
+    if budget is not None:
+        source["max_vertices"] = budget
+    return PlanarGripper(shapes, source=source)
+
+
