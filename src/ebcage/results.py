@@ -15,8 +15,10 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ._files import write_text_atomic
+from ._checks import check_pose, check_vector
+from ._files import read_json, write_text_atomic
 from ._version import __version__
+from .errors import EbcageError, SceneError
 from .persistence import VoidPairs
 from .scene import Scene
 
@@ -68,7 +70,7 @@ class Result:
     parameters: Dict[str, Any]
     stats: Dict[str, Any]
     timings: Dict[str, float]
-    pairs: VoidPairs = field(repr=False)
+    pairs: Optional[VoidPairs] = field(repr=False)  # None for a result read from a file
     reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
     sweep: List[Tuple[float, "Result"]] = field(repr=False, default_factory=list)  # push: (angle, result)
 
@@ -99,6 +101,50 @@ class Result:
         if path is not None:
             write_text_atomic(path, text + "\n")
         return text
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str = "result") -> "Result":
+        """A result read back from its JSON form (:meth:`to_dict`), at full precision.
+
+        The H2 diagram is not stored in the file, so ``pairs`` is None.  ``where`` names the
+        source in messages.
+
+        Raises
+        ------
+        SceneError
+            If ``d`` is not an ebcage result (a scene file given instead is named as such).
+        """
+        if not isinstance(d, dict):
+            raise SceneError(f"{where}: not an ebcage result (expected a JSON object)")
+        if "cages" not in d or "scene" not in d:
+            if "object" in d and "gripper" in d:
+                raise SceneError(f"{where}: this is a scene file, not a result; run 'ebcage synth' on it "
+                                 "(a result is what 'ebcage synth SCENE --out RESULT.json' writes)")
+            raise SceneError(f"{where}: not an ebcage result (needs 'scene' and 'cages'; "
+                             "write one with 'ebcage synth SCENE --out RESULT.json')")
+        try:
+            scene = Scene.from_dict(d["scene"])
+        except SceneError as e:
+            raise SceneError(f"{where}: scene: {e}") from None
+        if not isinstance(d["cages"], list):
+            raise SceneError(f"{where}: 'cages' must be a list")
+        cages = [_cage_from_dict(c, f"{where}: cages[{i}]", scene) for i, c in enumerate(d["cages"])]
+        params = {"samples": d.get("samples"), "seed": d.get("seed"), "copies": d.get("copies"),
+                  "lam": d.get("lambda"), "eps": d.get("eps"), "nu": d.get("nu"),
+                  "filtration": d.get("filtration"), "periodic": d.get("periodic"),
+                  "threshold": d.get("threshold", 0.0), "version": d.get("ebcage")}
+        for k in ("directions", "angle_limit"):
+            if k in d:
+                params[k] = d[k]
+        stats = d.get("stats") if isinstance(d.get("stats"), dict) else {}
+        stats.setdefault("colliding", d.get("colliding"))
+        timings = d.get("timings") if isinstance(d.get("timings"), dict) else {}
+        return cls(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=None)
+
+    @classmethod
+    def from_json(cls, path: Union[str, Path]) -> "Result":
+        """A result file written by ``ebcage synth --out`` or :meth:`to_json`."""
+        return cls.from_dict(read_json(path, "result file"), Path(path).name)
 
     def plot(self, path: Union[str, Path, None] = None, top: int = 6) -> "Figure":
         """Figure: the gripper with the part at the best cages, and the H2 persistence diagram."""
@@ -165,3 +211,34 @@ class PushCage(Cage):
                  normalized_energy=None if self.complete else float(self.normalized_energy),
                  reachable=bool(self.reachable))
         return d
+
+
+def _number_or_none(v: Any, where: str) -> Optional[float]:
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SceneError(f"{where} must be a finite number or null, got {v!r}")
+    return float(v)
+
+
+def _cage_from_dict(c: Any, where: str, scene: Scene) -> Cage:
+    if not isinstance(c, dict) or "pose" not in c:
+        raise SceneError(f"{where} has no 'pose'")
+    try:
+        pose = check_pose(c["pose"], f"{where}.pose", error=SceneError)
+    except EbcageError as e:
+        raise SceneError(str(e)) from None
+    energy = _number_or_none(c.get("energy"), f"{where}.energy")
+    if energy is not None and energy < 0:
+        raise SceneError(f"{where}.energy must be non-negative, got {energy}")
+    birth = _number_or_none(c.get("birth"), f"{where}.birth")
+    death = _number_or_none(c.get("death"), f"{where}.death")
+    fields = dict(pose=pose, energy=math.inf if energy is None else energy,
+                  birth=math.inf if birth is None else birth, death=math.nan if death is None else death,
+                  upper=_number_or_none(c.get("upper"), f"{where}.upper"), path_length=c.get("path_length"))
+    if "direction" in c:
+        direction = check_vector(c["direction"], f"{where}.direction", 2, error=SceneError)
+        return PushCage(**fields, direction=direction, angle=float(c.get("angle", 0.0)),
+                        force=scene.potential.force if scene.potential.kind == "push" else 1.0,
+                        reachable=bool(c.get("reachable", True)))
+    return Cage(**fields)

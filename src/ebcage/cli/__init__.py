@@ -12,7 +12,7 @@ from typing import List, Optional
 from .._version import __version__
 from ..errors import EbcageError, SoundnessError
 from . import analyze, batch, demo, optimize, push, report, robustness, scenes, simulate, sweep, synth
-from ._common import EXIT_USAGE, Parser
+from ._common import EXIT_USAGE, WRITTEN, Parser, check_outputs
 
 __all__ = ["main", "build_parser"]
 
@@ -37,6 +37,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         ap.print_help()
         return EXIT_USAGE
     try:
+        check_outputs(args, sys.modules[args.func.__module__])
         return args.func(args)
     except EbcageError as e:
         print(f"ebcage: error: {e}", file=sys.stderr)
@@ -48,7 +49,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print("ebcage: interrupted; no result written", file=sys.stderr)
+        kept = f"kept {', '.join(WRITTEN)} (complete); nothing else written" if WRITTEN else "no result written"
+        print(f"ebcage: interrupted; {kept}", file=sys.stderr)
         return 130
     except MemoryError:
         print("ebcage: error: out of memory; take fewer samples", file=sys.stderr)

@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+import types
 from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional
 
-from .._files import write_text_atomic
+from .._files import check_output_path, write_text_atomic
 from ..errors import ParameterError, SceneError
 from ..library import compose_scene, scenes
 from ..options import FILTRATIONS, ComplexOptions
@@ -19,8 +21,23 @@ from ..scene import Scene
 EXIT_USAGE = 2
 
 
+#: Figure formats accepted by --plot (matplotlib's writers), and animations by --animate.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
+ANIMATION_SUFFIXES = (".gif",)
+#: Files this process has written completely (what an interrupted run says it kept).
+WRITTEN: List[str] = []
+# a number, also in exponent notation ("-1e-05"), is a value, not an option
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
 class Parser(argparse.ArgumentParser):
-    """An argparse parser whose errors are one line, with no usage dump."""
+    """An argparse parser whose errors are one line, with no usage dump, and which reads
+    negative numbers in exponent notation (as result files write them) as values.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"ebcage: error: {message} (see 'ebcage {self.prog.split()[-1]} --help')\n"
@@ -143,8 +160,46 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         raise SceneError("no scene: give a scene file or built-in name, or --object and --gripper")
     if getattr(args, "save_scene", None):
         write_text_atomic(args.save_scene, json.dumps(scene.to_dict(), indent=1) + "\n")
-        print(f"wrote {args.save_scene}")
+        note_written(args.save_scene)
     return scene
+
+
+def note_written(path: Any) -> None:
+    """Record and announce a file written completely."""
+    WRITTEN.append(str(path))
+    print(f"wrote {path}")
+
+
+def input_files(args: argparse.Namespace) -> List[str]:
+    """The files a command reads (scene, result, part and gripper files), for the clobber check."""
+    out = []
+    for key in ("scene", "result", "object", "gripper", "batch", "file", "files"):
+        for v in (getattr(args, key, None) or []) if isinstance(getattr(args, key, None), list) \
+                else [getattr(args, key, None)]:
+            if isinstance(v, str) and Path(v.split(":", 1)[0]).is_file():
+                out.append(v.split(":", 1)[0])
+    return out
+
+
+def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
+    """Check every output path of a command before it computes anything.
+
+    ``--out``, ``--save-scene`` (JSON), ``--plot`` (a figure format), ``--animate`` (GIF) and
+    ``--video`` must be writable files that are not inputs of the run; a command whose
+    module lists an option in ``OUTPUT_FOLDERS`` writes a folder there instead.
+    """
+    inputs = input_files(args)
+    folders = getattr(command, "OUTPUT_FOLDERS", ())
+    rules = {"out": None, "save_scene": (".json",), "plot": PLOT_SUFFIXES, "animate": ANIMATION_SUFFIXES}
+    for key, suffixes in rules.items():
+        value = getattr(args, key, None)
+        if not value or key in folders:
+            continue
+        check_output_path(value, "--" + key.replace("_", "-"), inputs=inputs, suffixes=suffixes)
+    for key in folders:
+        value = getattr(args, key, None)
+        if value and Path(value).exists() and not Path(value).is_dir():
+            raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
 
 
 def write_outputs(args: argparse.Namespace, result: Any) -> List[str]:
@@ -154,6 +209,6 @@ def write_outputs(args: argparse.Namespace, result: Any) -> List[str]:
         target = getattr(args, flag, None)
         if target:
             getattr(result, write)(target)
-            print(f"wrote {target}")
+            note_written(target)
             written.append(target)
     return written

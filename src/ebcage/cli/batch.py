@@ -12,6 +12,9 @@ from ..batch.store import load
 from ..errors import ParameterError
 from ._common import finite_float, positive_int
 
+#: --out names the results folder
+OUTPUT_FOLDERS = ("out",)
+
 
 def register(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("batch", help="run a batch of jobs (parts x grippers x parameters) on Dask, resumably")

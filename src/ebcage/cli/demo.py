@@ -6,8 +6,11 @@ import argparse
 from pathlib import Path
 
 from ..library import scenes
-from ._common import add_run_options
+from ._common import WRITTEN, add_run_options
 from .synth import run_synthesis
+
+#: --out names a folder
+OUTPUT_FOLDERS = ("out",)
 
 
 def register(sub: "argparse._SubParsersAction") -> None:
@@ -22,7 +25,9 @@ def run(args: argparse.Namespace) -> int:
     res = run_synthesis(args, scene)
     out = Path(args.out)
     res.to_json(out / "cup-result.json")
+    WRITTEN.append(str(out / "cup-result.json"))
     res.plot(out / "cup.png")
+    WRITTEN.append(str(out / "cup.png"))
     print(res.summary())
     u_star = scene.mass * scene.potential.g * 0.06
     if res.best is not None and not res.best.complete:
