@@ -227,3 +227,152 @@ def test_cli_bad_input(tmp_path, cup_result):
         _cli("simulate", str(good), "--energy-ratio", "0:1:3")
     except EbcageError as e:
         assert "\n" not in str(e)
+
+
+# ------------------------------------------------- hardening (issue 11): outputs, signals
+def test_library_reports_progress_through_the_callback_and_prints_nothing(cup, capsys):
+    for jobs in (1, 2):
+        calls = []
+        (row,) = sim.perturb_trials(cup, REST, CUP_U_STAR, [0.5], trials=5, seed=0, jobs=jobs, duration=0.05,
+                                    progress=lambda done, total: calls.append((done, total)))
+        assert row["trials"] == 5
+        assert calls[0] == (0, 5) and calls[-1] == (5, 5)
+        assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert capsys.readouterr() == ("", "")
+    with pytest.raises(ParameterError, match="progress"):
+        sim.perturb_trials(cup, REST, CUP_U_STAR, [0.5], trials=1, duration=0.01, progress=True)
+
+
+def _no_trials(monkeypatch):
+    """Make any trial run fail the test: the checks must come first."""
+    from ebcage.cli import simulate
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("trials ran before the output paths were checked")
+    for name in ("perturb_trials", "push_trials"):
+        monkeypatch.setattr(simulate, name, refuse)
+
+
+@pytest.mark.parametrize("case, words", [
+    ("plot_txt", ["--plot", "'.txt'"]),
+    ("plot_no_ext", ["--plot", "format"]),
+    ("video_avi", ["--video", "'.avi'", ".gif", ".mp4"]),
+    ("video_png", ["--video", "'.png'"]),
+    ("out_dir", ["--out", "directory"]),
+    ("out_device", ["--out", "not a regular file"]),
+    ("out_input", ["--out", "input"]),
+    ("out_under_file", ["--out", "not a directory"]),
+    ("out_same_as_plot", ["--plot", "--out", "same file"]),
+])
+def test_cli_checks_every_output_path_before_the_trials(tmp_path, cup_result, capsys, monkeypatch, case, words):
+    from ebcage.cli import main
+    res = tmp_path / "cup.json"
+    cup_result.to_json(res)
+    before = res.read_bytes()
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "plain").write_text("x")
+    flags = {"plot_txt": ["--plot", str(tmp_path / "fig.txt")],
+             "plot_no_ext": ["--plot", str(tmp_path / "fig")],
+             "video_avi": ["--video", str(tmp_path / "trial.avi")],
+             "video_png": ["--video", str(tmp_path / "trial.png")],
+             "out_dir": ["--out", str(tmp_path / "folder")],
+             "out_device": ["--out", "/dev/null"],
+             "out_input": ["--out", str(res)],
+             "out_under_file": ["--out", str(tmp_path / "plain" / "rows.json")],
+             "out_same_as_plot": ["--out", str(tmp_path / "a.png"), "--plot", str(tmp_path / "a.png")]}[case]
+    listing = sorted(p.name for p in tmp_path.iterdir())
+    _no_trials(monkeypatch)
+    assert main(["simulate", str(res), "--trials", "2", "--quiet", *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ebcage: error: ") and err.count("\n") == 1, err
+    assert all(w in err for w in words), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == listing  # nothing written
+    assert res.read_bytes() == before
+
+
+def test_cli_writes_mp4_and_follows_a_symlinked_output(tmp_path, cup_result, capsys):
+    res = tmp_path / "cup.json"
+    cup_result.to_json(res)
+    target, link, video = tmp_path / "rows.json", tmp_path / "link.json", tmp_path / "trial.mp4"
+    target.write_text("old")
+    link.symlink_to(target)
+    assert _cli("simulate", str(res), "--trials", "1", "--energy-ratio", "3", "--out", str(link),
+                "--video", str(video), "--quiet") == 0
+    assert link.is_symlink() and json.loads(target.read_text())["mode"] == "perturb"
+    data = video.read_bytes()
+    assert data[4:8] == b"ftyp"                       # an ISO media (MP4) file, not GIF bytes
+    assert not data.startswith(b"GIF")
+
+
+def test_videos_carry_a_scale_bar_and_the_force_arrow(cup, vpush_result, tmp_path):
+    from matplotlib.offsetbox import AnchoredOffsetbox
+    from matplotlib.text import Annotation
+
+    from ebcage.plotting.simulation import save_video, trial_figure
+    tr = sim.replay_trial(cup, REST, 0, seed=0, energy=CUP_U_STAR, ratio=0.5, duration=0.2, record_every=100)
+    save_video(cup, tr, tmp_path / "t.gif", fps=10)
+    assert (tmp_path / "t.gif").read_bytes()[:6] == b"GIF89a"
+    ax = trial_figure(cup, tr).axes[0]
+    bars = [a for a in ax.get_children() if isinstance(a, AnchoredOffsetbox)]
+    (arrow,) = [a for a in ax.get_children() if isinstance(a, Annotation)]
+    assert len(bars) == 1 and "gravity" in [t.get_text() for t in ax.texts]
+    assert arrow.xy[1] < arrow.xyann[1] and arrow.xy[0] == pytest.approx(arrow.xyann[0])  # down
+    # pushing: the arrow is the gripper's motion, +y in v-push
+    s = vpush_result.scene
+    tr = sim.replay_trial(s, vpush_result.best.pose, 0, seed=0, mode="push", distance=0.02, record_every=5)
+    ax = trial_figure(s, tr).axes[0]
+    (arrow,) = [a for a in ax.get_children() if isinstance(a, Annotation)]
+    assert "push" in [t.get_text() for t in ax.texts] and arrow.xy[1] > arrow.xyann[1]
+
+
+def test_interrupt_while_writing_says_what_was_written(tmp_path, cup_result, capsys, monkeypatch):
+    from ebcage.cli import simulate
+    res = tmp_path / "cup.json"
+    cup_result.to_json(res)
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(simulate, "plot_retention", interrupted)
+    out, fig = tmp_path / "rows.json", tmp_path / "fig.png"
+    assert _cli("simulate", str(res), "--trials", "1", "--energy-ratio", "3", "--out", str(out),
+                "--plot", str(fig), "--quiet") == 130
+    err = capsys.readouterr().err
+    assert f"interrupted; wrote {out} only" in err and out.exists() and not fig.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_ctrl_c_stops_the_trials_at_once_with_exit_130(tmp_path, cup_result, jobs):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    res = tmp_path / "cup.json"
+    cup_result.to_json(res)
+    # 2000 trials of 10 s simulated time: many minutes of work unless Ctrl-C stops it
+    cmd = [sys.executable, "-m", "ebcage", "simulate", str(res), "--jobs", str(jobs), "--trials", "2000",
+           "--energy-ratio", "0.5", "--out", str(tmp_path / "rows.json")]
+    # a session of its own: the signal goes to the whole process group, as a terminal's Ctrl-C does
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    err = b""
+    while b" 0/2000" not in err:  # the progress line says the trials (and the workers) have started
+        chunk = p.stderr.read1(200)
+        if not chunk:
+            break
+        err += chunk
+    assert b" 0/2000" in err, err
+    t0 = time.monotonic()
+    os.killpg(p.pid, signal.SIGINT)
+    out, rest = p.communicate(timeout=120)
+    elapsed = time.monotonic() - t0
+    err += rest
+    assert p.returncode == 130, err
+    assert elapsed < 20, elapsed
+    assert b"Traceback" not in err and b"KeyboardInterrupt" not in err, err
+    assert b"ebcage: interrupted; no result written" in err
+    assert not (tmp_path / "rows.json").exists()
+    # no worker left behind in the process group
+    left = subprocess.run(["pgrep", "-g", str(p.pid)], capture_output=True, text=True).stdout.split()
+    assert left == [], left

@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
-from .._files import write_text_atomic
+from .._files import check_output_path, write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
 from ..plotting.simulation import VIDEO_FORMATS, check_figure_path, check_video_path, plot_retention, save_video
@@ -80,42 +79,11 @@ def parse_direction(text: str) -> Tuple[float, float]:
     return vx, vy
 
 
-def output_path(text: str, flag: str, inputs: Sequence[str]) -> Path:
-    """The file an output option will write, checked before any computation.
-
-    A symbolic link is followed (the returned path is its target).  Refused, with one line
-    naming ``flag``: an empty path, a directory, anything that exists and is not a regular
-    file, an input file, a file that is not writable, and a directory that cannot be created
-    or written.
-    """
-    if not text:
-        raise ParameterError(f"{flag}: empty path")
-    p = Path(text)
-    if p.is_symlink() and not p.exists():
-        raise ParameterError(f"{flag} {text!r}: a symbolic link to nothing")
-    target = p.resolve() if p.is_symlink() else p.absolute()
-    if target.exists():
-        if target.is_dir():
-            raise ParameterError(f"{flag} {text!r}: is a directory")
-        if not target.is_file():
-            raise ParameterError(f"{flag} {text!r}: exists and is not a regular file")
-        for source in inputs:
-            if Path(source).exists() and target.samefile(source):
-                raise ParameterError(f"{flag} {text!r}: is the input file; refusing to overwrite it")
-        if not os.access(target, os.W_OK):
-            raise ParameterError(f"{flag} {text!r}: file is not writable")
-    folder = target.parent
-    while not folder.exists():   # missing directories are created, below the first existing one
-        folder = folder.parent
-    if not folder.is_dir():
-        raise ParameterError(f"{flag} {text!r}: {str(folder)!r} is not a directory")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ParameterError(f"{flag} {text!r}: directory {str(folder)!r} is not writable")
-    return target
-
-
 def _outputs(args: argparse.Namespace) -> Dict[str, Path]:
-    """Every output path of the command, checked (formats included), by option."""
+    """Every output path of the command, checked before any work (formats included), by option:
+    see :func:`~ebcage._files.check_output_path` (a symbolic link is followed, an input file
+    is never overwritten).
+    """
     outputs: Dict[str, Path] = {}
     for flag in ("out", "plot", "video"):
         text = getattr(args, flag)
@@ -125,7 +93,7 @@ def _outputs(args: argparse.Namespace) -> Dict[str, Path]:
             check_figure_path(text, "--plot")
         elif flag == "video":
             check_video_path(text, "--video", require_writer=True)
-        target = output_path(text, f"--{flag}", [args.result])
+        target = check_output_path(text, f"--{flag}", inputs=[args.result])
         for other, path in outputs.items():
             if path == target:
                 raise ParameterError(f"--{flag} and --{other} name the same file {text!r}")

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
     from ..sim import Trajectory
 
-__all__ = ["plot_retention", "save_video", "figure_formats", "check_figure_path", "check_video_path",
+__all__ = ["plot_retention", "save_video", "trial_figure", "figure_formats", "check_figure_path", "check_video_path",
            "ffmpeg_executable", "VIDEO_FORMATS"]
 
 #: Video formats by extension, and what writes them.
@@ -262,6 +262,73 @@ def _arrow_of(scene: "Scene", trajectory: "Trajectory") -> Optional[Tuple[Tuple[
     return (float(travel[0]), float(travel[1])), "push"
 
 
+class _TrialDrawing:
+    """The figure of a recorded trial and how to draw its recorded frame ``i``."""
+
+    def __init__(self, scene: "Scene", trajectory: "Trajectory", frames: np.ndarray):
+        from matplotlib.figure import Figure
+        from matplotlib.patches import Polygon as Patch
+
+        self.scene, self.trajectory = scene, trajectory
+        self.grip_local = [np.asarray(g, float) for g in scene.gripper]
+        allpts = [transform_polygon(g, gp) for g in self.grip_local for gp in trajectory.gripper[frames[[0, -1]]]]
+        allpts.append(trajectory.poses[frames, :2])
+        pts = np.concatenate(allpts)
+        pad = scene.object_diameter * 0.7
+        lo, hi = pts.min(0) - pad, pts.max(0) + pad
+        self.fig = Figure(figsize=(4.5, 4.5 * (hi[1] - lo[1]) / max(hi[0] - lo[0], 1e-12) + 0.4))
+        ax = self.fig.subplots()
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        _scale_bar(ax, float(hi[0] - lo[0]))
+        arrow = _arrow_of(scene, trajectory)
+        if arrow is not None:
+            _force_arrow(ax, *arrow)
+        self.gpatches = [ax.add_patch(Patch(g, closed=True, facecolor="0.55", edgecolor="0.2"))
+                         for g in self.grip_local]
+        self.part = ax.add_patch(Patch(scene.object_at(trajectory.poses[0]), closed=True, facecolor="tab:blue",
+                                       alpha=0.5, edgecolor="tab:blue"))
+        self.label = ax.set_title("", fontsize=8)
+        if trajectory.mode == "perturb":
+            self.outcome = "stayed" if trajectory.success else "escaped"
+        else:
+            self.outcome = "kept" if trajectory.success else "lost"
+
+    def draw(self, i: int) -> List[Any]:
+        tr = self.trajectory
+        self.part.set_xy(self.scene.object_at(tr.poses[i]))
+        for gp, g in zip(self.gpatches, self.grip_local):
+            gp.set_xy(transform_polygon(g, tr.gripper[i]))
+        self.label.set_text(f"{tr.mode} trial {tr.trial} (seed {tr.seed}): t = {tr.t[i]:.2f} s, {self.outcome}")
+        return [self.part, self.label, *self.gpatches]
+
+
+def trial_figure(scene: "Scene", trajectory: "Trajectory", frame: int = -1) -> "Figure":
+    """A still of a recorded trial at its recorded frame ``frame`` (default: the last), drawn as
+    in :func:`save_video`: gripper, part, scale bar, force or push arrow.
+
+    Examples
+    --------
+    >>> from ebcage import sim
+    >>> from ebcage.library import scenes
+    >>> cup = scenes.load("cup")
+    >>> tr = sim.replay_trial(cup, [0, 0.0499, 0], 0, energy=0.5886, ratio=0.5, duration=0.01, record_every=10)
+    >>> trial_figure(cup, tr).axes[0].get_title()
+    'perturb trial 0 (seed 0): t = 0.01 s, stayed'
+    """
+    n = len(trajectory.t)
+    if n == 0:
+        raise ParameterError("empty trajectory")
+    if not -n <= frame < n:
+        raise ParameterError(f"frame must be in [{-n}, {n - 1}], got {frame}")
+    drawing = _TrialDrawing(scene, trajectory, np.arange(n))
+    drawing.draw(frame % n)
+    return drawing.fig
+
+
 def save_video(scene: "Scene", trajectory: "Trajectory", path: Union[str, Path], fps: int = 25,
                max_frames: int = 150, dpi: float = 100) -> None:
     """Write an animation of a recorded trial: ``.gif`` (Pillow) or ``.mp4`` (H.264 by ffmpeg).
@@ -286,8 +353,6 @@ def save_video(scene: "Scene", trajectory: "Trajectory", path: Union[str, Path],
         Resolution.
     """
     from matplotlib import animation, rc_context
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Polygon as Patch
 
     fmt = check_video_path(path)
     t = trajectory.t
@@ -296,41 +361,8 @@ def save_video(scene: "Scene", trajectory: "Trajectory", path: Union[str, Path],
     n = int(min(max_frames, max(2, math.ceil((t[-1] - t[0]) * fps) + 1)))
     want = np.linspace(t[0], t[-1], n)
     idx = np.minimum(np.searchsorted(t, want), len(t) - 1)
-    grip_local = [np.asarray(g, float) for g in scene.gripper]
-    allpts = [transform_polygon(g, gp) for g in grip_local for gp in trajectory.gripper[idx[[0, -1]]]]
-    allpts.append(trajectory.poses[idx, :2])
-    pts = np.concatenate(allpts)
-    pad = scene.object_diameter * 0.7
-    lo, hi = pts.min(0) - pad, pts.max(0) + pad
-
-    fig = Figure(figsize=(4.5, 4.5 * (hi[1] - lo[1]) / max(hi[0] - lo[0], 1e-12) + 0.4))
-    ax = fig.subplots()
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    _scale_bar(ax, float(hi[0] - lo[0]))
-    arrow = _arrow_of(scene, trajectory)
-    if arrow is not None:
-        _force_arrow(ax, *arrow)
-    gpatches = [ax.add_patch(Patch(g, closed=True, facecolor="0.55", edgecolor="0.2")) for g in grip_local]
-    part = ax.add_patch(Patch(scene.object_at(trajectory.poses[0]), closed=True, facecolor="tab:blue",
-                              alpha=0.5, edgecolor="tab:blue"))
-    label = ax.set_title("", fontsize=8)
-    outcome = ("stayed" if trajectory.success else "escaped") if trajectory.mode == "perturb" else \
-        ("kept" if trajectory.success else "lost")
-
-    def draw(j: int) -> List[Any]:
-        i = idx[j]
-        part.set_xy(scene.object_at(trajectory.poses[i]))
-        for gp, g in zip(gpatches, grip_local):
-            gp.set_xy(transform_polygon(g, trajectory.gripper[i]))
-        label.set_text(f"{trajectory.mode} trial {trajectory.trial} (seed {trajectory.seed}): "
-                       f"t = {t[i]:.2f} s, {outcome}")
-        return [part, label, *gpatches]
-
-    anim = animation.FuncAnimation(fig, draw, frames=n, blit=False)
+    drawing = _TrialDrawing(scene, trajectory, idx)
+    anim = animation.FuncAnimation(drawing.fig, lambda j: drawing.draw(idx[j]), frames=n, blit=False)
     with tempfile.TemporaryDirectory(prefix="ebcage-video-") as tmp:
         out = Path(tmp) / f"video.{fmt}"
         if fmt == "gif":
