@@ -12,7 +12,14 @@ from typing import Dict, Optional
 
 from .._files import write_text_atomic
 from ..errors import ParameterError
-from ..library.sweep import MAX_SWEEP_RUNS, MAX_SWEEP_SEEDS, MAX_SWEEP_VALUES, SweepResult, parse_sweep_param, sweep
+from ..library.sweep import (
+    MAX_SWEEP_RUNS,
+    MAX_SWEEP_SEEDS,
+    MAX_SWEEP_VALUES,
+    SweepResult,
+    parameter_sweep,
+    parse_sweep_param,
+)
 from ._common import add_run_options, complex_options, count_printer, load_scene, positive_int
 
 DEFAULT_SAMPLES = 100_000
@@ -141,8 +148,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"ebcage: sweep of {param.label} over {len(param.values)} value(s) x {args.seeds} seed(s), "
               f"{args.samples} samples each", file=sys.stderr)
-    result = sweep(param, args.object, args.gripper, args.potential, base=base, options=complex_options(args),
-                   seeds=args.seeds, threshold=args.threshold, progress=count_printer("runs", args.quiet))
+    result = parameter_sweep(param, args.object, args.gripper, args.potential, base=base,
+                             options=complex_options(args), seeds=args.seeds, threshold=args.threshold,
+                             progress=count_printer("runs", args.quiet))
     print_table(result)
     if args.out:
         write_text_atomic(args.out, json.dumps(result.to_dict(), indent=1) + "\n")

@@ -90,7 +90,7 @@ from .specs import (
     push_force,
     with_param,
 )
-from .sweep import SweepParam, SweepResult, parse_sweep_param, sweep
+from .sweep import SweepParam, SweepResult, parameter_sweep, parse_sweep_param
 
 __all__ = [
     "Param", "GRIPPERS", "PARTS", "AREAL_DENSITY", "G",
@@ -100,5 +100,5 @@ __all__ = [
     "l_shape", "t_shape", "star", "hook", "random_polygon",
     "gripper_names", "part_names", "parse_gripper_spec", "parse_part_spec",
     "parse_potential_spec", "push_force", "compose_scene", "list_library", "markdown_table", "with_param",
-    "SweepParam", "SweepResult", "parse_sweep_param", "sweep",
+    "SweepParam", "SweepResult", "parse_sweep_param", "parameter_sweep",
 ]

@@ -39,7 +39,7 @@ from ..synthesis import synthesize
 from .specs import parse_gripper_spec, parse_part_spec, parse_potential_spec, spec_params, with_param
 
 __all__ = ["MAX_SWEEP_VALUES", "MAX_SWEEP_SEEDS", "MAX_SWEEP_RUNS", "SweepParam", "SweepResult",
-           "parse_sweep_param", "sweep"]
+           "parse_sweep_param", "parameter_sweep"]
 
 #: Most values one sweep may take (each is a full synthesis per seed).
 MAX_SWEEP_VALUES = 1000
@@ -154,7 +154,7 @@ def _summary(energies: Sequence[float]) -> Dict[str, Any]:
                 finite_seeds=int(len(finite)))
 
 
-def sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] = None,
+def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] = None,
           potential: Union[str, Potential, None] = None, *, base: Optional[Scene] = None,
           options: Optional[ComplexOptions] = None, seeds: int = 1, threshold: float = 0.0,
           progress: Optional[Callable[[int, int], None]] = None, **overrides: Any) -> SweepResult:
@@ -173,8 +173,8 @@ def sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] 
 
     Examples
     --------
-    >>> r = sweep(parse_sweep_param("part.size=0.08:0.08:1"), "L", "parallel-jaw", "push",
-    ...           samples=2_000, seeds=2)
+    >>> r = parameter_sweep(parse_sweep_param("part.size=0.08:0.08:1"), "L", "parallel-jaw", "push",
+    ...                     samples=2_000, seeds=2)
     >>> [row["value"] for row in r.rows], [run["seed"] for run in r.rows[0]["runs"]]
     ([0.08], [0, 1])
     """

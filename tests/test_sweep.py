@@ -1,0 +1,208 @@
+"""Parameter sweeps (ebcage.library.sweep and ``ebcage sweep``): part and gripper parameters,
+seeds with statistics, push reachability as in push_sweep, scene files, caps and bad input."""
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+import ebcage
+from ebcage import library as L
+from ebcage.errors import ParameterError
+from ebcage.library.sweep import MAX_SWEEP_RUNS, MAX_SWEEP_VALUES, parameter_sweep, parse_sweep_param
+from ebcage.pushing import push_sweep
+
+SAMPLES = 8_000
+
+
+def main(argv):
+    from ebcage.cli import main as cli_main  # imported here: the library tests do not need the CLI
+    return cli_main(argv)
+
+
+def test_parse_sweep_param_forms():
+    p = parse_sweep_param("gripper.opening=0.08:0.16:5")
+    assert (p.target, p.name, p.label) == ("gripper", "opening", "gripper.opening")
+    assert p.values == pytest.approx([0.08, 0.10, 0.12, 0.14, 0.16])
+    assert parse_sweep_param("opening=0.1:0.2:2").target == "gripper"  # the old form keeps its meaning
+    p = parse_sweep_param("part.outer-radius=0.05:0.05:1")
+    assert (p.target, p.name, p.values) == ("part", "outer_radius", [0.05])
+
+
+@pytest.mark.slow
+def test_part_parameter_over_two_seeds_matches_push_sweep():
+    # independent reference: push_sweep with one direction applies the same reachability rule
+    # through its own loop; each (value, seed) run must report its best reachable cage exactly
+    r = parameter_sweep(parse_sweep_param("part.size=0.07:0.09:2"), "L", "parallel-jaw", "push:direction=0,1",
+              samples=SAMPLES, seeds=2, seed=5)
+    assert [row["value"] for row in r.rows] == pytest.approx([0.07, 0.09]) and r.seeds == [5, 6]
+    for row in r.rows:
+        assert row["part"] == f"L:size={row['value']:g}"
+        scene = L.compose_scene(row["part"], "parallel-jaw", "push:direction=0,1")
+        assert row["mass"] == scene.mass
+        expected = []
+        for run in row["runs"]:
+            ref = push_sweep(scene, directions=1, angle_limit=0.0, samples=SAMPLES, seed=run["seed"])
+            best = max((c.energy for c in ref.cages), default=0.0)
+            assert run["best_energy"] == best and run["cages"] == len(ref.cages)
+            assert run["unreachable"] == ref.stats["unreachable"]
+            expected.append(best)
+        assert row["mean"] == pytest.approx(np.mean(expected)) and row["std"] == pytest.approx(np.std(expected, ddof=1))
+        assert (row["min"], row["max"]) == (min(expected), max(expected))
+        assert row["min"] > 0  # the parallel jaw holds the L under pushing: a real comparison
+    # the bigger L is a different part: different results
+    assert r.rows[0]["runs"][0]["pose"] != r.rows[1]["runs"][0]["pose"]
+    d = json.loads(json.dumps(r.to_dict()))  # JSON-clean
+    assert d["parameter"] == "part.size" and d["unit"] == "m" and len(d["rows"][1]["runs"]) == 2
+
+
+def test_unreachable_push_cages_are_dropped():
+    # the hexagon (104.8 mm across the flats) is wider than zymark's mouth between the pads (90 mm):
+    # synthesis finds a complete cage inside the pocket, but the gripper can never push it in there
+    assert math.sqrt(3) * 0.0605 > 0.12 - 2 * 0.015
+    scene = L.compose_scene("hex", "zymark", "push")
+    plain = ebcage.synthesize(scene, samples=SAMPLES, seed=0)
+    inside = [c for c in plain.cages if abs(c.pose[1]) < 0.11 / 2]
+    assert inside and all(c.complete for c in inside)
+    spec = parse_sweep_param("gripper.pad_depth=0.015:0.015:1")
+    run = parameter_sweep(spec, "hex", "zymark", "push", samples=SAMPLES).rows[0]["runs"][0]
+    assert run["unreachable"] >= len(inside) and run["cages"] + run["unreachable"] == len(plain.cages)
+    assert math.isfinite(run["best_energy"]) and not run["complete"]  # the complete cage was dropped
+    # without a push potential no reachability is asked for
+    run = parameter_sweep(spec, "hex", "zymark", "none", samples=SAMPLES).rows[0]["runs"][0]
+    assert run["unreachable"] == 0 and run["complete"]
+
+
+def test_friction_push_force_follows_each_part_mass():
+    r = parameter_sweep(parse_sweep_param("part.size=0.06:0.1:2"), "L", "parallel-jaw",
+                        "push:friction=0.3,gripper_mass=0.5", samples=2_000)
+    for row in r.rows:
+        m = L.parse_part_spec(row["part"])[1]
+        assert row["mass"] == m and row["potential"]["force"] == pytest.approx(0.3 * (m + 0.5) * 9.81, rel=1e-12)
+    assert r.rows[0]["potential"]["force"] != r.rows[1]["potential"]["force"]
+
+
+def test_counts_are_capped_before_anything_runs():
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match=f"COUNT must be at most {MAX_SWEEP_VALUES}"):
+        parse_sweep_param("opening=0.08:0.16:100000000")
+    assert time.perf_counter() - t0 < 0.5  # refused, not allocated
+    p = parse_sweep_param(f"opening=0.08:0.16:{MAX_SWEEP_VALUES}")
+    with pytest.raises(ParameterError, match=f"at most {MAX_SWEEP_RUNS} syntheses"):
+        parameter_sweep(p, "hex", "parallel-jaw", seeds=11)
+    with pytest.raises(ParameterError, match="seeds must be at most"):
+        parameter_sweep(parse_sweep_param("opening=0.1:0.2:2"), "hex", "parallel-jaw", seeds=101)
+
+
+def test_values_are_checked_before_any_synthesis(monkeypatch):
+    import ebcage.library.sweep as sw
+    calls = []
+    monkeypatch.setattr(sw, "synthesize", lambda *a, **k: calls.append(1))
+    with pytest.raises(ParameterError, match="part 'L': thickness must be < size"):
+        parameter_sweep(parse_sweep_param("part.size=0.1:0.02:3"), "L", "parallel-jaw")  # the last value is too small
+    assert calls == []
+
+
+def _one_line_error(args, capsys):
+    code = main(args)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("ebcage: error:"), err
+    return err[0]
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--param", "opening=0.08:0.16:100000000"], "COUNT must be at most 1000"),
+    (["--param", "opening=0.1:0.2:10", "--seeds", "101"], "--seeds must be at most 100"),
+    (["--param", "opening=0.1:0.2"], "START:STOP:COUNT"),
+    (["--param", "opening=a:b:3"], "numbers"),
+    (["--param", "opening=0.1:inf:3"], "STOP must be finite"),
+    (["--param", "opening=0.1:0.2:0"], "COUNT must be positive"),
+    (["--param", "size=0.06:0.08:2"], "no parameter 'size'"),
+    (["--param", "part.opening=0.1:0.2:2"], "write gripper.opening"),
+    (["--param", "gripper.openin=0.1:0.2:2"], "did you mean 'opening'"),
+    (["--param", "grip.opening=0.1:0.2:2"], "did you mean 'gripper'"),
+    (["--param", "part.points=3:8:4"], "points must be an integer"),
+    (["--param", "part.inner_radius=0.01:0.08:2"], "inner_radius must be < outer_radius"),
+    (["--param", "opening=0.1:0.2:2", "--plot", "fig.txt"], "unsupported format '.txt'"),
+    (["--param", "opening=0.1:0.2:2", "--out", "/nonexistent-dir/s.json"], "no directory"),
+    (["--param", "opening=0.1:0.2:2", "--top", "3"], "--top does not apply"),
+])
+def test_cli_bad_sweeps_give_one_line(extra, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    err = _one_line_error(["sweep", "--object", "star", "--gripper", "parallel-jaw", "--quiet",
+                           "--samples", "2000"] + extra, capsys)
+    assert message in err
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize("args, message", [
+    (["sweep", "--object", "nope", "--gripper", "yumi", "--param", "travel=0:0.01:2"], "unknown part 'nope'"),
+    (["sweep", "--object", "hex", "--param", "opening=0.1:0.2:2"], "gripper spec or a base scene"),
+    (["sweep", "cup", "--object", "L", "--param", "opening=0.1:0.2:2"], "the gripper comes from the scene"),
+    (["sweep", "cup", "--object", "L", "--gripper", "yumi", "--param", "travel=0:0.01:2"], "not all three"),
+    (["sweep", "no-such-scene", "--gripper", "yumi", "--param", "travel=0:0.01:2"], "no-such-scene"),
+])
+def test_cli_bad_scene_choices(args, message, capsys):
+    assert message in _one_line_error(args + ["--quiet", "--samples", "2000"], capsys)
+
+
+def test_cli_refuses_to_write_over_the_scene_file(tmp_path, capsys):
+    scene = tmp_path / "scene.json"
+    text = json.dumps(L.compose_scene("hex", "yumi", "none").to_dict())
+    scene.write_text(text)
+    err = _one_line_error(["sweep", str(scene), "--gripper", "parallel-jaw", "--param", "opening=0.1:0.2:2",
+                           "--out", str(scene), "--quiet"], capsys)
+    assert "input scene" in err and scene.read_text() == text
+
+
+def test_cli_scene_file_gives_the_part_and_potential(tmp_path, capsys):
+    # the file's part and gravity potential, the library's gripper at each opening
+    base = L.compose_scene("rect1", "yumi", "gravity:g=5")
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(base.to_dict()))
+    out = tmp_path / "s.json"
+    assert main(["sweep", str(path), "--gripper", "parallel-jaw:finger_length=0.06", "--param", "opening=0.1:0.12:2",
+                 "--samples", "6000", "--quiet", "--out", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["potential"] == {"kind": "gravity", "g": 5.0}
+    for row in d["rows"]:
+        assert row["gripper"] == f"parallel-jaw:finger_length=0.06,opening={row['value']:g}"
+        scene = ebcage.Scene(base.polygon, L.parse_gripper_spec(row["gripper"]), base.potential, base.mass)
+        ref = ebcage.synthesize(scene, samples=6000, seed=0)
+        assert row["runs"][0]["best_energy"] == (max(c.energy for c in ref.cages) if ref.cages else 0.0)
+
+
+@pytest.mark.slow
+def test_cli_two_seeds_table_json_and_plot_with_error_bars(tmp_path, capsys):
+    out, fig = tmp_path / "s.json", tmp_path / "s.png"
+    assert main(["sweep", "--object", "L", "--gripper", "parallel-jaw", "--potential", "push",
+                 "--param", "part.size=0.07:0.09:2", "--seeds", "2", "--samples", str(SAMPLES), "--quiet",
+                 "--out", str(out), "--plot", str(fig)]) == 0
+    stdout = capsys.readouterr().out
+    assert "2 seed(s)" in stdout and f"{SAMPLES} samples each" in stdout and "unreachable" in stdout
+    d = json.loads(out.read_text())
+    assert d["seeds"] == [0, 1] and all(len(r["runs"]) == 2 for r in d["rows"])
+    for r in d["rows"]:
+        e = [run["best_energy"] for run in r["runs"]]
+        assert (r["min"], r["max"]) == (min(e), max(e)) and r["best_energy"] == pytest.approx(np.mean(e))
+        assert f"{r['mean']:.6g}" in stdout
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from ebcage.plotting import plot_sweep
+    f = plot_sweep(d)
+    ax = f.axes[0]
+    assert ax.get_ylim()[0] == 0.0 and "part.size (m)" == ax.get_xlabel() and "(J)" in ax.get_ylabel()
+    bars = [c for c in ax.containers if c.__class__.__name__ == "ErrorbarContainer"]
+    assert len(bars) == 1
+    segments = bars[0].lines[2][0].get_segments()  # one vertical bar per value: min to max
+    assert [tuple(np.round(s[:, 1], 12)) for s in segments] == [(round(r["min"], 12), round(r["max"], 12))
+                                                               for r in d["rows"]]
+
+
+def test_help_documents_the_design(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    text = capsys.readouterr().out
+    for phrase in ("part.size", "--seeds", "push", "100000", "1000", "scene", ".pdf"):
+        assert phrase in text
+    assert "--top" not in text
