@@ -32,6 +32,7 @@ def vpush_result():
     return ebcage.synthesize(scenes.load("v-push"), samples=50_000, seed=0, threads=1)
 
 
+@pytest.mark.slow
 def test_half_the_certified_energy_never_escapes(cup, cup_result):
     best = cup_result.best
     assert best is not None and not best.complete and 0 < best.energy <= CUP_U_STAR
@@ -241,6 +242,23 @@ def test_library_reports_progress_through_the_callback_and_prints_nothing(cup, c
     assert capsys.readouterr() == ("", "")
     with pytest.raises(ParameterError, match="progress"):
         sim.perturb_trials(cup, REST, CUP_U_STAR, [0.5], trials=1, duration=0.01, progress=True)
+
+
+def test_fast_stepping_adapter_matches_the_public_api(cup, vpush_result, monkeypatch):
+    # the one adapter to pymunk's internals is only a shortcut: pymunk's public Space.step
+    # gives the same trajectories bit for bit
+    from ebcage.sim import perturb, push
+    s, pose = vpush_result.scene, vpush_result.best.pose
+    fast = [sim.replay_trial(cup, REST, 1, seed=2, energy=CUP_U_STAR, ratio=2.0, duration=0.2, record_every=10),
+            sim.replay_trial(s, pose, 1, seed=2, mode="push", distance=0.03, record_every=10)]
+    monkeypatch.setattr(perturb, "stepper", lambda space: space.step)
+    monkeypatch.setattr(push, "stepper", lambda space: space.step)
+    public = [sim.replay_trial(cup, REST, 1, seed=2, energy=CUP_U_STAR, ratio=2.0, duration=0.2, record_every=10),
+              sim.replay_trial(s, pose, 1, seed=2, mode="push", distance=0.03, record_every=10)]
+    for a, b in zip(fast, public):
+        assert len(a.t) > 5
+        for k in ("t", "poses", "gripper", "energy"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
 
 
 def _no_trials(monkeypatch):
