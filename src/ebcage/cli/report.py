@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
+from .._files import check_output_path
 from ..errors import ParameterError
 from ._common import nonneg_int, positive_int
 
@@ -41,22 +41,8 @@ def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParse
 
 
 def _check_output(out: Path, inputs: list) -> None:
-    """Refuse to overwrite an input, and fail before any work on an unwritable target."""
-    for i in inputs:
-        if i is not None and Path(i).exists() and Path(i).is_file() and out.exists() and out.samefile(i):
-            raise ParameterError(f"--out {out} is an input file; refusing to overwrite it")
-    if out.suffix.lower() not in (".html", ".htm"):
-        raise ParameterError(f"--out {out}: the report is an HTML file, name it *.html")
-    if out.is_dir():
-        raise ParameterError(f"--out {out} is a directory")
-    parent = out.parent if str(out.parent) else Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise ParameterError(f"--out {out}: {parent} is not a directory")
-    existing = parent
-    while not existing.exists():
-        existing = existing.parent
-    if not os.access(existing, os.W_OK):
-        raise ParameterError(f"--out {out}: cannot write in {existing}")
+    """Refuse to overwrite an input, and fail before any work on an unwritable or non-HTML target."""
+    check_output_path(out, "--out", inputs=[i for i in inputs if i is not None], suffixes=(".html", ".htm"))
 
 
 def run(args: argparse.Namespace) -> int:

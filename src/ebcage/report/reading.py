@@ -36,7 +36,7 @@ from ..scene import Scene
 from ..synthesis import synthesize
 from .data import sha256_text
 
-__all__ = ["ReadResult", "read_result", "read_simulation", "load_scene_spec"]
+__all__ = ["ReadResult", "read_result", "result_from_doc", "read_simulation", "load_scene_spec"]
 
 
 @dataclass
@@ -149,13 +149,18 @@ def read_result(path: Union[str, Path], scene: Union[None, str, Path, Scene] = N
         One line, for a file that is not an ebcage result or has no usable scene.
     """
     p = Path(path)
-    name = p.name
-    doc = read_json(p, "result file")
+    return result_from_doc(read_json(p, "result file"), p.name, scene=scene, rerun=rerun, threads=threads,
+                           inputs={f"result file {p.name} sha256": _file_hash(p)})
+
+
+def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = None, rerun: bool = True,
+                    threads: int = 0, inputs: Optional[Dict[str, str]] = None) -> ReadResult:
+    """Like :func:`read_result`, from the parsed JSON ``doc``; ``name`` names it in messages."""
     if not isinstance(doc, dict) or "cages" not in doc:
         raise SceneError(f"{name}: not an ebcage result (needs 'cages'; write one with "
                          "'ebcage synth SCENE --out RESULT.json')")
     problems: List[str] = []
-    inputs = {f"result file {name} sha256": _file_hash(p)}
+    inputs = dict(inputs or {})
     version = doc.get("ebcage")
     if version != __version__:
         problems.append(f"{name} was written by ebcage {version or '(unknown version)'}, this report by "

@@ -1,0 +1,76 @@
+/* ebcage batch report: jobs table, best-energy heat map, parameter trends, failures. */
+(function () {
+  'use strict';
+  const D = EB.data;
+  EB.showProblems(D.problems);
+  const P = D.provenance || {};
+  EB.definitionList(document.getElementById('provenance'), [
+    ['jobs', D.jobs.length], ['done', D.jobs.filter(function (j) { return j.status === 'done'; }).length],
+    ['failed', D.jobs.filter(function (j) { return j.status !== 'done'; }).length],
+    ['grid parameters', D.grid.join(', ')], ['results folder', (P.run || {})['results folder']],
+    ['report by ebcage', P.ebcage], ['report date', P.date], ['report command', P.command], ['report machine', P.machine]]);
+
+  /* heat map: best certified energy per part (rows) and gripper (columns); complete cages on top */
+  function heatmap() {
+    const H = D.heatmap;
+    if (!H.parts.length) return Promise.resolve();
+    let hi = 0;
+    H.values.forEach(function (r) { r.forEach(function (v) { if (typeof v === 'number') hi = Math.max(hi, v); }); });
+    const z = H.values.map(function (r) { return r.map(function (v) { return v === 'complete' ? hi * 1.1 || 1 : v; }); });
+    const text = H.values.map(function (r) { return r.map(function (v) {
+      return v === 'complete' ? 'complete' : (v === null ? 'no cage / failed' : EB.fmt(v, 4)); }); });
+    return Plotly.newPlot('heatmap', [{type: 'heatmap', x: H.grippers, y: H.parts, z: z, text: text,
+      texttemplate: '%{text}', colorscale: 'Viridis', hoverongaps: false,
+      hovertemplate: 'part %{y}<br>gripper %{x}<br>best energy %{text}<extra></extra>',
+      colorbar: {title: {text: 'best energy'}}}],
+      {margin: {l: 140, r: 10, t: 10, b: 120}, xaxis: {automargin: true}, yaxis: {automargin: true}}, EB.plotConfig);
+  }
+
+  /* trends: median and max best energy against the chosen grid parameter */
+  const pick = document.getElementById('trend-param');
+  const params = Array.from(new Set(D.trends.map(function (t) { return t.parameter; })));
+  params.forEach(function (p) { pick.appendChild(EB.el('option', {value: p}, p)); });
+  function trends() {
+    const p = pick.value, rows = D.trends.filter(function (t) { return t.parameter === p; });
+    if (!rows.length) {
+      document.getElementById('trends').textContent = 'no grid parameter varies in this batch';
+      return Promise.resolve();
+    }
+    const x = rows.map(function (r) { return r.value; });
+    return Plotly.react('trends', [
+      {type: 'scatter', mode: 'lines+markers', name: 'median', x: x, y: rows.map(function (r) { return r.median_energy; })},
+      {type: 'scatter', mode: 'lines+markers', name: 'max', x: x, y: rows.map(function (r) { return r.max_energy; }),
+       text: rows.map(function (r) { return r.done + '/' + r.jobs + ' done' + (r.complete ? ', ' + r.complete + ' complete' : ''); }),
+       hovertemplate: '%{x}: %{y:.4g} (%{text})<extra>max</extra>'}],
+      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: p}}, yaxis: {title: {text: 'best energy'}},
+       legend: {orientation: 'h'}}, EB.plotConfig);
+  }
+  pick.addEventListener('change', trends);
+
+  /* failures by reason */
+  const box = document.getElementById('failures');
+  if (!D.failures.length) box.textContent = 'No job failed.';
+  else {
+    const t = EB.el('table', {'class': 'sortable'});
+    t.appendChild(EB.el('thead')); t.appendChild(EB.el('tbody'));
+    box.appendChild(t);
+    EB.sortableTable(t, [{key: 'reason', label: 'reason', text: true}, {key: 'jobs', label: 'jobs'},
+                         {key: 'example', label: 'example error', text: true}],
+                     D.failures.map(function (f, i) { return Object.assign({_id: i, _class: 'failed'}, f); }));
+  }
+
+  /* jobs table */
+  const cols = D.columns.map(function (k) {
+    const c = {key: k, label: k, text: ['error', 'part', 'gripper', 'potential', 'job_id'].includes(k)};
+    if (k === 'job_id') c.render = function (td, r) {
+      if (r._report) td.appendChild(EB.el('a', {href: r._report}, r.job_id));
+      else td.textContent = r.job_id;
+      if (r._result) { td.appendChild(document.createTextNode(' ')); td.appendChild(EB.el('a', {href: r._result}, '[json]')); }
+    };
+    return c;
+  });
+  EB.sortableTable(document.getElementById('jobs'), cols, D.jobs.map(function (j) {
+    return Object.assign({_class: j.status === 'done' ? '' : 'failed'}, j);
+  }));
+  EB.ready([heatmap(), trends()]);
+})();
