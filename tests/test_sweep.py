@@ -105,7 +105,10 @@ def test_values_are_checked_before_any_synthesis(monkeypatch):
 
 
 def _one_line_error(args, capsys):
-    code = main(args)
+    try:
+        code = main(args)
+    except SystemExit as e:  # argparse's own errors
+        code = e.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("ebcage: error:"), err
     return err[0]
@@ -125,8 +128,8 @@ def _one_line_error(args, capsys):
     (["--param", "part.points=3:8:4"], "points must be an integer"),
     (["--param", "part.inner_radius=0.01:0.08:2"], "inner_radius must be < outer_radius"),
     (["--param", "opening=0.1:0.2:2", "--plot", "fig.txt"], "unsupported format '.txt'"),
-    (["--param", "opening=0.1:0.2:2", "--out", "/nonexistent-dir/s.json"], "no directory"),
-    (["--param", "opening=0.1:0.2:2", "--top", "3"], "--top does not apply"),
+    (["--param", "opening=0.1:0.2:2", "--out", "."], "is a directory"),
+    (["--param", "opening=0.1:0.2:2", "--top", "3"], "unrecognized arguments: --top"),
 ])
 def test_cli_bad_sweeps_give_one_line(extra, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -153,9 +156,10 @@ def test_cli_refuses_to_write_over_the_scene_file(tmp_path, capsys):
     scene.write_text(text)
     err = _one_line_error(["sweep", str(scene), "--gripper", "parallel-jaw", "--param", "opening=0.1:0.2:2",
                            "--out", str(scene), "--quiet"], capsys)
-    assert "input scene" in err and scene.read_text() == text
+    assert "input of this run" in err and scene.read_text() == text
 
 
+@pytest.mark.slow
 def test_cli_scene_file_gives_the_part_and_potential(tmp_path, capsys):
     # the file's part and gravity potential, the library's gripper at each opening
     base = L.compose_scene("rect1", "yumi", "gravity:g=5")
@@ -205,4 +209,4 @@ def test_help_documents_the_design(capsys):
     text = capsys.readouterr().out
     for phrase in ("part.size", "--seeds", "push", "100000", "1000", "scene", ".pdf"):
         assert phrase in text
-    assert "--top" not in text
+    assert "--top" not in text and "--threshold" in text

@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Optional
 
 from .._files import write_text_atomic
 from ..errors import ParameterError
@@ -20,10 +19,17 @@ from ..library.sweep import (
     parameter_sweep,
     parse_sweep_param,
 )
-from ._common import add_run_options, complex_options, count_printer, load_scene, positive_int
+from ._common import (
+    add_run_options,
+    complex_options,
+    count_printer,
+    finite_float,
+    load_scene,
+    note_written,
+    positive_int,
+)
 
 DEFAULT_SAMPLES = 100_000
-FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
 EPILOG = f"""\
 The swept parameter: --param [gripper.|part.]NAME=START:STOP:COUNT takes COUNT evenly spaced
@@ -39,7 +45,7 @@ given by friction keeps F = mu (m_O + m_G) g with each part's own mass.
 
 Seeds: each value runs --seeds K syntheses (seeds S, S+1, ...; at most {MAX_SWEEP_SEEDS}, and
 at most {MAX_SWEEP_RUNS} syntheses in all). The table, the JSON (--out) and the plot (--plot;
-.png, .pdf or .svg) give the mean, standard deviation, minimum and maximum over the seeds of
+FIG.png, .pdf or .svg) give the mean, standard deviation, minimum and maximum over the seeds of
 the best certified energy (0 when a run finds no cage; complete cages are counted apart); the
 plot's bars span min to max and its energy axis starts at zero.
 
@@ -67,34 +73,12 @@ def register(sub: "argparse._SubParsersAction") -> None:
                    help="the swept parameter and its values, e.g. gripper.opening=0.08:0.16:9")
     w.add_argument("--seeds", type=positive_int, default=1, metavar="K",
                    help="seeds per value, S to S+K-1 (default 1)")
-    add_run_options(w, DEFAULT_SAMPLES)
-    for action in w._actions:  # a sweep keeps the best cage of each run: --top does not apply
-        if action.dest == "top":
-            action.help = argparse.SUPPRESS
+    add_run_options(w, DEFAULT_SAMPLES, cage_options=False)  # no --top: a sweep keeps each run's best cage
+    w.add_argument("--threshold", type=finite_float, default=0.0, metavar="U",
+                   help="count only cages with energy above U (default 0)")
     w.add_argument("--out", metavar="SWEEP.json", help="write the rows as JSON")
-    w.add_argument("--plot", metavar="FIG.png", help="write the figure (.png, .pdf or .svg)")
+    w.add_argument("--plot", metavar="FIG.png", help="write the figure; format by extension (.png, .pdf, .svg)")
     w.set_defaults(func=run)
-
-
-def _check_output(path: Optional[str], flag: str, inputs: Dict[str, Path],
-                  formats: Optional[tuple] = None) -> None:
-    """Refuse, before any computing, an output path that cannot or must not be written."""
-    if not path:
-        return
-    p = Path(path)
-    if formats is not None and p.suffix.lower() not in formats:
-        raise ParameterError(f"{flag} {path}: unsupported format {p.suffix or '(none)'!r}; "
-                             f"use {', '.join(formats)}")
-    if p.exists() and not p.is_file():
-        raise ParameterError(f"{flag} {path}: exists and is not a regular file")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"{flag} {path}: no directory {str(parent)!r}")
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(f"{flag} {path}: directory {str(parent)!r} is not writable")
-    for what, q in inputs.items():
-        if p.exists() and q.exists() and os.path.samefile(p, q):
-            raise ParameterError(f"{flag} {path}: is the input {what}; refusing to overwrite it")
 
 
 def _energy(value: Optional[float], digits: int = 6) -> str:
@@ -131,8 +115,6 @@ def print_table(result: SweepResult) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.top is not None:
-        raise ParameterError("sweep keeps the best cage of each run; --top does not apply")
     param = parse_sweep_param(args.param)
     if args.seeds > MAX_SWEEP_SEEDS:
         raise ParameterError(f"--seeds must be at most {MAX_SWEEP_SEEDS}, got {args.seeds}")
@@ -140,9 +122,6 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("give a SCENE for the part or the gripper, or both --object and --gripper, "
                              "not all three")
     base = load_scene(args.scene) if args.scene else None
-    inputs = {"scene": Path(args.scene)} if args.scene else {}
-    _check_output(args.out, "--out", inputs)
-    _check_output(args.plot, "--plot", inputs, FIGURE_FORMATS)
     if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
         raise ParameterError("--out and --plot name the same file")
     if not args.quiet:
@@ -154,9 +133,9 @@ def run(args: argparse.Namespace) -> int:
     print_table(result)
     if args.out:
         write_text_atomic(args.out, json.dumps(result.to_dict(), indent=1) + "\n")
-        print(f"wrote {args.out}")
+        note_written(args.out)
     if args.plot:
         from ..plotting.sweep import plot_sweep
         plot_sweep(result, args.plot)
-        print(f"wrote {args.plot}")
+        note_written(args.plot)
     return 0
