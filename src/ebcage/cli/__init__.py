@@ -11,13 +11,13 @@ from typing import List, Optional
 
 from .._version import __version__
 from ..errors import EbcageError, SoundnessError
-from . import analyze, batch, demo, optimize, push, report, robustness, scenes, simulate, sweep, synth
+from . import analyze, batch, demo, import_, optimize, push, report, robustness, scenes, show, simulate, sweep, synth
 from ._common import EXIT_USAGE, WRITTEN, Parser, check_outputs
 
 __all__ = ["main", "build_parser"]
 
 #: The commands, in the order ``ebcage --help`` lists them.
-COMMANDS = (synth, demo, push, analyze, sweep, simulate, robustness, batch, optimize, report, scenes)
+COMMANDS = (synth, demo, push, analyze, sweep, simulate, robustness, batch, optimize, report, import_, show, scenes)
 EXIT_SOUNDNESS = 3
 
 

@@ -14,7 +14,7 @@ from typing import Any, Callable, List, NoReturn, Optional
 
 from .._files import check_output_path, write_text_atomic
 from ..errors import ParameterError, SceneError
-from ..library import compose_scene, scenes
+from ..library import scenes
 from ..options import FILTRATIONS, ComplexOptions
 from ..scene import Scene
 
@@ -72,16 +72,19 @@ def finite_float(text: str) -> float:
     return v
 
 
-def add_run_options(p: argparse.ArgumentParser, samples: int) -> None:
-    """The options of the complex (:class:`~ebcage.options.ComplexOptions`) and --quiet."""
+def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool = True) -> None:
+    """The options of the complex (:class:`~ebcage.options.ComplexOptions`) and --quiet;
+    with ``cage_options`` also --threshold and --top (which choose the cages reported).
+    """
     p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
                    help=f"poses drawn in the workspace (default {samples})")
     p.add_argument("--copies", type=nonneg_int, default=2, metavar="R",
                    help="copies of the samples above and below along theta (default 2)")
     p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="random seed (default 0)")
-    p.add_argument("--threshold", type=finite_float, default=0.0, metavar="U",
-                   help="report cages with energy above U (default 0)")
-    p.add_argument("--top", type=positive_int, default=None, metavar="K", help="keep the K best cages")
+    if cage_options:
+        p.add_argument("--threshold", type=finite_float, default=0.0, metavar="U",
+                       help="report cages with energy above U (default 0)")
+        p.add_argument("--top", type=positive_int, default=None, metavar="K", help="keep the K best cages")
     p.add_argument("--lambda", dest="lam", type=finite_float, default=1.0, metavar="L",
                    help="theta scale of the lift, z = L rho theta (default 1)")
     p.add_argument("--eps", type=finite_float, default=None, help="depth margin (default 1e-9 of the workspace)")
@@ -135,10 +138,13 @@ def count_printer(label: str, quiet: bool) -> Optional[Callable[[int, int], None
 
 
 def load_scene(spec: str) -> Scene:
-    """A scene file, or the name of a built-in scene."""
+    """A scene file (whose part and gripper may reference mesh, CAD or URDF files), or the name
+    of a built-in scene.
+    """
+    from ..importing.compose import load_scene as load_scene_file
     p = Path(spec)
     if p.exists() or spec.endswith(".json"):
-        return Scene.from_json(p)
+        return load_scene_file(p)
     if spec in scenes.names():
         return scenes.load(spec)
     raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
@@ -146,14 +152,17 @@ def load_scene(spec: str) -> Scene:
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
-    """The scene of a command: a file or built-in name, or --object/--gripper/--potential specs."""
+    """The scene of a command: a file or built-in name, or --object/--gripper/--potential specs
+    (library specs or files with options, e.g. ``--gripper hand.urdf:opening=0.06,height=0.01``).
+    """
+    from ..importing.compose import compose_scene as compose_any
     specs = [getattr(args, k, None) for k in ("object", "gripper", "potential")]
     if any(specs):
         if getattr(args, "scene", None):
             raise SceneError("give either a scene (file or name) or --object/--gripper/--potential, not both")
         if not (specs[0] and specs[1]):
             raise SceneError("--object and --gripper are both needed to compose a scene")
-        scene = compose_scene(specs[0], specs[1], specs[2] or "none")
+        scene = compose_any(specs[0], specs[1], specs[2] or "none")
     elif getattr(args, "scene", None):
         scene = load_scene(args.scene)
     else:

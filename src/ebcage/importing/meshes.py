@@ -127,12 +127,14 @@ def section(mesh: Any, height: float, what: str = "mesh") -> List[Shape]:
     return shapes_from_rings(rings, what)
 
 
-def _footprint_record(shapes: List[Shape]) -> List[List[List[float]]]:
+def _footprint_record(shapes: List[Shape]) -> List[Dict[str, Any]]:
+    """Light outlines (for the preview only): ``[{"polygon": ..., "holes": [...]}, ...]``."""
     import shapely
     out = []
-    for shell, _ in shapes:  # a light outline for the preview only
-        p = shapely.Polygon(shell).simplify(0.002 * float(np.ptp(shell, axis=0).max()))
-        out.append(np.round(np.asarray(p.exterior.coords)[:-1], 6).tolist())
+    for shell, holes in shapes:
+        p = shapely.Polygon(shell, holes).simplify(0.002 * float(np.ptp(shell, axis=0).max()))
+        ring = lambda r: np.round(np.asarray(r.coords)[:-1], 6).tolist()  # noqa: E731
+        out.append({"polygon": ring(p.exterior), "holes": [ring(r) for r in p.interiors]})
     return out
 
 

@@ -20,25 +20,18 @@ __all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result", "plot_esca
 
 
 def _mpl():
-    import matplotlib
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        try:
-            matplotlib.use("Agg")
-        except Exception:  # pragma: no cover - an interactive backend is already in use
-            pass
+    """pyplot, with the backend matplotlib chooses: without a display that is Agg already (so
+    headless runs work), with one it is interactive (so ``plt.show()`` works); ``MPLBACKEND``
+    overrides both.  Library code never forces a backend.
+    """
     import matplotlib.pyplot as plt
     return plt
 
 
 def plot_scene(scene: "Scene", ax: "Axes", pose: Optional[Sequence[float]] = None) -> None:
-    """Draw the gripper (grey) and, if ``pose`` is given, the part there."""
-    from matplotlib.patches import Polygon as Patch
-    for g in scene.gripper:
-        ax.add_patch(Patch(g, closed=True, facecolor="0.55", edgecolor="0.2", lw=0.8, zorder=2))
-    if pose is not None:
-        ax.add_patch(Patch(scene.object_at(pose), closed=True, facecolor="tab:blue", alpha=0.35,
-                           edgecolor="tab:blue", zorder=3))
-    ax.set_aspect("equal")
+    """Draw the gripper (grey, with its holes) and, if ``pose`` is given, the part there."""
+    from .scene import draw_scene
+    draw_scene(scene, ax, pose, part=pose is not None)
 
 
 def _arrow(scene: "Scene", ax: "Axes") -> None:
@@ -78,7 +71,7 @@ def _push_arrows(scene: "Scene", ax: "Axes", directions) -> None:
 
 def plot_cages(result: "Result", ax: "Axes", top: int = 6) -> None:
     """The gripper with the part drawn at the ``top`` best cages and their energies."""
-    from matplotlib.patches import Polygon as Patch
+    from .scene import region_patch
     scene = result.scene
     plot_scene(scene, ax)
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
@@ -86,9 +79,8 @@ def plot_cages(result: "Result", ax: "Axes", top: int = 6) -> None:
     handles = []
     for i, c in enumerate(result.cages[:top]):
         col = colors[i % len(colors)]
-        poly = scene.object_at(c.pose)
-        patch = Patch(poly, closed=True, facecolor=col, alpha=0.25 if i else 0.4, edgecolor=col, lw=1.2,
-                      zorder=3 + (top - i))
+        patch = region_patch(scene.object_at(c.pose), scene.holes_at(c.pose), facecolor=col,
+                             alpha=0.25 if i else 0.4, edgecolor=col, lw=1.2, zorder=3 + (top - i))
         ax.add_patch(patch)
         ax.plot(c.pose[0], c.pose[1], "+", color=col, ms=6, zorder=10)
         label = "complete cage" if c.complete else f"u >= {c.energy:.4g}"
@@ -271,4 +263,5 @@ def _save(fig, path) -> None:
 
 
 # at the end: plotting/sweep.py takes _mpl and _save from this module
+from .scene import plot_scene_preview, scene_png  # noqa: E402,F401 - Scene.plot and its notebook figure
 from .sweep import plot_sweep  # noqa: E402
