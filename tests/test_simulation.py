@@ -343,6 +343,16 @@ def test_videos_carry_a_scale_bar_and_the_force_arrow(cup, vpush_result, tmp_pat
     assert "push" in [t.get_text() for t in ax.texts] and arrow.xy[1] > arrow.xyann[1]
 
 
+def test_cli_shows_a_contradicted_bound_on_stderr_and_exits_1(tmp_path, cup_result, capsys):
+    d = json.loads(cup_result.to_json())
+    d["cages"][0]["energy"] *= 10          # a wrong "certified" bound: half of it still escapes
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(d))
+    assert _cli("simulate", str(bad), "--trials", "2", "--energy-ratio", "0.5", "--quiet") == 1
+    err = capsys.readouterr().err
+    assert "CERTIFIED BOUND CONTRADICTED" in err and "ebcage.sim.replay_trial(" in err
+
+
 def test_interrupt_while_writing_says_what_was_written(tmp_path, cup_result, capsys, monkeypatch):
     from ebcage.cli import simulate
     res = tmp_path / "cup.json"

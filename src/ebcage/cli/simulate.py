@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import sys
 from pathlib import Path
@@ -116,6 +117,27 @@ def run(args: argparse.Namespace) -> int:
     cages = cages[:args.cages]
     if args.mode == "push" and direction is None:
         direction = push_direction(scene)
+    # a contradicted bound is logged by ebcage.sim: show it on stderr whatever the logging set-up
+    loud = logging.StreamHandler(sys.stderr)
+    loud.setFormatter(logging.Formatter("%(message)s"))
+    logging.getLogger("ebcage.sim").addHandler(loud)
+    try:
+        rows = _trials(args, scene, cages, ratios, direction)
+    finally:
+        logging.getLogger("ebcage.sim").removeHandler(loud)
+    print(format_table(rows))
+    written: List[str] = []
+    try:
+        _write(args, outputs, scene, cages, rows, written)
+    except KeyboardInterrupt:
+        what = f"wrote {', '.join(written)} only" if written else "no output file written"
+        print(f"ebcage: interrupted; {what}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 1 if any(r.get("contradictions") for r in rows) else 0
+
+
+def _trials(args: argparse.Namespace, scene: Any, cages: List[Dict[str, Any]], ratios: List[float],
+            direction: Optional[Tuple[float, float]]) -> List[Dict[str, Any]]:
     rows: List[Dict[str, Any]] = []
     if args.mode == "perturb":
         for k, c in enumerate(cages):
@@ -131,15 +153,7 @@ def run(args: argparse.Namespace) -> int:
             rows.append(push_trials(scene, None, direction, args.trials, distance=args.distance,
                                     seed=args.seed, jobs=args.jobs, baseline=True,
                                     progress=count_printer("push from random poses: trials", args.quiet)))
-    print(format_table(rows))
-    written: List[str] = []
-    try:
-        _write(args, outputs, scene, cages, rows, written)
-    except KeyboardInterrupt:
-        what = f"wrote {', '.join(written)} only" if written else "no output file written"
-        print(f"ebcage: interrupted; {what}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return 1 if any(r.get("contradictions") for r in rows) else 0
+    return rows
 
 
 def _write(args: argparse.Namespace, outputs: Dict[str, Path], scene: Any, cages: List[Dict[str, Any]],
