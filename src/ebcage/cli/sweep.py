@@ -39,7 +39,7 @@ Examples: --param gripper.opening=0.08:0.16:9, --param part.size=0.06:0.10:5,
 
 The scene: --object PART and --gripper SPEC are library specs (see 'ebcage scenes'); the swept
 one must be a spec. A SCENE (file or built-in name) may stand in for the other one and gives
-the potential unless --potential is given: 'ebcage sweep cup.json --gripper parallel-jaw
+the potential unless --potential is given: 'ebcage sweep my-scene.json --gripper parallel-jaw
 --param opening=0.08:0.16:5' sweeps the gripper around the file's part. A push potential
 given by friction keeps F = mu (m_O + m_G) g with each part's own mass.
 
