@@ -44,50 +44,66 @@ __all__ = ["run_job", "execute", "resolve_scene", "failed_outcome", "stamp", "wr
 REASONS = ("error", "soundness", "timeout", "memory", "crashed", "worker-died")
 
 
-def _geometry_importer():
-    """``ebcage.importing.compose_scene`` if that room exists in this version, else None."""
+def _importing():
+    """The ``ebcage.importing`` room (geometry files) if this version has it, else None."""
     try:
-        from ..importing import compose_scene
-    except ImportError:  # not in this version (or not importable): library specs and scene files only
+        from .. import importing
+        importing.compose_scene, importing.load_scene  # noqa: B018 - a stale install lacks them
+    except (ImportError, AttributeError):
         return None
-    return compose_scene
+    return importing
 
 
-def _library_compose(part: str, gripper: str, potential: str, base_dir: Path) -> Scene:
-    """Library specs, or scene JSON files whose object (part) or gripper is taken."""
-    from ..library import parse_gripper_spec, parse_part_spec, parse_potential_spec
-    if is_file_ref(part):
-        if not part.endswith(".json"):
-            raise SceneError(f"part {part!r}: reading geometry files needs ebcage.importing (not in this version)")
-        s = Scene.from_json(base_dir / part)
-        polygon, mass = s.local_polygon, s.mass
-    else:
-        polygon, mass = parse_part_spec(part)
-    if is_file_ref(gripper):
-        if not gripper.endswith(".json"):
-            raise SceneError(f"gripper {gripper!r}: reading geometry files needs ebcage.importing")
-        grip = Scene.from_json(base_dir / gripper).gripper
-    else:
-        grip = parse_gripper_spec(gripper)
-    pot = parse_potential_spec(potential, object_mass=mass)
-    return Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, name=f"{part} in {gripper}")
+def _scene_file(path: Path) -> Scene:
+    importing = _importing()
+    return importing.load_scene(path) if importing is not None else Scene.from_json(path)
+
+
+def _is_scene_file(spec: str) -> bool:
+    return is_file_ref(spec) and spec.lower().endswith(".json")
+
+
+def _part_of(scene: Scene) -> Dict[str, Any]:
+    d = scene.to_dict()["object"]
+    return {k: d[k] for k in ("polygon", "holes", "mass") if k in d}
 
 
 def resolve_scene(job: Job) -> Scene:
-    """The scene of a job: a scene file or built-in scene, or part x gripper x potential."""
+    """The scene of a job: a scene file or built-in scene, or part x gripper x potential.
+
+    Parts and grippers are library specs, scene JSON files (their object, their gripper) or,
+    with :mod:`ebcage.importing`, geometry files with options.
+    """
     base = Path(job.base_dir)
     c = job.content
     if c["scene"] is not None:
         if is_file_ref(c["scene"]):
-            return Scene.from_json(base / c["scene"])
+            return _scene_file(base / c["scene"])
         from ..library import scenes
         if c["scene"] not in scenes.names():
             raise SceneError(f"no built-in scene {c['scene']!r} (built-ins: {', '.join(scenes.names())})")
         return scenes.load(c["scene"])
-    importer = _geometry_importer()
-    if importer is not None:
-        return importer(c["part"], c["gripper"], c["potential"], base)
-    return _library_compose(c["part"], c["gripper"], c["potential"], base)
+    part, gripper, potential = c["part"], c["gripper"], c["potential"]
+    name = f"{part} in {gripper}"
+    importing = _importing()
+    if importing is not None:
+        obj: Any = _part_of(_scene_file(base / part)) if _is_scene_file(part) else part
+        grip: Any = ({"polygons": _scene_file(base / gripper).to_dict()["gripper"]["polygons"]}
+                     if _is_scene_file(gripper) else gripper)
+        return importing.compose_scene(obj, grip, potential, base, name=name)
+    from ..library import parse_gripper_spec, parse_part_spec, parse_potential_spec
+    if is_file_ref(part) and not _is_scene_file(part):
+        raise SceneError(f"part {part!r}: reading geometry files needs ebcage.importing (not in this version)")
+    if is_file_ref(gripper) and not _is_scene_file(gripper):
+        raise SceneError(f"gripper {gripper!r}: reading geometry files needs ebcage.importing")
+    if _is_scene_file(part):
+        s = Scene.from_json(base / part)
+        polygon, mass = s.local_polygon, s.mass
+    else:
+        polygon, mass = parse_part_spec(part)
+    grips = Scene.from_json(base / gripper).gripper if _is_scene_file(gripper) else parse_gripper_spec(gripper)
+    pot = parse_potential_spec(potential, object_mass=mass)
+    return Scene(polygon=polygon, gripper=grips, potential=pot, mass=mass, name=name)
 
 
 def _options(job: Job, threads: int) -> ComplexOptions:
