@@ -19,14 +19,12 @@ filtration and union-find, and one swept-region test.  Since each bound is certi
 estimated probability is that of a *certified* success; the true success rate can only be
 higher.  The 95 % interval is Wilson's.
 
-Examples
---------
->>> from ebcage.library import scenes
->>> ring = scenes.load("ring-spin")
->>> g = success_probability(ring, (0.0, 0.0, 0.0), sigma=(0.002, 0.002, 0.5), count=200,
-...                         samples=5_000, seed=1)
->>> g.probability, g.successes
-(1.0, 200)
+Example (a complete cage: every pose near the centre of the closed ring succeeds)::
+
+    from ebcage.library import scenes
+    g = success_probability(scenes.load("ring-spin"), (0.0, 0.0, 0.0), sigma=(0.002, 0.002, 0.5),
+                            count=10_000, samples=8_000, seed=1)
+    g.probability, g.interval    # 1.0, (0.99962, 1.0)
 """
 
 from __future__ import annotations
