@@ -105,3 +105,19 @@ def test_cli(tmp_path, capsys):
     assert fig.stat().st_size > 10_000
     assert main(["robustness", "ring-spin", "--sigma", "1,2", "--quiet"]) == 2
     assert "--sigma" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_pymunk_pushes_from_the_same_poses():
+    from ebcage.optimize.robustness import simulate_pushes
+    s = scenes.load("v-push")
+    cc = CageComplex(s, samples=20_000, seed=1)
+    nominal = cc.cages().best.pose + np.array([0.0, 0.004, 0.0])   # off the contact, most poses free
+    g = success_probability(s, nominal, threshold=0.005, count=500, seed=2, cage_complex=cc)
+    cmp = simulate_pushes(g, trials=16, distance=0.05, seed=0)
+    n = cmp["poses"]
+    assert n == 16 and cmp["both"] + cmp["predicted_only"] + cmp["simulated_only"] + cmp["neither"] == n
+    assert cmp["predicted"] == g.success[:n].mean()
+    assert cmp["in_collision"] == int(np.count_nonzero(~g.free[:n]))
+    # a certified push cage that the gripper can reach holds the part in the simulation too
+    assert cmp["both"] >= 0.8 * int(g.success[:n].sum()) > 0

@@ -52,7 +52,7 @@ _CHUNK = 2048   # poses per block of the swept-region test (bounds its memory)
 
 def wilson_interval(successes: int, trials: int) -> Tuple[float, float]:
     """95 % Wilson score interval (the physics package's, so both report the same kind)."""
-    from ..sim.statistics import wilson_interval as wilson
+    from ..sim import wilson_interval as wilson
     return wilson(int(successes), int(trials))
 
 
@@ -342,19 +342,10 @@ def region_grid(cc: CageComplex, theta: float, extent: Tuple[float, float, float
     return xs, ys, lower.reshape(X.shape)
 
 
-def _sim_push_trials() -> Any:
-    """``ebcage.sim.push_trials``; while the physics package is being moved, the old module."""
-    import importlib
-    try:
-        return importlib.import_module("ebcage.sim").push_trials
-    except (ImportError, AttributeError):  # transitional: ebcage.simulation until the move lands
-        return importlib.import_module("ebcage.simulation").push_trials
-
-
 def _push_one_pose(args: Tuple[Dict[str, Any], Tuple[float, float, float], Tuple[float, float], float, int]) -> bool:
     """One pymunk push from exactly this pose (no extra noise): kept by the gripper?"""
     scene_dict, pose, direction, distance, seed = args
-    push_trials = _sim_push_trials()
+    from ..sim import push_trials
     row = push_trials(Scene.from_dict(scene_dict), pose, direction, trials=1, distance=distance,
                       noise_xy=0.0, noise_theta=0.0, seed=seed)
     return bool(row["successes"] == 1)

@@ -16,15 +16,6 @@ from .study import Problem, StudyResult
 __all__ = ["bracket", "write_outputs"]
 
 
-def _perturb_trials() -> Any:
-    """``ebcage.sim.perturb_trials``; while the physics package is being moved, the old module."""
-    import importlib
-    try:
-        return importlib.import_module("ebcage.sim").perturb_trials
-    except (ImportError, AttributeError):  # transitional: ebcage.simulation until the move lands
-        return importlib.import_module("ebcage.simulation").perturb_trials
-
-
 def _fin(v: Optional[float]) -> Optional[float]:
     return None if v is None or not math.isfinite(v) else float(v)
 
@@ -43,6 +34,7 @@ def bracket(problem: Problem, params: Dict[str, Any], *, ratios: Sequence[float]
     """
     from ..analysis import add_upper_bounds
     from ..pushing import push_sweep
+    from ..sim import perturb_trials
     from ..synthesis import synthesize
     trials = check_int(trials, "trials", 1)
     duration = check_number(duration, "duration", positive=True)
@@ -63,7 +55,7 @@ def bracket(problem: Problem, params: Dict[str, Any], *, ratios: Sequence[float]
             entry.update(lower=_fin(best.energy), upper=best.upper, complete=best.complete,
                          pose=[float(v) for v in best.pose])
             if simulate:
-                rows = _perturb_trials()(scene, best.pose, None if best.complete else best.energy, ratios, trials,
+                rows = perturb_trials(scene, best.pose, None if best.complete else best.energy, ratios, trials,
                                          seed=seed, jobs=jobs, duration=duration)
                 entry["retention"] = [{k: r[k] for k in ("ratio", "kinetic", "absolute", "trials", "successes",
                                                          "rate", "ci_low", "ci_high", "max_drift")} for r in rows]
