@@ -128,6 +128,8 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
                                   "distributed.admin.system-monitor.gil.enabled": False}), _sigint_ignored():
                 lc = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                       host="127.0.0.1", dashboard_address=None,
+                                                      # no dashboard; its HTTP server on a free port
+                                                      scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                                       silence_logs=logging.ERROR))
                 client = stack.enter_context(Client(lc))
             threads = max(1, cores // n)
