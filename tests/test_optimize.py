@@ -140,3 +140,20 @@ def test_cli_outputs(tmp_path, capsys):
     assert len(pd.read_parquet(out / "trials.parquet")) == 4
     assert main(["optimize", "--param", "opening=0.2:0.1", "--quiet"]) == 2
     assert "range" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_cli_on_the_batch_dask_executor(tmp_path):
+    pytest.importorskip("distributed")
+    db = tmp_path / "s.db"
+    args = ["optimize", "--param", "opening=0.11:0.16", "--fixed", "finger_length=0.08", "--trials", "3",
+            "--samples", "2500", "--scheduler", "local", "--jobs", "2", "--storage", f"sqlite:///{db}",
+            "--study-name", "d", "--no-bracket", "--quiet"]
+    assert main(args) == 0
+    import optuna
+    study = optuna.load_study(study_name="d", storage=f"sqlite:///{db}")
+    done = [t for t in study.trials if t.state.name == "COMPLETE"]
+    assert len(done) == 3
+    p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, parts=["hex"],
+                samples=2500)
+    assert done[0].value == evaluate(p, done[0].params, threads=1)["value"]

@@ -93,7 +93,9 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--storage", default=None, metavar="URL", help="Optuna storage, e.g. sqlite:///study.db")
     p.add_argument("--study-name", default=None, metavar="NAME", help="study to create or resume")
     p.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="evaluations in parallel (1)")
-    p.add_argument("--scheduler", default=None, metavar="ADDR", help="run evaluations on this Dask scheduler")
+    p.add_argument("--scheduler", default=None, metavar="ADDR|local",
+                   help="run evaluations on this Dask scheduler (tcp://HOST:PORT), or 'local': a Dask "
+                        "LocalCluster of --jobs workers (the batch executor)")
     p.add_argument("--threads", type=nonneg_int, default=0, help="core threads per evaluation (0: all)")
     p.add_argument("--out", default=None, metavar="DIR", help="write spec, scene, trials, report and figures")
     p.add_argument("--no-bracket", action="store_true", help="skip upper bounds and simulation of the winner")
@@ -130,10 +132,13 @@ def run(args: argparse.Namespace) -> int:
         executor, threads = None, args.threads
         if args.scheduler is not None:
             from ..batch.run import dask_executor
-            executor, cluster_threads = stack.enter_context(dask_executor(scheduler=args.scheduler))
+            local = args.scheduler == "local"
+            executor, cluster_threads = stack.enter_context(dask_executor(
+                scheduler=None if local else args.scheduler, workers=args.jobs if local else None))
             threads = args.threads or cluster_threads
         result = run_study(problem, args.trials, sampler=args.sampler, seed=args.seed, storage=args.storage,
-                           study_name=args.study_name, executor=executor, jobs=args.jobs, threads=threads,
+                           study_name=args.study_name, executor=executor,
+                           jobs=args.jobs if args.scheduler is None else max(args.jobs, 2), threads=threads,
                            grid_points=args.grid_points, progress=None if args.quiet else say)
     print(result.summary())
     brackets = None
