@@ -121,3 +121,19 @@ def test_pymunk_pushes_from_the_same_poses():
     assert cmp["in_collision"] == int(np.count_nonzero(~g.free[:n]))
     # a certified push cage that the gripper can reach holds the part in the simulation too
     assert cmp["both"] >= 0.8 * int(g.success[:n].sum()) > 0
+
+
+def test_back_off_moves_only_colliding_poses_forward_until_free():
+    from ebcage.optimize.robustness import back_off
+    s = scenes.load("v-push")
+    q = sample_poses((0.0, 0.04, 0.0), (0.01, 0.01, 0.3), 400, seed=3)
+    free = s.collision_free(q)
+    assert 0 < free.sum() < len(q)
+    moved = back_off(s, q, (0.0, 1.0))
+    assert s.collision_free(moved).all()
+    assert np.array_equal(moved[free], q[free])
+    shift = moved[~free] - q[~free]
+    assert np.all(shift[:, 0] == 0) and np.all(shift[:, 2] == 0) and np.all(shift[:, 1] > 0)
+    step = 0.05 * s.object_diameter
+    # the first free position on the lattice of steps: one step less still collides
+    assert not s.collision_free(moved[~free] - [0.0, step, 0.0]).any()

@@ -46,6 +46,9 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--poses", type=positive_int, default=10_000, metavar="N", help="noisy poses drawn (10000)")
     add_run_options(p, 50_000)
     p.add_argument("--no-reach", action="store_true", help="push: do not require the approach to be free")
+    p.add_argument("--backoff", action="store_true",
+                   help="push: move poses in collision forward along the push until free (the gripper "
+                        "starts behind the part, as in the pymunk trials)")
     p.add_argument("--simulate", type=nonneg_int, nargs="?", const=200, default=0, metavar="N",
                    help="also push the first N noisy poses in pymunk and compare (default N 200)")
     p.add_argument("--distance", type=float, default=0.15, metavar="D", help="simulated push distance (0.15)")
@@ -75,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         nominal = _numbers(args.pose, 3, "--pose")
     g = success_probability(scene, nominal, sigma, args.threshold, args.poses, args.seed, cage_complex=cc,
-                            reach=not args.no_reach)
+                            reach=not args.no_reach, backoff=args.backoff)
     print(g.summary())
     out = g.to_dict()
     if args.simulate:

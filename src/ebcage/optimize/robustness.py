@@ -43,7 +43,7 @@ from ..scene import Scene
 from ..synthesis import CageComplex
 
 __all__ = ["GraspSuccess", "success_probability", "sample_poses", "lower_bounds", "approach_free_many",
-           "region_grid", "simulate_pushes", "wilson_interval"]
+           "back_off", "region_grid", "simulate_pushes", "wilson_interval"]
 
 #: Default pose noise: the original paper's robot test (5 mm, 0.04 rad).
 DEFAULT_SIGMA = (0.005, 0.005, 0.04)
@@ -256,7 +256,8 @@ def success_probability(scene: Scene, nominal: Optional[Sequence[float]] = None,
                         sigma: Sequence[float] = DEFAULT_SIGMA, threshold: float = 0.0, count: int = 10_000,
                         seed: int = 0, *, initial_poses: Optional[np.ndarray] = None,
                         options: Optional[ComplexOptions] = None, cage_complex: Optional[CageComplex] = None,
-                        reach: bool = True, rule: Optional[str] = None, **overrides: Any) -> GraspSuccess:
+                        reach: bool = True, backoff: bool = False, rule: Optional[str] = None,
+                        **overrides: Any) -> GraspSuccess:
     """Probability that a noisy initial pose lies in a cage of certified energy >= ``threshold``.
 
     Parameters
@@ -283,6 +284,10 @@ def success_probability(scene: Scene, nominal: Optional[Sequence[float]] = None,
     reach : bool
         With a push potential, also require the straight approach along the push direction
         to be free (default).
+    backoff : bool
+        With a push potential, a pose in collision is first moved forward along the push
+        direction (the gripper starts further back, as in the pymunk pushing trials) in steps
+        of 5 % of the part's diameter until it is free; ``poses`` then holds the moved poses.
     rule : str, optional
         Filtration rule (default the complex's).
 
@@ -302,6 +307,8 @@ def success_probability(scene: Scene, nominal: Optional[Sequence[float]] = None,
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0 or not np.all(np.isfinite(poses)):
             raise ParameterError("initial_poses must be a non-empty (n, 3) array of finite x, y, theta")
         sig = None
+    if backoff and scene.potential.kind == "push":
+        poses = back_off(scene, poses, scene.potential.direction)
     timings: Dict[str, float] = {}
     if cage_complex is None:
         if options is None:
@@ -324,6 +331,24 @@ def success_probability(scene: Scene, nominal: Optional[Sequence[float]] = None,
     return GraspSuccess(scene=scene, nominal=q0, sigma=sig, threshold=threshold, seed=seed, poses=poses,
                         lower=lower, free=free, certified=cert, reachable=reachable, success=ok & reachable,
                         timings=timings, complex_parameters=params, cage_complex=cc)
+
+
+def back_off(scene: Scene, poses: np.ndarray, direction: Sequence[float], step: Optional[float] = None,
+             limit: int = 2000) -> np.ndarray:
+    """Poses in collision moved along ``+direction`` in steps (default 5 % of the part's diameter)
+    until free; the loop runs over steps, each a vectorised collision query of the poses left.
+    """
+    q = np.array(poses, float).reshape(-1, 3)
+    v = check_vector(direction, "direction", 2)
+    v = v / np.linalg.norm(v)
+    step = 0.05 * scene.object_diameter if step is None else check_number(step, "step", positive=True)
+    left = np.flatnonzero(~scene.collision_free(q))
+    for _ in range(limit):
+        if not len(left):
+            break
+        q[left, :2] += step * v
+        left = left[~scene.collision_free(q[left])]
+    return q
 
 
 def region_grid(cc: CageComplex, theta: float, extent: Tuple[float, float, float, float], resolution: int = 120,
