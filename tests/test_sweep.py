@@ -210,3 +210,21 @@ def test_help_documents_the_design(capsys):
     for phrase in ("part.size", "--seeds", "push", "100000", "1000", "scene", ".pdf"):
         assert phrase in text
     assert "--top" not in text and "--threshold" in text
+
+
+def test_plot_draws_complete_cages_on_the_edge_not_at_an_energy():
+    from ebcage.plotting import plot_sweep
+
+    def row(value, energies):
+        finite = [e for e in energies if math.isfinite(e)]
+        return {"value": value, "runs": [{"cages": 1, "best_energy": e} for e in energies],
+                "mean": np.mean(finite) if finite else None, "min": min(finite, default=None),
+                "max": max(finite, default=None), "complete_seeds": sum(map(math.isinf, energies))}
+    d = {"parameter": "gripper.opening", "unit": "m", "part": "hex", "gripper": "yumi", "potential": {"kind": "none"},
+         "seeds": [0, 1], "samples": 10, "rows": [row(0.1, [math.inf, math.inf]), row(0.2, [0.3, 0.5])]}
+    ax = plot_sweep(d).axes[0]
+    assert ax.get_ylim()[0] == 0.0 and ax.get_ylim()[1] > 0.5
+    (marks,) = [c for c in ax.collections if c.get_label().startswith("complete cage")]
+    assert marks.get_transform() != ax.transData  # placed in axes coordinates along the top
+    assert marks.get_offsets().tolist() == [[0.1, 0.95]]
+    assert ax.get_xlim()[0] < 0.1  # the edge marker stays in view

@@ -24,8 +24,8 @@ _UNITS = {"m": "m", "deg": "degrees", "kg/m^2": "kg/m$^2$"}
 def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Path, None] = None,
                title: Optional[str] = None) -> "Figure":
     """Mean best certified energy over the seeds at each value (bars: min to max over the
-    seeds), complete cages as triangles above the finite ones, values without any cage as
-    crosses on zero.
+    seeds), complete cages as triangles along the top edge (with how many seeds gave one),
+    values without any cage as crosses on zero.
 
     ``sweep`` is a :class:`~ebcage.library.sweep.SweepResult` or its ``to_dict()`` (a sweep
     JSON file read back).
@@ -49,12 +49,14 @@ def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Pat
                     color="tab:blue", ecolor="tab:blue", capsize=3, lw=1.2, label=what)
     top = float(np.nanmax(hi)) * 1.15 if fin.any() and np.nanmax(hi) > 0 else 1.0
     if (complete > 0).any():
+        # infinite energy: drawn along the top edge (axes coordinates), not at a made-up value
         k = complete > 0
-        ax.scatter(x[k], np.full(k.sum(), top), marker="^", color="tab:red", zorder=3,
-                   label="complete cage (some seeds)" if seeds > 1 else "complete cage")
-        for xi, ci in zip(x[k], complete[k]):
-            if seeds > 1:
-                ax.annotate(f"{ci}/{seeds}", (xi, top), textcoords="offset points", xytext=(0, 5),
+        edge = ax.get_xaxis_transform()
+        ax.scatter(x[k], np.full(k.sum(), 0.95), marker="^", color="tab:red", zorder=3, transform=edge,
+                   clip_on=False, label="complete cage (infinite energy)" + ("; n/K seeds" if seeds > 1 else ""))
+        if seeds > 1:
+            for xi, ci in zip(x[k], complete[k]):
+                ax.annotate(f"{ci}/{seeds}", (xi, 0.95), xycoords=edge, textcoords="offset points", xytext=(0, -12),
                             ha="center", fontsize=7, color="tab:red")
     none = cages == 0
     if none.any():
@@ -62,7 +64,9 @@ def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Pat
     unit = _UNITS.get(d.get("unit", ""), d.get("unit", ""))
     ax.set_xlabel(f"{d['parameter']}" + (f" ({unit})" if unit else ""))
     ax.set_ylabel("best certified escape energy (J)")
-    ax.set_ylim(bottom=0.0, top=top * 1.12)
+    ax.set_ylim(bottom=0.0, top=top * 1.2)
+    span = float(x.max() - x.min()) or max(abs(float(x[0])), 1.0)
+    ax.set_xlim(float(x.min()) - 0.05 * span, float(x.max()) + 0.05 * span)  # the edge markers too
     if title is None:
         title = (f"Best certified energy against {d['parameter']}: {d['part']} in {d['gripper']}, "
                  f"potential {d['potential'].get('kind', '?')}\n{seeds} seed(s) x {d['samples']} samples")
