@@ -87,7 +87,7 @@ def test_bad_scene_files(tmp_path, text, message):
     (["synth", "cup", "--nu", "1.5"], "nu"),
     (["synth", "nowhere.json"], "cannot read"),
     (["synth", "no-such-scene"], "built-in"),
-    (["synth", "cup", "--samples", "10"], "too few"),
+    (["synth", "cup", "--samples", "5"], "too few"),  # fewer than 10 can collide
 ])
 def test_bad_arguments(args, message):
     p = run(*args, "--quiet")
