@@ -74,3 +74,13 @@ def test_a_scene_where_a_result_is_expected_is_named(tmp_path):
     scene.write_text(json.dumps(scenes.load("cup").to_dict()))
     res = _run("analyze", str(scene), "--cage", "1")
     assert res.returncode == 2 and "scene file, not a result" in res.stderr
+
+
+def test_a_scene_files_potential_can_be_overridden(tmp_path):
+    out = tmp_path / "s.json"
+    res = _run("synth", "v-gravity", "--potential", "push:direction=0,1,force=2", "--save-scene", str(out),
+               "--samples", "20000", "--quiet")
+    assert res.returncode == 0, res.stderr
+    d = json.loads(out.read_text())
+    assert d["potential"]["kind"] == "push" and d["potential"]["force"] == 2
+    assert d["object"] == scenes.load("v-gravity").to_dict()["object"]

@@ -14,7 +14,7 @@ from typing import Any, Callable, List, NoReturn, Optional
 
 from .._files import check_output_path, write_text_atomic
 from ..errors import ParameterError, SceneError
-from ..library import scenes
+from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, ComplexOptions
 from ..scene import Scene
 
@@ -157,9 +157,16 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     """
     from ..importing.compose import compose_scene as compose_any
     specs = [getattr(args, k, None) for k in ("object", "gripper", "potential")]
-    if any(specs):
-        if getattr(args, "scene", None):
-            raise SceneError("give either a scene (file or name) or --object/--gripper/--potential, not both")
+    if any(specs) and getattr(args, "scene", None):
+        # a scene with some of its parts replaced: --potential, --object or --gripper override it
+        scene = load_scene(args.scene)
+        if specs[0] or specs[1]:
+            d = scene.to_dict()
+            scene = compose_any(specs[0] or d["object"], specs[1] or d["gripper"], scene.potential,
+                                name=scene.name)
+        if specs[2]:
+            scene = scene.with_potential(parse_potential_spec(specs[2], scene.mass))
+    elif any(specs):
         if not (specs[0] and specs[1]):
             raise SceneError("--object and --gripper are both needed to compose a scene")
         scene = compose_any(specs[0], specs[1], specs[2] or "none")
