@@ -248,24 +248,55 @@ def energies_agree(a, b) -> bool:
     return abs(a - b) <= REL_TOL * max(abs(a), abs(b), 1e-300)
 
 
+def diagram_difference(b1, e1, b2, e2, rel_tol: float = REL_TOL) -> str:
+    """'' when two H2 diagrams (births, deaths; pairs of positive persistence) agree, else why not.
+
+    Robust to rounding: births equal within ``rel_tol`` (of the diagrams' scale) form one
+    cluster (clustered on both diagrams together), and within a cluster the sorted deaths are
+    compared, so two births that differ in the 13th digit cannot pair a point with the wrong
+    death.  A real difference (a missing, extra or moved point) still shows.
+    """
+    import numpy as np
+    b1, e1, b2, e2 = (np.asarray(v, float) for v in (b1, e1, b2, e2))
+    if len(b1) != len(b2):
+        return f"{len(b1)} pairs in ebcage, {len(b2)} in GUDHI"
+    if len(b1) == 0:
+        return ""
+    finite = np.concatenate([b1, b2, e1, e2])
+    finite = finite[np.isfinite(finite)]
+    tol = rel_tol * max(float(np.abs(finite).max()) if finite.size else 1.0, 1e-300) + 1e-12
+    births = np.concatenate([b1, b2])
+    order = np.argsort(births, kind="stable")
+    sb = births[order]
+    gap = np.ones(len(sb), dtype=bool)
+    with np.errstate(invalid="ignore"):  # inf - inf: equal births, caught by ==
+        gap[1:] = ~((sb[1:] == sb[:-1]) | (np.abs(sb[1:] - sb[:-1]) <= tol))
+    cluster = np.empty(len(births), dtype=np.int64)
+    cluster[order] = np.cumsum(gap)
+    c1, c2 = cluster[:len(b1)], cluster[len(b1):]
+    o1, o2 = np.lexsort((e1, c1)), np.lexsort((e2, c2))
+    if not np.array_equal(c1[o1], c2[o2]):
+        bad = int(np.count_nonzero(c1[o1] != c2[o2]))
+        return f"{bad} of {len(b1)} births differ"
+    d1, d2 = e1[o1], e2[o2]
+    with np.errstate(invalid="ignore"):
+        close = (d1 == d2) | (np.abs(d1 - d2) <= tol)
+    if not close.all():
+        return f"{int(np.count_nonzero(~close))} of {len(b1)} deaths differ"
+    return ""
+
+
 def diagrams_agree(f_ebcage: str, f_gudhi: str) -> str:
-    """'' when the two H2 diagrams (pairs of positive persistence) agree, else why not."""
+    """'' when the two H2 diagrams stored in ``.npz`` files agree, else why not."""
     import numpy as np
     d = []
     for f in (f_ebcage, f_gudhi):
         z = np.load(f)
         b, e = z["birth"], z["death"]
         keep = (b - e) > 1e-12 * np.maximum(1.0, np.abs(np.where(np.isinf(b), e, b)))
-        o = np.lexsort((e[keep], b[keep]))
-        d.append((b[keep][o], e[keep][o]))
+        d.append((b[keep], e[keep]))
     (b1, e1), (b2, e2) = d
-    if len(b1) != len(b2):
-        return f"{len(b1)} pairs in ebcage, {len(b2)} in GUDHI"
-    if not (np.allclose(b1, b2, rtol=REL_TOL, atol=1e-12) and np.allclose(e1, e2, rtol=REL_TOL, atol=1e-12)):
-        bad = int(np.count_nonzero(~np.isclose(b1, b2, rtol=REL_TOL, atol=1e-12) |
-                                   ~np.isclose(e1, e2, rtol=REL_TOL, atol=1e-12)))
-        return f"{bad} of {len(b1)} pairs differ"
-    return ""
+    return diagram_difference(b1, e1, b2, e2)
 
 
 def text_table(cols: List[str], lines: List[List[str]]) -> List[str]:
