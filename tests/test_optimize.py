@@ -40,6 +40,7 @@ def test_ranges_and_gaps():
     assert opening == pytest.approx(2 * 0.09 - 0.04, abs=2e-3)
 
 
+@pytest.mark.slow
 def test_evaluation_equals_a_direct_run():
     p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, **SMALL)
     out = evaluate(p, {"opening": 0.13})
@@ -72,6 +73,7 @@ def test_geometric_constraints_skip_the_evaluation():
         Problem("parallel-jaws", {"opening": (0.1, 0.2)})
 
 
+@pytest.mark.slow
 def test_deterministic_and_resumable(tmp_path):
     p = Problem("parallel-jaw", {"opening": (0.11, 0.16), "finger_length": (0.04, 0.1)}, **SMALL)
     a = run_study(p, 4, seed=7, threads=1)
@@ -93,6 +95,7 @@ def test_deterministic_and_resumable(tmp_path):
         run_study(other, 5, storage=url, study_name="pj")
 
 
+@pytest.mark.slow
 def test_user_gripper_and_parallel_evaluations():
     register_gripper("u-test", u_gripper, {"width": (0.11, 0.16), "depth": (0.04, 0.12)})
     p = Problem("u-test", parts=["hex"], samples=2500)
@@ -121,6 +124,7 @@ def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations():
     assert tpe.best_value >= grid.best_value
 
 
+@pytest.mark.slow
 def test_cli_outputs(tmp_path, capsys):
     out = tmp_path / "study"
     rc = main(["optimize", "--gripper", "parallel-jaw", "--param", "opening=0.11:0.16,finger_length=0.05:0.1",

@@ -382,7 +382,8 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
         nonlocal finished, evaluated
         if error is not None or outcome is None:
             trial.set_user_attr("error", f"{type(error).__name__}: {error}")
-            trial.set_user_attr("constraints", [1.0])
+            n = (problem.min_gap is not None) + (problem.max_opening is not None) + bool(problem.reachable)
+            trial.set_user_attr("constraints", [1.0] * max(1, n))   # as many as a finished trial's
             study.tell(trial, state=optuna.trial.TrialState.FAIL)
         else:
             for k in ("feasible", "gap", "opening", "seconds", "spec", "constraints", "cases"):
