@@ -31,7 +31,7 @@ from .._files import read_json
 from .._version import __version__
 from ..errors import SceneError
 from ..options import ComplexOptions
-from ..results import Cage, PushCage, Result
+from ..results import Cage, Result
 from ..scene import Scene
 from ..synthesis import synthesize
 from .data import sha256_text
@@ -66,53 +66,6 @@ def load_scene_spec(spec: Union[str, Path]) -> Scene:
     if str(spec) in scenes.names():
         return scenes.load(str(spec))
     raise SceneError(f"no scene file {str(spec)!r} and no built-in scene of that name")
-
-
-def _number(v: Any, what: str, name: str, allow_none: bool = True) -> Optional[float]:
-    if v is None and allow_none:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise SceneError(f"{name}: {what} must be a finite number{' or null' if allow_none else ''}, got {v!r}")
-    return float(v)
-
-
-def _clean_cages(raw: Any, name: str) -> List[Dict[str, Any]]:
-    if not isinstance(raw, list):
-        raise SceneError(f"{name}: 'cages' must be a list")
-    out = []
-    for i, c in enumerate(raw):
-        if not isinstance(c, dict) or not isinstance(c.get("pose"), list) or len(c["pose"]) != 3:
-            raise SceneError(f"{name}: cages[{i}] needs a 'pose' [x, y, theta]")
-        pose = [_number(v, f"cages[{i}].pose", name, False) for v in c["pose"]]
-        d = dict(c, pose=pose)
-        for k in ("energy", "birth", "death", "persistence", "upper", "normalized_energy", "angle"):
-            if k in c:
-                d[k] = _number(c[k], f"cages[{i}].{k}", name)
-        d["complete"] = d.get("energy") is None
-        if "direction" in c:
-            v = c["direction"]
-            if not (isinstance(v, list) and len(v) == 2):
-                raise SceneError(f"{name}: cages[{i}].direction must be [vx, vy]")
-            d["direction"] = [_number(x, f"cages[{i}].direction", name, False) for x in v]
-        out.append(d)
-    return out
-
-
-def _cage_objects(cages: List[Dict[str, Any]]) -> List[Cage]:
-    objs: List[Cage] = []
-    for c in cages:
-        e = math.inf if c.get("energy") is None else c["energy"]
-        birth = math.inf if c.get("birth") is None else c["birth"]
-        death = c.get("death") if c.get("death") is not None else math.nan
-        kw = dict(pose=np.array(c["pose"]), energy=e, birth=birth, death=death)
-        if "direction" in c:
-            objs.append(PushCage(**kw, direction=np.array(c["direction"]), angle=c.get("angle") or 0.0,
-                                 reachable=bool(c.get("reachable", True))))
-        else:
-            objs.append(Cage(**kw))
-        if "upper" in c:
-            objs[-1].upper, objs[-1].path_length = c["upper"], c.get("path_length")
-    return objs
 
 
 def _same_cages(a: List[Dict[str, Any]], b: List[Cage]) -> bool:
@@ -188,17 +141,10 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
             sha256_text(str(given.to_dict())) != sha256_text(str(recorded.to_dict())):
         problems.append(f"the given scene differs from the one recorded in {name}; the given one is drawn")
     the_scene = given if given is not None else recorded
-    cages = _clean_cages(doc["cages"], name)
-    doc = dict(doc, cages=cages)
-    timings = doc.get("timings") if isinstance(doc.get("timings"), dict) else {}
-    stats = doc.get("stats") if isinstance(doc.get("stats"), dict) else {}
-    doc.update(timings=timings, stats=stats)
-    params = {"samples": doc.get("samples"), "seed": doc.get("seed"), "copies": doc.get("copies"),
-              "lam": doc.get("lambda"), "eps": doc.get("eps"), "nu": doc.get("nu"),
-              "filtration": doc.get("filtration"), "periodic": doc.get("periodic"),
-              "threshold": doc.get("threshold", 0.0)}
-    result = Result(scene=the_scene, cages=_cage_objects(cages), parameters=params, stats=stats,
-                    timings=timings, pairs=None)  # type: ignore[arg-type]
+    # Result.from_dict reads the cages (one-line errors); the drawn scene replaces the recorded one
+    result = Result.from_dict(dict(doc, scene=the_scene.to_dict()), name)
+    result.scene = the_scene
+    doc = dict(doc, cages=[c.to_dict() for c in result.cages], timings=result.timings, stats=result.stats)
     out = ReadResult(result, doc, problems, inputs)
     if rerun:
         _rerun(out, name, threads)

@@ -218,7 +218,7 @@
       hovertemplate: '%{y}: %{x:.4g} s<extra></extra>'}],
       {margin: {l: 90, r: 10, t: 24, b: 30}, xaxis: {title: {text: 'seconds'}},
        title: {text: total ? 'total ' + EB.fmt(total.seconds, 4) + ' s' : '', font: {size: 12}},
-       yaxis: {autorange: 'reversed'}}, EB.plotConfig);
+       yaxis: {autorange: 'reversed'}}, Object.assign({}, EB.plotConfig, {displayModeBar: false}));
   }
   function provenanceList() {
     const P = D.provenance || {}, run = P.run || {}, prm = D.parameters;
@@ -278,8 +278,10 @@
         x0 = Math.min(x0, Math.min.apply(null, xy[0])); x1 = Math.max(x1, Math.max.apply(null, xy[0]));
         y0 = Math.min(y0, Math.min.apply(null, xy[1])); y1 = Math.max(y1, Math.max.apply(null, xy[1]));
       }
-      return Plotly.react('escape', traces(e), axes({xaxis: {range: [x0, x1]}, yaxis: {range: [y0, y1], scaleanchor: 'x'}}),
-                          EB.plotConfig);
+      const lay = axes();
+      lay.xaxis.range = [x0, x1];
+      lay.yaxis.range = [y0, y1];
+      return Plotly.react('escape', traces(e), lay, EB.plotConfig);
     }
     function tick() {
       const e = current(), n = e.poses.length, gd = document.getElementById('escape');
