@@ -81,10 +81,12 @@ class Analysis:
             f"upper bound {self.upper:.6g} (escape path of {len(self.path)} poses)"
         return head + low + "; " + up
 
-    def plot(self, path=None, frames: int = 12):
-        """The gripper, the part along the escape path, and the bounds."""
+    def plot(self, path: Optional[str] = None, frames: int = 12, **options: Any) -> Any:
+        """The gripper, the part along the escape path, and the bounds (options of
+        :func:`ebcage.plotting.plot_escape_path`: ``size``, ``dpi``, ``unit``).
+        """
         from .plotting import plot_escape_path
-        return plot_escape_path(self, path=path, frames=frames)
+        return plot_escape_path(self, path=path, frames=frames, **options)
 
     def animate(self, path, frames: int = 60, fps: int = 15) -> None:
         """Animated GIF of the part moving along the escape path."""

@@ -146,10 +146,12 @@ class Result:
         """A result file written by ``ebcage synth --out`` or :meth:`to_json`."""
         return cls.from_dict(read_json(path, "result file"), Path(path).name)
 
-    def plot(self, path: Union[str, Path, None] = None, top: int = 6) -> "Figure":
-        """Figure: the gripper with the part at the best cages, and the H2 persistence diagram."""
+    def plot(self, path: Union[str, Path, None] = None, top: int = 6, **options: Any) -> "Figure":
+        """Figure: the gripper with the part at the best cages, and the H2 persistence diagram
+        (options of :func:`ebcage.plotting.plot_result`: ``panels``, ``size``, ``dpi``, ``unit``).
+        """
         from .plotting import plot_result
-        return plot_result(self, path=path, top=top)
+        return plot_result(self, path=path, top=top, **options)
 
     def __repr__(self) -> str:
         best = self.best

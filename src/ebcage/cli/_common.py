@@ -10,12 +10,12 @@ import re
 import sys
 import types
 from pathlib import Path
-from typing import Any, Callable, List, NoReturn, Optional
+from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple
 
 from .._files import check_output_path, write_text_atomic
 from ..errors import ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
-from ..options import FILTRATIONS, ComplexOptions
+from ..options import FILTRATIONS, REGIONS, ComplexOptions
 from ..scene import Scene
 
 EXIT_USAGE = 2
@@ -77,7 +77,7 @@ def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool
     with ``cage_options`` also --threshold and --top (which choose the cages reported).
     """
     p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
-                   help=f"poses drawn in the workspace (default {samples})")
+                   help=f"poses drawn in total, refinement included (default {samples})")
     p.add_argument("--copies", type=nonneg_int, default=2, metavar="R",
                    help="copies of the samples above and below along theta (default 2)")
     p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="random seed (default 0)")
@@ -89,8 +89,15 @@ def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool
                    help="theta scale of the lift, z = L rho theta (default 1)")
     p.add_argument("--eps", type=finite_float, default=None, help="depth margin (default 1e-9 of the workspace)")
     p.add_argument("--nu", type=finite_float, default=0.99, help="radius factor in (0, 1] (default 0.99)")
-    p.add_argument("--filtration", choices=FILTRATIONS, default="sharp",
-                   help="triangle values: sharp (default), cone (tighter, slower) or vertex (papers)")
+    p.add_argument("--filtration", choices=FILTRATIONS, default="cone",
+                   help="triangle values: cone (default, tightest), sharp (faster) or vertex (papers)")
+    p.add_argument("--region", choices=REGIONS, default="reach",
+                   help="draw poses where the part can touch the gripper (reach, default) or in the "
+                        "whole workspace")
+    p.add_argument("--refine", type=nonneg_int, default=ComplexOptions.refine, metavar="R",
+                   help=f"adaptive refinement rounds within the --samples budget (default {ComplexOptions.refine})")
+    p.add_argument("--refine-share", type=finite_float, default=ComplexOptions.refine_share, metavar="F",
+                   help=f"share of --samples drawn by the refinement rounds (default {ComplexOptions.refine_share})")
     p.add_argument("--no-periodic", dest="periodic", action="store_false",
                    help="do not identify the theta copies (the papers' finite stack)")
     p.add_argument("--threads", type=nonneg_int, default=0, help="threads (default: all cores)")
@@ -114,7 +121,9 @@ def complex_options(args: argparse.Namespace) -> ComplexOptions:
         raise ParameterError(f"--max-memory must be positive, got {args.max_memory}")
     return ComplexOptions(samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam, eps=args.eps,
                           nu=args.nu, filtration=args.filtration, periodic=args.periodic, threads=args.threads,
-                          max_memory=None if args.max_memory is None else args.max_memory * 1e9)
+                          max_memory=None if args.max_memory is None else args.max_memory * 1e9,
+                          region=getattr(args, "region", "reach"), refine=getattr(args, "refine", 0),
+                          refine_share=getattr(args, "refine_share", ComplexOptions.refine_share))
 
 
 def progress_printer(quiet: bool) -> Optional[Callable[[str, float], None]]:
@@ -205,6 +214,7 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
     module lists an option in ``OUTPUT_FOLDERS`` writes a folder there instead.
     """
     inputs = input_files(args)
+    figure_options(args)  # --dpi and --size are checked here too
     folders = getattr(command, "OUTPUT_FOLDERS", ())
     rules = {"out": None, "save_scene": (".json",), "plot": PLOT_SUFFIXES, "animate": ANIMATION_SUFFIXES}
     for key, suffixes in rules.items():
@@ -218,13 +228,46 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
             raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
 
 
+def size_pair(text: str) -> Tuple[float, float]:
+    """An argparse type: ``W,H`` in inches."""
+    try:
+        w, h = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTH,HEIGHT in inches, got {text!r}") from None
+    if not (0 < w <= 100 and 0 < h <= 100):
+        raise argparse.ArgumentTypeError(f"figure size must be in (0, 100] inches, got {text!r}")
+    return w, h
+
+
+def add_figure_options(p: argparse.ArgumentParser, panels: Sequence[str] = ()) -> None:
+    """--dpi, --size and (for figures with several panels) --panel."""
+    p.add_argument("--dpi", type=finite_float, default=None, help="resolution of raster figures (default 150)")
+    p.add_argument("--size", type=size_pair, default=None, metavar="W,H", help="figure size in inches")
+    if panels:
+        p.add_argument("--panel", choices=panels, default=None,
+                       help=f"draw one panel only ({', '.join(panels)}; default all)")
+
+
+def figure_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of a figure from --dpi, --size, --panel."""
+    if getattr(args, "dpi", None) is not None and not 10 <= args.dpi <= 2400:
+        raise ParameterError(f"--dpi must be in [10, 2400], got {args.dpi:g}")
+    out = {k: getattr(args, k) for k in ("dpi", "size") if getattr(args, k, None) is not None}
+    if getattr(args, "panel", None):
+        out["panels"] = (args.panel,)
+    return out
+
+
 def write_outputs(args: argparse.Namespace, result: Any) -> List[str]:
     """--out, --plot and (where the command has it) --animate; returns the paths written."""
     written = []
     for flag, write in (("out", "to_json"), ("plot", "plot"), ("animate", "animate")):
         target = getattr(args, flag, None)
         if target:
-            getattr(result, write)(target)
+            if flag == "plot":
+                result.plot(target, **figure_options(args))
+            else:
+                getattr(result, write)(target)
             note_written(target)
             written.append(target)
     return written

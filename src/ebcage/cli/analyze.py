@@ -12,6 +12,7 @@ from ..errors import ParameterError
 from ..results import Result
 from ..scene import Scene
 from ._common import (
+    add_figure_options,
     add_run_options,
     add_scene_options,
     complex_options,
@@ -37,6 +38,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     a.add_argument("--out", metavar="FILE.json", help="write pose, bounds and path as JSON")
     a.add_argument("--plot", metavar="FIG.png", help="draw the escape path")
     a.add_argument("--animate", metavar="OUT.gif", help="animate the escape path")
+    add_figure_options(a, ())
     a.set_defaults(func=run)
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..pushing import push_sweep
 from ._common import (
+    add_figure_options,
     add_run_options,
     add_scene_options,
     complex_options,
@@ -32,6 +33,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     pp.add_argument("--out", metavar="RESULT.json")
     pp.add_argument("--plot", metavar="FIG.png")
     pp.add_argument("--show", type=positive_int, default=5, help="cages printed (default 5)")
+    add_figure_options(pp, ("cages", "diagram"))
     pp.set_defaults(func=run)
 
 

@@ -10,6 +10,7 @@ from ..results import Result
 from ..scene import Scene
 from ..synthesis import synthesize
 from ._common import (
+    add_figure_options,
     add_run_options,
     add_scene_options,
     complex_options,
@@ -30,6 +31,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--show", type=positive_int, default=5, help="cages printed (default 5)")
     p.add_argument("--upper-bound", action="store_true",
                    help="also search an escape path from every reported cage (upper bound)")
+    add_figure_options(p, ("cages", "diagram"))
     p.set_defaults(func=run)
 
 
