@@ -48,3 +48,27 @@ def test_bad_result_files_give_one_line_errors(tmp_path, mutate, message):
     with pytest.raises(ebcage.SceneError, match=message) as e:
         Result.from_json(f)
     assert "\n" not in str(e.value)
+
+
+def test_symmetry_order_of_parts():
+    from ebcage.library import compose_scene
+    from ebcage.results import symmetry_order
+    assert symmetry_order(compose_scene("star:points=6", "barrett", "none")) == 6
+    assert symmetry_order(compose_scene("rect1", "parallel-jaw", "none")) == 4
+    assert symmetry_order(compose_scene("tri1", "parallel-jaw", "none")) == 1
+    assert symmetry_order(scenes.load("cup")) == 32
+
+
+def test_symmetric_duplicates_are_merged_keeping_the_higher_bound():
+    import math
+
+    import numpy as np
+
+    from ebcage.library import compose_scene
+    from ebcage.results import Cage, merge_symmetric
+    s = compose_scene("rect2", "parallel-jaw", "none")  # a rectangle: 2-fold symmetric
+    c1 = Cage(pose=np.array([0.0, 0.05, 0.3]), energy=0.8, birth=1.0, death=0.0)
+    c2 = Cage(pose=np.array([0.0005, 0.05, 0.3 + math.pi + 0.01]), energy=0.1, birth=1.0, death=0.0)
+    c3 = Cage(pose=np.array([0.0, 0.05, 0.3 + math.pi / 2]), energy=0.05, birth=1.0, death=0.0)  # not a symmetry
+    kept = merge_symmetric([c1, c2, c3], s)
+    assert kept == [c1, c3]

@@ -25,7 +25,7 @@ from .scene import Scene
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["Cage", "PushCage", "Result"]
+__all__ = ["Cage", "PushCage", "Result", "symmetry_order", "merge_symmetric"]
 
 
 @dataclass
@@ -244,3 +244,63 @@ def _cage_from_dict(c: Any, where: str, scene: Scene) -> Cage:
                         force=scene.potential.force if scene.potential.kind == "push" else 1.0,
                         reachable=bool(c.get("reachable", True)))
     return Cage(**fields)
+
+
+def symmetry_order(scene: Scene, rel_tol: float = 1e-6) -> int:
+    """The order k of the part's rotational symmetry about its reference point: the largest k
+    such that turning the part by 2 pi / k maps it onto itself (1 for an asymmetric part).
+
+    Vertices (and holes' vertices) must map onto vertices within ``rel_tol`` of ``rho``.
+
+    Examples
+    --------
+    >>> from ebcage.library import compose_scene
+    >>> symmetry_order(compose_scene("star:points=6", "parallel-jaw", "none"))
+    6
+    >>> symmetry_order(compose_scene("L", "parallel-jaw", "none"))
+    1
+    """
+    rings = [np.asarray(scene.local_polygon, float)] + [np.asarray(h, float) for h in scene.local_holes]
+    n = len(rings[0])
+    tol = rel_tol * scene.rho
+    for k in range(n, 1, -1):
+        if n % k:
+            continue
+        c, s = math.cos(2 * math.pi / k), math.sin(2 * math.pi / k)
+        rot = np.array([[c, s], [-s, c]])
+        # every turned vertex lands on a vertex (the rings are small: a dense distance table)
+        if all(np.min(np.linalg.norm((r @ rot)[:, None, :] - r[None, :, :], axis=2), axis=1).max() <= tol
+               for r in rings):
+            return k
+    return 1
+
+
+def merge_symmetric(cages: List[Cage], scene: Scene, xy_tol: Optional[float] = None,
+                    angle_tol: float = 0.05) -> List[Cage]:
+    """Drop cages that a rotational symmetry of the part maps onto a cage kept before them.
+
+    A part with k-fold symmetry placed at theta and at theta + 2 pi j / k is the same physical
+    grasp; both bounds are certified lower bounds of the same u*, so the higher one (the
+    earlier cage, as ``cages`` is sorted by energy) is kept.  Poses match when their centroids
+    are within ``xy_tol`` (default 5 % of rho) and their angles within ``angle_tol`` modulo
+    2 pi / k.  Push cages match only within one push direction.
+    """
+    k = symmetry_order(scene)
+    if k == 1 or len(cages) < 2:
+        return list(cages)
+    tol = 0.05 * scene.rho if xy_tol is None else xy_tol
+    period = 2 * math.pi / k
+    kept: List[Cage] = []
+    for c in cages:
+        same = False
+        for d in kept:
+            if getattr(c, "angle", None) != getattr(d, "angle", None):
+                continue
+            dth = (float(c.pose[2]) - float(d.pose[2])) % period
+            if np.hypot(*(c.pose[:2] - d.pose[:2])) <= tol and min(dth, period - dth) <= angle_tol \
+                    and abs((float(c.pose[2]) - float(d.pose[2])) % (2 * math.pi)) > angle_tol:
+                same = True
+                break
+        if not same:
+            kept.append(c)
+    return kept
