@@ -51,7 +51,28 @@ SCENES = {
     "ring": lambda: scenes.load("ring"),
     "L in parallel jaw": lambda: compose_scene("L", "parallel-jaw:opening=0.12", "gravity"),
     "star in four discs": lambda: compose_scene("star", "four-disc", "none"),
+    "frame with a hole on a peg": lambda: _frame_on_peg(),
 }
+
+
+def _square(h, cx=0.0, cy=0.0):
+    return np.array([[cx - h, cy - h], [cx + h, cy - h], [cx + h, cy + h], [cx - h, cy + h]])
+
+
+def _frame_on_peg():
+    from ebcage.scene import Scene
+    return Scene(polygon=_square(0.05), holes=(_square(0.03),), gripper=(_square(0.01, 0.005, 0.0),), name="frame")
+
+
+def test_scene_data_orients_outlines_and_holes():
+    from ebcage.report.data import scene_data
+    d = scene_data(_frame_on_peg())
+
+    def area(r):
+        r = np.asarray(r)
+        return 0.5 * np.sum(r[:, 0] * np.roll(r[:, 1], -1) - np.roll(r[:, 0], -1) * r[:, 1])
+    assert area(d["part"]) == pytest.approx(0.01) and [area(h) for h in d["part_holes"]] == [pytest.approx(-0.0036)]
+    assert all(area(g) > 0 for g in d["gripper"])
 
 
 @pytest.mark.parametrize("name", list(SCENES))
@@ -138,6 +159,17 @@ def test_repr_html_and_short_repr(cup_result):
     s = scenes.load("ring")
     assert s._repr_html_().startswith("<iframe srcdoc=")
     assert len(repr(s)) < 160
+
+
+def test_without_the_report_extra_notebooks_fall_back_to_text(cup_result, monkeypatch):
+    import ebcage.report.html as html
+
+    def missing():
+        raise html.MissingExtra("the report needs plotly: install ebcage[report]")
+    monkeypatch.setattr(html, "plotly_js", missing)
+    assert cup_result._repr_html_() is None and scenes.load("cup")._repr_html_() is None
+    with pytest.raises(ImportError, match=r"ebcage\[report\]"):
+        cup_result.report("never.html")
 
 
 def test_report_of_a_result_file_reruns_to_the_same_cages(cup_result, tmp_path):
@@ -280,6 +312,8 @@ def test_batch_report_with_failed_jobs(tmp_path):
         else:
             assert "_report" not in j and j["error"]
     assert {t["value"] for t in d["trends"] if t["parameter"] == "gripper.opening"} == {0.13, 0.16}
+    from ebcage.report.batch import BatchReport
+    assert BatchReport(tmp_path / "results")._repr_html_().startswith("<iframe srcdoc=")
     assert math.isfinite(d["trends"][0]["median_energy"])
 
 

@@ -72,6 +72,13 @@ def provenance(command: Optional[Sequence[str]] = None, inputs: Optional[Dict[st
             "inputs": dict(inputs or {}), "run": dict(run or {})}
 
 
+def _oriented(ring: np.ndarray, ccw: bool) -> np.ndarray:
+    """The ring counter-clockwise (outlines) or clockwise (holes): a non-zero fill leaves holes empty."""
+    r = np.asarray(ring, float)
+    area = np.sum(r[:, 0] * np.roll(r[:, 1], -1) - np.roll(r[:, 0], -1) * r[:, 1])
+    return r if (area > 0) == ccw else r[::-1]
+
+
 def scene_data(scene: Scene) -> Dict[str, Any]:
     """The scene as the page draws it: gripper polygons, the part about its centroid, the
     potential (its gradient and an arrow), and the window shown.
@@ -88,9 +95,14 @@ def scene_data(scene: Scene) -> Dict[str, Any]:
         arrow = {"start": [_r(start[0]), _r(start[1])], "end": [_r(start[0] + 0.12 * size * d[0]),
                                                                  _r(start[1] + 0.12 * size * d[1])],
                  "label": "gravity" if scene.potential.kind == "gravity" else "force on part"}
+    holes = [_rows(_oriented(h, False)) for h in getattr(scene, "local_holes", ())]
+    gholes = [[_rows(_oriented(h, False)) for h in hs] for hs in (getattr(scene, "gripper_holes", None) or
+                                                                   [()] * len(scene.gripper))]
     return {"name": scene.name, "mass": scene.mass, "potential": scene.potential.to_dict(),
             "gradient": [a, b], "rho": scene.rho, "box": [_r(v) for v in box],
-            "gripper": [_rows(g) for g in scene.gripper], "part": _rows(scene.local_polygon),
+            "gripper": [_rows(_oriented(g, True)) for g in scene.gripper], "gripper_holes": gholes,
+            "part": _rows(_oriented(scene.local_polygon, True)), "part_holes": holes,
+            "nominal": [_r(v) for v in scene.centroid] + [0.0],
             "arrow": arrow, "json_sha256": sha256_text(json.dumps(scene.to_dict(), sort_keys=True))}
 
 

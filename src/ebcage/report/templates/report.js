@@ -11,10 +11,13 @@
   /* the part placed at a pose: closed ring [xs, ys] */
   function place(pose) {
     const c = Math.cos(pose[2]), s = Math.sin(pose[2]), xs = [], ys = [];
-    for (const p of S.part.concat([S.part[0]])) {
-      xs.push(pose[0] + c * p[0] - s * p[1]);
-      ys.push(pose[1] + s * p[0] + c * p[1]);
-    }
+    [S.part].concat(S.part_holes || []).forEach(function (ring, k) {
+      if (k > 0) { xs.push(null); ys.push(null); }  // holes: clockwise rings after a gap
+      for (const p of ring.concat([ring[0]])) {
+        xs.push(pose[0] + c * p[0] - s * p[1]);
+        ys.push(pose[1] + s * p[0] + c * p[1]);
+      }
+    });
     return [xs, ys];
   }
   function energyText(c) {
@@ -37,9 +40,12 @@
     }, extra || {});
   }
   function gripperTraces() {
-    return S.gripper.map(function (g) {
-      const xs = g.map(function (p) { return p[0]; }), ys = g.map(function (p) { return p[1]; });
-      xs.push(xs[0]); ys.push(ys[0]);
+    return S.gripper.map(function (g, i) {
+      const xs = [], ys = [];
+      [g].concat((S.gripper_holes || [])[i] || []).forEach(function (ring, k) {
+        if (k > 0) { xs.push(null); ys.push(null); }
+        for (const p of ring.concat([ring[0]])) { xs.push(p[0]); ys.push(p[1]); }
+      });
       return {x: xs, y: ys, type: 'scatter', mode: 'lines', fill: 'toself', fillcolor: 'rgba(120,120,120,0.8)',
               line: {color: 'rgb(60,60,60)', width: 1}, hoverinfo: 'skip', name: 'gripper'};
     });
@@ -83,6 +89,11 @@
   sceneTraces.push({x: comp.map(function (c) { return c.pose[0]; }), y: comp.map(function (c) { return c.pose[1]; }),
                     type: 'scatter', mode: 'markers', name: 'complete cages', customdata: comp.map(function (c) { return c.rank; }),
                     text: comp.map(hover), hoverinfo: 'text', marker: {size: 11, symbol: 'star', color: HL}});
+  if (D.kind === 'scene') {  // a scene's page: the part at its placement in the scene file
+    const xy = place(S.nominal);
+    sceneTraces.push({x: xy[0], y: xy[1], type: 'scatter', mode: 'lines', fill: 'toself', name: 'part',
+                      fillcolor: 'rgba(31,119,180,0.4)', line: {color: 'rgb(31,119,180)'}, hoverinfo: 'skip'});
+  }
   const sceneHL = sceneTraces.length;
   sceneTraces.push({x: [], y: [], type: 'scatter', mode: 'lines', line: {color: HL, width: 3}, hoverinfo: 'skip',
                     name: 'highlight'});
