@@ -248,12 +248,12 @@ class Scene:
 
         Writes ``path`` if given; returns the matplotlib Figure.
         """
-        from .plotting.scene import plot_scene_preview
+        from .plotting import plot_scene_preview
         return plot_scene_preview(self, path=path, ax=ax, pose=pose)
 
     def _repr_png_(self) -> Optional[bytes]:
         """Jupyter shows a scene as its preview figure."""
-        from .plotting.scene import scene_png
+        from .plotting import scene_png
         return scene_png(self)
 
     # ------------------------------------------------------------------ I/O
@@ -469,9 +469,61 @@ class Scene:
     def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
         """True where the part's interior does not meet the gripper (touching is free):
         exact separating-axis tests on the convex tilings.
+
+        A simplified scene answers for its ``original`` geometry, exactly, in three steps: an
+        overlap of the simplified (inner) polygons is an overlap of the originals; a
+        clearance of the simplified polygons above :attr:`simplification_band` (the originals
+        lie within that distance of them) proves the originals apart; only the poses left
+        are tested on the original tilings.
         """
         q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
-        return _core.penetration_depth(*self._packed, q, threads) <= 0.0
+        if self.original is None:
+            return _core.penetration_depth(*self._packed, q, threads) <= 0.0
+        own = self._packed_own
+        free = _core.penetration_depth(*own, q, threads) <= 0.0
+        idx = np.flatnonzero(free)
+        if len(idx):
+            unsure = idx[_core.clearance(*own, np.ascontiguousarray(q[idx]), threads) <= self.simplification_band]
+            if len(unsure):
+                free[unsure] = _core.penetration_depth(*self._packed, np.ascontiguousarray(q[unsure]), threads) <= 0.0
+        return free
+
+    @cached_property
+    def _packed_own(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """This scene's own tilings (the simplified ones when ``original`` is set)."""
+        return pack_pieces(self._own_object_pieces) + pack_pieces(self._own_gripper_pieces)
+
+    @cached_property
+    def simplification_band(self) -> float:
+        """For a simplified scene, h_O + h_G with the original part inside the simplified one
+        grown by h_O and each original gripper polygon inside its simplified one grown by h_G,
+        each certified with shapely (a GEOS buffer's arcs are chords of the true circles, so
+        the buffer lies inside the true one); then a clearance above the sum proves the
+        originals apart.  0 without ``original``.
+        """
+        if self.original is None:
+            return 0.0
+        import shapely
+
+        from .geometry import to_shapely
+
+        def grow_to_cover(inner: Any, outer: Any) -> float:
+            if inner.covers(outer):
+                return 0.0
+            h = max(float(shapely.hausdorff_distance(inner.boundary, outer.boundary, densify=0.25)), 1e-15)
+            for _ in range(60):
+                if inner.buffer(h, quad_segs=16).covers(outer):
+                    return h
+                h *= 1.5
+            raise SceneError("the simplified geometry does not approximate the original")
+
+        o = self.original
+        shift = o.centroid - self.centroid
+        h_o = grow_to_cover(to_shapely(self.local_polygon, self.local_holes),
+                            to_shapely(o.local_polygon + shift, [x + shift for x in o.local_holes]))
+        h_g = max(grow_to_cover(to_shapely(g, gh), to_shapely(og, ogh))
+                  for g, gh, og, ogh in zip(self.gripper, self.gripper_holes, o.gripper, o.gripper_holes))
+        return (h_o + h_g) * (1 + 1e-9) + 1e-12 * self.half_width
 
     def object_at(self, pose: Sequence[float]) -> np.ndarray:
         """Vertices of the part's shell placed at ``pose``."""

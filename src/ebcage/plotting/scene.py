@@ -21,11 +21,18 @@ __all__ = ["region_patch", "draw_scene", "plot_scene_preview", "scene_png"]
 
 
 def region_patch(shell: np.ndarray, holes: Sequence[np.ndarray] = (), **style: Any):
-    """A matplotlib patch of a polygon with holes (holes drawn as holes: even-odd compound path)."""
+    """A matplotlib patch of a polygon with holes, the holes left empty (matplotlib fills by the
+    non-zero winding rule, so the holes are drawn clockwise against a counter-clockwise shell).
+    """
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path as MPath
+
+    from ..geometry import signed_area
     verts, codes = [], []
-    for ring in [np.asarray(shell)] + [np.asarray(h) for h in holes]:
+    rings = [np.asarray(shell, float)] + [np.asarray(h, float) for h in holes]
+    for k, ring in enumerate(rings):
+        if (signed_area(ring) > 0) == (k > 0):
+            ring = ring[::-1]
         verts += list(ring) + [ring[0]]
         codes += [MPath.MOVETO] + [MPath.LINETO] * (len(ring) - 1) + [MPath.CLOSEPOLY]
     return PathPatch(MPath(np.asarray(verts, float), codes), **style)
