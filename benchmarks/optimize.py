@@ -48,11 +48,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=4000, help="samples per complex (4000)")
     ap.add_argument("--grid", type=int, default=7, help="grid points per parameter (7)")
-    ap.add_argument("--trials", type=int, default=25, help="TPE evaluations per seed (25)")
+    ap.add_argument("--trials", type=int, default=None, help="TPE evaluations per seed (default: the grid's)")
     ap.add_argument("--tpe-seeds", type=int, default=2, help="TPE seeds (2)")
     ap.add_argument("--throughput", type=int, default=8, help="evaluations timed for the rate (8)")
     ap.add_argument("--figure", default=str(Path(__file__).resolve().parents[1] / "docs" / "optimize.png"))
     args = ap.parse_args(argv)
+    args.trials = args.trials or args.grid ** 2
 
     from ebcage.optimize.study import Problem, evaluate, run_study
     from ebcage.plotting.optimize import plot_curves
@@ -83,18 +84,21 @@ def main(argv=None) -> int:
         g_sec = time.perf_counter() - t0
         _, g_best = grid.history()
         curves.append((name, f"grid {args.grid}x{args.grid}", g_best))
-        rows.append((name, f"grid {args.grid}x{args.grid}", len(g_best), float(g_best[-1]), g_sec, grid.best_spec))
+        first = next(i + 1 for i, v in enumerate(g_best) if v >= g_best[-1])
+        rows.append((name, f"grid {args.grid}x{args.grid}", len(g_best), float(g_best[-1]), g_sec,
+                     f"{grid.best_spec}; its best after {first} evaluations"))
         for seed in range(args.tpe_seeds):
             t0 = time.perf_counter()
             tpe = run_study(prob, args.trials, sampler="tpe", seed=seed, threads=1)
             t_sec = time.perf_counter() - t0
             _, t_best = tpe.history()
             curves.append((name, f"TPE seed {seed}", t_best))
-            # evaluations the grid needed to reach TPE's final best (None: never)
-            reach = next((i + 1 for i, v in enumerate(g_best) if v >= t_best[-1]), None)
+            # evaluations TPE needed to reach the grid's best, and its own final best
+            hit = next((i + 1 for i, v in enumerate(t_best) if v >= g_best[-1]), None)
+            own = next(i + 1 for i, v in enumerate(t_best) if v >= t_best[-1])
             rows.append((name, f"TPE seed {seed}", len(t_best), float(t_best[-1]), t_sec,
-                         f"{tpe.best_spec} (grid reaches it after {reach} evaluations)" if reach else
-                         f"{tpe.best_spec} (above the grid's best)"))
+                         f"{tpe.best_spec}; its best after {own}, the grid's best "
+                         + (f"after {hit} evaluations" if hit else "not reached")))
     print(f"{'problem':<14}{'search':<14}{'evals':>6}{'best':>10}{'seconds':>9}  design")
     for r in rows:
         print(f"{r[0]:<14}{r[1]:<14}{r[2]:>6}{r[3]:>10.4f}{r[4]:>9.1f}  {r[5]}")

@@ -15,7 +15,10 @@ from ..optimize.robustness import DEFAULT_SIGMA
 from ..optimize.space import parse_ranges
 from ..optimize.study import AGGREGATES, OBJECTIVES, SAMPLERS, Problem, run_study
 from ..optimize.winner import bracket, write_outputs
-from ._common import finite_float, nonneg_int, positive_int
+from ._common import finite_float, nonneg_int, note_written, positive_int
+
+#: --out is a folder (the output check of every command reads this)
+OUTPUT_FOLDERS = ("out",)
 
 
 def _numbers(text: str, what: str, count: int = 0) -> List[float]:
@@ -164,5 +167,5 @@ def run(args: argparse.Namespace) -> int:
             plot_design(brackets, out / "best.png", title=result.best_spec or "")
             written.append(out / "best.png")
         for w in written:
-            print(f"wrote {w}")
+            note_written(w)
     return 0

@@ -17,6 +17,7 @@ from ._common import (
     add_scene_options,
     complex_options,
     nonneg_int,
+    note_written,
     positive_int,
     progress_printer,
     scene_from_args,
@@ -91,9 +92,9 @@ def run(args: argparse.Namespace) -> int:
               f"neither {cmp['neither']}")
     if args.out:
         write_text_atomic(args.out, json.dumps(out, indent=1) + "\n")
-        print(f"wrote {args.out}")
+        note_written(args.out)
     if args.plot:
         from ..plotting.robustness import plot_success
         plot_success(g, args.plot, cage_complex=cc)
-        print(f"wrote {args.plot}")
+        note_written(args.plot)
     return 0

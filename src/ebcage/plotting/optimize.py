@@ -7,7 +7,9 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Un
 
 import numpy as np
 
-from . import _mpl, _save, plot_cages
+from ._common import pyplot as _mpl
+from ._common import save_figure as _save
+from .result import plot_cages
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure

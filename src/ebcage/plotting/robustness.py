@@ -7,7 +7,10 @@ from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
-from . import _mpl, _save, plot_scene
+from . import plot_scene
+from ._common import label_axes
+from ._common import pyplot as _mpl
+from ._common import save_figure as _save
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -58,6 +61,7 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
     ax.scatter(q[keep][ok[keep], 0], q[keep][ok[keep], 1], s=2, c="lime", lw=0, zorder=6, label="success")
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
+    label_axes(ax)
     ax.legend(fontsize=7, loc="upper left", markerscale=4)
     plo, phi = grasp.interval
     ax.set_title(f"{scene.name}: caged region at theta = {grasp.nominal[2]:.3f} rad (u_t = {grasp.threshold:g})\n"
