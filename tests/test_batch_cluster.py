@@ -76,3 +76,21 @@ def test_batch_through_scheduler_gives_the_local_table(tmp_path, dask_cluster):
     assert remote.drop(columns=drop).equals(local.drop(columns=drop))
     rc, lc = load_cages(tmp_path / "remote"), load_cages(tmp_path / "local")
     assert rc.drop(columns="attempt_id").equals(lc.drop(columns="attempt_id")) and len(rc) > 0
+
+
+def test_jobqueue_cluster_of_the_batch_file():
+    pytest.importorskip("dask_jobqueue")
+    from ebcage.batch.run import jobqueue_cluster
+    from ebcage.batch.spec import BatchSpec
+    from ebcage.errors import EbcageError
+    local = {"host": "127.0.0.1", "dashboard_address": "127.0.0.1:0"}
+    spec = BatchSpec.from_dict({"parts": ["hex"], "grippers": ["parallel-jaw"], "cluster": {
+        "kind": "slurm", "jobs": 2, "options": {"cores": 4, "processes": 4, "memory": "8GB", "walltime": "01:00:00",
+                                                "queue": "normal", "scheduler_options": local}}})
+    with jobqueue_cluster(spec.data["cluster"]) as cluster:
+        script = cluster.job_script()
+    assert "#SBATCH" in script and "-p normal" in script and "-t 01:00:00" in script
+    assert "--nworkers 4" in script and "--nthreads 1" in script
+    with pytest.raises(EbcageError, match="cluster.options"):
+        jobqueue_cluster({"kind": "pbs", "jobs": 1, "options": {"cores": 4, "memory": "1GB", "corez": 2,
+                                                                "scheduler_options": local}})

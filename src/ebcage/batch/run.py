@@ -30,7 +30,7 @@ from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
 from .store import JOB_COLUMNS, Store, load, load_cages
 
-__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor"]
+__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor", "jobqueue_cluster"]
 
 
 @dataclass(frozen=True)
@@ -110,15 +110,7 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
                 raise ParameterError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e})") from None
             threads = _threads_on_cluster(client)
         elif cluster is not None:
-            try:
-                import dask_jobqueue
-            except ImportError:  # pragma: no cover - an extra
-                raise ParameterError("cluster: needs dask-jobqueue: install ebcage[batch]") from None
-            cls = getattr(dask_jobqueue, CLUSTER_KINDS[cluster["kind"]])
-            try:
-                jq = stack.enter_context(cls(**cluster["options"]))
-            except (TypeError, ValueError) as e:
-                raise ParameterError(f"cluster.options: {e}") from None
+            jq = stack.enter_context(jobqueue_cluster(cluster))
             jq.scale(jobs=cluster["jobs"])
             client = stack.enter_context(Client(jq))
             threads = 1  # one task per core of each job: cores = processes x threads
@@ -133,9 +125,24 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
                                                       silence_logs=logging.ERROR))
                 client = stack.enter_context(Client(lc))
             threads = max(1, cores // n)
-        yield client.get_executor(pure=False), threads
-        with _sigint_ignored():
-            stack.close()
+        try:
+            yield client.get_executor(pure=False), threads
+        finally:
+            with _sigint_ignored():  # a second Ctrl-C does not interrupt the shutdown
+                stack.close()
+
+
+def jobqueue_cluster(cluster: Dict[str, Any]) -> Any:
+    """The (not yet scaled) dask-jobqueue cluster of a batch file's ``cluster`` section."""
+    try:
+        import dask_jobqueue
+    except ImportError:  # pragma: no cover - an extra
+        raise ParameterError("cluster: needs dask-jobqueue: install ebcage[batch]") from None
+    cls = getattr(dask_jobqueue, CLUSTER_KINDS[cluster["kind"]])
+    try:
+        return cls(**cluster["options"])
+    except (TypeError, ValueError) as e:
+        raise ParameterError(f"cluster.options: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
 
 
 def _threads_on_cluster(client: Any) -> int:
