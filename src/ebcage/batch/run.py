@@ -30,7 +30,8 @@ from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
 from .store import JOB_COLUMNS, Store, load, load_cages
 
-__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor", "jobqueue_cluster"]
+__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor",
+           "jobqueue_cluster"]
 
 
 @dataclass(frozen=True)
