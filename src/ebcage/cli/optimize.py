@@ -121,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
                       seed=args.seed, sigma=_numbers(args.sigma, "--sigma", 3), poses=args.poses,
                       nominal=_numbers(args.nominal, "--nominal", 3), min_gap=args.min_gap,
                       max_opening=args.max_opening, reachable=args.reachable)
+    ratios = _numbers(args.ratios, "--ratios")
     if not args.quiet:
         names = ", ".join(f"{k} in [{r.low:g}, {r.high:g}]" for k, r in problem.ranges.items())
         print(f"ebcage: optimize {problem.gripper} ({names}) for {', '.join(problem.parts)}: "
@@ -144,9 +145,12 @@ def run(args: argparse.Namespace) -> int:
                            jobs=args.jobs if args.scheduler is None else max(args.jobs, 2), threads=threads,
                            grid_points=args.grid_points, progress=None if args.quiet else say)
     print(result.summary())
+    errors = [t.user_attrs.get("error") for t in result.study.trials if t.state.name == "FAIL"]
+    if result.study.trials and len(errors) == len(result.study.trials):
+        raise ParameterError(f"every trial failed; the first: {errors[0]}")
     brackets = None
     if result.best_params is not None and not args.no_bracket:
-        brackets = bracket(problem, result.best_params, ratios=_numbers(args.ratios, "--ratios"),
+        brackets = bracket(problem, result.best_params, ratios=ratios,
                            trials=args.sim_trials, time_limit=args.time_limit, seed=args.seed, jobs=args.jobs)
         for b in brackets:
             lo = "complete" if b["complete"] else ("no cage" if b["lower"] is None else f"{b['lower']:.6g}")

@@ -35,7 +35,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._checks import check_choice, check_int, check_number
+from .._checks import check_choice, check_int, check_number, did_you_mean
 from ..errors import ParameterError
 from ..scene import Scene
 from ..synthesis import CageComplex
@@ -96,11 +96,20 @@ class Problem:
         overlap = set(self.ranges) & set(self.fixed)
         if overlap:
             raise ParameterError(f"parameter(s) {sorted(overlap)} are both searched and fixed")
+        import inspect
+        known = [p.name for p in fn.params] if hasattr(fn, "params") else list(inspect.signature(fn).parameters)
+        for name in [*self.ranges, *self.fixed]:
+            if name not in known:
+                raise ParameterError(f"gripper {self.gripper!r} has no parameter {name!r}; parameters: "
+                                     f"{', '.join(known)}{did_you_mean(name, known)}")
         if isinstance(self.parts, str):
             self.parts = [self.parts]
         if not self.parts:
             raise ParameterError("parts is empty")
         self.parts = list(self.parts)
+        from ..library import parse_part_spec, parse_potential_spec
+        for part in self.parts:  # a bad spec fails here, not in every trial
+            parse_potential_spec(self.potential, object_mass=parse_part_spec(part)[1])
         self.directions = [check_number(d, "directions", minimum=-180.0, maximum=180.0) for d in self.directions]
         check_choice(self.objective, "objective", OBJECTIVES)
         check_choice(self.aggregate, "aggregate", AGGREGATES)
@@ -355,8 +364,8 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
         study = optuna.create_study(direction="maximize", storage=storage, study_name=study_name,
                                     sampler=_sampler(sampler, problem, seed, trials, grid_points),
                                     load_if_exists=True)
-    except (ValueError, ImportError) as e:
-        raise ParameterError(f"storage {storage!r}: {e}") from None
+    except Exception as e:  # a bad URL: SQLAlchemy's and Optuna's own errors
+        raise ParameterError(f"storage {storage!r}: {type(e).__name__}: {str(e).splitlines()[0]}") from None
     old = study.user_attrs.get("problem")
     if old is not None and old != key:
         raise ParameterError(f"study {study.study_name!r} in {storage} was made for another problem "
