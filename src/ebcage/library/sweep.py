@@ -155,9 +155,9 @@ def _summary(energies: Sequence[float]) -> Dict[str, Any]:
 
 
 def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] = None,
-          potential: Union[str, Potential, None] = None, *, base: Optional[Scene] = None,
-          options: Optional[ComplexOptions] = None, seeds: int = 1, threshold: float = 0.0,
-          progress: Optional[Callable[[int, int], None]] = None, **overrides: Any) -> SweepResult:
+                    potential: Union[str, Potential, None] = None, *, base: Optional[Scene] = None,
+                    options: Optional[ComplexOptions] = None, seeds: int = 1, threshold: float = 0.0,
+                    progress: Optional[Callable[[int, int], None]] = None, **overrides: Any) -> SweepResult:
     """The best certified energy at each value of ``param``, over ``seeds`` seeds.
 
     The part and the gripper are library specs; either may instead come from ``base``, a scene
@@ -178,8 +178,9 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
     >>> [row["value"] for row in r.rows], [run["seed"] for run in r.rows[0]["runs"]]
     ([0.08], [0, 1])
     """
-    if not isinstance(param, SweepParam):
-        raise ParameterError(f"param must be a SweepParam (see parse_sweep_param), got {param!r}")
+    if not isinstance(param, SweepParam) or param.target not in TARGETS:
+        raise ParameterError(f"param must be a SweepParam of the gripper or the part (see parse_sweep_param), "
+                             f"got {param!r}")
     seeds = _check_count(seeds, "seeds", MAX_SWEEP_SEEDS, "seeds")
     runs = len(param.values) * seeds
     if runs > MAX_SWEEP_RUNS:
