@@ -23,16 +23,22 @@ from ebcage.report import cspace, report_file  # noqa: E402
 from ebcage.report.data import run_data  # noqa: E402
 from ebcage.report.reading import read_result  # noqa: E402
 
-DATA_RE = re.compile(r'<script type="application/json" id="ebcage-data">(.*?)</script>', re.S)
+DATA_RE = re.compile(r'<script type="(application/json|application/gzip\+base64)" id="ebcage-data">(.*?)</script>',
+                     re.S)
 
 
 def page_data(html: str) -> dict:
-    return json.loads(DATA_RE.search(html).group(1).replace("<\\/", "</"))
+    kind, body = DATA_RE.search(html).groups()
+    if kind != "application/json":
+        import base64
+        import gzip
+        body = gzip.decompress(base64.b64decode(body)).decode()
+    return json.loads(body.replace("<\\/", "</"))
 
 
 def decode(rings, quantum):
     """The page's polygons (non-zero fill of oriented rings) as one shapely geometry."""
-    shells = [np.asarray(r, float).reshape(-1, 2) * quantum for r in rings]
+    shells = [np.cumsum(np.asarray(r, float).reshape(-1, 2), axis=0) * quantum for r in rings]  # delta-encoded
     geom = shapely.Polygon()
     for ring in shells:
         poly = shapely.Polygon(ring)
@@ -149,6 +155,20 @@ def test_page_is_self_contained_and_small(cup_result, tmp_path):
     d = page_data(html)
     assert d["kind"] == "run" and len(d["cspace"]["rings"]) == 72
     assert d["provenance"]["ebcage"] == __version__
+
+
+def test_large_pages_carry_their_data_compressed(tmp_path):
+    """Curved parts make large slices: the page then holds them gzipped, the same data, and stays
+    far under 5 MB."""
+    from ebcage.report import scene_report
+    from ebcage.report.data import scene_only_data
+    scene = compose_scene("star", "four-disc", "gravity")
+    path = scene_report(scene, tmp_path / "star.html", slices=72)
+    html = path.read_text()
+    assert 'type="application/gzip+base64"' in html
+    expect = json.loads(json.dumps(scene_only_data(scene, 72)))
+    assert page_data(html)["cspace"] == expect["cspace"]
+    assert len(json.dumps(expect["cspace"])) > 120_000 and path.stat().st_size < 4_900_000
 
 
 def test_repr_html_and_short_repr(cup_result):

@@ -230,6 +230,26 @@ def test_diagram_and_scene_are_linked_both_ways(browser, tmp_path):
     assert_clean(browser)
 
 
+def test_compressed_scene_page_renders(browser, tmp_path):
+    """A scene whose slices are large (a star among four discs): the page inflates its gzipped data
+    in the browser; the slider still shows the exact slice."""
+    from ebcage.library import compose_scene
+    from ebcage.report import scene_report
+    scene = compose_scene("star", "four-disc", "gravity")
+    path = scene_report(scene, tmp_path / "star.html", slices=72)
+    assert 'type="application/gzip+base64"' in path.read_text()
+    open_page(browser, path)
+    assert_clean(browser)
+    slider = browser.find_element(By.ID, "theta")
+    for _ in range(5):
+        slider.send_keys(Keys.ARROW_RIGHT)
+    WebDriverWait(browser, 10).until(lambda d: d.find_element(By.ID, "cspace").get_attribute("data-slice") == "5")
+    shown = trace(browser, "cspace", "collision")
+    exact = cspace.collision_region(scene, 2 * np.pi * 5 / 72).intersection(shapely.box(*cspace.view_box(scene)))
+    assert rings_area(shown["x"], shown["y"]) == pytest.approx(exact.area, rel=2e-3)
+    assert_clean(browser)
+
+
 def test_batch_report_renders(browser, tmp_path):
     batch = pytest.importorskip("ebcage.batch")
     pytest.importorskip("pyarrow")

@@ -66,9 +66,10 @@ def view_box(scene: Scene) -> Tuple[float, float, float, float]:
 
 def encode_region(region: shapely.Geometry, box: Tuple[float, float, float, float],
                   quantum: float) -> List[List[int]]:
-    """The rings of ``region`` clipped to ``box`` as flat integer lists ``[x0, y0, x1, y1, ...]``
-    in units of ``quantum``; exteriors counter-clockwise and holes clockwise, so that a
-    non-zero fill draws the holes (free pockets) empty.
+    """The rings of ``region`` clipped to ``box`` as flat integer lists in units of ``quantum``,
+    delta-encoded to keep the page small: ``[x0, y0, x1 - x0, y1 - y0, ...]``.  Exteriors are
+    counter-clockwise and holes clockwise, so that a non-zero fill draws the holes (free
+    pockets) empty.
     """
     clipped = region.intersection(shapely.box(*box).buffer(quantum * 4, join_style="mitre"))
     polys = [g for g in getattr(clipped, "geoms", [clipped]) if isinstance(g, shapely.Polygon) and not g.is_empty]
@@ -82,6 +83,7 @@ def encode_region(region: shapely.Geometry, box: Tuple[float, float, float, floa
             keep[1:] = np.any(q[1:] != q[:-1], axis=1)  # drop vertices that quantise onto the previous one
             q = q[keep]
             if len(q) >= 3:
+                q[1:] = np.diff(q, axis=0)
                 rings.append(q.ravel().tolist())
     return rings
 

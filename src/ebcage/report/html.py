@@ -10,9 +10,12 @@ Examples
 
 from __future__ import annotations
 
+import base64
+import gzip
 import html as _html
 import json
 import math
+import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Dict, Union
@@ -20,7 +23,7 @@ from typing import Any, Dict, Union
 from .._files import write_text_atomic
 from ..errors import EbcageError
 
-__all__ = ["render_page", "write_page", "iframe", "MissingExtra"]
+__all__ = ["render_page", "write_page", "read_data", "iframe", "MissingExtra"]
 
 _TEMPLATES = Path(__file__).with_name("templates")
 
@@ -64,10 +67,42 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
+#: Above this many bytes of JSON the page carries its data gzipped (base64), inflated in the browser.
+COMPRESS_ABOVE = 120_000
+
+
 def data_json(data: Dict[str, Any]) -> str:
     """The page's data as compact JSON that is safe inside a ``<script>`` element."""
     text = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False, default=_default)
     return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+
+
+def data_element(data: Dict[str, Any], compress_above: int = COMPRESS_ABOVE) -> str:
+    """The ``<script>`` element holding the data: JSON, or gzip + base64 when larger than
+    ``compress_above`` bytes (the slices of curved parts compress about tenfold).
+    """
+    text = data_json(data)
+    if len(text) <= compress_above:
+        return f'<script type="application/json" id="ebcage-data">{text}</script>'
+    packed = base64.b64encode(gzip.compress(text.encode("utf-8"), 9, mtime=0)).decode("ascii")
+    return f'<script type="application/gzip+base64" id="ebcage-data">{packed}</script>'
+
+
+def read_data(page: str) -> Dict[str, Any]:
+    """The data of a rendered page (either encoding), e.g. for tests and tools.
+
+    Examples
+    --------
+    >>> read_data(render_page({"kind": "scene", "title": "t", "n": 1}))["n"]
+    1
+    """
+    m = re.search(r'<script type="([^"]+)" id="ebcage-data">(.*?)</script>', page, re.S)
+    if m is None:
+        raise ValueError("not an ebcage report page")
+    body = m.group(2)
+    if m.group(1) != "application/json":
+        body = gzip.decompress(base64.b64decode(body)).decode("utf-8")
+    return json.loads(body.replace("<\\/", "</").replace("<\\!--", "<!--"))
 
 
 def _default(obj: Any) -> Any:
@@ -90,7 +125,7 @@ def render_page(data: Dict[str, Any]) -> str:
     return env.get_template("report.html.j2").render(
         kind=kind, title=data.get("title", "ebcage report"), subtitle=sub, version=data.get("version", ""),
         css=Markup((_TEMPLATES / "report.css").read_text(encoding="utf-8")),
-        plotly_js=Markup(plotly_js()), data_json=Markup(data_json(data)), app_js=Markup(app))
+        plotly_js=Markup(plotly_js()), data_element=Markup(data_element(data)), app_js=Markup(app))
 
 
 def _subtitle(data: Dict[str, Any]) -> str:

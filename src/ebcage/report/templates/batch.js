@@ -1,6 +1,7 @@
 /* ebcage batch report: jobs table, best-energy heat map, parameter trends, failures. */
-(function () {
+EB.loadData().then(function (data) {
   'use strict';
+  EB.data = data;
   const D = EB.data;
   EB.showProblems(D.problems);
   const P = D.provenance || {};
@@ -73,4 +74,4 @@
     return Object.assign({_class: j.status === 'done' ? '' : 'failed'}, j);
   }));
   EB.ready([heatmap(), trends()]);
-})();
+}).catch(EB.fail);

@@ -2,8 +2,28 @@
 'use strict';
 window.ebcage = window.ebcage || {};
 const EB = window.ebcage;
-EB.data = JSON.parse(document.getElementById('ebcage-data').textContent);
 EB.errors = [];
+
+/* The page's data: plain JSON, or gzip + base64 for large pages (decompressed in the browser). */
+EB.loadData = function () {
+  const el = document.getElementById('ebcage-data');
+  if (el.type === 'application/json') return Promise.resolve(JSON.parse(el.textContent));
+  if (typeof DecompressionStream === 'undefined') {
+    return Promise.reject(new Error('this browser cannot decompress the report data (DecompressionStream): ' +
+                                    'use a current Chrome, Firefox, Safari or Edge'));
+  }
+  const bin = atob(el.textContent.trim()), bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream('gzip'));
+  return new Response(stream).text().then(JSON.parse);
+};
+EB.fail = function (err) {
+  EB.errors.push(String(err));
+  console.error('ebcage report: ' + err);
+  const box = document.getElementById('problems');
+  if (box) box.appendChild(EB.el('div', {'class': 'problem'}, 'The report could not be drawn: ' + err));
+  document.body.dataset.ready = 'error';
+};
 EB.plotConfig = {displaylogo: false, responsive: true, showLink: false, showSendToCloud: false,
                  toImageButtonOptions: {format: 'png', scale: 2}};
 
@@ -83,9 +103,5 @@ EB.ready = function (promises) {
     performance.mark('ebcage-ready');
     EB.readyAt = performance.now();
     document.body.dataset.ready = '1';
-  }).catch(function (err) {
-    EB.errors.push(String(err));
-    console.error('ebcage report: ' + err);
-    document.body.dataset.ready = 'error';
-  });
+  }).catch(EB.fail);
 };

@@ -1,6 +1,7 @@
 /* ebcage run report: draws the data computed in Python (ebcage.report.data); links the figures. */
-(function () {
+EB.loadData().then(function (data) {
   'use strict';
+  EB.data = data;
   const D = EB.data, S = D.scene, cages = D.cages;
   const K = Math.min(cages.length, D.shown_outlines);
   const byRank = {};
@@ -102,8 +103,9 @@
   const C = D.cspace, nslice = C.thetas.length, step = 2 * Math.PI / nslice;
   function sliceXY(k) {
     const xs = [], ys = [], q = C.quantum;
-    for (const ring of C.rings[k]) {
-      for (let j = 0; j < ring.length; j += 2) { xs.push(ring[j] * q); ys.push(ring[j + 1] * q); }
+    for (const ring of C.rings[k]) {  // delta-encoded integers (see ebcage.report.cspace.encode_region)
+      let x = 0, y = 0;
+      for (let j = 0; j < ring.length; j += 2) { x += ring[j]; y += ring[j + 1]; xs.push(x * q); ys.push(y * q); }
       xs.push(ring[0] * q); ys.push(ring[1] * q); xs.push(null); ys.push(null);
     }
     return [xs, ys];
@@ -357,4 +359,4 @@
     drawn.push(timingFigure(), escapeFigure(), simulationFigure());
   }
   EB.ready(drawn);
-})();
+}).catch(EB.fail);
