@@ -26,11 +26,14 @@ from typing import Any, Dict, Mapping, Optional
 from ._checks import check_bool, check_choice, check_int, check_number, did_you_mean
 from .errors import ParameterError
 
-__all__ = ["ComplexOptions", "FILTRATIONS", "MAX_SAMPLES", "MAX_THREADS", "estimate_memory",
+__all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "estimate_memory",
            "default_memory_limit", "check_memory"]
 
 #: Triangle-value rules of the filtration (see the README's "What the numbers mean").
 FILTRATIONS = ("sharp", "cone", "vertex")
+#: Where poses are drawn (see :mod:`ebcage.sampling`).
+REGIONS = ("reach", "workspace")
+MAX_REFINE = 20
 MAX_SAMPLES = 50_000_000
 MAX_THREADS = 1024
 MAX_COPIES = 10
@@ -43,7 +46,7 @@ class ComplexOptions:
     Parameters
     ----------
     samples : int
-        Poses drawn uniformly in the workspace (only those in collision are kept).
+        Poses drawn in total (only those in collision are kept), refinement rounds included.
     seed : int
         Random seed; the same seed gives the same result whatever the thread count.
     copies : int
@@ -61,6 +64,14 @@ class ComplexOptions:
         0 uses every core.  The result does not depend on it.
     max_memory : float, optional
         Refuse a run whose estimated memory exceeds this many bytes (default 75 % of RAM).
+    region : {"reach", "workspace"}
+        Draw (x, y) where the part can touch the gripper (within rho of it, default) or in
+        the whole workspace (the papers); see :mod:`ebcage.sampling`.
+    refine : int
+        Adaptive refinement rounds (0 to 20): the first pass draws part of ``samples``, each
+        round draws more around the bottlenecks of the cages found and rebuilds.
+    refine_share : float
+        Share of ``samples`` kept for the refinement rounds (0 < share < 1).
     """
 
     samples: int = 200_000
@@ -69,10 +80,13 @@ class ComplexOptions:
     lam: float = 1.0
     eps: Optional[float] = None
     nu: float = 0.99
-    filtration: str = "sharp"
+    filtration: str = "cone"
     periodic: bool = True
     threads: int = 0
     max_memory: Optional[float] = None
+    region: str = "reach"
+    refine: int = 0
+    refine_share: float = 0.5
 
     def __post_init__(self) -> None:
         put = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
@@ -88,6 +102,9 @@ class ComplexOptions:
         put("threads", check_int(self.threads, "threads", 0, MAX_THREADS))
         if self.max_memory is not None:
             put("max_memory", check_number(self.max_memory, "max_memory", positive=True))
+        put("region", check_choice(self.region, "region", REGIONS))
+        put("refine", check_int(self.refine, "refine", 0, MAX_REFINE))
+        put("refine_share", check_number(self.refine_share, "refine_share", positive=True, maximum=0.95))
 
     def replace(self, **changes: Any) -> "ComplexOptions":
         """A copy with some fields changed (checked like the constructor)."""
@@ -148,5 +165,5 @@ def default_memory_limit() -> float:
 def check_memory(estimate: float, limit: float, stage: str) -> None:
     if estimate > limit:
         raise ParameterError(
-            f"estimated memory {estimate / 1e9:.1f} GB for the {stage} exceeds the limit "
-            f"{limit / 1e9:.1f} GB; take fewer samples or raise --max-memory (GB)")
+            f"estimated memory {estimate / 1e9:.3g} GB for the {stage} exceeds the limit "
+            f"{limit / 1e9:.3g} GB; take fewer samples or raise --max-memory (GB)")

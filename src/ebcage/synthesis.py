@@ -16,11 +16,11 @@ from . import _core
 from ._checks import check_choice, check_int, check_number, check_pose
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
-from .lifting import LiftedSamples, lift, lifted_to_pose
+from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
-from .persistence import Filtration, VoidPairs, filtration_values, void_pairs
+from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result
-from .sampling import sample_collisions
+from .sampling import CollisionSamples, sample_collisions, sample_near
 from .scene import Scene
 
 __all__ = ["CageComplex", "synthesize"]
@@ -62,8 +62,90 @@ class CageComplex:
         copies = self.copies
         check_memory(estimate_memory(self.samples, 0, copies), limit, "sampling")
         t0 = time.perf_counter()
+        self.region, self.refine_rounds = opts.region, opts.refine
+        first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
+        hits = sample_collisions(scene, first, self.seed, self.threads, opts.region)
+        self.drawn, self.region_fraction = hits.drawn, hits.region_fraction
+        self.refinement: list = []  # per round: drawn, colliding, targets
+        self._build(hits, say, t0)
+        if opts.refine:
+            self._refine(hits, first, say)
+        self.timings["build"] = time.perf_counter() - t0
 
-        hits = sample_collisions(scene, self.samples, self.seed, self.threads)
+    def _refine(self, hits: CollisionSamples, first: int, say: Progress) -> None:
+        """Adaptive refinement: each round draws its share of the budget around the lowest
+        walls of the best cages (the triangle that opens at a cage's escape level and those
+        about to open above it) and rebuilds the complex from all colliding samples.
+        """
+        rounds, t_r = self.options.refine, time.perf_counter()
+        left = self.samples - first
+        for r in range(rounds):
+            n_r = left // (rounds - r)
+            left -= n_r
+            seed = [self.seed, r + 1]
+            tris, level = self._refine_targets(n_r)
+            if len(tris):
+                # larger triangles (sparser samples) get more draws
+                size = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
+                new = sample_near(self.scene, tris, n_r, seed, self.lam, threads=self.threads, weights=size ** 2)
+            else:  # nothing to refine around: spend the round's share uniformly
+                new = sample_collisions(self.scene, n_r, int(np.random.SeedSequence(seed).generate_state(1)[0]),
+                                        self.threads, self.region) if n_r else CollisionSamples(
+                                            np.zeros((0, 3)), np.zeros(0), 0)
+            self.drawn += new.drawn
+            self.refinement.append({"round": r + 1, "drawn": int(new.drawn), "colliding": int(len(new.poses)),
+                                    "targets": int(len(tris)), "level": level})
+            hits = CollisionSamples(np.concatenate([hits.poses, new.poses]), np.concatenate([hits.depth, new.depth]),
+                                    hits.drawn + new.drawn, hits.region_fraction)
+            t_b = time.perf_counter()
+            self._build(hits, say, t_b)
+        self.timings["refinement"] = time.perf_counter() - t_r
+
+    def _refine_targets(self, budget: int, cages: int = 3, per_target: int = 100) -> Tuple[np.ndarray, Optional[float]]:
+        """Lifted triangles (m, 3, 3) to refine around, and the best cage's escape level.
+
+        For each of the best ``cages`` finite cages of the scene's potential: its region is
+        the set of nodes that join the outside at its escape level L (its component just
+        before it opens), its walls the dual edges leaving that region, all of value >= L.
+        The lowest walls are the bottleneck (value L) and the voids about to open.
+        """
+        gradient = self.scene.gradient()
+        filt, pairs, _ = self.persistence(gradient)
+        idx, energy = extract(pairs, self.centroids, gradient, 0.0)
+        fin = np.isfinite(energy)
+        if not fin.any():
+            return np.zeros((0, 3, 3)), None
+        levels, gaps = [], []
+        for L, E in zip(pairs.escape_level[pairs.best[idx[fin]]], energy[fin]):
+            if L not in levels:
+                levels.append(float(L))
+                gaps.append(max(float(E), 1e-12 * max(1.0, abs(float(L)))))
+            if len(levels) == cages:
+                break
+        g = self.graph
+        nv = filt.node_value
+        other = g.edge_other
+        ev = np.maximum(filt.edge_value, nv[g.edge_node])
+        ev = np.where(other >= 0, np.maximum(ev, nv[np.maximum(other, 0)]), ev)
+        m = max(1, budget // per_target)
+        chosen = []
+        for L, E in zip(levels, gaps):
+            region = pairs.escape_level == L
+            wall = region[g.edge_node] != np.where(other >= 0, region[np.maximum(other, 0)], False)
+            # a wall that blocks by its own value (not a node that is simply above the level),
+            # within the cage's energy above its escape level
+            wall &= (filt.edge_value >= ev) & (ev <= L + E)
+            w = np.flatnonzero(wall)
+            chosen.append(w[np.argsort(ev[w], kind="stable")[: max(1, m // len(levels))]])
+        e = np.unique(np.concatenate(chosen))
+        node_tets = self.complex.tets[g.node_tet]
+        rows = node_tets[g.edge_node[e][:, None], _FACE_ROWS[g.edge_face[e]]][:, :3]
+        return self.lifted.points[rows], levels[0]
+
+    def _build(self, hits: CollisionSamples, say: Progress, t0: float) -> None:
+        """Lift, triangulate and index ``hits``; node points and their witnesses."""
+        scene, copies, limit = self.scene, self.copies, self.options.memory_limit
+        self.hits = hits
         self.colliding = len(hits.poses)
         self.lifted: LiftedSamples = lift(hits.poses, hits.depth, scene.rho, self.lam, copies, self.eps, self.nu)
         check_memory(estimate_memory(self.samples, self.lifted.samples, copies), limit, "triangulation")
@@ -81,7 +163,8 @@ class CageComplex:
         self.graph: DualGraph = dual_graph(self.complex, self.lifted, self.periodic)
         self.timings["dual_graph"] = time.perf_counter() - t1
 
-        # node centroids and their collision status do not depend on the potential
+        # node points (centroids, or witnesses where the centroid collides) and their collision
+        # status do not depend on the potential
         t2 = time.perf_counter()
         node_tets = self.complex.tets[self.graph.node_tet]
         # candidate poses: every node of the quotient; in the plain stack only the middle copy's
@@ -96,9 +179,34 @@ class CageComplex:
         self.node_poses = lifted_to_pose(self.centroids, self.lam, scene.rho)
         self.node_free = np.zeros(len(node_tets), dtype=bool)
         self.node_free[pick] = scene.collision_free(self.node_poses[pick], self.threads)
+        self.witnesses = self._find_witnesses(pick[~self.node_free[pick]], node_tets)
         self.timings["centroids"] = time.perf_counter() - t2
         self._node_lookup: Optional[Tuple[np.ndarray, np.ndarray]] = None  # for nodes_at
-        self.timings["build"] = time.perf_counter() - t0
+
+    def _find_witnesses(self, nodes: np.ndarray, node_tets: np.ndarray) -> int:
+        """Collision-free points inside the certified node tetrahedra whose centroid collides
+        (notes: a void of thin free space can have all its centroids in collision).  Updates
+        the node points; returns how many were found.
+        """
+        nodes = nodes[self.graph.node_certified[nodes]]
+        if len(nodes) == 0:
+            return 0
+        cand = witness_points(self.lifted.points, self.lifted.radii, node_tets[nodes], self.scene.gradient())
+        m, k = cand.shape[:2]
+        flat = cand.reshape(-1, 3)
+        test = np.flatnonzero(np.isfinite(flat[:, 0]))
+        free = np.zeros(m * k, dtype=bool)
+        if len(test):
+            free[test] = self.scene.collision_free(lifted_to_pose(flat[test], self.lam, self.scene.rho),
+                                                   self.threads)
+        free = free.reshape(m, k)
+        found = free.any(axis=1)
+        first = np.argmax(free, axis=1)  # candidates are sorted by potential: the first free is best
+        hit = nodes[found]
+        self.centroids[hit] = cand[np.flatnonzero(found), first[found]]
+        self.node_poses[hit] = lifted_to_pose(self.centroids[hit], self.lam, self.scene.rho)
+        self.node_free[hit] = True
+        return int(len(hit))
 
     @property
     def stats(self) -> Dict[str, Any]:
@@ -107,7 +215,10 @@ class CageComplex:
                 "tetrahedra": int(len(self.complex.tets)), "nodes": int(len(self.graph.node_tet)),
                 "edges": int(len(self.graph.edge_node)),
                 "missing_translates": self.graph.missing_translates,
-                "uncertified": self.graph.uncertified}
+                "uncertified": self.graph.uncertified, "witnesses": self.witnesses,
+                "region": self.region, "region_fraction": round(self.region_fraction, 6),
+                "draws_saved": int(round(self.drawn / self.region_fraction - self.drawn)),
+                "refinement": list(self.refinement)}
 
     def persistence(self, gradient: Tuple[float, float], rule: Optional[str] = None
                     ) -> Tuple[Filtration, VoidPairs, Dict[str, float]]:
@@ -235,25 +346,38 @@ class CageComplex:
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int))
 
 
-def extract(pairs: VoidPairs, centroids: np.ndarray, gradient: Tuple[float, float],
+def extract(pairs: VoidPairs, points: np.ndarray, gradient: Tuple[float, float],
             threshold: float) -> Tuple[np.ndarray, np.ndarray]:
     """Pairs to report and their energies, highest first, one per cage pose.
 
     Every void is examined: the core already found, for each, the lowest-potential
-    collision-free tetrahedron centroid among its members; u = birth - P(centroid).
+    collision-free node point (tetrahedron centroid or witness) among its members.  Its
+    energy is that pose's own bound, the level at which its tetrahedron joins the outside
+    minus P(pose) (what :meth:`CageComplex.escape_lower_bound` computes), not the void's
+    birth: a nested void's pose escapes only when its host does.  All members of a void
+    share its escape level (they hang below the void's node in the merge forest), which is
+    at least the void's birth, so the lowest-potential member is the void's best pose.
+
+    A void is reported when its best pose is caged by the void itself (birth above the
+    pose's potential, or a complete void): the same voids as with birth-based energies, so
+    the collision bubbles inside a cage whose best pose lies above their birth are not
+    reported again as cages of their own.
     """
     a, b = gradient
     has = pairs.best >= 0
-    at = centroids[np.maximum(pairs.best, 0)]
+    best = np.maximum(pairs.best, 0)
+    at = points[best]
     p_best = np.where(has, a * at[:, 0] + b * at[:, 1], 0.0)
+    level = pairs.escape_level[best] if len(pairs.escape_level) else np.zeros(len(best))
     with np.errstate(invalid="ignore"):
-        energy = np.where(pairs.complete, np.inf, pairs.birth - p_best)
-    ok = has & (pairs.persistence > 0) & (energy > threshold)
+        own = np.where(pairs.complete, np.inf, pairs.birth - p_best)
+        energy = np.where(np.isinf(level), np.inf, level - p_best)
+    ok = has & (pairs.persistence > 0) & (own > 0) & (energy > threshold)
     idx = np.flatnonzero(ok)
     # highest energy first; ties broken by node for determinism
     order = np.lexsort((pairs.best[idx], -energy[idx]))
     idx = idx[order]
-    # one report per pose: a nested void reaches the same best node as its host
+    # one report per pose: a nested void can reach the same best node as its host
     _, first = np.unique(pairs.best[idx], return_index=True)
     idx = idx[np.sort(first)]
     return idx, energy[idx]
