@@ -259,7 +259,7 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
             out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
                                  time.perf_counter() - t0)
         return stamp(out)
-    _preload()
+    _preload(job)
     ppid = os.getpid()
     r, w = os.pipe()
     pid = os.fork()
@@ -353,15 +353,20 @@ def _worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}"
 
 
-_PRELOADED = False
+_PRELOADED = set()
 
 
-def _preload() -> None:
-    """Import what a job uses before forking, so the child never waits on an import lock."""
-    global _PRELOADED
-    if not _PRELOADED:
+def _preload(job: Job) -> None:
+    """Import what a job uses before forking: the child never waits on an import lock, and
+    each worker imports a module once, not every job.
+    """
+    if "base" not in _PRELOADED:
         from .. import analysis, library, pushing, synthesis  # noqa: F401
-        _PRELOADED = True
+        _importing()
+        _PRELOADED.add("base")
+    if "simulate" in job.content["analyses"] and "sim" not in _PRELOADED:
+        _sim_functions()
+        _PRELOADED.add("sim")
 
 
 def write_job_result(results_dir: Union[str, Path], outcome: Dict[str, Any]) -> Path:
