@@ -29,7 +29,7 @@ import numpy as np
 
 from .._files import read_json
 from .._version import __version__
-from ..errors import SceneError
+from ..errors import SceneError, SoundnessError
 from ..options import ComplexOptions
 from ..results import Cage, Result
 from ..scene import Scene
@@ -166,8 +166,11 @@ def _rerun(out: ReadResult, name: str, threads: int) -> None:
                               eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"],
                               periodic=doc["periodic"], threads=threads)
         again = synthesize(out.result.scene, opts, threshold=float(doc.get("threshold") or 0.0))
-    except (ValueError, TypeError) as e:  # EbcageError is a ValueError
-        out.problems.append(f"rerunning {name} failed ({e}); the diagram shows the reported pairs only")
+    except SoundnessError:
+        raise  # a contradicted bound is a bug to report (exit 3), never a footnote
+    except Exception as e:  # noqa: BLE001 - the rerun only adds the diagram's density; say why it is missing
+        out.problems.append(f"rerunning {name} failed ({type(e).__name__}: {e}); the diagram shows the reported "
+                            "pairs only")
         out.rerun = "rerun failed"
         return
     out.result.pairs = again.pairs
