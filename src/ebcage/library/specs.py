@@ -289,7 +289,7 @@ def compose_scene(object_spec: str, gripper_spec: str, potential_spec: Union[str
 
 def _param_line(p: Param) -> str:
     unit = f" {p.unit}" if p.unit else ""
-    return f"      {p.name:<22s} {fmt(p.default) + unit:<16s} {p.limits():<18s} {p.doc}"
+    return f"      {p.name:<22s} {fmt(p.default) + unit:<16s} {p.limits():<25s} {p.doc}"
 
 
 def list_library() -> str:
