@@ -56,7 +56,8 @@ def files(tmp_path_factory):
     msp = doc.modelspace()
     msp.add_lwpolyline(list(L_MM.exterior.coords)[:-1], close=True, dxfattribs={"layer": "L"})
     msp.add_circle((15, 15), 5, dxfattribs={"layer": "L"})
-    msp.add_spline(fit_points=[(200, 0), (240, 0), (240, 40), (200, 40), (200, 0)], dxfattribs={"layer": "S"}).closed = True
+    spline = msp.add_spline(fit_points=[(200, 0), (240, 0), (240, 40), (200, 40), (200, 0)], dxfattribs={"layer": "S"})
+    spline.closed = True
     doc.saveas(d / "L.dxf")
     bow = ezdxf.new()
     bow.modelspace().add_lwpolyline([(0, 0), (10, 10), (10, 0), (0, 10)], close=True)
@@ -119,6 +120,9 @@ def test_mesh_washer_has_its_hole(files):
     assert len(s.polygon) == len(WASHER_MM.exterior.coords) - 1
     silhouette = compose_scene(f"{files}/washer.stl:units=mm,max_vertices=0", "parallel-jaw")
     assert len(silhouette.holes) == 1 and _region(silhouette).area == pytest.approx(WASHER_MM.area * 1e-6, rel=1e-6)
+    flipped = silhouette.source["object"]["stable_poses"][0]  # the other face: a washer again
+    shape = flipped["polygons"][0]
+    assert len(shape["holes"]) == 1 and shapely.Polygon(shape["polygon"], shape["holes"]).is_valid
 
 
 def test_mesh_units_warning_and_gripper_mesh(files):

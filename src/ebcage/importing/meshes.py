@@ -205,7 +205,7 @@ def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPar
             continue
         ac = area_centroid_with_holes(*alt[0])
         alternatives.append({"stable_pose": k, "probability": float(prob[k]),
-                             "polygons": _footprint_record([(s - ac, h) for s, h in alt])})
+                             "polygons": _footprint_record([(s - ac, tuple(x - ac for x in h)) for s, h in alt])})
     return PlanarPart(shell, holes, mass=mass, source=source, alternatives=alternatives)
 
 
