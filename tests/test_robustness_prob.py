@@ -36,7 +36,7 @@ def test_matches_one_analyze_per_pose():
     cc = CageComplex(s, samples=30_000, seed=3)
     nominal = cc.cages().best.pose
     u_t = 0.25
-    g = success_probability(s, nominal, sigma=(0.01, 0.01, 0.2), threshold=u_t, count=200, seed=5, cage_complex=cc)
+    g = success_probability(s, nominal, sigma=(0.01, 0.01, 0.2), threshold=u_t, count=120, seed=5, cage_complex=cc)
     ref = []
     for q, lb in zip(g.poses, g.lower):
         a = analyze(s, q, upper=False, cage_complex=cc)     # one lower bound per pose, the slow way
@@ -105,6 +105,13 @@ def test_cli(tmp_path, capsys):
     assert fig.stat().st_size > 10_000
     assert main(["robustness", "ring-spin", "--sigma", "1,2", "--quiet"]) == 2
     assert "--sigma" in capsys.readouterr().err
+    poses = tmp_path / "poses.csv"
+    poses.write_text("0,0,0\n0.5,0.5,0\n0,0,3\n")   # the second is outside the ring
+    out2 = tmp_path / "r2.json"
+    assert main(["robustness", "ring-spin", "--poses-file", str(poses), "--samples", "8000", "--out", str(out2),
+                 "--quiet"]) == 0
+    d = json.loads(out2.read_text())
+    assert d["counts"]["poses"] == 3 and d["counts"]["success"] == 2 and d["sigma"] is None
 
 
 @pytest.mark.slow

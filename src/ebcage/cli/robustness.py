@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +35,21 @@ def _numbers(text: str, count: int, what: str) -> np.ndarray:
     return np.array(vals)
 
 
+def _read_poses(path: str) -> np.ndarray:
+    """Poses from a .npy file or a comma-separated text file (one x, y, theta row per pose)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"--poses-file: no such file {path!r}")
+    try:
+        q = np.load(p) if p.suffix == ".npy" else np.loadtxt(p, delimiter=",", ndmin=2)
+    except (ValueError, OSError) as e:
+        raise ParameterError(f"--poses-file {p.name}: cannot read poses ({e})") from None
+    q = np.asarray(q, float)
+    if q.ndim != 2 or q.shape[1] != 3:
+        raise ParameterError(f"--poses-file {p.name}: expected rows of x, y, theta, got shape {q.shape}")
+    return q
+
+
 def register(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("robustness", help="probability that a noisy initial pose is in a certified cage",
                        description="Draw noisy initial poses of the part about a nominal pose and count those "
@@ -45,6 +61,8 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--pose", default=None, metavar="X,Y,TH|best",
                    help="nominal pose (default: the scene's placement, theta 0; 'best': the best cage's pose)")
     p.add_argument("--poses", type=positive_int, default=10_000, metavar="N", help="noisy poses drawn (10000)")
+    p.add_argument("--poses-file", default=None, metavar="F.npy|F.csv",
+                   help="use these initial poses (rows x, y, theta) instead of drawing them")
     add_run_options(p, 50_000)
     p.add_argument("--no-reach", action="store_true", help="push: do not require the approach to be free")
     p.add_argument("--backoff", action="store_true",
@@ -79,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         nominal = _numbers(args.pose, 3, "--pose")
     g = success_probability(scene, nominal, sigma, args.threshold, args.poses, args.seed, cage_complex=cc,
+                            initial_poses=_read_poses(args.poses_file) if args.poses_file else None,
                             reach=not args.no_reach, backoff=args.backoff)
     print(g.summary())
     out = g.to_dict()
