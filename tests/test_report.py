@@ -344,3 +344,21 @@ def test_batch_folder_errors(tmp_path):
     with pytest.raises(ParameterError, match="not a batch results folder"):
         batch_report(tmp_path, tmp_path / "x.html")
     assert not Path(tmp_path / "x.html").exists()
+
+
+@pytest.mark.slow
+def test_push_sweep_report_shows_every_direction(tmp_path):
+    from ebcage.pushing import push_sweep
+    from ebcage.report.html import read_data
+    res = push_sweep(scenes.load("v-push"), directions=3, angle_limit=0.5, samples=15_000)
+    d = read_data(res.report(tmp_path / "push.html", slices=6).read_text())
+    v = np.asarray(scenes.load("v-push").potential.direction)
+    turned = [(np.cos(a) * v[0] - np.sin(a) * v[1], np.sin(a) * v[0] + np.cos(a) * v[1]) for a, _ in res.sweep]
+    expect = sorted((round(float(x), 6), round(float(y), 6)) for x, y in turned)
+    assert len(expect) == 3
+    assert sorted((round(x, 6), round(y, 6)) for x, y in d["push_directions"]) == expect
+    assert all("direction" in c and "reachable" in c for c in d["cages"])
+    # read back from its file, the sweep is not rerun, and the page says the diagram is partial
+    res.to_json(tmp_path / "push.json")
+    d = read_data(report_file(tmp_path / "push.json", tmp_path / "p2.html", slices=6).read_text())
+    assert d["diagram"]["source"] == "cages" and d["diagram"]["note"]

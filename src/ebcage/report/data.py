@@ -162,6 +162,9 @@ def _diagram(pairs: Optional[VoidPairs], cages: List[Dict[str, Any]], bins: int 
     edges = np.linspace(lo, hi, bins + 1)
     top = hi + 0.08 * span  # where complete voids (born at +inf) are drawn
     out: Dict[str, Any] = {"source": "pairs" if have else "cages", "range": [_r(lo), _r(hi)], "top": _r(top),
+                           "note": None if have else "Only the reported pairs: the result file does not store the "
+                           "whole diagram (ebcage report reruns the complex for it unless --no-rerun is given, "
+                           "or the run was a push sweep).",
                            "pairs": int(len(fin_b) + len(comp_d)) if have else len(cages),
                            "complete_pairs": int(len(comp_d)), "edges": [_r(v) for v in edges]}
     if have:
@@ -260,8 +263,11 @@ def run_data(result: Result, *, slices: int = 72, doc: Optional[Dict[str, Any]] 
     pairs = result.pairs if isinstance(result.pairs, VoidPairs) else None
     parameters = {k: doc.get(k) for k in ("samples", "colliding", "copies", "seed", "rho", "lambda", "eps", "nu",
                                           "filtration", "periodic", "threshold") if k in doc}
-    sweep = sorted({(round(float(c["direction"][0]), 9), round(float(c["direction"][1]), 9))
-                    for c in cages if "direction" in c})
+    dirs = [c["direction"] for c in cages if "direction" in c]
+    # a push sweep run in this process also knows the directions that gave no cage
+    dirs += [r.scene.potential.direction for _, r in getattr(result, "sweep", None) or []
+             if getattr(r.scene.potential, "kind", None) == "push"]
+    sweep = sorted({(round(float(d[0]), 9), round(float(d[1]), 9)) for d in dirs})
     return {"kind": "run", "title": f"ebcage report: {scene.name}", "version": __version__,
             "provenance": prov if prov is not None else provenance(), "problems": list(problems),
             "parameters": parameters, "stats": doc.get("stats", {}), "scene": sd, "cages": cages,

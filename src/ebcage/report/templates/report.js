@@ -348,6 +348,11 @@ EB.loadData().then(function (data) {
     linkEvents('scene');
   }), drawSlice(sliceK).then(function () { linkEvents('cspace'); })];
   if (D.kind === 'run') {
+    if (G && G.note) {
+      const hint = document.getElementById('diagram').previousElementSibling;
+      hint.textContent = G.note;
+      hint.classList.add('note');
+    }
     provenanceList();
     cageTable();
     drawn.push(Plotly.newPlot('diagram', diagramData, {
