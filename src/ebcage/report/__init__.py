@@ -23,9 +23,11 @@ True
 
 from __future__ import annotations
 
+import datetime as _dt
 from pathlib import Path
 from typing import Any, Dict, Optional, Sequence, Union
 
+from .._files import write_text_atomic
 from ..results import Result
 from ..scene import Scene
 from .data import provenance, run_data, scene_only_data
@@ -85,7 +87,6 @@ def run_report(result: Result, path: Union[str, Path], **kwargs: Any) -> Path:
     -------
     Path
     """
-    from .._files import write_text_atomic
     write_text_atomic(path, run_html(result, **kwargs))
     return Path(path)
 
@@ -115,21 +116,19 @@ def report_file(result_path: Union[str, Path], out: Union[str, Path], *, scene: 
     Problems that still allow a report (another version, a rerun that disagrees) are shown
     at the top of the page; the others raise a one-line :class:`~ebcage.errors.EbcageError`.
     """
-    from .reading import read_result, read_simulation
-    back = read_result(result_path, scene=scene, rerun=rerun, threads=threads)
+    from .reading import file_hash, read_result, read_simulation
     rows = None
+    if simulation is not None:  # checked before the rerun, which may take as long as the run
+        rows = read_simulation(simulation)
+    back = read_result(result_path, scene=scene, rerun=rerun, threads=threads)
     inputs = dict(back.inputs)
     if simulation is not None:
-        rows = read_simulation(simulation)
-        import hashlib
-        inputs[f"simulation file {Path(simulation).name} sha256"] = hashlib.sha256(
-            Path(simulation).read_bytes()).hexdigest()
+        inputs[f"simulation file {Path(simulation).name} sha256"] = file_hash(Path(simulation))
     doc = back.doc
     recorded = doc.get("provenance") if isinstance(doc.get("provenance"), dict) else {}
     run = dict(recorded, ebcage=doc.get("ebcage"))
     if back.rerun:
         run["rerun"] = back.rerun
-    import datetime as _dt
     if "date" not in run:
         mtime = Path(result_path).stat().st_mtime
         run["date"] = _dt.datetime.fromtimestamp(mtime, _dt.timezone.utc).strftime(
@@ -137,7 +136,6 @@ def report_file(result_path: Union[str, Path], out: Union[str, Path], *, scene: 
     prov = provenance(command, inputs, run)
     page = run_html(back.result, slices=slices, escape_paths=escape_paths, simulation=rows,
                     problems=back.problems, prov=prov, doc=doc, time_limit=time_limit)
-    from .._files import write_text_atomic
     write_text_atomic(out, page)
     return Path(out)
 

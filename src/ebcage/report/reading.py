@@ -36,7 +36,7 @@ from ..scene import Scene
 from ..synthesis import synthesize
 from .data import sha256_text
 
-__all__ = ["ReadResult", "read_result", "result_from_doc", "read_simulation", "load_scene_spec"]
+__all__ = ["ReadResult", "read_result", "result_from_doc", "file_hash", "read_simulation", "load_scene_spec"]
 
 
 @dataclass
@@ -52,7 +52,8 @@ class ReadResult:
     rerun: Optional[str] = None  # what the rerun found, for the provenance
 
 
-def _file_hash(p: Path) -> str:
+def file_hash(p: Path) -> str:
+    """SHA-256 (hex) of a file's bytes, for the provenance."""
     import hashlib
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
@@ -103,7 +104,7 @@ def read_result(path: Union[str, Path], scene: Union[None, str, Path, Scene] = N
     """
     p = Path(path)
     return result_from_doc(read_json(p, "result file"), p.name, scene=scene, rerun=rerun, threads=threads,
-                           inputs={f"result file {p.name} sha256": _file_hash(p)})
+                           inputs={f"result file {p.name} sha256": file_hash(p)})
 
 
 def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = None, rerun: bool = True,
@@ -132,7 +133,7 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
         given = load_scene_spec(scene)
         sp = Path(scene)
         if sp.exists():
-            inputs[f"scene file {sp.name} sha256"] = _file_hash(sp)
+            inputs[f"scene file {sp.name} sha256"] = file_hash(sp)
     else:
         given = None
     if given is None and recorded is None:
