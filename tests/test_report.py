@@ -151,7 +151,7 @@ def test_page_is_self_contained_and_small(cup_result, tmp_path):
     assert out.stat().st_size < 5_000_000
     # no external resource: no src/href to anything but in-page anchors
     assert not re.search(r'<(script|link|img|iframe)[^>]+(src|href)=', html)
-    assert "Plotly" in html and html.count("<script") == 3
+    assert "Plotly" in html and html.count("<script") == 4
     d = page_data(html)
     assert d["kind"] == "run" and len(d["cspace"]["rings"]) == 72
     assert d["provenance"]["ebcage"] == __version__

@@ -73,7 +73,9 @@ def open_page(driver, path: Path) -> dict:
         driver.execute_script("return window.ebcage.errors")
     return driver.execute_script(
         "const n = performance.getEntriesByType('navigation')[0];"
-        "return {load: n.loadEventEnd, interactive: n.domInteractive, ready: window.ebcage.readyAt};")
+        "const p = performance.getEntriesByName('ebcage-plotly-loaded')[0];"
+        "return {load: n.loadEventEnd, interactive: n.domInteractive, ready: window.ebcage.readyAt,"
+        "        plotly: p ? p.startTime : null};")
 
 
 def assert_clean(driver):
@@ -113,7 +115,8 @@ def test_demo_report_renders_offline_fast_and_reacts(browser, demo):
     size = path.stat().st_size
     times = open_page(browser, path)
     print(f"\nreport of the demo: {size / 1e6:.2f} MB; load event at {times['load']:.0f} ms, "
-          f"all figures drawn at {times['ready']:.0f} ms after navigation start")
+          f"all figures drawn at {times['ready']:.0f} ms after navigation start "
+          f"(plotly.js parsed and run by {times['plotly']:.0f} ms)")
     assert size < 5_000_000
     # generous: the target is < 2 s (about 0.5-2 s measured on this 2-core machine when quiet), but the
     # test must not fail because other jobs share the cores (11 s were seen at a load average of 19)
