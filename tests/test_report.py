@@ -288,6 +288,8 @@ def test_simulation_rows_and_escape_paths_are_shown(cup_result, tmp_path):
     assert np.allclose(poses[0], cup_result.cages[0].pose, atol=1e-5)
     # the path's rise is an upper bound, so at least the certified lower bound
     assert esc["rise"] >= cup_result.cages[0].energy * (1 - 1e-6)
+    assert d["cages"][0]["upper"] == pytest.approx(esc["upper"])
+    assert esc["upper"] == pytest.approx(esc["rise"], rel=1e-5)
     (tmp_path / "nosim.json").write_text("{}")
     with pytest.raises(SceneError, match="simulate"):
         report_file(src, tmp_path / "s2.html", rerun=False, simulation=tmp_path / "nosim.json")

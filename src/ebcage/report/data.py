@@ -268,13 +268,18 @@ def run_data(result: Result, *, slices: int = 72, doc: Optional[Dict[str, Any]] 
     dirs += [r.scene.potential.direction for _, r in getattr(result, "sweep", None) or []
              if getattr(r.scene.potential, "kind", None) == "push"]
     sweep = sorted({(round(float(d[0]), 9), round(float(d[1]), 9)) for d in dirs})
+    escapes = _escape_paths(escape_paths, scene)
+    for e in escapes:  # a path found for the report is an upper bound of its cage
+        c = cages[e["rank"] - 1]
+        if e["upper"] is not None and (c["upper"] is None or e["upper"] < c["upper"]):
+            c["upper"] = e["upper"]
     return {"kind": "run", "title": f"ebcage report: {scene.name}", "version": __version__,
             "provenance": prov if prov is not None else provenance(), "problems": list(problems),
             "parameters": parameters, "stats": doc.get("stats", {}), "scene": sd, "cages": cages,
             "shown_outlines": SHOWN_OUTLINES, "push_directions": [list(d) for d in sweep],
             "diagram": _diagram(pairs, cages), "cspace": cspace.slices(scene, slices),
             "levels": _levels(scene, cages, sd["box"]), "timings": _timings(doc.get("timings", {})),
-            "escape": _escape_paths(escape_paths, scene), "simulation": _simulation(simulation)}
+            "escape": escapes, "simulation": _simulation(simulation)}
 
 
 def scene_only_data(scene: Scene, slices: int = 72) -> Dict[str, Any]:
