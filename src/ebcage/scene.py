@@ -471,59 +471,77 @@ class Scene:
         exact separating-axis tests on the convex tilings.
 
         A simplified scene answers for its ``original`` geometry, exactly, in three steps: an
-        overlap of the simplified (inner) polygons is an overlap of the originals; a
-        clearance of the simplified polygons above :attr:`simplification_band` (the originals
-        lie within that distance of them) proves the originals apart; only the poses left
-        are tested on the original tilings.
+        overlap of the simplified (inner) polygons is an overlap of the originals; no overlap of
+        outer approximations (which contain the originals) proves the originals apart; only the
+        poses left are tested on the original tilings.
         """
         q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
         if self.original is None:
             return _core.penetration_depth(*self._packed, q, threads) <= 0.0
-        own = self._packed_own
-        free = _core.penetration_depth(*own, q, threads) <= 0.0
+        free = _core.penetration_depth(*self._packed_own, q, threads) <= 0.0
         idx = np.flatnonzero(free)
+        if len(idx) and self._packed_outer is not None:
+            idx = idx[_core.penetration_depth(*self._packed_outer, np.ascontiguousarray(q[idx]), threads) > 0.0]
         if len(idx):
-            unsure = idx[_core.clearance(*own, np.ascontiguousarray(q[idx]), threads) <= self.simplification_band]
-            if len(unsure):
-                free[unsure] = _core.penetration_depth(*self._packed, np.ascontiguousarray(q[unsure]), threads) <= 0.0
+            free[idx] = _core.penetration_depth(*self._packed, np.ascontiguousarray(q[idx]), threads) <= 0.0
         return free
 
     @cached_property
     def _packed_own(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """This scene's own tilings (the simplified ones when ``original`` is set)."""
+        """The scene's own tilings (the simplified ones when ``original`` is set)."""
         return pack_pieces(self._own_object_pieces) + pack_pieces(self._own_gripper_pieces)
 
     @cached_property
-    def simplification_band(self) -> float:
-        """For a simplified scene, h_O + h_G with the original part inside the simplified one
-        grown by h_O and each original gripper polygon inside its simplified one grown by h_G,
-        each certified with shapely (a GEOS buffer's arcs are chords of the true circles, so
-        the buffer lies inside the true one); then a clearance above the sum proves the
-        originals apart.  0 without ``original``.
+    def _packed_outer(self) -> Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Tilings of outer approximations of the original part and of the simplified gripper
+        polygons' originals, with about as many vertices as the simplified ones: shapely's
+        Douglas-Peucker outline grown by a mitred buffer until it covers the original (checked
+        with shapely's exact predicate).  None if one cannot be made (then every pose the inner
+        test leaves is tested on the originals).
         """
-        if self.original is None:
-            return 0.0
         import shapely
 
         from .geometry import to_shapely
-
-        def grow_to_cover(inner: Any, outer: Any) -> float:
-            if inner.covers(outer):
-                return 0.0
-            h = max(float(shapely.hausdorff_distance(inner.boundary, outer.boundary, densify=0.25)), 1e-15)
-            for _ in range(60):
-                if inner.buffer(h, quad_segs=16).covers(outer):
-                    return h
-                h *= 1.5
-            raise SceneError("the simplified geometry does not approximate the original")
-
         o = self.original
+
+        def outer(shell: np.ndarray, holes: Sequence[np.ndarray], budget: int) -> Optional[Tuple[Any, Any]]:
+            region = to_shapely(shell, holes)
+            size = float(np.ptp(shell, axis=0).max())
+            tol = 1e-3 * size
+            for _ in range(12):
+                simple = region.simplify(tol, preserve_topology=True)
+                if len(simple.exterior.coords) <= budget + 1 or tol > 0.2 * size:
+                    break
+                tol *= 1.6
+            d = max(float(shapely.hausdorff_distance(simple.boundary, region.boundary, densify=0.25)), 1e-12 * size)
+            for _ in range(30):
+                grown = simple.buffer(d, join_style="mitre", mitre_limit=4.0)
+                if grown.geom_type == "Polygon" and grown.covers(region):
+                    break
+                d *= 1.5
+            else:
+                return None
+            try:
+                return validate_polygon_with_holes(np.asarray(grown.exterior.coords),
+                                                   [np.asarray(r.coords) for r in grown.interiors], "outer")
+            except SceneError:
+                return None
+
         shift = o.centroid - self.centroid
-        h_o = grow_to_cover(to_shapely(self.local_polygon, self.local_holes),
-                            to_shapely(o.local_polygon + shift, [x + shift for x in o.local_holes]))
-        h_g = max(grow_to_cover(to_shapely(g, gh), to_shapely(og, ogh))
-                  for g, gh, og, ogh in zip(self.gripper, self.gripper_holes, o.gripper, o.gripper_holes))
-        return (h_o + h_g) * (1 + 1e-9) + 1e-12 * self.half_width
+        part = outer(o.local_polygon + shift, [h + shift for h in o.local_holes],
+                     3 * (len(self.polygon) + sum(len(h) for h in self.holes)))
+        if part is None:
+            return None
+        grip: List[np.ndarray] = []
+        for g, gh, og, ogh in zip(self.gripper, self.gripper_holes, o.gripper, o.gripper_holes):
+            if g.shape == og.shape and np.array_equal(g, og):
+                grip += convex_pieces_with_holes(og, ogh)
+                continue
+            approx = outer(og, ogh, 3 * (len(g) + sum(len(h) for h in gh)))
+            if approx is None:
+                return None
+            grip += convex_pieces_with_holes(*approx)
+        return pack_pieces(convex_pieces_with_holes(*part)) + pack_pieces(grip)
 
     def object_at(self, pose: Sequence[float]) -> np.ndarray:
         """Vertices of the part's shell placed at ``pose``."""

@@ -134,7 +134,8 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
 
     The budget is the file option ``max_vertices`` (recorded in ``source``), else
     ``max_vertices`` here, else :data:`~ebcage.importing.simplify.DEFAULT_MAX_VERTICES`; 0 keeps
-    every vertex.
+    every vertex.  Library parts and grippers are never simplified (a gripper that mixes library
+    and imported pieces is treated as library).
     """
     from .simplify import DEFAULT_MAX_VERTICES, simplify_scene_geometry
     pot = _potential(potential, part.mass)
@@ -147,9 +148,12 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
         source["gripper"] = dict(gripper.source)
     exact = Scene(polygon=part.polygon, holes=part.holes, gripper=tuple(s for s, _ in gripper.shapes),
                   gripper_holes=tuple(h for _, h in gripper.shapes), potential=pot, mass=part.mass, name=name)
-    budget_part = part.source.get("max_vertices", max_vertices if max_vertices is not None else DEFAULT_MAX_VERTICES)
-    budget_grip = gripper.source.get("max_vertices",
-                                     max_vertices if max_vertices is not None else DEFAULT_MAX_VERTICES)
+    default = DEFAULT_MAX_VERTICES if max_vertices is None else max_vertices
+
+    def imported(src: Dict[str, Any]) -> bool:  # library geometry is used as it is
+        return "library" not in src and all(imported(p) for p in src.get("parts", []))
+    budget_part = part.source.get("max_vertices", default if imported(part.source) else 0)
+    budget_grip = gripper.source.get("max_vertices", default if imported(gripper.source) else 0)
     simple = simplify_scene_geometry(exact, int(budget_part), int(budget_grip))
     if simple is None:
         return Scene(polygon=exact.polygon, holes=exact.holes, gripper=exact.gripper,
