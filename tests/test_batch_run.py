@@ -196,3 +196,18 @@ def test_sigint_midway_then_resume_redoes_nothing(tmp_path):
     assert len(final) == 6 and set(final["status"]) == {"done"}
     kept = final.set_index("job_id").loc[first["job_id"], "attempt_id"]
     assert list(kept) == list(first["attempt_id"])  # the finished jobs were not run again
+
+
+@pytest.mark.slow
+def test_summary_and_figure(two_workers, tmp_path, capsys):
+    from ebcage.batch.run import summary_tables
+    rc = cli_main(["batch", "--summary", str(two_workers), "--plot", str(tmp_path / "summary.png")])
+    assert rc == 0 and (tmp_path / "summary.png").stat().st_size > 10_000
+    text = capsys.readouterr().out
+    assert "12 job(s): 12 done, 0 failed" in text and "gripper.opening = 0.12: 6/6 done" in text
+    jobs = load(two_workers)
+    best = summary_tables(two_workers)["best"]
+    for (part, gripper), g in jobs.groupby(["part_spec", "gripper_spec"]):
+        expected = g["best_energy"].max()
+        assert best.loc[part, gripper] == expected or (np.isnan(expected) and np.isnan(best.loc[part, gripper]))
+    assert cli_main(["batch", "--summary", str(tmp_path)]) == 2  # not a results folder

@@ -146,3 +146,18 @@ def test_cli_refuses_a_foreign_nonempty_folder(tmp_path):
                         str(tmp_path / "r")], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "not empty" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert sorted(x.name for x in (tmp_path / "r").iterdir()) == ["precious.txt"]
+
+
+def test_schema_lists_exactly_the_loaders_options():
+    import re
+
+    from ebcage.batch.spec import OPTION_KEYS
+    from ebcage.options import ComplexOptions
+    schema = json.loads(SCHEMA.read_text())
+    assert set(schema["$defs"]["options"]["properties"]) == set(OPTION_KEYS)
+    pattern = schema["properties"]["grid"]["propertyNames"]["pattern"]
+    assert all(re.match(pattern, k) for k in OPTION_KEYS)
+    # the defaults of a job are those of ebcage synth (ComplexOptions), not a copy of them
+    job = BatchSpec.from_dict({"parts": ["hex"], "grippers": ["parallel-jaw"]}).jobs()[0]
+    d = ComplexOptions()
+    assert job.content["options"]["filtration"] == d.filtration and job.content["options"]["samples"] == d.samples

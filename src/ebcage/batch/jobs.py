@@ -36,7 +36,7 @@ from .._files import read_json, write_text_atomic
 from ..errors import EbcageError, SceneError, SoundnessError
 from ..options import ComplexOptions
 from ..scene import Scene
-from .spec import Job, is_file_ref
+from .spec import COMPLEX_KEYS, Job, is_file_ref
 
 __all__ = ["run_job", "execute", "resolve_scene", "failed_outcome", "stamp", "write_job_result", "result_path"]
 
@@ -108,8 +108,8 @@ def resolve_scene(job: Job) -> Scene:
 
 def _options(job: Job, threads: int) -> ComplexOptions:
     o = job.content["options"]
-    return ComplexOptions(samples=o["samples"], seed=job.seed, copies=o["copies"], lam=o["lambda"], eps=o["eps"],
-                          nu=o["nu"], filtration=o["filtration"], periodic=o["periodic"], threads=threads,
+    fields = {f: o[k] for k, f in COMPLEX_KEYS.items() if k in o}
+    return ComplexOptions(**fields, seed=job.seed, threads=threads,
                           max_memory=None if o["max_memory"] is None else o["max_memory"] * 1e9)
 
 

@@ -117,7 +117,9 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
             threads = 1  # one task per core of each job: cores = processes x threads
         else:
             n = workers or cores
+            # no statistical profiler in the workers: its sampling costs CPU the jobs could use
             with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                                  "distributed.worker.profile.enabled": False,
                                   "distributed.admin.system-monitor.gil.enabled": False}), _sigint_ignored():
                 lc = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                       host="127.0.0.1", dashboard_address=None,

@@ -27,6 +27,7 @@ ebcage.errors.ParameterError: batch: unknown key 'gripers' (did you mean 'grippe
 from __future__ import annotations
 
 import copy
+import dataclasses
 import glob
 import hashlib
 import itertools
@@ -36,20 +37,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
-from .._checks import check_bool, check_choice, check_int, check_keys, check_number
+from .._checks import check_choice, check_int, check_keys, check_number
 from .._files import read_json
-from ..errors import ParameterError, SceneError
-from ..options import FILTRATIONS
+from ..errors import EbcageError, ParameterError, SceneError
+from ..options import ComplexOptions
 
-__all__ = ["BatchSpec", "Job", "ANALYSES", "OPTION_KEYS", "CLUSTER_KINDS", "job_seed", "is_file_ref",
+__all__ = ["BatchSpec", "Job", "ANALYSES", "OPTION_KEYS", "COMPLEX_KEYS", "CLUSTER_KINDS", "job_seed", "is_file_ref",
            "load_spec"]
 
 #: What a job can run: ``synth`` (synthesis) or ``push`` (a push sweep instead), then
 #: ``upper`` (escape-path upper bounds of the best cages) and ``simulate`` (physics trials).
 ANALYSES = ("synth", "push", "upper", "simulate")
-#: Options of the complex a batch file may set (``lambda`` is ComplexOptions.lam).
-OPTION_KEYS = ("samples", "copies", "lambda", "eps", "nu", "filtration", "periodic", "threshold", "top",
-               "max_memory")
+#: The options of the complex a batch file may set -> their ComplexOptions field (``lambda`` is
+#: ``lam``; the seed is the job's, the threads the worker's, ``max_memory`` is in GB).
+COMPLEX_KEYS = {("lambda" if f.name == "lam" else f.name): f.name for f in dataclasses.fields(ComplexOptions)
+                if f.name not in ("seed", "threads", "max_memory")}
+OPTION_KEYS = (*COMPLEX_KEYS, "threshold", "top", "max_memory")
 ANALYSIS_SETTINGS = {
     "push": {"directions": 5, "angle_limit": math.pi / 4},
     "upper": {"time_limit": 30.0, "cages": 1},
@@ -60,8 +63,13 @@ CLUSTER_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluste
                  "htcondor": "HTCondorCluster", "oar": "OARCluster", "moab": "MoabCluster"}
 TOP_KEYS = ("name", "seed", "replicates", "parts", "grippers", "potentials", "scenes", "grid", "options",
             "analyses", "push", "upper", "simulate", "cluster", "out", "job_timeout")
-_DEFAULT_OPTIONS = {"samples": 200_000, "copies": 2, "lambda": 1.0, "eps": None, "nu": 0.99,
-                    "filtration": "sharp", "periodic": True, "threshold": 0.0, "top": None, "max_memory": None}
+
+
+def _default_options() -> Dict[str, Any]:
+    """The defaults of a job's options: ComplexOptions' own (those of ``ebcage synth``)."""
+    d = ComplexOptions()
+    return {**{k: getattr(d, f) for k, f in COMPLEX_KEYS.items()}, "threshold": 0.0, "top": None, "max_memory": None}
+
 _GLOB_CHARS = "*?["
 
 
@@ -151,24 +159,17 @@ def _scalar(v: Any, name: str) -> Any:
 
 
 def _check_option(key: str, v: Any, name: str) -> Any:
-    if key in ("samples",):
-        return check_int(v, name, 1)
-    if key == "copies":
-        return check_int(v, name, 0, 10)
+    if key in COMPLEX_KEYS:  # checked by ComplexOptions itself, so the two never disagree
+        try:
+            return getattr(ComplexOptions(**{COMPLEX_KEYS[key]: v}), COMPLEX_KEYS[key])
+        except (EbcageError, TypeError) as e:
+            raise ParameterError(f"{name}: {e}") from None
     if key == "top":
         return None if v is None else check_int(v, name, 1)
-    if key in ("lambda", "nu", "max_memory"):
-        if v is None and key == "max_memory":
-            return None
-        return check_number(v, name, positive=True, maximum=1.0 if key == "nu" else None)
-    if key == "eps":
-        return None if v is None else check_number(v, name, nonnegative=True)
+    if key == "max_memory":
+        return None if v is None else check_number(v, name, positive=True)
     if key == "threshold":
         return check_number(v, name)
-    if key == "filtration":
-        return check_choice(v, name, FILTRATIONS)
-    if key == "periodic":
-        return check_bool(v, name)
     raise ParameterError(f"{name}: unknown option")  # pragma: no cover - keys are checked first
 
 
@@ -383,7 +384,7 @@ class BatchSpec:
             scenes += [(p, g, pot, None) for p in parts for g in grippers for pot in d["potentials"]]
         if "scenes" in d:
             scenes += [(None, None, None, s) for s in self._files(d["scenes"], "scenes")]
-        base_options = dict(_DEFAULT_OPTIONS, **d["options"])
+        base_options = dict(_default_options(), **d["options"])
         jobs: Dict[str, Job] = {}
         for (part, gripper, potential, scene), combo, rep in itertools.product(
                 scenes, combos, range(d["replicates"])):
