@@ -24,6 +24,8 @@ nanobind_add_module(_core NB_STATIC
   src/core/geometry.cpp
   src/core/partition.cpp
   src/core/complex.cpp
+  src/core/dual_graph.cpp
+  src/core/certificate.cpp
   src/core/filtration.cpp
   src/core/persistence.cpp)
 target_link_libraries(_core PRIVATE CGAL::CGAL Threads::Threads)

@@ -9,6 +9,7 @@ import pytest
 from ebcage import _core
 from ebcage.errors import ParameterError
 from ebcage.library import scenes
+from ebcage.lifting import lifted_to_pose
 from ebcage.synthesis import CageComplex
 
 
@@ -131,8 +132,23 @@ def test_nodes_at_agrees_with_a_per_pose_reference(complex_):
 
 def test_nodes_at_finds_the_node_of_each_centroid(complex_):
     cc = complex_
-    nodes, _ = cc.nodes_at(cc.node_poses[cc.node_free])
-    assert (nodes == np.flatnonzero(cc.node_free)).all()
+    corners = cc.lifted.points[cc.complex.tets[cc.graph.node_tet]]
+    centroid = corners.mean(axis=1)
+    if not cc.periodic:  # the plain stack's nodes of the middle copy
+        keep = (centroid[:, 2] >= 0) & (centroid[:, 2] < cc.lifted.height)
+    else:
+        keep = np.ones(len(centroid), dtype=bool)
+    poses = lifted_to_pose(centroid, cc.lam, cc.scene.rho)
+    # back in the centroid's copy, the round trip through theta moved the point by rounding
+    # only: keep the centroids that are still clearly inside their tetrahedron
+    back = lifted(cc, poses)
+    h = cc.lifted.height
+    back[:, 2] += np.round((centroid[:, 2] - back[:, 2]) / h) * h
+    inside = (barycentric(back, corners) > 1e-9).all(axis=1)
+    which = np.flatnonzero(keep & inside)
+    assert len(which) > 0.9 * keep.sum() > 100
+    nodes, _ = cc.nodes_at(poses[which])
+    np.testing.assert_array_equal(nodes, which)
 
 
 def test_nodes_at_rejects_bad_shapes(complex_):

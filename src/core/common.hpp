@@ -1,25 +1,75 @@
 // Shared helpers of the ebcage core: threading and packed convex pieces.
 #pragma once
+#include "interrupt.hpp"
+
 #include <algorithm>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
+#include <mutex>
 #include <thread>
 #include <vector>
 
 namespace ebcage {
 
-// Runs fn(begin, end) over [0, n) in contiguous chunks on up to `threads` threads.
-// Results must be written per index so that the outcome never depends on the thread count.
+// Runs fn(begin, end) over [0, n) in contiguous chunks (of at least `min_per_thread` indices)
+// on up to `threads` threads, each chunk in blocks of at most `block` indices with an interruption point between blocks.  Results
+// must be written per index so that the outcome never depends on the thread count.  The
+// calling thread waits, running its stop check; an exception of a worker (Interrupted
+// included) is rethrown here once every worker has finished.
 template <class Fn>
-void parallel_for(std::int64_t n, int threads, Fn fn) {
+void parallel_for(std::int64_t n, int threads, Fn fn, std::int64_t block = 1024,
+                  std::int64_t min_per_thread = 256) {
+  auto run = [&fn, block](std::int64_t b, std::int64_t e) {
+    for (std::int64_t s = b; s < e; s += block) {
+      interruption_point();
+      fn(s, std::min(e, s + block));
+    }
+  };
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  std::int64_t chunks = std::min<std::int64_t>(threads, std::max<std::int64_t>(1, n / 256));
-  if (chunks <= 1) { fn(std::int64_t(0), n); return; }
+  std::int64_t chunks = std::min<std::int64_t>(threads, std::max<std::int64_t>(1, n / min_per_thread));
+  if (chunks <= 1) {
+    run(std::int64_t(0), n);
+    interruption_point();
+    return;
+  }
+  StopToken *token = current_stop.token;
+  std::mutex m;
+  std::condition_variable done;
+  std::int64_t running = chunks;
+  std::exception_ptr error;
   std::vector<std::thread> pool;
   for (std::int64_t c = 0; c < chunks; ++c) {
     std::int64_t b = n * c / chunks, e = n * (c + 1) / chunks;
-    pool.emplace_back([=, &fn] { fn(b, e); });
+    pool.emplace_back([=, &run, &m, &done, &running, &error] {
+      StopScope scope(token, false);
+      std::exception_ptr mine;
+      try {
+        run(b, e);
+      } catch (...) {
+        mine = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      if (mine && !error) error = mine;
+      --running;
+      done.notify_one();
+    });
+  }
+  {
+    std::unique_lock<std::mutex> lock(m);
+    while (running > 0) {
+      done.wait_for(lock, std::chrono::milliseconds(20));
+      if (token && current_stop.owner) {
+        lock.unlock();
+        token->check_if_due();
+        lock.lock();
+      }
+    }
   }
   for (auto &t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  interruption_point();
 }
 
 // A set of convex polygons (counter-clockwise) stored as one vertex array with offsets.

@@ -7,10 +7,11 @@
 
 namespace ebcage {
 
+// partition.cpp
 std::vector<std::vector<double>> convex_partition(const double *xy, std::int64_t n,
                                                   const std::string &method);
 
-// Regular (weighted Delaunay) triangulation of weighted points and its alpha = 0 complex.
+// complex.cpp: regular (weighted Delaunay) triangulation of weighted points and its alpha = 0 complex.
 struct RegularComplex {
   std::int64_t n_points = 0, n_vertices = 0;
   std::vector<std::int32_t> tets;        // m x 4 point indices
@@ -28,7 +29,7 @@ struct RegularComplex {
 RegularComplex build_regular_complex(const double *xyz, const double *w, std::int64_t n,
                                      int threads);
 
-// Face rows are (a, b, c, d): the triangle abc of a tetrahedron and its opposite vertex d.
+// filtration.cpp.  Face rows are (a, b, c, d): the triangle abc of a tetrahedron and its opposite vertex d.
 // Sharper triangle value (notes 5b) of each face row.
 void triangle_values_sharp(const double *xyz, const double *radius, double gx, double gy,
                            const std::int32_t *faces, std::int64_t m, double *out, int threads);
@@ -41,18 +42,27 @@ void triangle_values_cone(const double *xyz, const double *reach, double lam, do
 // Dual graph of the complement: nodes are tetrahedra not in the alpha complex, edges are
 // faces (node, face j) joining two nodes or a node to the outside (-1).
 struct DualGraph {
-  std::vector<std::int32_t> node_tet;
+  std::vector<std::int32_t> node_tet;                          // tetrahedron of each node
   std::vector<std::int32_t> edge_node, edge_face, edge_other;  // edge_other = -1: outside
   std::vector<std::uint8_t> node_certified;  // node tetrahedron is in the infinite periodic triangulation
   std::int64_t missing_translates = 0, uncertified = 0;
+  bool periodic = false;
 };
 
+// dual_graph.cpp
 DualGraph dual_graph_plain(const RegularComplex &c);
 // Periodic quotient (notes 5): points are ordered copy-major, `samples` per copy,
 // copies -R..R, period `height` along z.
 DualGraph dual_graph_periodic(const RegularComplex &c, const double *xyz, const double *w,
                               std::int64_t samples, int R, double height);
 
+// certificate.cpp: true when tetrahedron t (4 point indices) provably belongs to the regular
+// triangulation of the infinite periodic point set, given that the stack holds the copies with
+// zlo <= z < zhi and that no weight exceeds wmax.
+bool certified_periodic(const double *xyz, const double *w, const std::int32_t *t, double zlo,
+                        double zhi, double wmax);
+
+// persistence.cpp
 struct Persistence {
   // finite-persistence pairs and complete cages (birth = +inf, edge = -1)
   std::vector<double> birth, death;

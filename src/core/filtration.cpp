@@ -1,6 +1,7 @@
 // Sharper triangle filtration value (notes section 5b): the minimum of a linear potential over
 // the closed triangle minus the open balls of its three vertices, by exact candidate enumeration.
 #include "core.hpp"
+#include "kernel.hpp"
 
 #include <array>
 #include <cmath>
@@ -9,8 +10,6 @@
 namespace ebcage {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 struct Tri2 {
   double q[3][2];  // corners in the triangle's plane
   double r[3];     // ball radii (the balls are centred in the plane)

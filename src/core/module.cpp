@@ -34,6 +34,31 @@ void require(bool ok, const char *msg) {
   if (!ok) throw std::invalid_argument(msg);
 }
 
+// Python's thread ident of the main thread, the only one whose signal handlers run.
+unsigned long main_thread_ident = 0;
+
+// Runs the pending signal handlers (with the GIL); true when one raised, e.g. KeyboardInterrupt.
+bool python_signal_raised() {
+  nb::gil_scoped_acquire acquire;
+  return PyErr_CheckSignals() != 0;
+}
+
+// Runs work() without the GIL.  On the main thread it stops on Ctrl-C: the signal handlers run
+// every 0.1 s inside long loops, and the exception one raises is raised here.
+template <class Work>
+void without_gil(Work &&work) {
+  const bool main = PyThread_get_thread_ident() == main_thread_ident;
+  StopToken token(main ? &python_signal_raised : nullptr, 0.1);
+  try {
+    nb::gil_scoped_release release;
+    StopScope scope(&token, true);
+    work();
+  } catch (const Interrupted &) {
+    if (!PyErr_Occurred()) PyErr_SetNone(PyExc_KeyboardInterrupt);
+    throw nb::python_error();
+  }
+}
+
 PieceSet pieces(const In<double> &xy, const In<std::int64_t> &off) {
   require(xy.ndim() == 2 && xy.shape(1) == 2, "piece vertices must have shape (n, 2)");
   require(off.ndim() == 1 && off.shape(0) >= 2, "piece offsets must have at least 2 entries");
@@ -59,19 +84,19 @@ nb::ndarray<nb::numpy, double> per_pose(const In<double> &obj_xy, const In<std::
   std::int64_t n = std::int64_t(poses.shape(0));
   std::vector<double> out(n);
   const double *q = poses.data();
-  {
-    nb::gil_scoped_release release;
+  without_gil([&] {
     parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
       std::vector<double> buf;
       for (std::int64_t i = b; i < e; ++i) out[i] = kernel(obj, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf);
     });
-  }
+  });
   return to_numpy(std::move(out), {std::size_t(n)});
 }
 }  // namespace
 
 NB_MODULE(_core, m) {
   m.doc() = "Compiled core of ebcage (C++17, CGAL).";
+  main_thread_ident = nb::cast<unsigned long>(nb::module_::import_("threading").attr("main_thread")().attr("ident"));
 #ifdef EBCAGE_HAVE_TBB
   m.attr("HAVE_TBB") = true;
 #else
@@ -81,10 +106,9 @@ NB_MODULE(_core, m) {
   m.def("convex_partition", [](In<double> xy, const std::string &method) {
     require(xy.ndim() == 2 && xy.shape(1) == 2, "polygon must have shape (n, 2)");
     std::vector<std::vector<double>> parts;
-    {
-      nb::gil_scoped_release release;
+    without_gil([&] {
       parts = convex_partition(xy.data(), std::int64_t(xy.shape(0)), method);
-    }
+    });
     nb::list out;
     for (auto &p : parts) {
       std::size_t k = p.size() / 2;
@@ -115,19 +139,73 @@ NB_MODULE(_core, m) {
     return convex_depth(a.data(), int(a.shape(0)), b.data(), int(b.shape(0)));
   }, "a"_a, "b"_a, "Exact penetration depth of two convex counter-clockwise polygons.");
 
-  nb::class_<RegularComplex>(m, "RegularComplex")
-      .def_ro("n_points", &RegularComplex::n_points)
-      .def_ro("n_vertices", &RegularComplex::n_vertices)
-      .def_ro("seconds_triangulation", &RegularComplex::seconds_triangulation)
-      .def_ro("seconds_alpha", &RegularComplex::seconds_alpha)
+  nb::class_<DualGraph>(m, "DualGraph",
+      "Dual graph of the complement of the alpha complex (read-only views of the core's arrays).\n\n"
+      "node_tet : int32 (nodes,), the tetrahedron of each node\n"
+      "edge_node, edge_face : int32 (edges,), each edge is face edge_face (opposite vertex j) of\n"
+      "    the tetrahedron of node edge_node\n"
+      "edge_other : int32 (edges,), the node across that face, -1 for the outside\n"
+      "node_certified : uint8 (nodes,), 1 where the node's tetrahedron is certified to belong to\n"
+      "    the triangulation of the infinite periodic stack (always 1 in the plain graph)\n"
+      "missing_translates, uncertified : int, neighbours joined to the outside because their\n"
+      "    translate is missing or not certified; nodes not certified\n"
+      "periodic : bool, whether this is the periodic quotient")
+      .def_prop_ro("node_tet", [](const DualGraph &g) { return view(g.node_tet, {g.node_tet.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (nodes,): tetrahedron of each node")
+      .def_prop_ro("edge_node", [](const DualGraph &g) { return view(g.edge_node, {g.edge_node.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (edges,): node of each edge")
+      .def_prop_ro("edge_face", [](const DualGraph &g) { return view(g.edge_face, {g.edge_face.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (edges,): face j of that node's tetrahedron")
+      .def_prop_ro("edge_other", [](const DualGraph &g) { return view(g.edge_other, {g.edge_other.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (edges,): node across the face, -1: outside")
+      .def_prop_ro("node_certified", [](const DualGraph &g) { return view(g.node_certified, {g.node_certified.size()}); },
+                   nb::rv_policy::reference_internal, "uint8 (nodes,): 1 where certified periodic")
+      .def_ro("missing_translates", &DualGraph::missing_translates,
+              "neighbours joined to the outside for want of their translate")
+      .def_ro("uncertified", &DualGraph::uncertified, "nodes not certified")
+      .def_ro("periodic", &DualGraph::periodic, "whether this is the periodic quotient");
+
+  nb::class_<Persistence>(m, "Persistence",
+      "H2 persistence of the decreasing filtration (read-only views of the core's arrays).\n\n"
+      "birth, death : float64 (pairs,), value of the closing triangle (+inf: complete cage) and of\n"
+      "    the tetrahedron that fills the void\n"
+      "node : int32 (pairs,), the dying node; edge : int32 (pairs,), the closing edge (-1: complete)\n"
+      "best : int32 (pairs,), node of the void with the lowest candidate value (-1: none)\n"
+      "escape_level : float64 (nodes,), level at which each node joins the outside")
+      .def_prop_ro("birth", [](const Persistence &p) { return view(p.birth, {p.birth.size()}); },
+                   nb::rv_policy::reference_internal, "float64 (pairs,): value of the closing triangle")
+      .def_prop_ro("death", [](const Persistence &p) { return view(p.death, {p.death.size()}); },
+                   nb::rv_policy::reference_internal, "float64 (pairs,): value of the filling tetrahedron")
+      .def_prop_ro("node", [](const Persistence &p) { return view(p.node, {p.node.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (pairs,): the dying node")
+      .def_prop_ro("edge", [](const Persistence &p) { return view(p.edge, {p.edge.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (pairs,): the closing edge, -1 for complete cages")
+      .def_prop_ro("best", [](const Persistence &p) { return view(p.best, {p.best.size()}); },
+                   nb::rv_policy::reference_internal, "int32 (pairs,): best candidate node, -1: none")
+      .def_prop_ro("escape_level", [](const Persistence &p) { return view(p.escape_level, {p.escape_level.size()}); },
+                   nb::rv_policy::reference_internal, "float64 (nodes,): level at which a node joins the outside");
+
+  nb::class_<RegularComplex>(m, "RegularComplex",
+      "Regular triangulation of weighted points and its alpha = 0 complex, canonically numbered\n"
+      "(read-only views of the core's arrays; the CGAL triangulation is kept for point location).\n\n"
+      "tets : int32 (m, 4), sorted point indices of each finite tetrahedron, rows sorted\n"
+      "neighbors : int32 (m, 4), tetrahedron across the face opposite vertex j, -1: infinite\n"
+      "tet_in_alpha : uint8 (m,), tetrahedron in the alpha = 0 complex\n"
+      "face_in_alpha : uint8 (m, 4), face opposite vertex j in the alpha = 0 complex\n"
+      "n_points, n_vertices : int, points given and vertices kept (the others are hidden)\n"
+      "seconds_triangulation, seconds_alpha : float, time of the two stages")
+      .def_ro("n_points", &RegularComplex::n_points, "points given")
+      .def_ro("n_vertices", &RegularComplex::n_vertices, "vertices of the triangulation (others are hidden)")
+      .def_ro("seconds_triangulation", &RegularComplex::seconds_triangulation, "time of the insertion")
+      .def_ro("seconds_alpha", &RegularComplex::seconds_alpha, "time of the numbering and classification")
       .def_prop_ro("tets", [](const RegularComplex &c) { return view(c.tets, {c.tets.size() / 4, 4}); },
-                   nb::rv_policy::reference_internal)
+                   nb::rv_policy::reference_internal, "int32 (m, 4): point indices of each tetrahedron")
       .def_prop_ro("neighbors", [](const RegularComplex &c) { return view(c.neighbors, {c.neighbors.size() / 4, 4}); },
-                   nb::rv_policy::reference_internal)
+                   nb::rv_policy::reference_internal, "int32 (m, 4): tetrahedron across face j, -1: infinite")
       .def_prop_ro("tet_in_alpha", [](const RegularComplex &c) { return view(c.tet_alpha, {c.tet_alpha.size()}); },
-                   nb::rv_policy::reference_internal)
+                   nb::rv_policy::reference_internal, "uint8 (m,): tetrahedron in the alpha = 0 complex")
       .def_prop_ro("face_in_alpha", [](const RegularComplex &c) { return view(c.face_alpha, {c.face_alpha.size() / 4, 4}); },
-                   nb::rv_policy::reference_internal)
+                   nb::rv_policy::reference_internal, "uint8 (m, 4): face opposite vertex j in the complex")
       .def("locate", &RegularComplex::locate, "x"_a, "y"_a, "z"_a,
            "Index of the finite cell containing the point (-1 outside the convex hull); on a shared\n"
            "face, edge or vertex the incident finite cell of lowest index.")
@@ -135,39 +213,29 @@ NB_MODULE(_core, m) {
         require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
         std::int64_t n = std::int64_t(xyz.shape(0));
         std::vector<std::int32_t> out(n);
-        {
-          nb::gil_scoped_release release;
+        without_gil([&] {
           c.locate_many(xyz.data(), n, threads, out.data());
-        }
+        });
         return to_numpy(std::move(out), {std::size_t(n)});
       }, "points"_a, "threads"_a = 0,
       "locate() of each row of points (n, 3), in parallel; int32 cell indices, -1 outside.")
       .def("dual_graph_plain", [](const RegularComplex &c) {
         DualGraph g;
-        {
-          nb::gil_scoped_release release;
-          g = dual_graph_plain(c);
-        }
-        std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
-        return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
-                              to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
-                              0, 0, to_numpy(std::move(g.node_certified), {nn}));
-      })
+        without_gil([&] { g = dual_graph_plain(c); });
+        return g;
+      }, "Dual graph of the complement of the alpha complex: one node per tetrahedron outside it.")
       .def("dual_graph_periodic", [](const RegularComplex &c, In<double> xyz, In<double> w,
                                      std::int64_t samples, int R, double height) {
         require(std::int64_t(xyz.shape(0)) == c.n_points && std::int64_t(w.shape(0)) == c.n_points,
                 "points do not match the complex");
         require(samples > 0 && c.n_points == samples * (2 * R + 1), "points are not 2R+1 copies of the samples");
         DualGraph g;
-        {
-          nb::gil_scoped_release release;
-          g = dual_graph_periodic(c, xyz.data(), w.data(), samples, R, height);
-        }
-        std::size_t nn = g.node_tet.size(), ne = g.edge_node.size();
-        return nb::make_tuple(to_numpy(std::move(g.node_tet), {nn}), to_numpy(std::move(g.edge_node), {ne}),
-                              to_numpy(std::move(g.edge_face), {ne}), to_numpy(std::move(g.edge_other), {ne}),
-                              g.missing_translates, g.uncertified, to_numpy(std::move(g.node_certified), {nn}));
-      }, "points"_a, "weights"_a, "samples"_a, "copies"_a, "height"_a);
+        without_gil([&] { g = dual_graph_periodic(c, xyz.data(), w.data(), samples, R, height); });
+        return g;
+      }, "points"_a, "weights"_a, "samples"_a, "copies"_a, "height"_a,
+      "Dual graph of the periodic quotient: one node per translation class of tetrahedra outside the\n"
+      "alpha complex (its representative in the middle copy).");
+;
 
   m.def("class_keys", [](In<std::int32_t> tets, std::int64_t samples, int copies) {
     require(tets.ndim() == 2 && tets.shape(1) == 4, "tetrahedra must have shape (m, 4)");
@@ -176,14 +244,13 @@ NB_MODULE(_core, m) {
     const std::int32_t *t = tets.data();
     for (std::int64_t i = 0; i < 4 * mm; ++i) require(t[i] >= 0 && t[i] < np, "vertex index out of range");
     std::vector<std::int64_t> out(4 * mm);
-    {
-      nb::gil_scoped_release release;
+    without_gil([&] {
       for (std::int64_t i = 0; i < mm; ++i) {
         int anchor;
         ClassKey k = class_key(&t[4 * i], samples, copies, anchor);
         std::copy(k.begin(), k.end(), &out[4 * i]);
       }
-    }
+    });
     return to_numpy(std::move(out), {std::size_t(mm), 4});
   }, "tets"_a, "samples"_a, "copies"_a,
   "Translation-class keys (m, 4) of tetrahedra of the periodic stack (points copy-major,\n"
@@ -194,8 +261,9 @@ NB_MODULE(_core, m) {
     require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
     require(w.ndim() == 1 && w.shape(0) == xyz.shape(0), "weights must have shape (n,)");
     require(xyz.shape(0) >= 5, "need at least 5 weighted points for a 3-D triangulation");
-    nb::gil_scoped_release release;
-    return build_regular_complex(xyz.data(), w.data(), std::int64_t(xyz.shape(0)), threads);
+    RegularComplex c;
+    without_gil([&] { c = build_regular_complex(xyz.data(), w.data(), std::int64_t(xyz.shape(0)), threads); });
+    return c;
   }, "points"_a, "weights"_a, "threads"_a = 0,
   "Regular triangulation of weighted points (weights = squared radii) and its alpha = 0 complex.");
 
@@ -203,10 +271,9 @@ NB_MODULE(_core, m) {
                                     In<std::int32_t> faces, int threads) {
     std::int64_t mm = face_rows(faces, xyz);
     std::vector<double> out(mm);
-    {
-      nb::gil_scoped_release release;
+    without_gil([&] {
       triangle_values_sharp(xyz.data(), radius.data(), gx, gy, faces.data(), mm, out.data(), threads);
-    }
+    });
     return to_numpy(std::move(out), {std::size_t(mm)});
   }, "points"_a, "radii"_a, "gx"_a, "gy"_a, "faces"_a, "threads"_a = 0,
   "Minimum of gx*x + gy*y over each triangle (rows a, b, c, opposite d) minus its vertex balls;\n"
@@ -217,11 +284,10 @@ NB_MODULE(_core, m) {
     require(lam > 0 && max_level >= 0 && max_level <= 12, "need lam > 0 and 0 <= max_level <= 12");
     std::int64_t mm = face_rows(faces, xyz);
     std::vector<double> out(mm);
-    {
-      nb::gil_scoped_release release;
+    without_gil([&] {
       triangle_values_cone(xyz.data(), reach.data(), lam, gx, gy, faces.data(), mm, max_level, out.data(),
                            threads);
-    }
+    });
     return to_numpy(std::move(out), {std::size_t(mm)});
   }, "points"_a, "reach"_a, "lam"_a, "gx"_a, "gy"_a, "faces"_a, "max_level"_a = 6, "threads"_a = 0,
   "Sharper triangle values raised by the double-cone collision regions of the four vertices.");
@@ -236,16 +302,12 @@ NB_MODULE(_core, m) {
       require(edge_node.data()[e] >= 0 && edge_node.data()[e] < N && edge_other.data()[e] < N,
               "edge endpoint out of range");
     Persistence p;
-    {
-      nb::gil_scoped_release release;
+    without_gil([&] {
       p = void_persistence(node_value.data(), N, edge_node.data(), edge_other.data(), edge_value.data(), E,
                            candidate.data());
-    }
-    std::size_t k = p.birth.size();
-    return nb::make_tuple(to_numpy(std::move(p.birth), {k}), to_numpy(std::move(p.death), {k}),
-                          to_numpy(std::move(p.node), {k}), to_numpy(std::move(p.edge), {k}),
-                          to_numpy(std::move(p.best), {k}),
-                          to_numpy(std::move(p.escape_level), {std::size_t(N)}));
+    });
+    return p;
   }, "node_value"_a, "edge_node"_a, "edge_other"_a, "edge_value"_a, "candidate"_a,
-  "H2 pairs (birth, death, dying node, merging edge, best candidate node) and per-node escape levels.");
+  "H2 pairs (birth, death, dying node, merging edge, best candidate node) and per-node escape levels,\n"
+  "as a Persistence.");
 }

@@ -1,7 +1,7 @@
 // Convex decomposition of simple polygons with CGAL Partition_2.
 #include "core.hpp"
+#include "kernel.hpp"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Partition_traits_2.h>
 #include <CGAL/partition_2.h>
 
@@ -10,7 +10,6 @@
 
 namespace ebcage {
 
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Traits = CGAL::Partition_traits_2<K>;
 using Polygon = Traits::Polygon_2;
 

@@ -85,6 +85,7 @@ def dual_graph(cx: WeightedComplex, lifted: LiftedSamples, periodic: bool = True
                                         lifted.height)
     else:
         g = cx.core.dual_graph_plain()
-    return DualGraph(node_tet=g[0], edge_node=g[1], edge_face=g[2], edge_other=g[3],
-                     periodic=periodic, node_certified=g[6].astype(bool),
-                     missing_translates=int(g[4]), uncertified=int(g[5]))
+    # zero-copy read-only views of the core's arrays, read by name
+    return DualGraph(node_tet=g.node_tet, edge_node=g.edge_node, edge_face=g.edge_face,
+                     edge_other=g.edge_other, periodic=g.periodic, node_certified=g.node_certified.view(bool),
+                     missing_translates=int(g.missing_translates), uncertified=int(g.uncertified))

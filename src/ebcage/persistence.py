@@ -112,4 +112,5 @@ def void_pairs(graph: DualGraph, filtration: Filtration, candidate: np.ndarray) 
     """Run the dual union-find; ``candidate[v]`` is P at node v's centroid (inf if in collision)."""
     out = _core.void_persistence(filtration.node_value, graph.edge_node, graph.edge_other,
                                  filtration.edge_value, np.ascontiguousarray(candidate, dtype=float))
-    return VoidPairs(*out)
+    return VoidPairs(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
+                     escape_level=out.escape_level)

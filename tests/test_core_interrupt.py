@@ -1,0 +1,97 @@
+"""Ctrl-C reaches long C++ stages: SIGINT sent while the core works raises KeyboardInterrupt
+within a fraction of a second (the loops poll Python's signal handlers), and the CLI exits
+with 130 and a one-line message.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+LATE = 3.0  # seconds from the signal to the exit; includes an uninterruptible spatial sort (~1 s
+           # for 1M points on a loaded machine) when the signal comes as the triangulation starts
+
+# Each stage: setup code, then the call (inputs sized so that it lasts well over 5 s).
+STAGES = {
+    "triangulation-sequential": (
+        "xyz = rng.uniform(0, 1, (1_000_000, 3)); w = rng.uniform(0, 1e-6, len(xyz))",
+        "_core.regular_complex(xyz, w, 1)"),
+    "triangulation-parallel": (
+        "xyz = rng.uniform(0, 1, (1_000_000, 3)); w = rng.uniform(0, 1e-6, len(xyz))",
+        "_core.regular_complex(xyz, w, 0)"),
+    "cone-values": (
+        "xyz = rng.uniform(0, 1, (1000, 3)); reach = np.full(1000, 0.3)\n"
+        "faces = np.ascontiguousarray(rng.integers(0, 1000, (20_000_000, 4)), dtype=np.int32)",
+        "_core.triangle_values_cone(xyz, reach, 1.0, 0.0, -1.0, faces, 12, 0)"),
+    "persistence": (
+        "n = 4_000_000; nv = rng.uniform(0, 1, n); ev = rng.uniform(0, 1, 3 * n)\n"
+        "en = np.ascontiguousarray(rng.integers(0, n, 3 * n), dtype=np.int32)\n"
+        "eo = np.ascontiguousarray(rng.integers(-1, n, 3 * n), dtype=np.int32)",
+        "_core.void_persistence(nv, en, eo, ev, nv)"),
+}
+
+CHILD = """
+import numpy as np
+from ebcage import _core
+rng = np.random.default_rng(0)
+{setup}
+try:
+    print("start", flush=True)
+    {call}
+    print("finished", flush=True)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+
+
+def interrupt_after(cmd, ready):
+    """Start cmd, wait for a line containing `ready` on its stdout, send SIGINT; returns
+    (exit code, seconds from signal to exit, stdout, stderr)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    for line in proc.stdout:
+        seen.append(line)
+        if ready in line:
+            break
+    else:
+        proc.kill()
+        pytest.fail(f"never saw {ready!r}: {''.join(seen)} {proc.stderr.read()}")
+    t = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    late = time.perf_counter() - t
+    return proc.returncode, late, "".join(seen) + out, err
+
+
+@pytest.mark.parametrize("stage", sorted(STAGES))
+def test_core_stage_raises_keyboard_interrupt_promptly(stage):
+    setup, call = STAGES[stage]
+    code = textwrap.dedent(CHILD).format(setup=setup, call=call)
+    rc, late, out, err = interrupt_after([sys.executable, "-c", code], "start")
+    assert rc == 0, err
+    assert out.split()[-1] == "interrupted", out + err
+    assert late < LATE, f"{stage}: exited {late:.2f} s after the signal"
+
+
+def test_synth_exits_130_without_traceback():
+    ebcage = os.path.join(os.path.dirname(sys.executable), "ebcage")
+    proc = subprocess.Popen([ebcage, "synth", "cup", "--samples", "200000"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    seen = []
+    for line in proc.stderr:  # progress lines: the triangulation starts right after sampling
+        seen.append(line)
+        if "sampling" in line:
+            break
+    t = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    late = time.perf_counter() - t
+    assert proc.returncode == 130, "".join(seen) + err
+    assert "Traceback" not in err and "interrupted" in err
+    assert late < LATE, f"exited {late:.2f} s after the signal"
