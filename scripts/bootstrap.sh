@@ -38,7 +38,7 @@ fi
 pip_q() { "$VENV/bin/python" -m pip install -q --disable-pip-version-check "$@"; }
 reqs="scikit-build-core>=0.10 nanobind>=2.0 numpy>=1.22 shapely>=2.0 matplotlib>=3.5 pymunk>=7 cmake>=3.18 ninja"
 # the optional features (pyproject's extras): import, batch, optimize, report, planning
-optional="trimesh>=4 rtree scipy networkx manifold3d ezdxf>=1.1 svgelements>=1.9 yourdfpy>=0.0.56 distributed>=2024.1 dask-jobqueue>=0.8 pyyaml>=6 pyarrow>=14 pandas>=2 optuna>=3.5 plotly>=5.18 jinja2>=3.1 ompl>=1.7"
+optional="trimesh>=4 rtree scipy networkx manifold3d ezdxf>=1.1 svgelements>=1.9 yourdfpy>=0.0.56 distributed>=2024.1 dask-jobqueue>=0.8 pyyaml>=6 pyarrow>=14 pandas>=2 optuna>=3.5 plotly>=5.18 jinja2>=3.1 ompl>=1.7 imageio-ffmpeg>=0.4"
 case "$extras" in
   test) reqs="$reqs $optional pytest>=7 pytest-timeout gudhi>=3.8 hypothesis>=6 selenium>=4.10 jsonschema>=4 ruff>=0.5 import-linter>=2" ;;
   bench) reqs="$reqs $optional gudhi>=3.8" ;;

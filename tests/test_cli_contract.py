@@ -84,3 +84,17 @@ def test_a_scene_files_potential_can_be_overridden(tmp_path):
     d = json.loads(out.read_text())
     assert d["potential"]["kind"] == "push" and d["potential"]["force"] == 2
     assert d["object"] == scenes.load("v-gravity").to_dict()["object"]
+
+
+@pytest.mark.parametrize("delay", [0.5, 1.0])
+def test_ctrl_c_at_start_up_is_handled_too(delay):
+    """A Ctrl-C while the command is still importing its modules exits 130 without a traceback."""
+    import signal
+    import time
+    p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "200000", "--quiet"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)  # not a synchronisation: any moment of the start-up must be handled
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err

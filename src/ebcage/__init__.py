@@ -15,16 +15,33 @@ Examples
 True
 """
 
-from . import library
+import importlib
+from typing import Any, List
+
 from ._version import __version__
-from .analysis import Analysis, analyze
 from .errors import EbcageError, GeometryError, ParameterError, SceneError, SoundnessError
-from .escape import escape_path
-from .options import ComplexOptions
-from .results import Cage, PushCage, Result
-from .scene import Potential, Scene
-from .synthesis import CageComplex, synthesize
+
+# The public names, loaded on first use (PEP 562), so that `import ebcage` and the command
+# line start fast and a Ctrl-C at start-up finds the CLI's handler already in place.
+_LAZY = {"Scene": "scene", "Potential": "scene", "ComplexOptions": "options", "Cage": "results",
+         "PushCage": "results", "Result": "results", "CageComplex": "synthesis", "synthesize": "synthesis",
+         "Analysis": "analysis", "analyze": "analysis", "escape_path": "escape"}
 
 __all__ = ["Scene", "Potential", "ComplexOptions", "synthesize", "analyze", "Analysis", "escape_path", "library",
            "CageComplex", "Result", "Cage", "PushCage", "EbcageError", "SceneError", "GeometryError",
            "ParameterError", "SoundnessError", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    elif name == "library":
+        value = importlib.import_module(".library", __name__)
+    else:
+        raise AttributeError(f"module 'ebcage' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> List[str]:
+    return sorted(set(globals()) | set(__all__))

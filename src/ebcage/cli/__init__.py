@@ -5,38 +5,46 @@ Nothing outside this package imports it; it is the top of the layering.
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
-from typing import List, Optional
+from typing import TYPE_CHECKING, List, Optional
 
 from .._version import __version__
 from ..errors import EbcageError, SoundnessError
-from . import analyze, batch, demo, import_, optimize, push, report, robustness, scenes, show, simulate, sweep, synth
-from ._common import EXIT_USAGE, WRITTEN, Parser, check_outputs
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._common import Parser
 
 __all__ = ["main", "build_parser"]
 
-#: The commands, in the order ``ebcage --help`` lists them.
-COMMANDS = (synth, demo, push, analyze, sweep, simulate, robustness, batch, optimize, report, import_, show, scenes)
+#: The commands' modules, in the order ``ebcage --help`` lists them.
+COMMANDS = ("synth", "demo", "push", "analyze", "sweep", "simulate", "robustness", "batch", "optimize", "report",
+            "import_", "show", "scenes")
+EXIT_USAGE = 2
 EXIT_SOUNDNESS = 3
 
 
-def build_parser() -> Parser:
+def build_parser() -> "Parser":
+    from ._common import Parser
     ap = Parser(prog="ebcage", description="Energy-bounded caging grasps for planar grippers (EBCS-2D).")
     ap.add_argument("--version", action="version", version=f"ebcage {__version__}")
     sub = ap.add_subparsers(dest="command", parser_class=Parser)
-    for command in COMMANDS:
-        command.register(sub)
+    for name in COMMANDS:
+        importlib.import_module(f".{name}", __name__).register(sub)
     return ap
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ap = build_parser()
-    args = ap.parse_args(argv)
-    if not getattr(args, "func", None):
-        ap.print_help()
-        return EXIT_USAGE
+    # everything, the imports of the commands included, runs inside the handlers below
+    WRITTEN: List[str] = []
     try:
+        from ._common import WRITTEN, check_outputs
+        ap = build_parser()
+        args = ap.parse_args(argv)
+        if not getattr(args, "func", None):
+            ap.print_help()
+            return EXIT_USAGE
         check_outputs(args, sys.modules[args.func.__module__])
         return args.func(args)
     except EbcageError as e:
