@@ -20,9 +20,11 @@ from ..library.sweep import (
     parse_sweep_param,
 )
 from ._common import (
+    add_figure_options,
     add_run_options,
     complex_options,
     count_printer,
+    figure_options,
     finite_float,
     load_scene,
     note_written,
@@ -78,6 +80,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
                    help="count only cages with energy above U (default 0)")
     w.add_argument("--out", metavar="SWEEP.json", help="write the rows as JSON")
     w.add_argument("--plot", metavar="FIG.png", help="write the figure; format by extension (.png, .pdf, .svg)")
+    add_figure_options(w)
     w.set_defaults(func=run)
 
 
@@ -136,6 +139,6 @@ def run(args: argparse.Namespace) -> int:
         note_written(args.out)
     if args.plot:
         from ..plotting.sweep import plot_sweep
-        plot_sweep(result, args.plot)
+        plot_sweep(result, args.plot, **figure_options(args))
         note_written(args.plot)
     return 0

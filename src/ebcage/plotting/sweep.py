@@ -5,11 +5,11 @@ the spread over seeds as error bars (the energy axis starts at zero).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Dict, Optional, Union
+from typing import TYPE_CHECKING, Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _mpl, _save
+from ._common import figure, save_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -22,13 +22,15 @@ _UNITS = {"m": "m", "deg": "degrees", "kg/m^2": "kg/m$^2$"}
 
 
 def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Path, None] = None,
-               title: Optional[str] = None) -> "Figure":
+               title: Optional[str] = None, *, dpi: Optional[float] = None,
+               size: Optional[Tuple[float, float]] = None) -> "Figure":
     """Mean best certified energy over the seeds at each value (bars: min to max over the
     seeds), complete cages as triangles along the top edge (with how many seeds gave one),
     values without any cage as crosses on zero.
 
     ``sweep`` is a :class:`~ebcage.library.sweep.SweepResult` or its ``to_dict()`` (a sweep
-    JSON file read back).
+    JSON file read back).  ``dpi`` and ``size`` (inches) as for every figure; the format
+    follows ``path``'s extension.
     """
     d = sweep if isinstance(sweep, dict) else sweep.to_dict()
     rows = d["rows"]
@@ -40,8 +42,7 @@ def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Pat
     complete = np.array([r["complete_seeds"] for r in rows], int)
     cages = np.array([sum(run["cages"] for run in r["runs"]) for r in rows], int)
 
-    plt = _mpl()
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, (ax,) = figure(size, (6.0, 4.0))
     fin = np.isfinite(mean)
     what = "best certified energy" if seeds == 1 else f"mean over {seeds} seeds (bars: min to max)"
     if fin.any():
@@ -75,5 +76,5 @@ def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Pat
     ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path, dpi)
     return fig
