@@ -121,13 +121,41 @@ def polar_moment(poly: np.ndarray, mass: float = 1.0) -> float:
 
 
 def diameter(points: np.ndarray) -> float:
-    """Largest distance between two of the given points."""
+    """Largest distance between two of the given points, in O(n log n).
+
+    Rotating calipers on the convex hull: every farthest pair is an antipodal pair of hull
+    vertices, and walking the edges once visits each antipodal vertex.
+
+    Examples
+    --------
+    >>> diameter(np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [1.0, 1.0]]))
+    5.0
+    """
     pts = np.asarray(points, float).reshape(-1, 2)
-    if len(pts) > 2000:  # the diameter is attained on the convex hull
-        hull = shapely.MultiPoint(pts).convex_hull
-        pts = np.asarray(hull.exterior.coords) if hull.geom_type == "Polygon" else pts
-    d = pts[:, None, :] - pts[None, :, :]
-    return float(np.sqrt((d * d).sum(-1)).max())
+    if len(pts) < 2:
+        return 0.0
+    hull = convex_hull(pts)
+    if len(hull) < 3:  # collinear or coincident: the extreme points
+        d = hull[:, None, :] - hull[None, :, :]
+        return float(np.sqrt((d * d).sum(-1)).max())
+    h = hull.tolist()
+    m = len(h)
+
+    def twice_area(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    def dist2(a, b):
+        return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2
+
+    best, j = 0.0, 1
+    for i in range(m):
+        p, q = h[i], h[(i + 1) % m]
+        # advance to the vertex farthest from the edge pq (the height grows, then falls)
+        while twice_area(p, q, h[(j + 1) % m]) > twice_area(p, q, h[j]):
+            j = (j + 1) % m
+        r = h[(j + 1) % m]  # a parallel opposite edge: its far end is antipodal too
+        best = max(best, dist2(p, h[j]), dist2(q, h[j]), dist2(p, r), dist2(q, r))
+    return float(np.sqrt(best))
 
 
 def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
