@@ -1,0 +1,210 @@
+"""The README's contract: every shell command and Python snippet in it runs, every internal link
+resolves, and the command-line section names every command of the parser.
+
+The blocks run in README order in one shared temporary directory (a snippet may read a file an
+earlier command wrote), with the virtual environment's ``bin`` first on ``PATH``, as a user who
+ran ``source .venv/bin/activate`` would.  A shell line ending in ``# exits N`` must exit with
+status N; any other line must exit 0.  A fenced block whose first line is ``# NAME.EXT: ...``
+(the batch file) is written to NAME.EXT before the blocks after it run.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import time
+import unicodedata
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+BIN = Path(sys.executable).parent
+
+#: Shell lines that are not run, by the start of the command, with the reason.  Keep it short.
+EXEMPT: Dict[str, str] = {
+    "make demo": "installs the Debian packages and the venv (the set-up itself)",
+    "make test": "runs this test suite",
+    "make bench": "the benchmarks take minutes (`make bench` is exercised by the lead)",
+    ".venv/bin/python -m benchmarks.": "benchmarks take minutes; tests/test_bench_compare.py covers the checks",
+    "dask scheduler": "starts a cluster on another machine's address (10.0.0.1)",
+    "dask worker": "needs the scheduler above",
+    "ebcage batch batch.yaml --out results/ --scheduler tcp://": "needs the cluster above",
+}
+
+FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```\s*$", re.S | re.M)
+EXITS = re.compile(r"#\s*exits\s+(\d+)\s*$")
+FILE_HEADER = re.compile(r"^#\s*([\w.-]+\.(?:ya?ml|json)):")
+
+
+def blocks() -> List[Tuple[str, str, int]]:
+    """The fenced blocks of the README: (language, text, line number of the fence)."""
+    text = README.read_text(encoding="utf-8")
+    return [(m.group(1), m.group(2), text.count("\n", 0, m.start()) + 1) for m in FENCE.finditer(text)]
+
+
+def shell_commands(block: str) -> List[Tuple[str, int]]:
+    """The commands of a sh block, continuation lines joined, blank and comment lines dropped:
+    (command, expected exit status)."""
+    out: List[Tuple[str, int]] = []
+    pending = ""
+    for line in block.splitlines():
+        if pending:
+            line = pending + " " + line.strip()
+            pending = ""
+        if line.rstrip().endswith("\\"):
+            pending = line.rstrip()[:-1].rstrip()
+            continue
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        m = EXITS.search(stripped)
+        status = int(m.group(1)) if m else 0
+        out.append((stripped, status))
+    assert not pending, f"a continuation line ends the block: {pending!r}"
+    return out
+
+
+def exemption(command: str) -> Optional[str]:
+    return next((why for start, why in EXEMPT.items() if command.startswith(start)), None)
+
+
+def github_slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, markup and punctuation dropped (hyphens and
+    underscores kept), spaces to hyphens."""
+    s = re.sub(r"`|\*\*|\*|\[|\]\([^)]*\)", "", heading.strip()).lower()
+    s = "".join(ch for ch in s if ch in " -_" or unicodedata.category(ch)[0] in "LN")
+    return s.replace(" ", "-")
+
+
+def headings() -> List[str]:
+    text = FENCE.sub("", README.read_text(encoding="utf-8"))
+    return [m.group(1) for m in re.finditer(r"^#{1,6}\s+(.+?)\s*#*\s*$", text, re.M)]
+
+
+def section(title: str) -> str:
+    """The text of a ``## title`` section, its subsections included."""
+    text = README.read_text(encoding="utf-8")
+    m = re.search(rf"^## {re.escape(title)}\s*$(.*?)(?=^## |\Z)", text, re.S | re.M)
+    assert m, f"README has no section '## {title}'"
+    return m.group(1)
+
+
+def subcommands() -> Dict[str, str]:
+    """The parser's commands, in ``ebcage --help`` order, with their one-line help."""
+    from ebcage.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
+    return {a.dest: a.help for a in sub._choices_actions}
+
+
+TABLE_START = "<!-- command table: written by tests/test_readme.py from the parser (EBCAGE_UPDATE_DOCS=1) -->\n"
+TABLE_END = "<!-- end of command table -->\n"
+
+
+def command_table() -> str:
+    rows = "".join(f"| `ebcage {name}` | {text} |\n" for name, text in subcommands().items())
+    return "| command | what it does |\n|---|---|\n" + rows
+
+
+def test_command_table_is_the_parsers() -> None:
+    """The README's table of commands is generated from the parser; EBCAGE_UPDATE_DOCS=1 rewrites it."""
+    text = README.read_text(encoding="utf-8")
+    i, j = text.index(TABLE_START) + len(TABLE_START), text.index(TABLE_END)
+    if os.environ.get("EBCAGE_UPDATE_DOCS") == "1" and text[i:j] != command_table():
+        README.write_text(text[:i] + command_table() + text[j:], encoding="utf-8")
+        text = README.read_text(encoding="utf-8")
+        j = text.index(TABLE_END)
+    assert text[i:j] == command_table(), "run EBCAGE_UPDATE_DOCS=1 pytest tests/test_readme.py -k table"
+
+
+def test_slugs_follow_github_rules() -> None:
+    assert github_slug("What the numbers mean") == "what-the-numbers-mean"
+    assert github_slug("Bring your own part and gripper") == "bring-your-own-part-and-gripper"
+    assert github_slug("`ebcage.batch` and the `results/` folder!") == "ebcagebatch-and-the-results-folder"
+    assert github_slug("Errors, limits & exit codes") == "errors-limits--exit-codes"
+
+
+def test_shell_lines_are_parsed_as_a_user_types_them() -> None:
+    cmds = shell_commands("# a comment\nebcage a \\\n    --b 1  # note\n\nebcage c  # exits 2\n")
+    assert cmds == [("ebcage a --b 1  # note", 0), ("ebcage c  # exits 2", 2)]
+
+
+def test_internal_links_resolve_to_headings() -> None:
+    text = README.read_text(encoding="utf-8")
+    anchors = {github_slug(h) for h in headings()}
+    links = re.findall(r"\]\(#([^)\s]+)\)", text)
+    assert links, "the README has internal links; the pattern must find them"
+    dead = sorted(set(link for link in links if link not in anchors))
+    assert not dead, f"links to no heading: {dead}; headings give {sorted(anchors)}"
+
+
+def test_command_line_section_names_every_command() -> None:
+    names = list(subcommands())
+    assert len(names) >= 10
+    tour = section("Command line")
+    missing = [n for n in names if not re.search(rf"ebcage {re.escape(n)}\b", tour)]
+    assert not missing, f"the README's command-line section does not show: {missing}"
+
+
+def test_readme_says_how_to_run_the_tool() -> None:
+    text = README.read_text(encoding="utf-8")
+    assert "source .venv/bin/activate" in text and ".venv/bin/ebcage" in text
+
+
+def test_exemptions_are_still_in_the_readme() -> None:
+    """An exemption whose command left the README is dead weight: drop it."""
+    cmds = [c for lang, b, _ in blocks() if lang == "sh" for c, _ in shell_commands(b)]
+    unused = [start for start in EXEMPT if not any(c.startswith(start) for c in cmds)]
+    assert not unused, f"exemptions that match no README command: {unused}"
+
+
+def test_help_texts_cite_no_private_notes() -> None:
+    from ebcage.cli import build_parser
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    for name, p in sub.choices.items():
+        assert not re.search(r"\bnotes\b", p.format_help()), f"ebcage {name} --help cites the notes"
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
+    env.pop("PYTHONPATH", None)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    failures: List[str] = []
+    timings: List[Tuple[float, str]] = []
+    ran = 0
+    for lang, text, line in blocks():
+        header = FILE_HEADER.match(text)
+        if header and lang in ("yaml", "yml", "json"):
+            (tmp_path / header.group(1)).write_text(text, encoding="utf-8")
+        elif lang == "sh":
+            for cmd, status in shell_commands(text):
+                if exemption(cmd):
+                    continue
+                t0 = time.perf_counter()
+                p = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True,
+                                   text=True, stdin=subprocess.DEVNULL, timeout=600)
+                timings.append((time.perf_counter() - t0, cmd))
+                ran += 1
+                if p.returncode != status:
+                    failures.append(f"README line {line}: `{cmd}` exited {p.returncode}, not {status}:\n"
+                                    f"{p.stderr[-1500:]}")
+        elif lang == "python":
+            t0 = time.perf_counter()
+            try:
+                exec(compile(text, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
+            except Exception as e:  # noqa: BLE001 - every failure is reported with its block
+                failures.append(f"README line {line}: python block raised {type(e).__name__}: {e}")
+            timings.append((time.perf_counter() - t0, f"python block at line {line}"))
+            ran += 1
+    for t, what in sorted(timings, reverse=True)[:8]:
+        print(f"{t:7.2f} s  {what}")
+    assert ran >= 20, "the README's blocks were not found"
+    assert not failures, "\n\n".join(failures)
