@@ -73,33 +73,70 @@ class CageComplex:
         self.timings["build"] = time.perf_counter() - t0
 
     def _refine(self, hits: CollisionSamples, first: int, say: Progress) -> None:
-        """Adaptive refinement: each round draws its share of the budget around the lowest
-        walls of the best cages (the triangle that opens at a cage's escape level and those
-        about to open above it) and rebuilds the complex from all colliding samples.
+        """Adaptive refinement within the budget: ``options.refine`` rounds share the draws
+        left after the first pass.
         """
-        rounds, t_r = self.options.refine, time.perf_counter()
-        left = self.samples - first
+        rounds, left = self.options.refine, self.samples - first
         for r in range(rounds):
             n_r = left // (rounds - r)
             left -= n_r
-            seed = [self.seed, r + 1]
-            tris, level = self._refine_targets(n_r)
-            if len(tris):
-                # larger triangles (sparser samples) get more draws
-                size = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
-                new = sample_near(self.scene, tris, n_r, seed, self.lam, threads=self.threads, weights=size ** 2)
-            else:  # nothing to refine around: spend the round's share uniformly
-                new = sample_collisions(self.scene, n_r, int(np.random.SeedSequence(seed).generate_state(1)[0]),
-                                        self.threads, self.region) if n_r else CollisionSamples(
-                                            np.zeros((0, 3)), np.zeros(0), 0)
-            self.drawn += new.drawn
-            self.refinement.append({"round": r + 1, "drawn": int(new.drawn), "colliding": int(len(new.poses)),
-                                    "targets": int(len(tris)), "level": level})
-            hits = CollisionSamples(np.concatenate([hits.poses, new.poses]), np.concatenate([hits.depth, new.depth]),
-                                    hits.drawn + new.drawn, hits.region_fraction)
-            t_b = time.perf_counter()
-            self._build(hits, say, t_b)
-        self.timings["refinement"] = time.perf_counter() - t_r
+            self._round(n_r, say)
+
+    def refine_round(self, samples: int, progress: Optional[Progress] = None) -> Dict[str, Any]:
+        """One more refinement round of ``samples`` draws beyond the budget (anytime use, e.g.
+        until an upper bound is close enough); returns its record (also in ``stats``).
+
+        Examples
+        --------
+        >>> from ebcage.library import scenes
+        >>> cc = CageComplex(scenes.load("cup"), samples=8_000, seed=1, filtration="sharp")
+        >>> cc.refine_round(4_000)["drawn"], cc.samples
+        (4000, 12000)
+        """
+        n = check_int(samples, "samples", 1)
+        check_memory(estimate_memory(self.samples + n, self.colliding + n, self.copies),
+                     self.options.memory_limit, "refinement")
+        self.samples += n
+        rec = self._round(n, progress or (lambda stage, seconds: None))
+        self.timings["build"] += self.timings["last_round"]
+        return rec
+
+    def _round(self, n: int, say: Progress) -> Dict[str, Any]:
+        """Draw ``n`` poses around the lowest walls of the best cages (the triangle that opens
+        at a cage's escape level and those about to open above it) and rebuild the complex
+        from all colliding samples; with nothing to refine around, draw them uniformly.
+        """
+        t_r = time.perf_counter()
+        r = len(self.refinement)
+        seed = [self.seed, r + 1]
+        tris, level = self._refine_targets(n)
+        # a quarter of the round (all of it with nothing to refine around) stays uniform: a
+        # hedge against a first pass whose best cage is not the one that matters
+        n_near = n - n // 4 if len(tris) else 0
+        parts = []
+        if n_near:
+            # larger triangles (sparser samples) get more draws
+            size = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
+            parts.append(sample_near(self.scene, tris, n_near, seed, self.lam, threads=self.threads,
+                                     weights=size ** 2))
+        if n - n_near:
+            parts.append(sample_collisions(self.scene, n - n_near,
+                                           int(np.random.SeedSequence(seed).generate_state(1)[0]),
+                                           self.threads, self.region))
+        new = CollisionSamples(np.concatenate([np.zeros((0, 3))] + [h.poses for h in parts]),
+                               np.concatenate([np.zeros(0)] + [h.depth for h in parts]),
+                               sum(h.drawn for h in parts))
+        self.drawn += new.drawn
+        rec = {"round": r + 1, "drawn": int(new.drawn), "colliding": int(len(new.poses)),
+               "targets": int(len(tris)), "level": level}
+        self.refinement.append(rec)
+        hits = self.hits
+        hits = CollisionSamples(np.concatenate([hits.poses, new.poses]), np.concatenate([hits.depth, new.depth]),
+                                hits.drawn + new.drawn, hits.region_fraction)
+        self._build(hits, say, time.perf_counter())
+        self.timings["last_round"] = time.perf_counter() - t_r
+        self.timings["refinement"] = self.timings.get("refinement", 0.0) + self.timings["last_round"]
+        return rec
 
     def _refine_targets(self, budget: int, cages: int = 3, per_target: int = 100) -> Tuple[np.ndarray, Optional[float]]:
         """Lifted triangles (m, 3, 3) to refine around, and the best cage's escape level.
@@ -107,7 +144,8 @@ class CageComplex:
         For each of the best ``cages`` finite cages of the scene's potential: its region is
         the set of nodes that join the outside at its escape level L (its component just
         before it opens), its walls the dual edges leaving that region, all of value >= L.
-        The lowest walls are the bottleneck (value L) and the voids about to open.
+        The lowest walls that block by their own triangle value are the bottleneck (value L)
+        and the voids about to open; ``budget / per_target`` of them are returned.
         """
         gradient = self.scene.gradient()
         filt, pairs, _ = self.persistence(gradient)
@@ -115,11 +153,10 @@ class CageComplex:
         fin = np.isfinite(energy)
         if not fin.any():
             return np.zeros((0, 3, 3)), None
-        levels, gaps = [], []
-        for L, E in zip(pairs.escape_level[pairs.best[idx[fin]]], energy[fin]):
+        levels: list = []
+        for L in pairs.escape_level[pairs.best[idx[fin]]]:
             if L not in levels:
                 levels.append(float(L))
-                gaps.append(max(float(E), 1e-12 * max(1.0, abs(float(L)))))
             if len(levels) == cages:
                 break
         g = self.graph
@@ -129,12 +166,11 @@ class CageComplex:
         ev = np.where(other >= 0, np.maximum(ev, nv[np.maximum(other, 0)]), ev)
         m = max(1, budget // per_target)
         chosen = []
-        for L, E in zip(levels, gaps):
+        for L in levels:
             region = pairs.escape_level == L
             wall = region[g.edge_node] != np.where(other >= 0, region[np.maximum(other, 0)], False)
-            # a wall that blocks by its own value (not a node that is simply above the level),
-            # within the cage's energy above its escape level
-            wall &= (filt.edge_value >= ev) & (ev <= L + E)
+            # a wall that blocks by its own value (not a node that is simply above the level)
+            wall &= (filt.edge_value >= ev) & np.isfinite(ev)
             w = np.flatnonzero(wall)
             chosen.append(w[np.argsort(ev[w], kind="stable")[: max(1, m // len(levels))]])
         e = np.unique(np.concatenate(chosen))
@@ -336,12 +372,14 @@ class CageComplex:
                    "alpha": self.timings["alpha"], "filtration": times["filtration"],
                    "persistence": self.timings["dual_graph"] + times["persistence"],
                    "extraction": self.timings["centroids"] + extraction}
+        if "refinement" in self.timings:  # the earlier passes and rounds, rebuilds included
+            timings["refinement"] = self.timings["refinement"]
         timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction
         stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
                      complete_voids=int(np.count_nonzero(pairs.complete)))
         params = {"samples": self.samples, "seed": self.seed, "copies": self.copies, "lam": self.lam,
                   "eps": self.eps, "nu": self.nu, "filtration": rule, "periodic": self.periodic,
-                  "threshold": float(threshold)}
+                  "threshold": float(threshold), "region": self.region, "refine": self.refine_rounds}
         return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int))
 
