@@ -105,7 +105,8 @@ def test_cli_sweep_of_a_gripper_parameter(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["synth", "--object", "hex"], "--gripper"),
-    (["synth", "cup", "--object", "hex", "--gripper", "yumi"], "not both"),
+    # a scene with --object/--gripper is an override now (tests/test_cli_contract.py); a bad one errs
+    (["synth", "cup", "--object", "nope"], "nope"),
     (["synth", "--object", "nope", "--gripper", "yumi"], "nope"),
     (["sweep", "--object", "hex", "--gripper", "four-disc", "--param", "ring_radius=1:2"], "START:STOP:COUNT"),
 ])
