@@ -522,10 +522,11 @@ class Scene:
             else:
                 return None
             try:
-                return validate_polygon_with_holes(np.asarray(grown.exterior.coords),
-                                                   [np.asarray(r.coords) for r in grown.interiors], "outer")
+                got = validate_polygon_with_holes(np.asarray(grown.exterior.coords),
+                                                  [np.asarray(r.coords) for r in grown.interiors], "outer")
             except SceneError:
                 return None
+            return got if to_shapely(*got).covers(region) else None  # still, after normalising
 
         shift = o.centroid - self.centroid
         part = outer(o.local_polygon + shift, [h + shift for h in o.local_holes],
