@@ -13,7 +13,7 @@ H = 0.06
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_refined_cup_is_sound_and_spends_exactly_the_budget(seed):
     s = scenes.load("cup")
-    cc = CageComplex(s, samples=24_000, seed=seed, refine=2)
+    cc = CageComplex(s, samples=24_000, seed=seed, refine=2, refine_share=0.5)
     res = cc.cages()
     rounds = res.stats["refinement"]
     assert len(rounds) == 2 and all(r["targets"] > 0 for r in rounds)

@@ -85,8 +85,8 @@ class ComplexOptions:
     threads: int = 0
     max_memory: Optional[float] = None
     region: str = "reach"
-    refine: int = 0
-    refine_share: float = 0.5
+    refine: int = 1
+    refine_share: float = 0.4
 
     def __post_init__(self) -> None:
         put = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
