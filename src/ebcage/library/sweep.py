@@ -216,6 +216,9 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
         specs[param.target] = with_param(swept, param.name, v, param.target)
         polygon, mass = parse_part_spec(specs["part"]) if specs["part"] else (base.polygon, base.mass)
         grip = parse_gripper_spec(specs["gripper"]) if specs["gripper"] else base.gripper
+        # the side taken from the scene keeps its holes (library parts and grippers have none)
+        holes = () if specs["part"] else base.holes
+        grip_holes = None if specs["gripper"] else base.gripper_holes
         if isinstance(potential, Potential):
             pot = _for_mass(potential, mass)
         elif potential is not None:
@@ -223,8 +226,8 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
         else:
             pot = _for_mass(base.potential, mass) if base is not None else Potential("none")
         shown = {k: specs[k] or f"{k} of {base.name}" for k in TARGETS}
-        scenes.append(Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass,
-                            name=f"{shown['part']} in {shown['gripper']}"))
+        scenes.append(Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, holes=holes,
+                            gripper_holes=grip_holes, name=f"{shown['part']} in {shown['gripper']}"))
         labels.append(shown)
 
     t0 = time.perf_counter()
