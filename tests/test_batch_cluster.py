@@ -17,7 +17,8 @@ from ebcage.batch.store import VOLATILE_COLUMNS, load, load_cages
 distributed = pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
 SPEC = {"name": "cluster", "seed": 5, "parts": ["hex", "tri1"], "grippers": ["parallel-jaw", "zymark"],
-        "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]}, "options": {"samples": 10_000}}
+        "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
+        "options": {"samples": 10_000, "filtration": "sharp"}}
 
 
 def free_port():

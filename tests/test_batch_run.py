@@ -23,7 +23,8 @@ pytest.importorskip("pyarrow")
 
 SAMPLES = 10_000
 SMALL = {"name": "small", "seed": 11, "parts": ["hex", "tri1", "L"], "grippers": ["parallel-jaw", "zymark"],
-         "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]}, "options": {"samples": SAMPLES}}
+         "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
+         "options": {"samples": SAMPLES, "filtration": "sharp"}}  # sharp: the fastest sound rule
 
 
 def comparable(df):
@@ -51,7 +52,8 @@ def test_every_row_equals_ebcage_synth_alone(two_workers, tmp_path):
     for row in jobs.itertuples(index=False):
         out = tmp_path / f"{row.job_id}.json"
         rc = cli_main(["synth", "--object", row.part, "--gripper", row.gripper, "--potential", row.potential,
-                       "--samples", str(SAMPLES), "--seed", str(row.seed), "--out", str(out), "--quiet"])
+                       "--samples", str(SAMPLES), "--seed", str(row.seed), "--filtration", "sharp", "--out", str(out),
+                       "--quiet"])
         assert rc == 0
         alone = json.loads(out.read_text())
         mine = cages[cages["job_id"] == row.job_id].sort_values("rank")
