@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     if not args.quiet:
         print(f"ebcage: {scene.name}: push sweep of {args.directions} directions within "
-              f"+-{math.degrees(args.angle_limit):.1f} deg, {args.samples} samples", file=sys.stderr)
+              f"+-{args.angle_limit:.4g} rad ({math.degrees(args.angle_limit):.1f} deg), "
+              f"{args.samples} samples", file=sys.stderr)
     res = push_sweep(scene, args.directions, args.angle_limit, complex_options(args), threshold=args.threshold,
                      top=args.top, progress=progress_printer(args.quiet))
     f = scene.potential.force
