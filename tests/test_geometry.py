@@ -56,7 +56,8 @@ def test_pose_depth_is_max_over_piece_pairs(rng):
     from ebcage import Scene
     L = [[0, 0], [2, 0], [2, 0.5], [0.5, 0.5], [0.5, 2], [0, 2]]
     s = Scene.from_dict({"object": {"polygon": L}, "gripper": {"polygons": [
-        [[-1, -1], [3, -1], [3, -0.8], [-1, -0.8]], [[2.5, 0], [3, 0], [3, 3], [2.5, 3]]]}})
+        [[-1, -1], [3, -1], [3, -0.8], [-1, -0.8]], [[2.5, 0], [3, 0], [3, 3], [2.5, 3]]]},
+        "potential": {"kind": "none"}})
     poses = np.column_stack([rng.uniform(-1, 3, 300), rng.uniform(-1, 3, 300), rng.uniform(0, 6.3, 300)])
     d = s.penetration_depth(poses)
     for q, dq in zip(poses, d):

@@ -24,7 +24,7 @@ by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
@@ -32,6 +32,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
+from ._checks import check_choice, check_keys, check_number, check_vector
 from .errors import SceneError
 from .geometry import (
     area_centroid_with_holes,
@@ -43,7 +44,7 @@ from .geometry import (
     validate_polygon_with_holes,
 )
 
-__all__ = ["G", "Potential", "Scene"]
+__all__ = ["G", "Potential", "Scene", "SCENE_KEYS"]
 
 #: Standard gravity (m/s^2): the one value of g (gravity, and the friction rule of a push).
 G = 9.81
@@ -51,14 +52,7 @@ _G = G
 
 
 def _number(value: Any, what: str, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SceneError(f"{what} must be a number, got {type(value).__name__}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise SceneError(f"{what} must be finite, got {value}")
-    if positive and not v > 0:
-        raise SceneError(f"{what} must be positive, got {value}")
-    return v
+    return check_number(value, what, positive=positive, error=SceneError)
 
 
 def _hole_list(value: Any, what: str) -> Tuple[Any, ...]:
@@ -67,13 +61,37 @@ def _hole_list(value: Any, what: str) -> Tuple[Any, ...]:
     return tuple(value)
 
 
+#: The keys of each level of the scene JSON (unknown keys are refused with a did-you-mean hint).
+SCENE_KEYS = ("name", "object", "gripper", "potential", "original", "source")
+OBJECT_KEYS = ("polygon", "holes", "mass", "reference")
+GRIPPER_KEYS = ("polygons",)
+GRIPPER_POLYGON_KEYS = ("polygon", "holes")
+ORIGINAL_KEYS = ("object", "gripper")
+POTENTIAL_KEYS = {"gravity": ("kind", "g"), "push": ("kind", "direction", "force", "friction", "gripper_mass", "g"),
+                  "none": ("kind",)}
+
+
 @dataclass(frozen=True)
 class Potential:
     """A potential P(x, y) = a x + b y on the part's reference point.
 
     ``kind`` is ``"gravity"`` (P = m g y, y up), ``"push"`` (P = F v.(x, y): the part
     must travel forward along the push direction v against the pushing force F to
-    escape) or ``"none"`` (classical caging, P = 0).
+    escape) or ``"none"`` (classical caging, P = 0).  The constructor checks every field
+    (as the JSON reader does) and normalises ``direction``.  A push may give ``friction``
+    (mu) and ``gripper_mass`` (m_G): then F = mu (m_O + m_G) g with the part's mass m_O
+    (:meth:`gradient` applies it; a :class:`Scene` sets ``force`` to it).
+
+    Examples
+    --------
+    >>> Potential("push", direction=(0, 2)).direction
+    (0.0, 1.0)
+    >>> Potential("push", direction=(0, 1), friction=0.5, gripper_mass=0.5).gradient(3.0)  # 0.5 (3 + 0.5) 9.81
+    (0.0, 17.1675)
+    >>> Potential("gravity", g=-1)
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.SceneError: potential.g must be positive, got -1.0
     """
 
     kind: str = "none"
@@ -84,16 +102,51 @@ class Potential:
     gripper_mass: Optional[float] = None  # m_G, idem
 
     def __post_init__(self) -> None:
-        if self.kind not in ("gravity", "push", "none"):
-            raise SceneError(f"potential.kind must be 'gravity', 'push' or 'none', got {self.kind!r}")
+        check_choice(self.kind, "potential.kind", ("gravity", "push", "none"), error=SceneError)
+        set_ = object.__setattr__
+        set_(self, "g", _number(self.g, "potential.g", positive=True))
+        vx, vy, n = self._vector(self.direction)
+        # a direction already unit to rounding is kept bit for bit (normalised once, not twice)
+        set_(self, "direction", (vx, vy) if abs(n - 1.0) <= 4e-16 else (vx / n, vy / n))
+        set_(self, "force", _number(self.force, "potential.force", positive=True))
+        if self.friction is not None:
+            set_(self, "friction", _number(self.friction, "potential.friction", positive=True))
+        if self.gripper_mass is not None:
+            if self.friction is None:
+                raise SceneError("potential.gripper_mass needs potential.friction (F = mu (m_O + m_G) g)")
+            set_(self, "gripper_mass", check_number(self.gripper_mass, "potential.gripper_mass",
+                                                    nonnegative=True, error=SceneError))
+
+    @staticmethod
+    def _vector(direction: Any) -> Tuple[float, float, float]:
+        v = check_vector(direction, "potential.direction", 2, error=SceneError)
+        vx, vy = float(v[0]), float(v[1])
+        n = math.hypot(vx, vy)
+        if not n > 0 or not math.isfinite(n):
+            raise SceneError(f"potential.direction must be a non-zero finite vector [vx, vy], got {direction!r}")
+        return vx, vy, n
+
+    def push_force(self, mass: float) -> float:
+        """The pushing force F for a part of the given mass: ``force``, or mu (m_O + m_G) g."""
+        if self.friction is None:
+            return self.force
+        return self.friction_force(self.friction, mass, self.gripper_mass or 0.0, self.g)
 
     def gradient(self, mass: float) -> Tuple[float, float]:
         """Coefficients (a, b) of P = a x + b y for a part of the given mass."""
         if self.kind == "gravity":
             return (0.0, mass * self.g)
         if self.kind == "push":
-            return (self.force * self.direction[0], self.force * self.direction[1])
+            force = self.push_force(mass)
+            return (force * self.direction[0], force * self.direction[1])
         return (0.0, 0.0)
+
+    def for_mass(self, mass: float) -> "Potential":
+        """The potential with ``force`` set for a part of the given mass (a friction push)."""
+        if self.kind != "push" or self.friction is None:
+            return self
+        force = self.push_force(mass)
+        return self if force == self.force else replace(self, force=float(force))
 
     @staticmethod
     def friction_force(friction: float, object_mass: float, gripper_mass: float, g: float = _G) -> float:
@@ -106,40 +159,30 @@ class Potential:
         ``force``, then F = mu (m_O + m_G) g with the part's mass ``object_mass``.
         """
         if not isinstance(d, Mapping):
-            raise SceneError("potential must be an object with a 'kind'")
+            raise SceneError('potential must be an object with a \'kind\', e.g. {"kind": "none"}')
         kind = d.get("kind")
         if not isinstance(kind, str):
             raise SceneError("potential.kind is missing or not a string")
+        check_choice(kind, "potential.kind", tuple(POTENTIAL_KEYS), error=SceneError)
+        check_keys(d, f"potential ({kind})", POTENTIAL_KEYS[kind], error=SceneError)
         if kind == "gravity":
-            return cls("gravity", g=_number(d.get("g", _G), "potential.g", positive=True))
-        if kind == "push":
-            if "direction" not in d:
-                raise SceneError("potential.direction is required for a push potential")
-            v = d["direction"]
-            if not (isinstance(v, (list, tuple)) and len(v) == 2):
-                raise SceneError("potential.direction must be [vx, vy]")
-            vx, vy = (_number(c, "potential.direction") for c in v)
-            n = math.hypot(vx, vy)
-            if n == 0:
-                raise SceneError("potential.direction must be non-zero")
-            if "friction" in d or "gripper_mass" in d:
-                mu = _number(d.get("friction"), "potential.friction", positive=True) \
-                    if "friction" in d else None
-                mg = _number(d.get("gripper_mass", 0.0), "potential.gripper_mass")
-                if mu is None:
-                    raise SceneError("potential.friction is required with potential.gripper_mass")
-                if mg < 0:
-                    raise SceneError(f"potential.gripper_mass must be non-negative, got {mg}")
-                g = _number(d.get("g", _G), "potential.g", positive=True)
-                force = cls.friction_force(mu, object_mass, mg, g)
-                if "force" in d and not math.isclose(_number(d["force"], "potential.force"), force, rel_tol=1e-9):
-                    raise SceneError("potential.force contradicts friction (mu (m_O + m_G) g); give one of them")
-                return cls("push", g=g, direction=(vx / n, vy / n), force=force, friction=mu, gripper_mass=mg)
-            force = _number(d.get("force", 1.0), "potential.force", positive=True)
-            return cls("push", direction=(vx / n, vy / n), force=force)
+            return cls("gravity", g=d.get("g", _G))
         if kind == "none":
             return cls("none")
-        raise SceneError(f"potential.kind must be 'gravity', 'push' or 'none', got {kind!r}")
+        if "direction" not in d:
+            raise SceneError("potential.direction is required for a push potential")
+        if "friction" in d or "gripper_mass" in d:
+            if "friction" not in d:
+                raise SceneError("potential.friction is required with potential.gripper_mass")
+            pot = cls("push", g=d.get("g", _G), direction=d["direction"], friction=d["friction"],
+                      gripper_mass=d.get("gripper_mass", 0.0))
+            force = pot.push_force(_number(object_mass, "object.mass", positive=True))
+            if "force" in d and not math.isclose(_number(d["force"], "potential.force"), force, rel_tol=1e-9):
+                raise SceneError("potential.force contradicts friction (mu (m_O + m_G) g); give one of them")
+            return replace(pot, force=force)
+        if "g" in d:
+            raise SceneError("potential.g is only used with potential.friction (F = mu (m_O + m_G) g)")
+        return cls("push", direction=d["direction"], force=d.get("force", 1.0))
 
     def to_dict(self) -> Dict[str, Any]:
         if self.kind == "gravity":
@@ -224,9 +267,15 @@ class Scene:
                   for i, (p, h) in enumerate(zip(self.gripper, gh))]
         object.__setattr__(self, "gripper", tuple(s for s, _ in shapes))
         object.__setattr__(self, "gripper_holes", tuple(h for _, h in shapes))
-        _number(self.mass, "object.mass", positive=True)
+        object.__setattr__(self, "mass", _number(self.mass, "object.mass", positive=True))
         if not isinstance(self.potential, Potential):
-            raise SceneError("potential must be a Potential")
+            raise SceneError(f"potential must be a Potential, got {type(self.potential).__name__}")
+        if not isinstance(self.name, str):
+            raise SceneError(f"name must be a string, got {self.name!r}")
+        object.__setattr__(self, "potential", self.potential.for_mass(self.mass))
+        if not all(math.isfinite(c) for c in self.gradient()):
+            raise SceneError(f"the potential's gradient overflows (object.mass {self.mass:g}, potential "
+                             f"{self.potential.kind}): it must be finite; rescale the mass or the force")
         if self.reference is not None:
             ref = np.asarray(self.reference, float)
             if ref.shape != (2,) or not np.all(np.isfinite(ref)):
@@ -234,6 +283,10 @@ class Scene:
             object.__setattr__(self, "reference", ref)
         if self.original is not None and not isinstance(self.original, Scene):
             raise SceneError("original must be a Scene")
+        if not (np.all(np.isfinite(self.centroid)) and math.isfinite(self.half_width)
+                and math.isfinite(self.half_width ** 2)):
+            raise SceneError("the scene's coordinates are too large (its extent or area overflows); "
+                             "rescale it (e.g. to metres)")
 
     def __repr__(self) -> str:
         holes = sum(len(h) for h in self.gripper_holes)
@@ -261,7 +314,8 @@ class Scene:
     def from_dict(cls, d: Any) -> "Scene":
         """Build a scene from the JSON dictionary shape (see the module docstring)."""
         if not isinstance(d, Mapping):
-            raise SceneError("scene must be a JSON object")
+            raise SceneError(f"scene must be a JSON object, got {type(d).__name__}")
+        check_keys(d, "scene", SCENE_KEYS, error=SceneError)
         name = d.get("name", "scene")
         if not isinstance(name, str):
             raise SceneError("name must be a string")
@@ -273,32 +327,38 @@ class Scene:
                                  "such scenes with ebcage.importing.load_scene(path)")
         if not isinstance(obj, Mapping):
             raise SceneError("object is missing or not an object with a 'polygon'")
-        if "polygon" not in obj:
-            raise SceneError("object.polygon is missing")
+        check_keys(obj, "object", OBJECT_KEYS, error=SceneError, required=("polygon",))
         mass = _number(obj.get("mass", 1.0), "object.mass", positive=True)
         holes = _hole_list(obj.get("holes", []), "object.holes")
         reference = obj.get("reference")
         if not isinstance(grip, Mapping) or "polygons" not in grip:
             raise SceneError("gripper is missing or has no 'polygons'")
+        check_keys(grip, "gripper", GRIPPER_KEYS, error=SceneError)
         polys = grip["polygons"]
         if not isinstance(polys, list):
             raise SceneError("gripper.polygons must be a list of polygons")
         shells, gholes = [], []
         for i, g in enumerate(polys):
             if isinstance(g, Mapping):
-                if "polygon" not in g:
-                    raise SceneError(f"gripper.polygons[{i}] has no 'polygon'")
+                check_keys(g, f"gripper.polygons[{i}]", GRIPPER_POLYGON_KEYS, error=SceneError,
+                           required=("polygon",))
                 shells.append(g["polygon"])
                 gholes.append(_hole_list(g.get("holes", []), f"gripper.polygons[{i}].holes"))
             else:
                 shells.append(g)
                 gholes.append(())
-        pot = Potential.from_dict(d.get("potential", {"kind": "none"}), object_mass=mass)
+        if "potential" not in d:
+            raise SceneError('potential is missing: give one, e.g. "potential": {"kind": "none"} for classical '
+                             'caging, {"kind": "gravity"} or {"kind": "push", "direction": [0, 1]}')
+        pot = Potential.from_dict(d["potential"], object_mass=mass)
         original = None
         if d.get("original") is not None:
             orig = d["original"]
             if not isinstance(orig, Mapping):
                 raise SceneError("original must be an object with 'object' and 'gripper'")
+            check_keys(orig, "original", ORIGINAL_KEYS, error=SceneError)
+            if isinstance(orig.get("object"), Mapping):
+                check_keys(orig["object"], "original.object", ("polygon", "holes"), error=SceneError)
             original = cls.from_dict({"name": name, "object": {**orig.get("object", {}), "mass": mass},
                                       "gripper": orig.get("gripper"), "potential": pot.to_dict()})
         source = d.get("source")
@@ -459,7 +519,7 @@ class Scene:
         Examples
         --------
         >>> s = Scene.from_dict({"object": {"polygon": [[0, 0], [1, 0], [1, 1], [0, 1]]},
-        ...     "gripper": {"polygons": [[[0, -1], [1, -1], [1, 0], [0, 0]]]}})
+        ...     "gripper": {"polygons": [[[0, -1], [1, -1], [1, 0], [0, 0]]]}, "potential": {"kind": "none"}})
         >>> s.penetration_depth(np.array([[0.5, 0.25, 0.0], [0.5, 0.5, 0.0]])).tolist()
         [0.25, 0.0]
         """
