@@ -158,6 +158,16 @@ def diameter(points: np.ndarray) -> float:
     return float(np.sqrt(best))
 
 
+def _has_bool(points: object) -> bool:
+    """True if a coordinate is a boolean (NumPy would read it as 0 or 1)."""
+    if isinstance(points, np.ndarray):
+        return points.dtype == bool
+    if not isinstance(points, (list, tuple)):
+        return False
+    return any(isinstance(c, (bool, np.bool_)) for v in points if isinstance(v, (list, tuple, np.ndarray))
+               for c in (v.tolist() if isinstance(v, np.ndarray) else v))
+
+
 def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     """Check a polygon and return it normalised.
 
@@ -185,10 +195,14 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     >>> validate_polygon([[0, 0], [0, 1], [1, 1], [1, 0]]).tolist()  # made CCW
     [[1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]
     """
+    if _has_bool(points):
+        raise GeometryError(f"{what}: coordinates must be numbers, not true/false")
     try:
         arr = np.asarray(points, dtype=float)
     except (TypeError, ValueError):
         raise GeometryError(f"{what}: vertices must be a list of [x, y] numbers") from None
+    except OverflowError:
+        raise GeometryError(f"{what}: a coordinate is too large for a float") from None
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise GeometryError(f"{what}: vertices must be a list of [x, y] pairs")
     if not np.all(np.isfinite(arr)):
@@ -203,9 +217,10 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
         raise GeometryError(f"{what}: needs at least 3 distinct, non-collinear vertices")
     if not shapely.LinearRing(arr).is_simple:
         raise GeometryError(f"{what}: polygon is self-intersecting (not simple)")
-    area = signed_area(arr)
     scale = float(np.ptp(arr, axis=0).max())
-    if not abs(area) > 1e-12 * scale * scale:
+    # relative to a local origin and scale: no cancellation far from the origin, no overflow
+    area = signed_area((arr - arr[0]) / scale) if scale > 0 else 0.0
+    if not abs(area) > 1e-12:
         raise GeometryError(f"{what}: polygon has zero area")
     if area < 0:
         arr = arr[::-1].copy()
