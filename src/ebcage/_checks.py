@@ -18,7 +18,7 @@ import numpy as np
 from .errors import EbcageError, ParameterError
 
 __all__ = ["check_int", "check_number", "check_bool", "check_choice", "check_pose", "check_vector",
-           "check_keys", "did_you_mean"]
+           "check_instance", "check_poses", "check_keys", "did_you_mean"]
 
 
 def _is_real(value: Any) -> bool:
@@ -117,3 +117,22 @@ def check_keys(d: dict, name: str, allowed: Iterable[str], error: Type[EbcageErr
     for key in required:
         if key not in d:
             raise error(f"{name}: missing key {key!r}")
+
+
+def check_instance(value: Any, name: str, cls: type, what: str, error: Type[EbcageError] = ParameterError) -> Any:
+    """``value`` if it is a ``cls`` (described as ``what``, e.g. "a Scene"), else an error naming ``name``."""
+    if not isinstance(value, cls):
+        raise error(f"{name} must be {what}, got {type(value).__name__}")
+    return value
+
+
+def check_poses(value: Any, name: str = "poses", error: Type[EbcageError] = ParameterError) -> np.ndarray:
+    """Poses as a contiguous float array of shape (n, 3): one pose (3,) or rows of x, y, theta."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{name} must be an array of poses x, y, theta (shape (n, 3)), got {type(value).__name__}") \
+            from None
+    if arr.ndim == 0 or arr.shape[-1] != 3 or arr.ndim > 2:
+        raise error(f"{name} must have shape (n, 3) (x, y, theta), got shape {arr.shape}")
+    return np.ascontiguousarray(arr.reshape(-1, 3))

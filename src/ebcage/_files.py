@@ -45,12 +45,18 @@ def _umask() -> int:
     return mask
 
 
+def _as_path(path: Any, what: str, error: type) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise error(f"{what}: path must be a file name, got {type(path).__name__}")
+    return Path(path)
+
+
 def check_input_file(path: PathLike, what: str = "scene file") -> Path:
     """An existing regular file of reasonable size; otherwise a one-line :class:`SceneError`.
 
     FIFOs and devices are refused (reading one could block forever).
     """
-    p = Path(path)
+    p = _as_path(path, what, SceneError)
     try:
         st = p.stat()
     except OSError as e:
@@ -101,7 +107,7 @@ def check_output_path(path: PathLike, what: str = "output", inputs: Iterable[Pat
         A directory, device or FIFO at the path, an input file, a suffix not accepted, or a
         folder that cannot be created or written.
     """
-    p = Path(path)
+    p = _as_path(path, what, ParameterError)
     if str(path) == "":
         raise ParameterError(f"{what}: empty file name")
     if suffixes is not None and p.suffix.lower() not in suffixes:

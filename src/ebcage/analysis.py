@@ -21,7 +21,7 @@ from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 
-from ._checks import check_pose
+from ._checks import check_bool, check_instance, check_pose
 from .errors import SoundnessError
 from .escape import EscapePath, escape_path
 from .options import ComplexOptions
@@ -130,7 +130,11 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     >>> bool(a.lower <= 9.81 * 0.06 <= a.upper)
     True
     """
+    check_instance(scene, "scene", Scene, "an ebcage.Scene")
     q = check_pose(pose)
+    check_bool(upper, "upper")
+    if cage_complex is not None:
+        check_instance(cage_complex, "cage_complex", CageComplex, "a CageComplex")
     opts = ComplexOptions.merge(options, overrides)
     threads = opts.threads
     timings = {}

@@ -43,7 +43,7 @@ from typing import List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._checks import check_int, check_number, check_pose
+from ._checks import check_instance, check_int, check_number, check_pose
 from .clearance import translation_is_free
 from .errors import ParameterError
 from .scene import Scene
@@ -537,7 +537,9 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     True
     """
     t_start = time.perf_counter()
+    check_instance(scene, "scene", Scene, "an ebcage.Scene")
     q0 = check_pose(pose)
+    threads = check_int(threads, "threads", 0)
     max_nodes = check_int(max_nodes, "max_nodes", 1)
     time_limit = check_number(time_limit, "time_limit", positive=True)
     min_fraction = check_number(min_fraction, "min_fraction", positive=True, maximum=1.0)

@@ -256,6 +256,8 @@ def validate_polygon_with_holes(shell: object, holes: Sequence[object] = (),
     ...
     ebcage.errors.GeometryError: polygon.holes[0]: hole is not strictly inside the shell
     """
+    if not isinstance(holes, (list, tuple, np.ndarray)):
+        raise GeometryError(f"{what}: holes must be a list of polygons, got {type(holes).__name__}")
     outer = validate_polygon(shell, what if not len(holes) else f"{what} (shell)")
     if isinstance(holes, np.ndarray) and holes.ndim == 2:
         raise GeometryError(f"{what}: holes must be a list of polygons, got one polygon")

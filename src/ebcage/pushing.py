@@ -18,7 +18,7 @@ from typing import Any, List, Optional
 
 import numpy as np
 
-from ._checks import check_int, check_number
+from ._checks import check_instance, check_int, check_number
 from .clearance import translation_is_free
 from .errors import ParameterError
 from .options import ComplexOptions
@@ -63,6 +63,7 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
     >>> all(c.reachable for c in res.cages)
     True
     """
+    check_instance(scene, "scene", Scene, "an ebcage.Scene")
     if scene.potential.kind != "push":
         raise ParameterError("push synthesis needs a scene with a push potential "
                              "(potential kind 'push', e.g. --potential push:direction=0,1)")

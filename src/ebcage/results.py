@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ._checks import check_pose, check_vector
+from ._checks import check_int, check_pose, check_vector
 from ._files import read_json, write_text_atomic
 from ._version import __version__
 from .errors import EbcageError, SceneError
@@ -97,7 +97,7 @@ class Result:
 
     def to_json(self, path: Union[str, Path, None] = None, indent: int = 1) -> str:
         """The result as JSON text; with ``path``, also written there (atomically)."""
-        text = json.dumps(self.to_dict(), indent=indent)
+        text = json.dumps(self.to_dict(), indent=check_int(indent, "indent", 0))
         if path is not None:
             write_text_atomic(path, text + "\n")
         return text
@@ -144,7 +144,8 @@ class Result:
     @classmethod
     def from_json(cls, path: Union[str, Path]) -> "Result":
         """A result file written by ``ebcage synth --out`` or :meth:`to_json`."""
-        return cls.from_dict(read_json(path, "result file"), Path(path).name)
+        data = read_json(path, "result file")
+        return cls.from_dict(data, Path(path).name)
 
     def plot(self, path: Union[str, Path, None] = None, top: int = 6, **options: Any) -> "Figure":
         """Figure: the gripper with the part at the best cages, and the H2 persistence diagram
@@ -178,6 +179,7 @@ class Result:
             return None
 
     def summary(self, top: int = 5) -> str:
+        top = check_int(top, "top", 0)
         lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
                  f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
         if self.stats.get("uncertified", 0) > 0.25 * max(1, self.stats.get("nodes", 1)):

@@ -24,6 +24,7 @@ by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -32,7 +33,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._checks import check_choice, check_keys, check_number, check_vector
+from ._checks import check_choice, check_int, check_keys, check_number, check_pose, check_poses, check_vector
 from .errors import SceneError
 from .geometry import (
     area_centroid_with_holes,
@@ -198,6 +199,7 @@ class Potential:
         """The same push potential with its direction turned by ``angle`` radians."""
         if self.kind != "push":
             raise SceneError("only a push potential has a direction to turn")
+        angle = check_number(angle, "angle")
         c, s = math.cos(angle), math.sin(angle)
         vx, vy = self.direction
         return Potential("push", g=self.g, direction=(c * vx - s * vy, s * vx + c * vy), force=self.force,
@@ -258,6 +260,8 @@ class Scene:
         shell, holes = validate_polygon_with_holes(self.polygon, list(self.holes), "object.polygon")
         object.__setattr__(self, "polygon", shell)
         object.__setattr__(self, "holes", holes)
+        if not isinstance(self.gripper, (list, tuple, np.ndarray)):
+            raise SceneError(f"gripper must be a sequence of polygons, got {type(self.gripper).__name__}")
         if len(self.gripper) == 0:
             raise SceneError("gripper.polygons is empty: a gripper needs at least one polygon")
         gh = self.gripper_holes if self.gripper_holes is not None else [()] * len(self.gripper)
@@ -378,6 +382,8 @@ class Scene:
             If the file cannot be read, is not valid JSON or is not a valid scene.
         """
         from ._files import read_json
+        if not isinstance(path, (str, os.PathLike)):
+            raise SceneError(f"path must be a file name, got {type(path).__name__}")
         p = Path(path)
         data = read_json(p, "scene file")
         try:
@@ -523,7 +529,7 @@ class Scene:
         >>> s.penetration_depth(np.array([[0.5, 0.25, 0.0], [0.5, 0.5, 0.0]])).tolist()
         [0.25, 0.0]
         """
-        q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
+        q, threads = check_poses(poses), check_int(threads, "threads", 0)
         return _core.penetration_depth(*self._packed_depth, q, threads)
 
     def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
@@ -535,7 +541,7 @@ class Scene:
         outer approximations (which contain the originals) proves the originals apart; only the
         poses left are tested on the original tilings.
         """
-        q = np.ascontiguousarray(np.asarray(poses, float).reshape(-1, 3))
+        q, threads = check_poses(poses), check_int(threads, "threads", 0)
         if self.original is None:
             return _core.penetration_depth(*self._packed, q, threads) <= 0.0
         free = _core.penetration_depth(*self._packed_own, q, threads) <= 0.0
@@ -606,10 +612,11 @@ class Scene:
 
     def object_at(self, pose: Sequence[float]) -> np.ndarray:
         """Vertices of the part's shell placed at ``pose``."""
-        return transform_polygon(self.local_polygon, pose)
+        return transform_polygon(self.local_polygon, check_pose(pose))
 
     def holes_at(self, pose: Sequence[float]) -> List[np.ndarray]:
         """The part's holes placed at ``pose``."""
+        pose = check_pose(pose)
         return [transform_polygon(h, pose) for h in self.local_holes]
 
     def _repr_html_(self) -> Optional[str]:

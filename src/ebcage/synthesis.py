@@ -56,6 +56,12 @@ class CageComplex:
         # rounding of depths grows with the coordinates' magnitude, not only the scene's size
         far = float(np.abs(np.concatenate([scene.polygon, *scene.gripper])).max())
         self.eps = 1e-9 * scene.half_width + 1e-12 * far if opts.eps is None else opts.eps
+        if self.eps >= scene.object_diameter:  # no penetration depth exceeds the part's diameter
+            raise ParameterError(f"eps ({self.eps:g}) is too large: at least the largest possible penetration "
+                                 f"depth (the part's diameter, {scene.object_diameter:g}); take eps far smaller "
+                                 "(default 1e-9 of the workspace)")
+        if progress is not None and not callable(progress):
+            raise ParameterError(f"progress must be callable (stage, seconds), got {type(progress).__name__}")
         self.timings: Dict[str, float] = {}
         say = progress or (lambda stage, seconds: None)
         limit = opts.memory_limit

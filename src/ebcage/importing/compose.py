@@ -11,6 +11,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 
 from .. import library
+from .._checks import check_int, check_number
 from .._files import read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..geometry import area_centroid_with_holes, validate_polygon_with_holes
@@ -66,7 +67,8 @@ def load_part(item: Any, base_dir: Optional[PathLike] = None) -> PlanarPart:
         if "polygon" not in item:
             raise SceneError("object needs a 'polygon' or a 'file'")
         shell, holes = validate_polygon_with_holes(item["polygon"], list(item.get("holes", [])), "object.polygon")
-        return PlanarPart(shell, holes, mass=float(item.get("mass", 1.0)))
+        return PlanarPart(shell, holes, mass=check_number(item.get("mass", 1.0), "object.mass", positive=True,
+                                                          error=SceneError))
     if isinstance(item, PlanarPart):
         return item
     if isinstance(item, str):
@@ -138,6 +140,8 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
     and imported pieces is treated as library).
     """
     from .simplify import DEFAULT_MAX_VERTICES, simplify_scene_geometry
+    if max_vertices is not None:
+        check_int(max_vertices, "max_vertices", 0)
     pot = _potential(potential, part.mass)
     source: Dict[str, Any] = {}
     if part.source:
