@@ -16,7 +16,6 @@ from ebcage.analysis import analyze
 from ebcage.cli import main
 from ebcage.library import scenes
 from ebcage.pushing import push_sweep
-
 from test_scene_strict import BAD
 
 
