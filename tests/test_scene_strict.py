@@ -183,3 +183,14 @@ def test_errors_are_ebcage_errors_for_non_mapping_levels():
             Scene.from_dict({**base(), "object": bad})
         with pytest.raises(EbcageError):
             Scene.from_dict({**base(), "potential": bad})
+
+
+def test_a_scene_file_with_file_references_refuses_unknown_keys(tmp_path):
+    from ebcage.importing import load_scene
+    outline = tmp_path / "part.wkt"
+    outline.write_text("POLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))")
+    path = tmp_path / "s.json"
+    path.write_text('{"object": {"file": "part.wkt"}, "gripper": {"polygons": [%s]}, '
+                    '"potential": {"kind": "none"}, "potental": 1}' % JAW)
+    with pytest.raises(SceneError, match=r"unknown key 'potental' \(did you mean 'potential'\?\)"):
+        load_scene(path)

@@ -24,9 +24,8 @@ by ``theta`` (counter-clockwise, radians) and puts the centroid at ``(x, y)``.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, partial
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -52,8 +51,7 @@ G = 9.81
 _G = G
 
 
-def _number(value: Any, what: str, positive: bool = False) -> float:
-    return check_number(value, what, positive=positive, error=SceneError)
+_number = partial(check_number, error=SceneError)  # a number in the scene: a SceneError if not
 
 
 def _hole_list(value: Any, what: str) -> Tuple[Any, ...]:
@@ -65,9 +63,6 @@ def _hole_list(value: Any, what: str) -> Tuple[Any, ...]:
 #: The keys of each level of the scene JSON (unknown keys are refused with a did-you-mean hint).
 SCENE_KEYS = ("name", "object", "gripper", "potential", "original", "source")
 OBJECT_KEYS = ("polygon", "holes", "mass", "reference")
-GRIPPER_KEYS = ("polygons",)
-GRIPPER_POLYGON_KEYS = ("polygon", "holes")
-ORIGINAL_KEYS = ("object", "gripper")
 POTENTIAL_KEYS = {"gravity": ("kind", "g"), "push": ("kind", "direction", "force", "friction", "gripper_mass", "g"),
                   "none": ("kind",)}
 
@@ -89,10 +84,6 @@ class Potential:
     (0.0, 1.0)
     >>> Potential("push", direction=(0, 1), friction=0.5, gripper_mass=0.5).gradient(3.0)  # 0.5 (3 + 0.5) 9.81
     (0.0, 17.1675)
-    >>> Potential("gravity", g=-1)
-    Traceback (most recent call last):
-    ...
-    ebcage.errors.SceneError: potential.g must be positive, got -1.0
     """
 
     kind: str = "none"
@@ -106,7 +97,10 @@ class Potential:
         check_choice(self.kind, "potential.kind", ("gravity", "push", "none"), error=SceneError)
         set_ = object.__setattr__
         set_(self, "g", _number(self.g, "potential.g", positive=True))
-        vx, vy, n = self._vector(self.direction)
+        v = check_vector(self.direction, "potential.direction", 2, error=SceneError)
+        vx, vy, n = float(v[0]), float(v[1]), math.hypot(*v)
+        if not 0 < n < math.inf:
+            raise SceneError(f"potential.direction must be a non-zero finite vector [vx, vy], got {self.direction!r}")
         # a direction already unit to rounding is kept bit for bit (normalised once, not twice)
         set_(self, "direction", (vx, vy) if abs(n - 1.0) <= 4e-16 else (vx / n, vy / n))
         set_(self, "force", _number(self.force, "potential.force", positive=True))
@@ -117,15 +111,6 @@ class Potential:
                 raise SceneError("potential.gripper_mass needs potential.friction (F = mu (m_O + m_G) g)")
             set_(self, "gripper_mass", check_number(self.gripper_mass, "potential.gripper_mass",
                                                     nonnegative=True, error=SceneError))
-
-    @staticmethod
-    def _vector(direction: Any) -> Tuple[float, float, float]:
-        v = check_vector(direction, "potential.direction", 2, error=SceneError)
-        vx, vy = float(v[0]), float(v[1])
-        n = math.hypot(vx, vy)
-        if not n > 0 or not math.isfinite(n):
-            raise SceneError(f"potential.direction must be a non-zero finite vector [vx, vy], got {direction!r}")
-        return vx, vy, n
 
     def push_force(self, mass: float) -> float:
         """The pushing force F for a part of the given mass: ``force``, or mu (m_O + m_G) g."""
@@ -144,9 +129,7 @@ class Potential:
 
     def for_mass(self, mass: float) -> "Potential":
         """The potential with ``force`` set for a part of the given mass (a friction push)."""
-        if self.kind != "push" or self.friction is None:
-            return self
-        force = self.push_force(mass)
+        force = self.push_force(mass) if self.kind == "push" else self.force
         return self if force == self.force else replace(self, force=float(force))
 
     @staticmethod
@@ -159,12 +142,9 @@ class Potential:
         """Parse the JSON shape; a push may give ``friction`` and ``gripper_mass`` instead of
         ``force``, then F = mu (m_O + m_G) g with the part's mass ``object_mass``.
         """
-        if not isinstance(d, Mapping):
-            raise SceneError('potential must be an object with a \'kind\', e.g. {"kind": "none"}')
-        kind = d.get("kind")
-        if not isinstance(kind, str):
-            raise SceneError("potential.kind is missing or not a string")
-        check_choice(kind, "potential.kind", tuple(POTENTIAL_KEYS), error=SceneError)
+        if not isinstance(d, Mapping) or not isinstance(d.get("kind"), str):
+            raise SceneError('potential must be an object with a string potential.kind, e.g. {"kind": "none"}')
+        kind = check_choice(d["kind"], "potential.kind", tuple(POTENTIAL_KEYS), error=SceneError)
         check_keys(d, f"potential ({kind})", POTENTIAL_KEYS[kind], error=SceneError)
         if kind == "gravity":
             return cls("gravity", g=d.get("g", _G))
@@ -172,10 +152,8 @@ class Potential:
             return cls("none")
         if "direction" not in d:
             raise SceneError("potential.direction is required for a push potential")
-        if "friction" in d or "gripper_mass" in d:
-            if "friction" not in d:
-                raise SceneError("potential.friction is required with potential.gripper_mass")
-            pot = cls("push", g=d.get("g", _G), direction=d["direction"], friction=d["friction"],
+        if "friction" in d or "gripper_mass" in d:  # Potential's own check refuses gripper_mass alone
+            pot = cls("push", g=d.get("g", _G), direction=d["direction"], friction=d.get("friction"),
                       gripper_mass=d.get("gripper_mass", 0.0))
             force = pot.push_force(_number(object_mass, "object.mass", positive=True))
             if "force" in d and not math.isclose(_number(d["force"], "potential.force"), force, rel_tol=1e-9):
@@ -278,8 +256,8 @@ class Scene:
             raise SceneError(f"name must be a string, got {self.name!r}")
         object.__setattr__(self, "potential", self.potential.for_mass(self.mass))
         if not all(math.isfinite(c) for c in self.gradient()):
-            raise SceneError(f"the potential's gradient overflows (object.mass {self.mass:g}, potential "
-                             f"{self.potential.kind}): it must be finite; rescale the mass or the force")
+            raise SceneError(f"the potential's gradient must be finite, got {self.gradient()} (object.mass "
+                             f"{self.mass:g}, potential {self.potential.kind}): rescale the mass or the force")
         if self.reference is not None:
             ref = np.asarray(self.reference, float)
             if ref.shape != (2,) or not np.all(np.isfinite(ref)):
@@ -287,10 +265,8 @@ class Scene:
             object.__setattr__(self, "reference", ref)
         if self.original is not None and not isinstance(self.original, Scene):
             raise SceneError("original must be a Scene")
-        if not (np.all(np.isfinite(self.centroid)) and math.isfinite(self.half_width)
-                and math.isfinite(self.half_width ** 2)):
-            raise SceneError("the scene's coordinates are too large (its extent or area overflows); "
-                             "rescale it (e.g. to metres)")
+        if not (np.all(np.isfinite(self.centroid)) and math.isfinite(self.half_width ** 2)):
+            raise SceneError("the scene's coordinates are too large (its extent or area overflows): rescale it")
 
     def __repr__(self) -> str:
         holes = sum(len(h) for h in self.gripper_holes)
@@ -320,9 +296,7 @@ class Scene:
         if not isinstance(d, Mapping):
             raise SceneError(f"scene must be a JSON object, got {type(d).__name__}")
         check_keys(d, "scene", SCENE_KEYS, error=SceneError)
-        name = d.get("name", "scene")
-        if not isinstance(name, str):
-            raise SceneError("name must be a string")
+        name = d.get("name", "scene")  # checked by Scene
         obj = d.get("object")
         grip = d.get("gripper")
         for key, part in (("object", obj), ("gripper", grip)):
@@ -337,15 +311,14 @@ class Scene:
         reference = obj.get("reference")
         if not isinstance(grip, Mapping) or "polygons" not in grip:
             raise SceneError("gripper is missing or has no 'polygons'")
-        check_keys(grip, "gripper", GRIPPER_KEYS, error=SceneError)
+        check_keys(grip, "gripper", ("polygons",), error=SceneError)
         polys = grip["polygons"]
         if not isinstance(polys, list):
             raise SceneError("gripper.polygons must be a list of polygons")
         shells, gholes = [], []
         for i, g in enumerate(polys):
             if isinstance(g, Mapping):
-                check_keys(g, f"gripper.polygons[{i}]", GRIPPER_POLYGON_KEYS, error=SceneError,
-                           required=("polygon",))
+                check_keys(g, f"gripper.polygons[{i}]", ("polygon", "holes"), error=SceneError, required=("polygon",))
                 shells.append(g["polygon"])
                 gholes.append(_hole_list(g.get("holes", []), f"gripper.polygons[{i}].holes"))
             else:
@@ -360,7 +333,7 @@ class Scene:
             orig = d["original"]
             if not isinstance(orig, Mapping):
                 raise SceneError("original must be an object with 'object' and 'gripper'")
-            check_keys(orig, "original", ORIGINAL_KEYS, error=SceneError)
+            check_keys(orig, "original", ("object", "gripper"), error=SceneError)
             if isinstance(orig.get("object"), Mapping):
                 check_keys(orig["object"], "original.object", ("polygon", "holes"), error=SceneError)
             original = cls.from_dict({"name": name, "object": {**orig.get("object", {}), "mass": mass},
@@ -382,10 +355,8 @@ class Scene:
             If the file cannot be read, is not valid JSON or is not a valid scene.
         """
         from ._files import read_json
-        if not isinstance(path, (str, os.PathLike)):
-            raise SceneError(f"path must be a file name, got {type(path).__name__}")
+        data = read_json(path, "scene file")
         p = Path(path)
-        data = read_json(p, "scene file")
         try:
             return cls.from_dict(data)
         except SceneError as e:

@@ -11,11 +11,11 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 
 from .. import library
-from .._checks import check_int, check_number
+from .._checks import check_int, check_keys, check_number
 from .._files import read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..geometry import area_centroid_with_holes, validate_polygon_with_holes
-from ..scene import Potential, Scene
+from ..scene import SCENE_KEYS, Potential, Scene
 from ._options import MESH_SUFFIXES, OUTLINE_SUFFIXES, URDF_SUFFIXES, split_file_spec
 from ._types import PlanarGripper, PlanarPart, shapes_from_shapely
 
@@ -245,6 +245,7 @@ def load_scene(path: PathLike) -> Scene:
     try:
         if not any(refs):
             return Scene.from_dict(data)
+        check_keys(data, "scene", SCENE_KEYS, error=SceneError)  # as Scene.from_dict does
         name = data.get("name", p.stem)
         if not isinstance(name, str):
             raise SceneError("name must be a string")
