@@ -238,10 +238,8 @@ class Scene:
         shell, holes = validate_polygon_with_holes(self.polygon, list(self.holes), "object.polygon")
         object.__setattr__(self, "polygon", shell)
         object.__setattr__(self, "holes", holes)
-        if not isinstance(self.gripper, (list, tuple, np.ndarray)):
-            raise SceneError(f"gripper must be a sequence of polygons, got {type(self.gripper).__name__}")
-        if len(self.gripper) == 0:
-            raise SceneError("gripper.polygons is empty: a gripper needs at least one polygon")
+        if not isinstance(self.gripper, (list, tuple, np.ndarray)) or len(self.gripper) == 0:
+            raise SceneError(f"gripper must be a non-empty sequence of polygons, got {self.gripper!r:.40}")
         gh = self.gripper_holes if self.gripper_holes is not None else [()] * len(self.gripper)
         if len(gh) != len(self.gripper):
             raise SceneError(f"gripper_holes has {len(gh)} entries for {len(self.gripper)} gripper polygons")
