@@ -40,7 +40,7 @@ def test_per_pose_energy_is_analyze_bound_and_at_least_birth_bound(seed):
 
 def test_nested_cage_reports_its_own_escape_level():
     s, _ = Q.v_nested()
-    cc = CageComplex(s, samples=40_000, seed=0)
+    cc = CageComplex(s, samples=200_000, seed=0)  # the workspace's density: about 40k draws in reach
     res = cc.cages()
     pocket = [c for c in res.cages if c.pose[1] > 0.06 and c.pose[0] < 0]
     assert pocket, "the ledge's pocket is a secondary cage"
@@ -80,7 +80,7 @@ def test_witnesses_lie_in_their_tetrahedra_and_are_free():
 
 def test_comb_in_comb_has_cages_with_witnesses():
     s, level = Q.comb()
-    res = ebcage.synthesize(s, samples=40_000, seed=0)
+    res = ebcage.synthesize(s, samples=200_000, seed=0)  # the workspace's density: about 40k draws in reach
     assert res.cages and res.stats["witnesses"] > 0
     best = res.best
     assert s.collision_free(np.array([best.pose]))[0]
@@ -115,7 +115,7 @@ def test_reach_sampling_is_deterministic_and_reported():
     res = ebcage.synthesize(s, samples=15_000, seed=2, threads=1)
     res2 = ebcage.synthesize(s, samples=15_000, seed=2, threads=2)
     assert [c.energy for c in res.cages] == [c.energy for c in res2.cages]
-    assert res.stats["region"] == "reach" and res.stats["draws_saved"] > 15_000
+    assert res.stats["region"] == "reach" and res.stats["draws_saved"] > 15_000 // 2  # most of the workspace
     assert all(_cup_ok(s, c) for c in res.cages)
 
 

@@ -17,7 +17,9 @@ def test_refined_cup_is_sound_and_spends_exactly_the_budget(seed):
     res = cc.cages()
     rounds = res.stats["refinement"]
     assert len(rounds) == 2 and all(r["targets"] > 0 for r in rounds)
-    assert cc.drawn == 24_000 == 12_000 + sum(r["drawn"] for r in rounds)
+    # the first pass draws 12,000 workspace-equivalent samples (in the reach region), the rounds the rest
+    assert cc.drawn == round(12_000 * cc.region_fraction) + sum(r["drawn"] for r in rounds)
+    assert sum(r["drawn"] for r in rounds) == 12_000
     assert res.cages
     for c in res.cages:
         assert s.collision_free(np.array([c.pose]))[0]

@@ -68,8 +68,10 @@ class ComplexOptions:
         Draw (x, y) where the part can touch the gripper (within rho of it, default) or in
         the whole workspace (the papers); see :mod:`ebcage.sampling`.
     refine : int
-        Adaptive refinement rounds (0 to 20): the first pass draws part of ``samples``, each
-        round draws more around the bottlenecks of the cages found and rebuilds.
+        Adaptive refinement rounds (0 to 20, default 0): the first pass draws part of
+        ``samples``, each round draws more around the bottlenecks of the cages found and
+        rebuilds.  Those draws nearly all collide (a plain pass keeps about one in eight), so a
+        refined run costs several times a plain one of the same ``samples``; it is opt-in.
     refine_share : float
         Share of ``samples`` kept for the refinement rounds (0 < share < 1).
     """
@@ -85,7 +87,7 @@ class ComplexOptions:
     threads: int = 0
     max_memory: Optional[float] = None
     region: str = "reach"
-    refine: int = 1
+    refine: int = 0
     refine_share: float = 0.4
 
     def __post_init__(self) -> None:

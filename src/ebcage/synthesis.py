@@ -20,7 +20,7 @@ from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result
-from .sampling import CollisionSamples, sample_collisions, sample_near
+from .sampling import CollisionSamples, reach_region, sample_collisions, sample_near
 from .scene import Scene
 
 __all__ = ["CageComplex", "synthesize"]
@@ -70,7 +70,10 @@ class CageComplex:
         t0 = time.perf_counter()
         self.region, self.refine_rounds = opts.region, opts.refine
         first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
-        hits = sample_collisions(scene, first, self.seed, self.threads, opts.region)
+        # `samples` counts draws over the whole workspace: the reach region gets the same density,
+        # so a run keeps the colliding samples (and the time) of a workspace run, with fewer draws
+        fraction = 1.0 if opts.region == "workspace" else reach_region(scene)[1]
+        hits = sample_collisions(scene, max(1, int(round(first * fraction))), self.seed, self.threads, opts.region)
         self.drawn, self.region_fraction = hits.drawn, hits.region_fraction
         self.refinement: list = []  # per round: drawn, colliding, targets
         self._build(hits, say, t0)
