@@ -25,7 +25,7 @@ from .scene import Scene
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["Cage", "PushCage", "Result", "symmetry_order", "merge_symmetric"]
+__all__ = ["Cage", "PushCage", "Result", "symmetry_order", "merge_symmetric", "symmetric_duplicates_dropped"]
 
 
 @dataclass
@@ -277,32 +277,43 @@ def symmetry_order(scene: Scene, rel_tol: float = 1e-6) -> int:
     return 1
 
 
+def symmetric_duplicates_dropped(cages: List[Cage], scene: Scene, xy_tol: Optional[float] = None,
+                                 angle_tol: float = 0.15) -> List[int]:
+    """Indices of the cages to keep when those a rotational symmetry of the part maps onto a
+    cage kept before them are dropped (see :func:`merge_symmetric`).
+    """
+    k = symmetry_order(scene)
+    if k == 1 or len(cages) < 2:
+        return list(range(len(cages)))
+    tol = 0.25 * scene.rho if xy_tol is None else xy_tol
+    period = 2 * math.pi / k
+    kept: List[int] = []
+    for i, c in enumerate(cages):
+        same = False
+        for j in kept:
+            d = cages[j]
+            if getattr(c, "angle", None) != getattr(d, "angle", None):
+                continue
+            turn = (float(c.pose[2]) - float(d.pose[2])) % (2 * math.pi)
+            dth = turn % period
+            if np.hypot(*(c.pose[:2] - d.pose[:2])) <= tol and min(dth, period - dth) <= angle_tol \
+                    and min(turn, 2 * math.pi - turn) > angle_tol:
+                same = True
+                break
+        if not same:
+            kept.append(i)
+    return kept
+
+
 def merge_symmetric(cages: List[Cage], scene: Scene, xy_tol: Optional[float] = None,
-                    angle_tol: float = 0.05) -> List[Cage]:
+                    angle_tol: float = 0.15) -> List[Cage]:
     """Drop cages that a rotational symmetry of the part maps onto a cage kept before them.
 
     A part with k-fold symmetry placed at theta and at theta + 2 pi j / k is the same physical
     grasp; both bounds are certified lower bounds of the same u*, so the higher one (the
     earlier cage, as ``cages`` is sorted by energy) is kept.  Poses match when their centroids
-    are within ``xy_tol`` (default 5 % of rho) and their angles within ``angle_tol`` modulo
-    2 pi / k.  Push cages match only within one push direction.
+    are within ``xy_tol`` (default a quarter of rho) and their angles within ``angle_tol`` of a
+    symmetry turn (but not of no turn at all: those are distinct cages).  Push cages match only
+    within one push direction.
     """
-    k = symmetry_order(scene)
-    if k == 1 or len(cages) < 2:
-        return list(cages)
-    tol = 0.05 * scene.rho if xy_tol is None else xy_tol
-    period = 2 * math.pi / k
-    kept: List[Cage] = []
-    for c in cages:
-        same = False
-        for d in kept:
-            if getattr(c, "angle", None) != getattr(d, "angle", None):
-                continue
-            dth = (float(c.pose[2]) - float(d.pose[2])) % period
-            if np.hypot(*(c.pose[:2] - d.pose[:2])) <= tol and min(dth, period - dth) <= angle_tol \
-                    and abs((float(c.pose[2]) - float(d.pose[2])) % (2 * math.pi)) > angle_tol:
-                same = True
-                break
-        if not same:
-            kept.append(c)
-    return kept
+    return [cages[i] for i in symmetric_duplicates_dropped(cages, scene, xy_tol, angle_tol)]

@@ -19,7 +19,7 @@ from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
-from .results import Cage, Result
+from .results import Cage, Result, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, reach_region, sample_collisions, sample_near
 from .scene import Scene
 
@@ -374,6 +374,9 @@ class CageComplex:
         cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
                       birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
                  for k, i in enumerate(idx)]
+        # one report per physical grasp: poses a symmetry of the part maps onto each other
+        keep = symmetric_duplicates_dropped(cages, scene)
+        cages, idx = [cages[k] for k in keep], np.asarray(idx)[keep]
         if top is not None:
             cages, idx = cages[:top], idx[:top]
         extraction = time.perf_counter() - t0
