@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import re
+import resource
 import subprocess
 import sys
 import time
@@ -33,12 +34,24 @@ EXEMPT: Dict[str, str] = {
     ".venv/bin/python -m benchmarks.": "benchmarks take minutes; tests/test_bench_compare.py covers the checks",
     "dask scheduler": "starts a cluster on another machine's address (10.0.0.1)",
     "dask worker": "needs the scheduler above",
-    "ebcage batch batch.yaml --out results/ --scheduler tcp://": "needs the cluster above",
+    "ebcage batch": "the README's batch.yaml has 24 jobs of 50k-200k samples (minutes); "
+                    "test_batch_file_in_readme_is_valid checks it, tests/test_batch_*.py run batches",
+}
+
+#: Python blocks that are not run, by a string they contain, with the reason.
+EXEMPT_PYTHON: Dict[str, str] = {
+    "ebcage.batch.run(": "runs the batch file above twice (see the `ebcage batch` exemption)",
 }
 
 FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```\s*$", re.S | re.M)
 EXITS = re.compile(r"#\s*exits\s+(\d+)\s*$")
 FILE_HEADER = re.compile(r"^#\s*([\w.-]+\.(?:ya?ml|json)):")
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process and its finished children (what a quiet machine's wall time tracks)."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def blocks() -> List[Tuple[str, str, int]]:
@@ -162,6 +175,20 @@ def test_exemptions_are_still_in_the_readme() -> None:
     assert not unused, f"exemptions that match no README command: {unused}"
 
 
+def test_batch_file_in_readme_is_valid(tmp_path: Path) -> None:
+    """The batch file is not run (see EXEMPT) but must load, and give the jobs its comment counts."""
+    from ebcage.batch.spec import load_spec
+    files = [(FILE_HEADER.match(b), b) for lang, b, _ in blocks() if lang in ("yaml", "yml")]
+    files = [(m.group(1), b) for m, b in files if m]
+    assert files, "the README shows a batch file"
+    for name, text in files:
+        (tmp_path / name).write_text(text, encoding="utf-8")
+        jobs = load_spec(tmp_path / name).jobs()
+        said = re.search(r"=\s*(\d+)\s+jobs", text.splitlines()[0])
+        if said:
+            assert len(jobs) == int(said.group(1)), f"{name} says {said.group(1)} jobs, gives {len(jobs)}"
+
+
 def test_help_texts_cite_no_private_notes() -> None:
     from ebcage.cli import build_parser
     parser = build_parser()
@@ -178,7 +205,7 @@ def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.Monk
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     failures: List[str] = []
-    timings: List[Tuple[float, str]] = []
+    timings: List[Tuple[float, float, str]] = []
     ran = 0
     for lang, text, line in blocks():
         header = FILE_HEADER.match(text)
@@ -188,23 +215,42 @@ def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.Monk
             for cmd, status in shell_commands(text):
                 if exemption(cmd):
                     continue
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), cpu_seconds()
                 p = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True,
                                    text=True, stdin=subprocess.DEVNULL, timeout=600)
-                timings.append((time.perf_counter() - t0, cmd))
+                timings.append((time.perf_counter() - t0, cpu_seconds() - c0, cmd))
                 ran += 1
                 if p.returncode != status:
                     failures.append(f"README line {line}: `{cmd}` exited {p.returncode}, not {status}:\n"
                                     f"{p.stderr[-1500:]}")
         elif lang == "python":
-            t0 = time.perf_counter()
+            if any(s in text for s in EXEMPT_PYTHON):
+                continue
+            t0, c0 = time.perf_counter(), cpu_seconds()
             try:
                 exec(compile(text, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
             except Exception as e:  # noqa: BLE001 - every failure is reported with its block
                 failures.append(f"README line {line}: python block raised {type(e).__name__}: {e}")
-            timings.append((time.perf_counter() - t0, f"python block at line {line}"))
+            timings.append((time.perf_counter() - t0, cpu_seconds() - c0, f"python block at line {line}"))
             ran += 1
-    for t, what in sorted(timings, reverse=True)[:8]:
-        print(f"{t:7.2f} s  {what}")
+    print(f"README: {len(timings)} commands and blocks, {sum(w for w, _, _ in timings):.1f} s wall, "
+          f"{sum(c for _, c, _ in timings):.1f} s CPU; the longest (wall, CPU):")
+    for wall, cpu, what in sorted(timings, key=lambda r: -r[1])[:10]:
+        print(f"{wall:7.2f} s {cpu:7.2f} s  {what[:110]}")
     assert ran >= 20, "the README's blocks were not found"
     assert not failures, "\n\n".join(failures)
+
+
+@pytest.mark.slow
+def test_bounds_quoted_in_readme_are_the_examples() -> None:
+    """The README's numbers for the cup's resting pose (and docs/bounds.png, written by
+    ``python -m ebcage.examples.bounds``) are what that example computes."""
+    import numpy as np
+
+    import ebcage
+    m = re.search(r"resting pose \(exact u\* = [\d.]+ J\): lower ([\d.]+) J, upper ([\d.]+) J", README.read_text())
+    assert m, "the README quotes the bounds of the cup's resting pose"
+    a = ebcage.analyze(ebcage.library.scenes.load("cup"), (0.0, 0.05 * np.cos(np.pi / 32), 0.0),
+                       samples=200_000, seed=0)
+    assert f"{a.lower:.4f}" == m.group(1)
+    assert a.upper is not None and f"{a.upper:.4f}" == m.group(2)
