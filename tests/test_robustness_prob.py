@@ -15,7 +15,7 @@ from ebcage.synthesis import CageComplex
 def test_closed_ring_small_noise_always_succeeds():
     ring = scenes.load("ring-spin")           # a triangle free to spin inside a closed ring
     g = success_probability(ring, (0.0, 0.0, 0.0), sigma=(0.003, 0.003, 1.0), threshold=5.0, count=2000,
-                            samples=8_000, seed=2)
+                            samples=40_000, seed=2)
     assert g.successes == g.trials == 2000
     assert np.all(np.isinf(g.lower))          # a complete cage: no energy lets it out
     lo, hi = g.interval
@@ -75,9 +75,9 @@ def test_push_reachability_matches_approach_is_free():
 @pytest.mark.slow
 def test_deterministic_per_seed():
     s = compose_scene("hex", "parallel-jaw:opening=0.13", "push:direction=0,1")
-    a = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=8_000, seed=4)
-    b = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=8_000, seed=4)
-    c = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=8_000, seed=5)
+    a = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=4)
+    b = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=4)
+    c = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=5)
     assert np.array_equal(a.poses, b.poses) and np.array_equal(a.success, b.success)
     assert np.array_equal(a.lower, b.lower, equal_nan=True)
     assert not np.array_equal(a.poses, c.poses)
@@ -87,17 +87,17 @@ def test_deterministic_per_seed():
 def test_user_poses_and_bad_input():
     ring = scenes.load("ring-spin")
     poses = np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 0.0, 3.0]])   # the second is outside the ring
-    g = success_probability(ring, initial_poses=poses, samples=8_000, seed=1)
+    g = success_probability(ring, initial_poses=poses, samples=40_000, seed=1)
     assert g.success.tolist() == [True, False, True]
     with pytest.raises(ValueError, match="sigma"):
-        success_probability(ring, sigma=(-1, 0, 0), count=10, samples=8_000)
+        success_probability(ring, sigma=(-1, 0, 0), count=10, samples=40_000)
     with pytest.raises(ValueError, match="initial_poses"):
-        success_probability(ring, initial_poses=np.zeros((3, 2)), samples=8_000)
+        success_probability(ring, initial_poses=np.zeros((3, 2)), samples=40_000)
 
 
 def test_cli(tmp_path, capsys):
     out, fig = tmp_path / "r.json", tmp_path / "r.png"
-    rc = main(["robustness", "ring-spin", "--sigma", "0.003,0.003,0.5", "--poses", "500", "--samples", "8000",
+    rc = main(["robustness", "ring-spin", "--sigma", "0.003,0.003,0.5", "--poses", "500", "--samples", "40000",
                "--out", str(out), "--plot", str(fig), "--quiet"])
     assert rc == 0
     d = json.loads(out.read_text())
@@ -108,7 +108,7 @@ def test_cli(tmp_path, capsys):
     poses = tmp_path / "poses.csv"
     poses.write_text("0,0,0\n0.5,0.5,0\n0,0,3\n")   # the second is outside the ring
     out2 = tmp_path / "r2.json"
-    assert main(["robustness", "ring-spin", "--poses-file", str(poses), "--samples", "8000", "--out", str(out2),
+    assert main(["robustness", "ring-spin", "--poses-file", str(poses), "--samples", "40000", "--out", str(out2),
                  "--quiet"]) == 0
     d = json.loads(out2.read_text())
     assert d["counts"]["poses"] == 3 and d["counts"]["success"] == 2 and d["sigma"] is None

@@ -13,7 +13,7 @@ from ebcage.errors import ParameterError
 from ebcage.library.sweep import MAX_SWEEP_RUNS, MAX_SWEEP_VALUES, parameter_sweep, parse_sweep_param
 from ebcage.pushing import push_sweep
 
-SAMPLES = 8_000
+SAMPLES = 40_000  # the workspace density: about 5k draws in reach
 
 
 def main(argv):
@@ -62,15 +62,16 @@ def test_unreachable_push_cages_are_dropped():
     # synthesis finds a complete cage inside the pocket, but the gripper can never push it in there
     assert math.sqrt(3) * 0.0605 > 0.12 - 2 * 0.015
     scene = L.compose_scene("hex", "zymark", "push")
-    plain = ebcage.synthesize(scene, samples=SAMPLES, seed=0)
+    POCKET_SAMPLES = 120_000  # enough for the pocket's complete cage at the workspace density
+    plain = ebcage.synthesize(scene, samples=POCKET_SAMPLES, seed=0)
     inside = [c for c in plain.cages if abs(c.pose[1]) < 0.11 / 2]
     assert inside and all(c.complete for c in inside)
     spec = parse_sweep_param("gripper.pad_depth=0.015:0.015:1")
-    run = parameter_sweep(spec, "hex", "zymark", "push", samples=SAMPLES).rows[0]["runs"][0]
+    run = parameter_sweep(spec, "hex", "zymark", "push", samples=POCKET_SAMPLES).rows[0]["runs"][0]
     assert run["unreachable"] >= len(inside) and run["cages"] + run["unreachable"] == len(plain.cages)
     assert math.isfinite(run["best_energy"]) and not run["complete"]  # the complete cage was dropped
     # without a push potential no reachability is asked for
-    run = parameter_sweep(spec, "hex", "zymark", "none", samples=SAMPLES).rows[0]["runs"][0]
+    run = parameter_sweep(spec, "hex", "zymark", "none", samples=POCKET_SAMPLES).rows[0]["runs"][0]
     assert run["unreachable"] == 0 and run["complete"]
 
 
