@@ -8,9 +8,8 @@ from typing import Any, Dict, List, Tuple, Union
 
 import numpy as np
 
-from .._checks import check_pose
-from .._files import read_json
 from ..errors import ParameterError, SceneError
+from ..results import Result
 from ..scene import Scene
 
 __all__ = ["parse_ratios", "load_result"]
@@ -57,28 +56,11 @@ def load_result(path: Union[str, Path]) -> Tuple[Scene, List[Dict[str, Any]]]:
     SceneError
         If the file cannot be read, is not JSON or is not an ebcage result.
     """
-    p = Path(path)
-    d = read_json(p, "result file")
-    if not isinstance(d, dict) or "scene" not in d or "cages" not in d:
-        raise SceneError(f"{p.name}: not an ebcage result (needs 'scene' and 'cages'; "
-                         "write one with 'ebcage synth SCENE --out RESULT.json')")
-    try:
-        scene = Scene.from_dict(d["scene"])
-    except SceneError as e:
-        raise SceneError(f"{p.name}: scene: {e}") from None
-    cages = d["cages"]
-    if not isinstance(cages, list):
-        raise SceneError(f"{p.name}: 'cages' must be a list")
+    result = Result.from_json(path)
     out = []
-    for i, c in enumerate(cages):
-        if not isinstance(c, dict) or "pose" not in c:
-            raise SceneError(f"{p.name}: cages[{i}] has no 'pose'")
-        try:
-            pose = check_pose(c["pose"], f"cages[{i}].pose")
-        except ParameterError as e:
-            raise SceneError(f"{p.name}: {e}") from None
-        e = c.get("energy")
-        if e is not None and (isinstance(e, bool) or not isinstance(e, (int, float)) or not e > 0):
-            raise SceneError(f"{p.name}: cages[{i}].energy must be a positive number or null, got {e!r}")
-        out.append({"pose": [float(v) for v in pose], "energy": None if e is None else float(e)})
-    return scene, out
+    for i, c in enumerate(result.cages):
+        if not (c.energy > 0):
+            raise SceneError(f"{Path(path).name}: cages[{i}].energy must be a positive number or null, "
+                             f"got {c.energy!r}")
+        out.append({"pose": [float(v) for v in c.pose], "energy": None if c.complete else float(c.energy)})
+    return result.scene, out
