@@ -18,7 +18,7 @@ distributed = pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
 SPEC = {"name": "cluster", "seed": 5, "parts": ["hex", "tri1"], "grippers": ["parallel-jaw", "zymark"],
         "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
-        "options": {"samples": 10_000, "filtration": "sharp"}}
+        "options": {"samples": 40_000, "filtration": "sharp"}}
 
 
 def free_port():

@@ -21,7 +21,7 @@ from ebcage.cli import main as cli_main
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
-SAMPLES = 10_000
+SAMPLES = 40_000  # the workspace density: about 5k draws near the gripper
 SMALL = {"name": "small", "seed": 11, "parts": ["hex", "tri1", "L"], "grippers": ["parallel-jaw", "zymark"],
          "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
          "options": {"samples": SAMPLES, "filtration": "sharp"}}  # sharp: the fastest sound rule
@@ -59,7 +59,8 @@ def test_every_row_equals_ebcage_synth_alone(two_workers, tmp_path):
         mine = cages[cages["job_id"] == row.job_id].sort_values("rank")
         energies = [np.inf if c["energy"] is None else c["energy"] for c in alone["cages"]]
         assert list(mine["energy"]) == energies
-        assert np.array_equal(mine[["x", "y", "theta"]].to_numpy(), np.array([c["pose"] for c in alone["cages"]]))
+        assert np.array_equal(mine[["x", "y", "theta"]].to_numpy(),
+                              np.array([c["pose"] for c in alone["cages"]]).reshape(-1, 3))
         assert row.cages == len(alone["cages"]) and row.colliding == alone["colliding"]
         if energies:
             assert row.best_energy == energies[0]

@@ -88,16 +88,15 @@ def test_regular_complex():
 
 
 def test_dual_graph_periodic():
-    rng = np.random.default_rng(1)
-    k = 10_000
-    poses = np.column_stack([rng.uniform(-1, 1, k), rng.uniform(-1, 1, k), rng.uniform(0, 2 * np.pi, k)])
-    lifted = lift(poses, rng.uniform(0.01, 0.05, k), rho=0.2, lam=1.0, copies=1)
-    cx = _core.regular_complex(lifted.points, lifted.weights, 0)
-
-    def make(scale):  # the size is fixed: the call lasts about 0.3 s
+    def make(scale):  # more samples until the call lasts long enough on this machine
+        rng = np.random.default_rng(1)
+        k = 10_000 * scale
+        poses = np.column_stack([rng.uniform(-1, 1, k), rng.uniform(-1, 1, k), rng.uniform(0, 2 * np.pi, k)])
+        lifted = lift(poses, rng.uniform(0.01, 0.05, k), rho=0.2, lam=1.0, copies=1)
+        cx = _core.regular_complex(lifted.points, lifted.weights, 0)
         return lambda: cx.dual_graph_periodic(lifted.points, lifted.weights, lifted.samples,
                                               lifted.copies, lifted.height)
-    assert runs_concurrently(make, grow=False)
+    assert runs_concurrently(make)
 
 
 def test_triangle_values():

@@ -146,7 +146,7 @@ def test_pose_inside_a_hole_is_free():
 def test_washer_on_a_pin_is_a_complete_cage():
     outer, inner, pin = regular_polygon(32, 0.03), regular_polygon(32, 0.012), regular_polygon(16, 0.006)
     s = Scene(polygon=outer, holes=[inner], gripper=(pin,), name="washer on a pin")
-    res = ebcage.synthesize(s, samples=10_000, seed=0)
+    res = ebcage.synthesize(s, samples=60_000, seed=0)
     assert res.cages and res.cages[0].complete
     q = res.cages[0].pose
     hole = shapely.Polygon(transform_polygon(s.local_holes[0], q))
@@ -160,7 +160,7 @@ def test_washer_on_a_pin_is_a_complete_cage():
 def test_part_inside_a_ring_finger_is_a_complete_cage():
     s = Scene(polygon=regular_polygon(3, 0.012), gripper=(regular_polygon(24, 0.05),),
               gripper_holes=((regular_polygon(24, 0.03),),), name="triangle in a ring")
-    res = ebcage.synthesize(s, samples=6_000, seed=0)
+    res = ebcage.synthesize(s, samples=40_000, seed=0)
     assert res.cages and res.cages[0].complete
     assert np.hypot(*res.cages[0].pose[:2]) < 0.03
 

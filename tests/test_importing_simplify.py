@@ -78,7 +78,7 @@ def _u_star_upper(full, pose):
 def test_bounds_stay_below_the_real_u_star_and_the_run_is_faster(scenes, rng):
     simple, full = scenes
     assert 2 * full.rho < 2 * HALF_OPENING  # the escape path of _u_star_upper exists
-    samples = 3000
+    samples = 20_000
     t0 = time.perf_counter()
     res = ebcage.synthesize(simple, samples=samples, seed=0)
     t_simple = time.perf_counter() - t0

@@ -14,7 +14,7 @@ from ebcage.optimize.study import Problem, evaluate, run_study
 from ebcage.pushing import push_sweep
 from ebcage.synthesis import synthesize
 
-SMALL = dict(parts=["hex"], samples=3000)
+SMALL = dict(parts=["hex"], samples=24_000)
 
 
 def u_gripper(width=0.14, depth=0.08, wall=0.015):
@@ -45,17 +45,17 @@ def test_evaluation_equals_a_direct_run():
     p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, **SMALL)
     out = evaluate(p, {"opening": 0.13})
     scene = compose_scene("hex", "parallel-jaw:opening=0.13,finger_length=0.08", "push:direction=0,1")
-    ref = push_sweep(scene, 1, 0.0, samples=3000, seed=3)
+    ref = push_sweep(scene, 1, 0.0, samples=24_000, seed=3)
     assert out["feasible"] and out["value"] == ref.best.energy
     assert out["gap"] == pytest.approx(0.13) and out["opening"] == pytest.approx(0.13)
     # several seeds: each case's mean over the complexes
     p2 = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, seeds=2, **SMALL)
-    other = push_sweep(scene, 1, 0.0, samples=3000, seed=4).best.energy
+    other = push_sweep(scene, 1, 0.0, samples=24_000, seed=4).best.energy
     assert evaluate(p2, {"opening": 0.13})["value"] == pytest.approx((ref.best.energy + other) / 2, rel=1e-12)
     # worst and mean over two parts, gravity
     p3 = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, parts=["hex", "tri1"], potential="gravity",
-                 aggregate="mean", samples=3000)
-    e = [synthesize(compose_scene(part, "parallel-jaw:opening=0.14", "gravity"), samples=3000, seed=0).best.energy
+                 aggregate="mean", samples=24_000)
+    e = [synthesize(compose_scene(part, "parallel-jaw:opening=0.14", "gravity"), samples=24_000, seed=0).best.energy
          for part in ("hex", "tri1")]
     assert evaluate(p3, {"opening": 0.14})["value"] == pytest.approx(np.mean(e), rel=1e-12)
 
@@ -98,7 +98,7 @@ def test_deterministic_and_resumable(tmp_path):
 @pytest.mark.slow
 def test_user_gripper_and_parallel_evaluations():
     register_gripper("u-test", u_gripper, {"width": (0.11, 0.16), "depth": (0.04, 0.12)})
-    p = Problem("u-test", parts=["hex"], samples=2500)
+    p = Problem("u-test", parts=["hex"], samples=20_000)
     with ProcessPoolExecutor(2) as ex:
         res = run_study(p, 4, seed=1, executor=ex, jobs=2, threads=1)
     done = [t for t in res.study.trials if t.state.name == "COMPLETE"]
@@ -113,7 +113,7 @@ def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations():
     # the problem: parallel-jaw opening and finger length for one part, here the grasp
     # success probability under the robot test's pose noise, on a 6 x 5 lattice of designs
     lattice = {"opening": Range(0.11, 0.16, step=0.01), "finger_length": Range(0.04, 0.12, step=0.02)}
-    p = Problem("parallel-jaw", lattice, parts=["hex"], samples=3000, objective="success", threshold=0.03,
+    p = Problem("parallel-jaw", lattice, parts=["hex"], samples=24_000, objective="success", threshold=0.03,
                 poses=2000)
     grid = run_study(p, 1000, sampler="grid", grid_points=1000, threads=1)
     assert len(grid.study.trials) == 30
@@ -128,7 +128,7 @@ def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations():
 def test_cli_outputs(tmp_path, capsys):
     out = tmp_path / "study"
     rc = main(["optimize", "--gripper", "parallel-jaw", "--param", "opening=0.11:0.16,finger_length=0.05:0.1",
-               "--part", "hex", "--trials", "4", "--samples", "3000", "--threads", "1", "--sim-trials", "2",
+               "--part", "hex", "--trials", "4", "--samples", "24000", "--threads", "1", "--sim-trials", "2",
                "--ratios", "0.5", "--time-limit", "5", "--out", str(out), "--quiet"])
     assert rc == 0
     for name in ("trials.csv", "trials.parquet", "report.json", "best_gripper.txt", "best_scene.json",
@@ -151,7 +151,7 @@ def test_cli_on_the_batch_dask_executor(tmp_path):
     pytest.importorskip("distributed")
     db = tmp_path / "s.db"
     args = ["optimize", "--param", "opening=0.11:0.16", "--fixed", "finger_length=0.08", "--trials", "3",
-            "--samples", "2500", "--scheduler", "local", "--jobs", "2", "--storage", f"sqlite:///{db}",
+            "--samples", "20000", "--scheduler", "local", "--jobs", "2", "--storage", f"sqlite:///{db}",
             "--study-name", "d", "--no-bracket", "--quiet"]
     assert main(args) == 0
     import optuna
@@ -159,5 +159,5 @@ def test_cli_on_the_batch_dask_executor(tmp_path):
     done = [t for t in study.trials if t.state.name == "COMPLETE"]
     assert len(done) == 3
     p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, parts=["hex"],
-                samples=2500)
+                samples=20_000)
     assert done[0].value == evaluate(p, done[0].params, threads=1)["value"]

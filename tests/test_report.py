@@ -305,7 +305,7 @@ def test_batch_report_with_failed_jobs(tmp_path):
     bad = tmp_path / "bad-part.json"
     bad.write_text('{"not json')
     spec = {"name": "t", "parts": ["tri1", "hex", str(bad)], "grippers": ["parallel-jaw", "zymark"],
-            "potentials": ["gravity"], "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 8000}}
+            "potentials": ["gravity"], "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 40000}}
     with ThreadPoolExecutor(1) as ex:
         batch.run(spec, ex, out=tmp_path / "results", threads=1)
     out = tmp_path / "rep" / "batch.html"

@@ -262,7 +262,7 @@ def test_batch_report_renders(browser, tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{")
     spec = {"name": "browser", "parts": ["tri1", str(bad)], "grippers": ["parallel-jaw"], "potentials": ["gravity"],
-            "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 6000}}
+            "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 40000}}
     with ThreadPoolExecutor(1) as ex:
         batch.run(spec, ex, out=tmp_path / "results", threads=1)
     out = tmp_path / "batch.html"
