@@ -30,7 +30,7 @@ from typing import Any, Iterable, Optional, Sequence, Union
 
 from .errors import ParameterError, SceneError
 
-__all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "check_output_path", "check_input_file",
+__all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "json_text", "check_output_path", "check_input_file",
            "MAX_INPUT_BYTES"]
 
 PathLike = Union[str, Path]
@@ -202,3 +202,11 @@ def write_bytes_atomic(path: PathLike, data: bytes) -> None:
 def write_text_atomic(path: PathLike, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def json_text(data: Any, path: Optional[PathLike] = None, indent: int = 1) -> str:
+    """``data`` as JSON text; with ``path``, also written there atomically (with a final newline)."""
+    text = json.dumps(data, indent=indent)
+    if path is not None:
+        write_text_atomic(path, text + "\n")
+    return text

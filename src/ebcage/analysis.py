@@ -22,6 +22,7 @@ from typing import Any, Callable, Optional, Sequence, Union
 import numpy as np
 
 from ._checks import check_bool, check_instance, check_pose
+from ._files import json_text
 from .errors import SoundnessError
 from .escape import EscapePath, escape_path
 from .options import ComplexOptions
@@ -64,12 +65,7 @@ class Analysis:
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
     def to_json(self, path=None) -> str:
-        import json
-        text = json.dumps(self.to_dict(), indent=1)
-        if path is not None:
-            from ._files import write_text_atomic
-            write_text_atomic(path, text + "\n")
-        return text
+        return json_text(self.to_dict(), path)
 
     def summary(self) -> str:
         x, y, th = self.pose

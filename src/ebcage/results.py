@@ -7,7 +7,6 @@ pairs they were read from), with their JSON form.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ._checks import check_int, check_pose, check_vector
-from ._files import read_json, write_text_atomic
+from ._files import json_text, read_json
 from ._version import __version__
 from .errors import EbcageError, SceneError
 from .persistence import VoidPairs
@@ -97,10 +96,7 @@ class Result:
 
     def to_json(self, path: Union[str, Path, None] = None, indent: int = 1) -> str:
         """The result as JSON text; with ``path``, also written there (atomically)."""
-        text = json.dumps(self.to_dict(), indent=check_int(indent, "indent", 0))
-        if path is not None:
-            write_text_atomic(path, text + "\n")
-        return text
+        return json_text(self.to_dict(), path, check_int(indent, "indent", 0))
 
     @classmethod
     def from_dict(cls, d: Any, where: str = "result") -> "Result":

@@ -36,7 +36,7 @@ from typing import Any, Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import check_int, check_number, check_pose, check_vector
-from .._files import write_text_atomic
+from .._files import json_text
 from ..errors import ParameterError
 from ..options import ComplexOptions
 from ..scene import Scene
@@ -233,11 +233,7 @@ class GraspSuccess:
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
     def to_json(self, path=None) -> str:
-        import json
-        text = json.dumps(self.to_dict(), indent=1)
-        if path is not None:
-            write_text_atomic(path, text + "\n")
-        return text
+        return json_text(self.to_dict(), path)
 
     def summary(self) -> str:
         lo, hi = self.interval
