@@ -114,11 +114,8 @@ def _options(job: Job, threads: int) -> ComplexOptions:
 
 
 def _sim_functions():
-    """``(perturb_trials, push_trials)`` of ebcage.sim, or of ebcage.simulation while it moves there."""
-    try:
-        from ..sim import perturb_trials, push_trials
-    except ImportError:
-        from ..simulation import perturb_trials, push_trials
+    """``(perturb_trials, push_trials)`` of ebcage.sim, imported when a job asks for physics."""
+    from ..sim import perturb_trials, push_trials
     return perturb_trials, push_trials
 
 
