@@ -153,11 +153,11 @@ def worker_gudhi(scene: str, samples: int, seed: int, diagram: Optional[str]) ->
     from benchmarks import gudhi_pipeline
     from ebcage.library import scenes
     from ebcage.lifting import lift
-    from ebcage.sampling import sample_collisions
+    from ebcage.sampling import region_draws, sample_collisions
     s = scenes.load(scene)
     t0 = time.perf_counter()
-    # the lift of CageComplex's defaults: copies 2, lambda 1, eps 1e-9 l, nu 0.99
-    hits = sample_collisions(s, samples, seed, 0)
+    # the draws and the lift of CageComplex's defaults: copies 2, lambda 1, eps 1e-9 l, nu 0.99
+    hits = sample_collisions(s, region_draws(s, samples), seed, 0)
     lifted = lift(hits.poses, hits.depth, s.rho, 1.0, 2, 1e-9 * s.half_width, 0.99)
     sampling = time.perf_counter() - t0
     r = gudhi_pipeline.run(s, lifted, (0.0, lifted.height))

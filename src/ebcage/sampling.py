@@ -21,7 +21,7 @@ from ._checks import check_choice, check_int
 from .options import MAX_SAMPLES, REGIONS
 from .scene import Scene
 
-__all__ = ["CollisionSamples", "REGIONS", "sample_poses", "sample_collisions", "reach_region",
+__all__ = ["CollisionSamples", "REGIONS", "sample_poses", "sample_collisions", "reach_region", "region_draws",
            "sample_near"]
 
 
@@ -74,6 +74,17 @@ def reach_region(scene: Scene) -> Tuple[object, float]:
     """
     region, fraction, _ = _reach(scene)
     return region, fraction
+
+
+def region_draws(scene: Scene, samples: int, region: str = "reach") -> int:
+    """How many poses to draw in ``region`` for a run of ``samples``: ``samples`` counts draws
+    over the whole workspace, and the reach region gets the same density (so the run keeps the
+    colliding samples of a workspace draw, with fewer draws).
+    """
+    n = check_int(samples, "samples", 1, MAX_SAMPLES)
+    if check_choice(region, "region", REGIONS) == "workspace":
+        return n
+    return max(1, int(round(n * reach_region(scene)[1])))
 
 
 def sample_poses(scene: Scene, samples: int, seed: int = 0, region: str = "reach") -> np.ndarray:

@@ -20,7 +20,7 @@ from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result, symmetric_duplicates_dropped
-from .sampling import CollisionSamples, reach_region, sample_collisions, sample_near
+from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
 from .scene import Scene
 
 __all__ = ["CageComplex", "synthesize"]
@@ -72,8 +72,7 @@ class CageComplex:
         first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
         # `samples` counts draws over the whole workspace: the reach region gets the same density,
         # so a run keeps the colliding samples (and the time) of a workspace run, with fewer draws
-        fraction = 1.0 if opts.region == "workspace" else reach_region(scene)[1]
-        hits = sample_collisions(scene, max(1, int(round(first * fraction))), self.seed, self.threads, opts.region)
+        hits = sample_collisions(scene, region_draws(scene, first, opts.region), self.seed, self.threads, opts.region)
         self.drawn, self.region_fraction = hits.drawn, hits.region_fraction
         self.refinement: list = []  # per round: drawn, colliding, targets
         self._build(hits, say, t0)
