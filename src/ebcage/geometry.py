@@ -480,16 +480,7 @@ def inscribed_convex(poly: np.ndarray) -> Optional[np.ndarray]:
             break
     if P.is_empty or P.geom_type != "Polygon":
         return None
-    c = np.array(P.centroid.coords[0])
-    verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
-    verts = c + (verts - c) * (1 - 1e-9)
-    try:
-        verts = validate_polygon(verts, "inscribed convex piece")
-    except GeometryError:
-        return None
-    if not outer.contains(shapely.Polygon(verts)):
-        return None
-    return np.ascontiguousarray(verts)
+    return _shrunk_inside(P, outer)
 
 
 def _avoid_holes(piece: np.ndarray, shell: np.ndarray, holes: Sequence[np.ndarray]) -> Optional[np.ndarray]:
@@ -512,16 +503,7 @@ def _avoid_holes(piece: np.ndarray, shell: np.ndarray, holes: Sequence[np.ndarra
         if best is None:
             return None
         P = best
-    c = np.array(P.centroid.coords[0])
-    verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
-    verts = c + (verts - c) * (1 - 1e-9)
-    try:
-        verts = validate_polygon(verts, "inscribed convex piece")
-    except GeometryError:
-        return None
-    if not to_shapely(shell, holes).contains(shapely.Polygon(verts)):
-        return None
-    return np.ascontiguousarray(verts)
+    return _shrunk_inside(P, to_shapely(shell, holes))
 
 
 def depth_pieces(poly: np.ndarray, pieces: Sequence[np.ndarray],
@@ -543,3 +525,19 @@ def depth_pieces(poly: np.ndarray, pieces: Sequence[np.ndarray],
         return list(pieces)
     largest = max(abs(signed_area(p)) for p in pieces)
     return list(pieces) + [extra] if signed_area(extra) > 1.5 * largest else list(pieces)
+
+
+def _shrunk_inside(P, outer) -> Optional[np.ndarray]:
+    """The convex polygon ``P`` shrunk by a relative 1e-9 about its centroid, as vertices,
+    if it is valid and verified inside ``outer``; else None (an inscribed piece must be sound).
+    """
+    c = np.array(P.centroid.coords[0])
+    verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
+    verts = c + (verts - c) * (1 - 1e-9)
+    try:
+        verts = validate_polygon(verts, "inscribed convex piece")
+    except GeometryError:
+        return None
+    if not outer.contains(shapely.Polygon(verts)):
+        return None
+    return np.ascontiguousarray(verts)
