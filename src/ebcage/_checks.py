@@ -11,14 +11,14 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
-from typing import Any, Iterable, Optional, Sequence, Tuple, Type
+from typing import Any, Iterable, List, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
 from .errors import EbcageError, ParameterError
 
-__all__ = ["check_int", "check_number", "check_bool", "check_choice", "check_pose", "check_vector",
-           "check_instance", "check_poses", "check_keys", "did_you_mean"]
+__all__ = ["check_int", "check_number", "check_number_text", "check_bool", "check_choice", "check_pose",
+           "check_vector", "check_instance", "check_poses", "check_keys", "did_you_mean", "split_key_values"]
 
 
 def _is_real(value: Any) -> bool:
@@ -60,6 +60,70 @@ def check_number(value: Any, name: str, *, positive: bool = False, nonnegative: 
     if maximum is not None and v > maximum:
         raise error(f"{name} must be at most {maximum}, got {v}")
     return v
+
+
+def check_number_text(value: Any, name: str, *, error: Type[EbcageError] = ParameterError, **limits: Any) -> float:
+    """:func:`check_number` of a number written as text (``"0.12"``, from a spec or the command
+    line); a value that is not a string is checked as it is.  ``limits`` are check_number's.
+
+    Examples
+    --------
+    >>> check_number_text("1e-3", "scale", positive=True)
+    0.001
+    >>> check_number_text("wide", "opening")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: opening must be a number, got 'wide'
+    """
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            raise error(f"{name} must be a number, got {value!r}") from None
+        return check_number(number, name, error=error, **limits)
+    return check_number(value, name, error=error, **limits)
+
+
+def split_key_values(text: str, label: str, spec: Optional[str] = None,
+                     noun: str = "parameter") -> List[Tuple[str, List[str]]]:
+    """The items of the option list ``key=value,key=value,...`` (the part of a spec after ':'),
+    in order, each as ``(key, [value, ...])``.
+
+    A comma-separated item without ``=`` continues the previous key's value, so vectors need no
+    quoting (``direction=1,0``); keys have surrounding spaces removed and ``-`` read as ``_``.
+    Errors are ParameterErrors that start with ``label`` (what the spec names), call the keys
+    ``noun`` s and quote ``spec`` (the whole spec, default ``text``).
+
+    Examples
+    --------
+    >>> split_key_values("direction=1,0, force=2", "potential 'push'")
+    [('direction', ['1', '0']), ('force', ['2'])]
+    >>> split_key_values("finger-length=0.05", "gripper 'parallel-jaw'")
+    [('finger_length', ['0.05'])]
+    >>> split_key_values("0.12", "gripper 'g'", "g:0.12")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: gripper 'g': expected key=value after ':', got '0.12' in 'g:0.12'
+    """
+    spec = text if spec is None else spec
+    if not text.strip():
+        raise ParameterError(f"{label}: nothing after ':' in {spec!r} (expected key=value,...)")
+    items: List[Tuple[str, List[str]]] = []
+    for token in text.split(","):
+        token = token.strip()
+        if "=" in token:
+            key, _, value = token.partition("=")
+            key = key.strip().replace("-", "_")
+            if not key:
+                raise ParameterError(f"{label}: missing {noun} name before '=' in {spec!r}")
+            if any(k == key for k, _ in items):
+                raise ParameterError(f"{label}: {noun} {key!r} given twice")
+            items.append((key, [value.strip()]))
+        elif items and token:
+            items[-1][1].append(token)
+        else:
+            raise ParameterError(f"{label}: expected key=value after ':', got {token!r} in {spec!r}")
+    return items
 
 
 def check_bool(value: Any, name: str, error: Type[EbcageError] = ParameterError) -> bool:

@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
-from .._checks import check_keys
+from .._checks import check_keys, check_number_text, split_key_values
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
@@ -35,6 +35,8 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
     --------
     >>> split_file_spec("my-gripper.urdf:opening=0.06,height=0.01")
     ('my-gripper.urdf', {'opening': '0.06', 'height': '0.01'})
+    >>> split_file_spec("hand.urdf:offset=0.01,0, height=0.02")
+    ('hand.urdf', {'offset': '0.01,0', 'height': '0.02'})
     >>> split_file_spec("parallel-jaw:opening=0.1") is None
     True
     """
@@ -42,25 +44,10 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
     if not m:
         return None
     path, rest = m.group("path"), m.group("opts")
-    opts: Dict[str, str] = {}
-    if rest is not None:
-        last = None
-        for token in rest.split(","):
-            token = token.strip()
-            if "=" in token:
-                key, _, value = token.partition("=")
-                key = key.strip().replace("-", "_")
-                if not key:
-                    raise ParameterError(f"{path}: missing option name before '=' in {spec!r}")
-                if key in opts:
-                    raise ParameterError(f"{path}: option {key!r} given twice")
-                opts[key] = value.strip()
-                last = key
-            elif last is not None and token:
-                opts[last] += "," + token
-            else:
-                raise ParameterError(f"{path}: expected key=value after ':', got {token!r} in {spec!r}")
-    return path, opts
+    if rest is None:
+        return path, {}
+    items = split_key_values(rest, path, spec, noun="option")
+    return path, {key: ",".join(values) for key, values in items}
 
 
 def resolve_path(path: Union[str, Path], base_dir: Optional[Union[str, Path]], what: str) -> Path:
@@ -96,17 +83,7 @@ class Options:
         raw = self._raw(key)
         if raw is None:
             return default
-        try:
-            v = float(raw) if not isinstance(raw, bool) else float("nan")
-        except (TypeError, ValueError):
-            raise ParameterError(f"{self.label}: {key} must be a number, got {raw!r}") from None
-        if not math.isfinite(v):
-            raise ParameterError(f"{self.label}: {key} must be a finite number, got {raw!r}")
-        if positive and not v > 0:
-            raise ParameterError(f"{self.label}: {key} must be > 0, got {v:g}")
-        if nonnegative and not v >= 0:
-            raise ParameterError(f"{self.label}: {key} must be >= 0, got {v:g}")
-        return v
+        return check_number_text(raw, f"{self.label}: {key}", positive=positive, nonnegative=nonnegative)
 
     def integer(self, key: str, default: Optional[int] = None, minimum: int = 0) -> Optional[int]:
         raw = self._raw(key)

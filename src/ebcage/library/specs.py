@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
-from .._checks import check_number, did_you_mean
+from .._checks import check_number, check_number_text, did_you_mean, split_key_values
 from ..errors import ParameterError
 from ..scene import G, Potential, Scene
 from ._params import GRIPPERS, PARTS, SUMMARIES, Param, Part, Polygons, fmt
@@ -38,9 +38,8 @@ def part_names() -> List[str]:
 
 
 def _split_spec(spec: Any, kind: str) -> Tuple[str, Items]:
-    """``"name:k=v,k=v1,v2"`` -> ("name", [("k", ["v"]), ("k", ["v1", "v2"])]).
-
-    A comma-separated item without ``=`` continues the previous key's value (for vectors).
+    """``"name:k=v,k=v1,v2"`` -> ("name", [("k", ["v"]), ("k", ["v1", "v2"])]) (see
+    :func:`~ebcage._checks.split_key_values`).
     """
     if not isinstance(spec, str):
         raise ParameterError(f"{kind} spec must be a string, got {type(spec).__name__}")
@@ -48,33 +47,7 @@ def _split_spec(spec: Any, kind: str) -> Tuple[str, Items]:
     name = name.strip()
     if not name:
         raise ParameterError(f"empty {kind} spec {spec!r}: expected NAME or NAME:key=value,...")
-    items: Items = []
-    if sep:
-        if not rest.strip():
-            raise ParameterError(f"{kind} {name!r}: nothing after ':' in {spec!r} (expected key=value,...)")
-        for token in rest.split(","):
-            token = token.strip()
-            if "=" in token:
-                key, _, value = token.partition("=")
-                key = key.strip().replace("-", "_")
-                if not key:
-                    raise ParameterError(f"{kind} {name!r}: missing parameter name before '=' in {spec!r}")
-                if any(k == key for k, _ in items):
-                    raise ParameterError(f"{kind} {name!r}: parameter {key!r} given twice")
-                items.append((key, [value.strip()]))
-            elif items and token:
-                items[-1][1].append(token)
-            else:
-                raise ParameterError(f"{kind} {name!r}: expected key=value, got {token!r} in {spec!r}")
-    return name, items
-
-
-def _to_number(text: str, key: str, label: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ParameterError(f"{label}: {key} must be a number, got {text!r}") from None
-    return check_number(v, f"{label}: {key}")
+    return name, split_key_values(rest, f"{kind} {name!r}", spec) if sep else []
 
 
 def _registered(name: str, kind: str, registry: Dict[str, Callable]) -> Callable:
@@ -114,7 +87,7 @@ def _call_spec(spec: Any, kind: str, registry: Dict[str, Callable]) -> Any:
             raise _unknown_parameter(label, key, list(params))
         if len(values) != 1:
             raise ParameterError(f"{label}: {key} takes one number, got {','.join(values)!r}")
-        kwargs[key] = _to_number(values[0], key, label)
+        kwargs[key] = check_number_text(values[0], f"{label}: {key}")
     return fn(**kwargs)
 
 
@@ -227,7 +200,7 @@ def parse_potential_spec(spec: str, object_mass: Optional[float] = None) -> Pote
         if len(texts) != want:
             raise ParameterError(f"{label}: {key} takes {'two numbers vx,vy' if want == 2 else 'one number'}, "
                                  f"got {','.join(texts)!r}")
-        values[key] = [_to_number(t, key, label) for t in texts]
+        values[key] = [check_number_text(t, f"{label}: {key}") for t in texts]
 
     def positive(key: str, default: float, strict: bool = True) -> float:
         v = values[key][0] if key in values else default
