@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 import numpy as np
 
 from ..batch.run import summary_tables
-from . import _mpl
+from ._common import pyplot
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -38,7 +38,7 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
     ``jobs`` is the jobs table (:func:`ebcage.batch.load`) or a results folder.  Complete cages
     are drawn hatched at the top of the colour scale; cells without a cage are blank.
     """
-    plt = _mpl()
+    plt = pyplot()
     t = summary_tables(jobs)
     best, trends, failures = t["best"], t["trends"], t["failures"]
     keys = list(dict.fromkeys(trends["parameter"]))[:max_trends] if len(trends) else []

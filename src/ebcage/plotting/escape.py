@@ -13,6 +13,7 @@ import numpy as np
 
 from .._files import write_bytes_atomic
 from ._common import figure, force_arrow, label_axes, pyplot, save_figure
+from .scene import draw_scene, region_patch
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -66,7 +67,6 @@ def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, 
     pose's angle with the centroid's track coloured by theta; the potential above the start
     along the path, with the certified lower bound and the path's upper bound.
     """
-    from .scene import draw_scene, region_patch
     scene = analysis.scene
     fig, (ax, cax, eax) = figure(size, (16, 5.0), ncols=3)
     draw_scene(scene, ax, None, part=False)
@@ -145,7 +145,6 @@ def animate_escape_path(analysis: "Analysis", path: Union[str, Path], frames: in
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Polygon as Patch
 
-    from .scene import draw_scene
     plt = pyplot()
     scene = analysis.scene
     track = np.asarray(analysis.path, float)

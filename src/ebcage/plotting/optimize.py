@@ -7,8 +7,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Un
 
 import numpy as np
 
-from ._common import pyplot as _mpl
-from ._common import save_figure as _save
+from ._common import pyplot, save_figure
 from .result import plot_cages
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -26,7 +25,7 @@ def _finite_top(values: np.ndarray) -> Tuple[np.ndarray, float]:
 
 def plot_history(result: Any, path: Union[str, Path, None] = None) -> "Figure":
     """Objective of each trial (grey: infeasible or failed, drawn at 0) and the best so far."""
-    plt = _mpl()
+    plt = pyplot()
     vals, best = result.history()
     rows = [r for r in result.rows() if r["state"] in ("COMPLETE", "FAIL")]
     ok = np.array([r["state"] == "COMPLETE" and bool(r["feasible"]) for r in rows], bool)
@@ -47,13 +46,13 @@ def plot_history(result: Any, path: Union[str, Path, None] = None) -> "Figure":
     ax.legend(fontsize=7)
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
 def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] = None) -> "Figure":
     """Horizontal bars of Optuna's parameter importances."""
-    plt = _mpl()
+    plt = pyplot()
     items = sorted(importances.items(), key=lambda kv: kv[1])
     fig, ax = plt.subplots(figsize=(6, 0.5 * len(items) + 1.5))
     ax.barh([k for k, _ in items], [v for _, v in items], color="tab:blue")
@@ -61,13 +60,13 @@ def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] 
     ax.set_title("parameter importance", fontsize=9)
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
 def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = None, title: str = "") -> "Figure":
     """One panel per part: the best design with the part at its best cage and the bracket."""
-    plt = _mpl()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(brackets), figsize=(5.2 * len(brackets), 4.8), squeeze=False)
     for ax, b in zip(axes[0], brackets):
         plot_cages(b["result"], ax, top=1)
@@ -79,7 +78,7 @@ def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = N
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -88,7 +87,7 @@ def plot_curves(curves: Sequence[Tuple[str, str, Sequence[float]]], path: Union[
     """Best objective against evaluations: ``curves`` are (problem, label, best-so-far values);
     one panel per problem (the benchmark's figure).
     """
-    plt = _mpl()
+    plt = pyplot()
     problems = list(dict.fromkeys(c[0] for c in curves))
     fig, axes = plt.subplots(1, len(problems), figsize=(5.5 * len(problems), 4), squeeze=False)
     for ax, prob in zip(axes[0], problems):
@@ -102,5 +101,5 @@ def plot_curves(curves: Sequence[Tuple[str, str, Sequence[float]]], path: Union[
         ax.legend(fontsize=7)
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path)
     return fig

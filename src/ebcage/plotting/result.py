@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ._common import CAGE_COLORS, figure, force_arrow, label_axes, save_figure
+from .scene import draw_scene, region_patch
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -36,7 +37,6 @@ def plot_cages(result: "Result", ax: "Axes", top: int = 6, unit: str = "m") -> N
     """The gripper with the part drawn at the ``top`` best cages, numbered #1, #2, ... as in
     :meth:`~ebcage.results.Result.summary`, and the force on the part.
     """
-    from .scene import draw_scene, region_patch
     scene = result.scene
     draw_scene(scene, ax, None, part=False)
     shown = result.cages[:top]

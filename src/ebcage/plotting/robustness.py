@@ -7,10 +7,8 @@ from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
-from . import plot_scene
-from ._common import label_axes
-from ._common import pyplot as _mpl
-from ._common import save_figure as _save
+from ._common import label_axes, pyplot, save_figure
+from .scene import plot_scene
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -40,7 +38,7 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
         p = grasp.complex_parameters
         cc = CageComplex(scene, samples=p["samples"], seed=p["seed"], copies=p["copies"],
                          filtration=p["filtration"])
-    plt = _mpl()
+    plt = pyplot()
     fig, (ax, hx) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.4, 1]})
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(grasp.nominal)])
     lo, hi = pts.min(0) - 0.3 * scene.rho, pts.max(0) + 0.3 * scene.rho
@@ -79,5 +77,5 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
     hx.legend(fontsize=7)
     fig.tight_layout()
     if path is not None:
-        _save(fig, path)
+        save_figure(fig, path)
     return fig

@@ -11,13 +11,15 @@ from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
 
+from ._common import force_arrow, pyplot, save_figure
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from ..scene import Scene
 
-__all__ = ["region_patch", "draw_scene", "plot_scene_preview", "scene_png"]
+__all__ = ["region_patch", "draw_scene", "plot_scene", "plot_scene_preview", "scene_png"]
 
 
 def region_patch(shell: np.ndarray, holes: Sequence[np.ndarray] = (), **style: Any):
@@ -79,6 +81,11 @@ def _limits(ax: "Axes", pts: np.ndarray, pad: float = 0.08, right: float = 1.0) 
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
+def plot_scene(scene: "Scene", ax: "Axes", pose: Optional[Sequence[float]] = None) -> None:
+    """Draw the gripper (grey, with its holes) and, if ``pose`` is given, the part there."""
+    draw_scene(scene, ax, pose, part=pose is not None)
+
+
 def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: Optional["Axes"] = None,
                        pose: Optional[Sequence[float]] = None) -> "Figure":
     """The preview figure of a scene; written to ``path`` if given.
@@ -87,7 +94,6 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
     and nothing is left open; without it the figure belongs to pyplot and ``plt.show()``
     shows it.  With ``ax``, only the main panel is drawn there.
     """
-    from . import _arrow
     alts = ((scene.source or {}).get("object") or {}).get("stable_poses") or []
     if ax is not None:
         fig = ax.figure
@@ -97,8 +103,7 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
             from matplotlib.figure import Figure
             fig = Figure(figsize=(10.5, 5.2))
         else:
-            from . import _mpl
-            fig = _mpl().figure(figsize=(10.5, 5.2))
+            fig = pyplot().figure(figsize=(10.5, 5.2))
         rows = 2 if alts else 1
         gs = fig.add_gridspec(rows, 3, width_ratios=[2.2, 1, 1], height_ratios=[1, 1][:rows])
         main = fig.add_subplot(gs[:, 0])
@@ -108,7 +113,7 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
             slots = [gs[0, 2], gs[1, 1], gs[1, 2]]
             small = [fig.add_subplot(slots[k]) for k in range(min(len(alts), len(slots)))]
     draw_scene(scene, main, pose)
-    _arrow(scene, main)
+    force_arrow(scene, main)
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(pose or (*scene.centroid, 0.0))])
     _limits(main, pts, right=3.0 if scene.potential.kind != "none" else 1.0)
     src = scene.source or {}
@@ -146,8 +151,7 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
     if ax is None:
         fig.tight_layout()
     if path is not None:
-        from . import _save
-        _save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
