@@ -258,17 +258,26 @@ def symmetry_order(scene: Scene, rel_tol: float = 1e-6) -> int:
     >>> symmetry_order(compose_scene("L", "parallel-jaw", "none"))
     1
     """
+    import shapely
+
     rings = [np.asarray(scene.local_polygon, float)] + [np.asarray(h, float) for h in scene.local_holes]
     n = len(rings[0])
     tol = rel_tol * scene.rho
+    # nearest vertices from a spatial index: linear memory (a dense distance table of a
+    # 10,000-gon takes gigabytes)
+    trees = [(r, shapely.STRtree(shapely.points(r))) for r in rings]
+
+    def lands_on_vertices(turned: np.ndarray, tree: "shapely.STRtree") -> bool:
+        found, dist = tree.query_nearest(shapely.points(turned), max_distance=2 * tol, return_distance=True,
+                                         all_matches=False)
+        return len(found[0]) == len(turned) and float(dist.max(initial=0.0)) <= tol
+
     for k in range(n, 1, -1):
         if n % k:
             continue
         c, s = math.cos(2 * math.pi / k), math.sin(2 * math.pi / k)
         rot = np.array([[c, s], [-s, c]])
-        # every turned vertex lands on a vertex (the rings are small: a dense distance table)
-        if all(np.min(np.linalg.norm((r @ rot)[:, None, :] - r[None, :, :], axis=2), axis=1).max() <= tol
-               for r in rings):
+        if all(lands_on_vertices(r @ rot, tree) for r, tree in trees):  # every turned vertex on a vertex
             return k
     return 1
 
