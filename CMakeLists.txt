@@ -27,7 +27,8 @@ nanobind_add_module(_core NB_STATIC
   src/core/dual_graph.cpp
   src/core/certificate.cpp
   src/core/filtration.cpp
-  src/core/persistence.cpp)
+  src/core/persistence.cpp
+  src/core/witness.cpp)
 target_link_libraries(_core PRIVATE CGAL::CGAL Threads::Threads)
 if(TBB_FOUND)
   target_link_libraries(_core PRIVATE TBB::tbb TBB::tbbmalloc)

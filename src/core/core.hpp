@@ -74,4 +74,9 @@ Persistence void_persistence(const double *node_value, std::int64_t N, const std
                              const std::int32_t *edge_other, const double *edge_value,
                              std::int64_t E, const double *candidate);
 
+// witness.cpp: 7 candidate points (x, y, z) per tetrahedron (m x 4 point indices) into out
+// (m x 7 x 3), NaN inside a vertex ball, the rest first in increasing gx x + gy y.
+void witness_candidates(const double *xyz, const double *radius, const std::int32_t *tets, std::int64_t m,
+                        double gx, double gy, double *out, int threads);
+
 }  // namespace ebcage

@@ -292,6 +292,21 @@ NB_MODULE(_core, m) {
   }, "points"_a, "reach"_a, "lam"_a, "gx"_a, "gy"_a, "faces"_a, "max_level"_a = 6, "threads"_a = 0,
   "Sharper triangle values raised by the double-cone collision regions of the four vertices.");
 
+  m.def("witness_candidates", [](In<double> xyz, In<double> radius, In<std::int32_t> tets, double gx, double gy,
+                                 int threads) {
+    require(xyz.ndim() == 2 && xyz.shape(1) == 3, "points must have shape (n, 3)");
+    require(radius.ndim() == 1 && radius.shape(0) == xyz.shape(0), "radii must have one value per point");
+    require(tets.ndim() == 2 && tets.shape(1) == 4, "tetrahedra must have shape (m, 4)");
+    std::int64_t mm = std::int64_t(tets.shape(0)), np = std::int64_t(xyz.shape(0));
+    for (std::int64_t i = 0; i < 4 * mm; ++i)
+      require(tets.data()[i] >= 0 && tets.data()[i] < np, "tetrahedron vertex index out of range");
+    std::vector<double> out(std::size_t(mm) * 21);
+    without_gil([&] { witness_candidates(xyz.data(), radius.data(), tets.data(), mm, gx, gy, out.data(), threads); });
+    return to_numpy(std::move(out), {std::size_t(mm), 7, 3});
+  }, "points"_a, "radii"_a, "tets"_a, "gx"_a, "gy"_a, "threads"_a = 0,
+  "Candidate free points inside each tetrahedron (m, 7, 3): orthocentre, 1/r and 1/r^2 barycentres,\n"
+  "the centroid pushed towards each face; NaN inside a vertex ball, the rest first by potential.");
+
   m.def("void_persistence", [](In<double> node_value, In<std::int32_t> edge_node, In<std::int32_t> edge_other,
                                In<double> edge_value, In<double> candidate) {
     std::int64_t N = std::int64_t(node_value.shape(0)), E = std::int64_t(edge_node.shape(0));

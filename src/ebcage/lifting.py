@@ -18,6 +18,7 @@ from typing import Tuple
 
 import numpy as np
 
+from . import _core
 from .errors import ParameterError
 
 __all__ = ["LiftedSamples", "sound_radius", "lift", "lifted_to_pose", "witness_points"]
@@ -99,56 +100,22 @@ def witness_points(points: np.ndarray, radii: np.ndarray, tets: np.ndarray,
 
     Per tetrahedron: its orthocentre (the point of equal power to the four weighted vertices,
     farthest from the balls in power distance), points pulled away from the larger balls
-    (barycentric weights 1/r and 1/r^2), and the centroid pushed towards each face; every
-    barycentric coordinate is kept at least 1e-3, so each candidate lies strictly inside
-    its own tetrahedron.  Candidates inside one of the four vertex balls (certainly in
-    collision) are NaN; the rest must still be tested exactly.  Ordered by increasing
-    potential a x + b y within each row (``gradient``), so the first free one is the best.
+    (barycentric weights 1/r and 1/r^2), and the centroid pushed towards each face (not the
+    centroid itself, which the caller found in collision); every barycentric coordinate is
+    kept at least 1e-3, so each candidate lies strictly inside its own tetrahedron.
+    Candidates inside one of the four vertex balls (certainly in collision) are NaN; the rest
+    must still be tested exactly.  Ordered by increasing potential a x + b y within each row
+    (``gradient``), so the first free one is the best.  Computed in the compiled core.
 
     Examples
     --------
     >>> p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
     >>> w = witness_points(p, np.array([0.4, 0.2, 0.2, 0.2]), np.array([[0, 1, 2, 3]]))
     >>> w.shape, bool(np.isfinite(w).any())
-    ((1, 8, 3), True)
+    ((1, 7, 3), True)
     """
-    pts = np.asarray(points, float)
-    r = np.asarray(radii, float)
-    t = np.asarray(tets, dtype=np.int64).reshape(-1, 4)
-    m = len(t)
-    if m == 0:
-        return np.zeros((0, 8, 3))
-    v = pts[t]                     # (m, 4, 3)
-    rv = r[t]                      # (m, 4)
-    d = v[:, 1:] - v[:, :1]        # (m, 3, 3)
-    # orthocentre c: 2 (p_i - p_0) . (c - p_0) = |p_i - p_0|^2 - w_i + w_0
-    rhs = 0.5 * ((d ** 2).sum(axis=2) - rv[:, 1:] ** 2 + rv[:, :1] ** 2)
-    det = np.linalg.det(d)
-    ok = np.abs(det) > 1e-300
-    lam_o = np.full((m, 4), 0.25)
-    if ok.any():
-        # barycentric coordinates of c: c - p_0 = d^T mu, and d (c - p_0) = rhs
-        rel = np.linalg.solve(d[ok], rhs[ok][:, :, None])[:, :, 0]
-        mu = np.linalg.solve(np.transpose(d[ok], (0, 2, 1)), rel[:, :, None])[:, :, 0]
-        lam_o[ok] = np.column_stack([1.0 - mu.sum(axis=1), mu])
-    inv = 1.0 / np.maximum(rv, 1e-300)
-    bary = [lam_o, inv, inv ** 2]
-    for j in range(4):  # centroid pushed towards face j (away from vertex j)
-        b = np.full((m, 4), 0.3)
-        b[:, j] = 0.1
-        bary.append(b)
-    bary.append(np.full((m, 4), 0.25))
-    lam_all = np.stack(bary, axis=1)                          # (m, K, 4)
-    lam_all = np.where(np.isfinite(lam_all), lam_all, 0.25)
-    lam_all = np.clip(lam_all, 1e-3, None)
-    lam_all /= lam_all.sum(axis=2, keepdims=True)
-    lam_all = np.clip(lam_all, 1e-3, None)                    # renormalising never pushes below
-    lam_all /= lam_all.sum(axis=2, keepdims=True)
-    cand = np.einsum("mkj,mjc->mkc", lam_all, v)              # (m, K, 3)
-    dist2 = ((cand[:, :, None, :] - v[:, None, :, :]) ** 2).sum(axis=3)
-    inside_ball = (dist2 <= rv[:, None, :] ** 2).any(axis=2)
-    cand[inside_ball] = np.nan
-    a, b2 = gradient
-    pot = np.where(inside_ball, np.inf, a * cand[:, :, 0] + b2 * cand[:, :, 1])
-    order = np.argsort(pot, axis=1, kind="stable")
-    return np.take_along_axis(cand, order[:, :, None], axis=1)
+    pts = np.ascontiguousarray(points, dtype=float)
+    r = np.ascontiguousarray(radii, dtype=float)
+    t = np.ascontiguousarray(np.asarray(tets).reshape(-1, 4), dtype=np.int32)
+    a, b = gradient
+    return _core.witness_candidates(pts, r, t, float(a), float(b))
