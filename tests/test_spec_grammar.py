@@ -48,3 +48,20 @@ def test_file_spec_numbers_accept_text_and_json_values():
     assert opts.number("density", 5.0) == 5.0
     with pytest.raises(ParameterError, match="gap must be non-negative, got -1.0"):
         Options({"gap": "-1"}, "object part.svg").number("gap", nonnegative=True)
+
+
+@pytest.mark.parametrize("raw, words", [
+    ("-1", "stable_pose must be non-negative, got -1"), ("1.5", "must be an integer, got '1.5'"),
+    (2.0, "must be an integer, got 2.0"), (True, "must be an integer, got True"),
+])
+def test_file_spec_integers_are_checked_like_every_integer(raw, words):
+    with pytest.raises(ParameterError, match=words):
+        Options({"stable_pose": raw}, "object part.stl").integer("stable_pose", 0)
+
+
+def test_file_spec_integers_and_choices_accept_text_and_json_values():
+    opts = Options({"stable_pose": "3", "max_vertices": 0, "units": "mm"}, "object part.stl")
+    assert (opts.integer("stable_pose", 0), opts.integer("max_vertices"), opts.integer("index", 7)) == (3, 0, 7)
+    assert opts.units() == 1e-3
+    with pytest.raises(ParameterError, match=r"units must be one of m, mm, cm, in, got 'inch' \(did you mean 'in'"):
+        Options({"units": "inch"}, "object part.stl").units()

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
-from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union
 
-from .._checks import check_keys, check_number_text, split_key_values
+from .._checks import check_choice, check_int, check_keys, check_number_text, split_key_values
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
@@ -74,10 +73,6 @@ class Options:
         self.known.append(key)
         return self.values.get(key)
 
-    def has(self, key: str) -> bool:
-        self.known.append(key)
-        return key in self.values
-
     def number(self, key: str, default: Optional[float] = None, *, positive: bool = False,
                nonnegative: bool = False) -> Optional[float]:
         raw = self._raw(key)
@@ -89,35 +84,19 @@ class Options:
         raw = self._raw(key)
         if raw is None:
             return default
-        try:
-            v = int(raw) if not isinstance(raw, (bool, float)) else int("x")
-        except (TypeError, ValueError):
-            raise ParameterError(f"{self.label}: {key} must be an integer, got {raw!r}") from None
-        if v < minimum:
-            raise ParameterError(f"{self.label}: {key} must be >= {minimum}, got {v}")
-        return v
-
-    def vector(self, key: str, size: int, default: Optional[Sequence[float]] = None) -> Optional[Tuple[float, ...]]:
-        raw = self._raw(key)
-        if raw is None:
-            return None if default is None else tuple(default)
-        items = raw.split(",") if isinstance(raw, str) else raw
-        try:
-            v = tuple(float(x) for x in items)
-        except (TypeError, ValueError):
-            v = ()
-        if len(v) != size or not all(math.isfinite(x) for x in v):
-            raise ParameterError(f"{self.label}: {key} must be {size} numbers, got {raw!r}")
-        return v
+        name = f"{self.label}: {key}"
+        if isinstance(raw, str):
+            try:
+                raw = int(raw)
+            except ValueError:
+                raise ParameterError(f"{name} must be an integer, got {raw!r}") from None
+        return check_int(raw, name, minimum=minimum)
 
     def choice(self, key: str, choices: Iterable[str], default: str) -> str:
         raw = self._raw(key)
-        choices = list(choices)
         if raw is None:
             return default
-        if raw not in choices:
-            raise ParameterError(f"{self.label}: {key} must be one of {', '.join(choices)}, got {raw!r}")
-        return str(raw)
+        return check_choice(raw, f"{self.label}: {key}", list(choices))
 
     def text(self, key: str, default: Optional[str] = None) -> Optional[str]:
         raw = self._raw(key)
