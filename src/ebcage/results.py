@@ -24,7 +24,8 @@ from .scene import Scene
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["Cage", "PushCage", "Result", "symmetry_order", "merge_symmetric", "symmetric_duplicates_dropped"]
+__all__ = ["Cage", "PushCage", "Result", "HISTORY_KEYS", "refinement_history", "symmetry_order", "merge_symmetric",
+           "symmetric_duplicates_dropped"]
 
 
 @dataclass
@@ -72,6 +73,10 @@ class Result:
     pairs: Optional[VoidPairs] = field(repr=False)  # None for a result read from a file
     reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
     sweep: List[Tuple[float, "Result"]] = field(repr=False, default_factory=list)  # push: (angle, result)
+    # how the best bound grew: one row per round of a refined or anytime run (see HISTORY_KEYS)
+    history: List[Dict[str, Any]] = field(repr=False, default_factory=list)
+    # an anytime run (ebcage.anytime): its target, limits and which stop ended it
+    anytime: Optional[Dict[str, Any]] = field(repr=False, default=None)
 
     @property
     def best(self) -> Optional[Cage]:
@@ -92,6 +97,10 @@ class Result:
             "timings": {k: [round(x, 6) for x in v] if isinstance(v, list) else round(v, 6)
                         for k, v in self.timings.items()},
         }
+        if self.history:
+            d["history"] = [_history_row(r) for r in self.history]
+        if self.anytime is not None:
+            d["anytime"] = dict(self.anytime)
         return d
 
     def to_json(self, path: Union[str, Path, None] = None, indent: int = 1) -> str:
@@ -135,7 +144,15 @@ class Result:
         stats = d.get("stats") if isinstance(d.get("stats"), dict) else {}
         stats.setdefault("colliding", d.get("colliding"))
         timings = d.get("timings") if isinstance(d.get("timings"), dict) else {}
-        return cls(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=None)
+        history = d.get("history", [])  # files of before the history have none
+        if not isinstance(history, list):
+            raise SceneError(f"{where}: 'history' must be a list of rounds")
+        history = [_history_from_dict(r, f"{where}: history[{i}]") for i, r in enumerate(history)]
+        anytime = d.get("anytime")
+        if anytime is not None and not isinstance(anytime, dict):
+            raise SceneError(f"{where}: 'anytime' must be an object")
+        return cls(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=None,
+                   history=history, anytime=anytime)
 
     @classmethod
     def from_json(cls, path: Union[str, Path]) -> "Result":
@@ -182,6 +199,11 @@ class Result:
             lines.append(f"  note: {self.stats['uncertified']} of {self.stats['nodes']} tetrahedra could not be "
                          "certified against the missing theta copies and were joined to the outside "
                          "(sound, but bounds are lost): raise --copies")
+        if self.anytime is not None:
+            a = self.anytime
+            gap = "unknown" if a.get("gap") is None else f"{100 * a['gap']:.3g} %"
+            lines.append(f"  anytime: stopped by {str(a.get('stopped_by')).replace('_', ' ')} after {a.get('rounds')} "
+                         f"round(s); gap {gap} (target {100 * a['target_gap']:.3g} %)")
         for i, c in enumerate(self.cages[:top]):
             e = "complete cage" if c.complete else f"energy >= {c.energy:.6g}"
             if c.path_length is not None:
@@ -211,6 +233,72 @@ class PushCage(Cage):
                  normalized_energy=None if self.complete else float(self.normalized_energy),
                  reachable=bool(self.reachable))
         return d
+
+
+#: The fields of one history row: the round (0: the first pass), the samples drawn so far (the
+#: workspace-equivalent count of ``--samples``), the colliding samples kept, the best cage's
+#: certified lower bound (``inf``: a complete cage; None: no cage), its escape-path upper bound
+#: (None: not searched or not found), the relative gap (upper - lower) / upper, and the seconds
+#: since the run started.
+HISTORY_KEYS = ("round", "samples", "colliding", "lower", "upper", "gap", "seconds")
+
+
+def refinement_history(rounds: List[Dict[str, Any]], before: List[Tuple[Optional[float], float]], samples: int,
+                       colliding: int, lower: Optional[float], seconds: float) -> List[Dict[str, Any]]:
+    """History rows of a refined complex: the state before each refinement round, then the final one.
+
+    ``rounds`` are the complex's refinement records (``drawn``, ``colliding`` of each round),
+    ``before`` the best cage's certified bound before each round and the round's seconds;
+    ``samples``, ``colliding``, ``lower`` and ``seconds`` describe the final state.  Each
+    round's bound is certified for the complex of that round (a later round only adds samples).
+
+    Examples
+    --------
+    >>> rows = refinement_history([{"drawn": 500, "colliding": 400}], [(0.2, 1.5)], 1500, 600, 0.25, 2.0)
+    >>> [(r["samples"], r["colliding"], r["lower"], r["seconds"]) for r in rows]
+    [(1000, 200, 0.2, 0.5), (1500, 600, 0.25, 2.0)]
+    """
+    first = seconds - sum(s for _, s in before)  # the first pass (its rounds' seconds taken off)
+    rows, elapsed = [], first
+    for k, (rec, (low, secs)) in enumerate(zip(rounds, before)):
+        later = rounds[k:]
+        rows.append({"round": k, "samples": samples - sum(r["drawn"] for r in later),
+                     "colliding": colliding - sum(r["colliding"] for r in later), "lower": low,
+                     "upper": None, "gap": None, "seconds": elapsed})
+        elapsed += secs
+    rows.append({"round": len(rows), "samples": samples, "colliding": colliding, "lower": lower,
+                 "upper": None, "gap": None, "seconds": seconds})
+    return rows
+
+
+def _history_row(r: Dict[str, Any]) -> Dict[str, Any]:
+    """A history row in its JSON form: an infinite lower bound is null with ``complete`` true."""
+    lower = r.get("lower")
+    out = {k: r.get(k) for k in HISTORY_KEYS}
+    out["lower"] = None if lower is None or math.isinf(lower) else float(lower)
+    out["complete"] = lower is not None and math.isinf(lower)
+    out["seconds"] = None if r.get("seconds") is None else round(float(r["seconds"]), 6)
+    if r.get("pose") is not None:
+        out["pose"] = [float(v) for v in r["pose"]]
+    return out
+
+
+def _history_from_dict(r: Any, where: str) -> Dict[str, Any]:
+    if not isinstance(r, dict):
+        raise SceneError(f"{where} must be an object")
+    out: Dict[str, Any] = {}
+    for k in ("round", "samples", "colliding"):
+        v = r.get(k)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
+            raise SceneError(f"{where}.{k} must be a non-negative integer, got {v!r}")
+        out[k] = v
+    for k in ("upper", "gap", "seconds"):
+        out[k] = _number_or_none(r.get(k), f"{where}.{k}")
+    lower = _number_or_none(r.get("lower"), f"{where}.lower")
+    out["lower"] = math.inf if lower is None and r.get("complete") else lower
+    if r.get("pose") is not None:
+        out["pose"] = check_pose(r["pose"], f"{where}.pose", error=SceneError)
+    return out
 
 
 def _number_or_none(v: Any, where: str) -> Optional[float]:

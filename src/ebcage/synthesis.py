@@ -19,7 +19,7 @@ from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
-from .results import Cage, Result, symmetric_duplicates_dropped
+from .results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
 from .scene import Scene
 
@@ -75,6 +75,7 @@ class CageComplex:
         hits = sample_collisions(scene, region_draws(scene, first, opts.region), self.seed, self.threads, opts.region)
         self.drawn, self.region_fraction = hits.drawn, hits.region_fraction
         self.refinement: list = []  # per round: drawn, colliding, targets
+        self.round_bounds: list = []  # per round: the best cage's bound before it, and its seconds (history)
         self._build(hits, say, t0)
         if opts.refine:
             self._refine(hits, first, say)
@@ -144,6 +145,7 @@ class CageComplex:
         self._build(hits, say, time.perf_counter())
         self.timings["last_round"] = time.perf_counter() - t_r
         self.timings["refinement"] = self.timings.get("refinement", 0.0) + self.timings["last_round"]
+        self.round_bounds.append((self._lower_before, self.timings["last_round"]))
         return rec
 
     def _refine_targets(self, budget: int, cages: int = 3, per_target: int = 100) -> Tuple[np.ndarray, Optional[float]]:
@@ -158,6 +160,7 @@ class CageComplex:
         gradient = self.scene.gradient()
         filt, pairs, _ = self.persistence(gradient)
         idx, energy = extract(pairs, self.centroids, gradient, 0.0)
+        self._lower_before = float(energy[0]) if len(energy) else None  # the best cage's bound, for the history
         fin = np.isfinite(energy)
         if not fin.any():
             return np.zeros((0, 3, 3)), None
@@ -391,8 +394,11 @@ class CageComplex:
         params = {"samples": self.samples, "seed": self.seed, "copies": self.copies, "lam": self.lam,
                   "eps": self.eps, "nu": self.nu, "filtration": rule, "periodic": self.periodic,
                   "threshold": float(threshold), "region": self.region, "refine": self.refine_rounds}
+        history = refinement_history(self.refinement, self.round_bounds, self.samples, self.colliding,
+                                     cages[0].energy if cages else None, timings["total"]) \
+            if self.refinement and scene is self.scene and rule == self.options.filtration else []
         return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
-                      pairs=pairs, reported_pairs=np.asarray(idx, dtype=int))
+                      pairs=pairs, reported_pairs=np.asarray(idx, dtype=int), history=history)
 
 
 def extract(pairs: VoidPairs, points: np.ndarray, gradient: Tuple[float, float],
