@@ -3,7 +3,8 @@
 Each check takes the value and the name of the parameter as the user wrote it (``"samples"``,
 ``"--threads"``, ``"cages[2].pose"``) and returns the value converted to a plain Python type,
 or raises :class:`~ebcage.errors.ParameterError` naming that parameter.  Booleans are never
-accepted as numbers; NumPy scalars are.
+accepted as numbers; NumPy scalars are.  :func:`split_key_values` reads the ``key=value,...``
+option lists of library and file specs, and :func:`check_number_text` checks their numbers.
 """
 
 from __future__ import annotations
