@@ -25,12 +25,14 @@ import pickle
 import select
 import signal
 import socket
+import struct
+import threading
 import time
 import traceback
 import uuid
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .._files import read_json, write_text_atomic
 from ..errors import EbcageError, SceneError, SoundnessError
@@ -239,12 +241,14 @@ def _rss_bytes(pid: int) -> int:
 
 
 def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float] = None,
-            memory: Optional[float] = None, isolate: bool = True) -> Dict[str, Any]:
+            memory: Optional[float] = None, isolate: bool = True, session: str = "") -> Dict[str, Any]:
     """Run a job (given as :meth:`Job.to_dict`) and return its outcome; never raises for the job.
 
-    With ``isolate`` (POSIX), the job runs in a forked child: past ``timeout`` seconds or
-    ``memory`` bytes of resident memory the child is killed, and a child killed by a signal
-    (a crash) is reported with that signal.  The outcome carries ``attempt_id``.
+    With ``isolate`` (POSIX), the job runs in a forked child process: one per calling thread
+    and ``session`` (a batch run), reused by the thread's next jobs of that session while it
+    stays healthy.  Past ``timeout`` seconds or ``memory`` bytes of resident memory the child
+    is killed, and a child killed by a signal (a crash) is reported with that signal; the next
+    job then forks a new one.  The outcome carries ``attempt_id``.
     """
     job = Job.from_dict(job_dict)
     worker = _worker_name()
@@ -257,55 +261,13 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
                                  time.perf_counter() - t0)
         return stamp(out)
     _preload(job)
-    ppid = os.getpid()
-    r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: run, send the pickled outcome, leave without cleanup
-        code = 0
-        try:
-            os.close(r)
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch driver decides when to stop
-            _die_with_parent(ppid)
-            try:
-                out = run_job(job, threads, worker)
-            except BaseException as e:  # noqa: B902 - everything is reported
-                out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
-                                     time.perf_counter() - t0)
-            data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
-            view = memoryview(data)
-            while view:
-                view = view[os.write(w, view):]
-        except BaseException:
-            code = 1
-        finally:
-            os._exit(code)
-    os.close(w)
-    chunks: List[bytes] = []
-    reason = None
     deadline = None if timeout is None else t0 + timeout
     try:
-        while True:
-            wait = 0.2 if memory else None
-            if deadline is not None:
-                left = deadline - time.perf_counter()
-                if left <= 0:
-                    reason = "timeout"
-                    break
-                wait = left if wait is None else min(wait, left)
-            ready, _, _ = select.select([r], [], [], wait)
-            if ready:
-                data = os.read(r, 1 << 20)
-                if not data:
-                    break
-                chunks.append(data)
-            elif memory and _rss_bytes(pid) > memory:
-                reason = "memory"
-                break
-    finally:
-        if reason is not None:
-            os.kill(pid, signal.SIGKILL)
-        os.close(r)
-        _, status = os.waitpid(pid, 0)
+        proc = JobProcess.of_this_thread(session)
+        data, reason = proc.run((job_dict, threads, worker), deadline, memory)
+    except BrokenPipeError:  # it had ended between jobs: the job did not start, give it a new one
+        proc = JobProcess.of_this_thread(session)
+        data, reason = proc.run((job_dict, threads, worker), deadline, memory)
     seconds = time.perf_counter() - t0
     if reason == "timeout":
         return stamp(failed_outcome(job, "timeout", f"exceeded the job time limit of {timeout:g} s",
@@ -313,16 +275,155 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
     if reason == "memory":
         return stamp(failed_outcome(job, "memory", f"exceeded the job memory limit of {memory / 1e9:.3g} GB",
                                        worker=worker, seconds=seconds))
-    try:
-        return stamp(pickle.loads(b"".join(chunks)))
-    except Exception:
-        if os.WIFSIGNALED(status):
-            sig = os.WTERMSIG(status)
-            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
-            what = f"the job process was killed by {name}" + (" (out of memory?)" if sig == signal.SIGKILL else "")
-        else:
-            what = f"the job process exited with status {os.WEXITSTATUS(status)} without a result"
-        return stamp(failed_outcome(job, "crashed", what, worker=worker, seconds=seconds))
+    if data is not None:
+        return stamp(pickle.loads(data))
+    status = proc.status
+    if status is not None and os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+        what = f"the job process was killed by {name}" + (" (out of memory?)" if sig == signal.SIGKILL else "")
+    else:
+        code = os.WEXITSTATUS(status) if status is not None else "unknown"
+        what = f"the job process exited with status {code} without a result"
+    return stamp(failed_outcome(job, "crashed", what, worker=worker, seconds=seconds))
+
+
+_HEADER = struct.Struct("<Q")  # length of the pickled message that follows
+
+
+def _send(fd: int, data: bytes) -> None:
+    """Write one message (pickled bytes) with its length in front."""
+    view = memoryview(_HEADER.pack(len(data)) + data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _receive_blocking(fd: int) -> Optional[Any]:
+    """The next message on ``fd``, or None at end of file."""
+    buf = bytearray()
+    while len(buf) < _HEADER.size or len(buf) < _HEADER.size + _HEADER.unpack_from(buf)[0]:
+        chunk = os.read(fd, 1 << 20)
+        if not chunk:
+            return None
+        buf += chunk
+    return pickle.loads(buf[_HEADER.size:])
+
+
+def _serve(requests: int, results: int) -> None:
+    """The job process's loop: run each job it is sent, send back its pickled outcome."""
+    while True:
+        msg = _receive_blocking(requests)
+        if msg is None:  # the worker has gone
+            return
+        job_dict, threads, worker = msg
+        t0 = time.perf_counter()
+        job = Job.from_dict(job_dict)
+        try:
+            out = run_job(job, threads, worker)
+        except BaseException as e:  # noqa: B902 - everything is reported
+            out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
+                                 time.perf_counter() - t0)
+        _send(results, pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+class JobProcess:
+    """A forked child that runs one thread's jobs one after another.
+
+    Reusing it keeps each job's process warm: a fresh fork per job made the jobs 10-20 %
+    slower (first-touch page faults of every array; measured with benchmarks/batch.py).  A job
+    that times out, exceeds its memory or crashes takes only this process with it.
+    """
+
+    _local = threading.local()
+
+    def __init__(self, session: str = "") -> None:
+        ppid = os.getpid()
+        req_r, req_w = os.pipe()
+        res_r, res_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: serve until the worker goes, leave without cleanup
+            code = 0
+            try:
+                os.close(req_w)
+                os.close(res_r)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch driver decides when to stop
+                _die_with_parent(ppid)
+                _serve(req_r, res_w)
+            except BaseException:
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(req_r)
+        os.close(res_w)
+        self.pid, self.requests, self.results, self.parent, self.session = pid, req_w, res_r, ppid, session
+        self.status: Optional[int] = None  # wait status once it has ended
+
+    @classmethod
+    def of_this_thread(cls, session: str = "") -> "JobProcess":
+        """The calling thread's job process for ``session``, forked when it has none, its last
+        one ended or served another session (which saw this process's state of then).
+        """
+        proc = getattr(cls._local, "proc", None)
+        if proc is not None and proc.status is None and proc.parent == os.getpid() and proc.session == session:
+            return proc
+        if proc is not None and proc.status is None and proc.parent == os.getpid():
+            proc.close()
+        proc = cls._local.proc = cls(session)
+        return proc
+
+    def close(self) -> None:
+        """End the process between jobs (it leaves when its request pipe closes)."""
+        if self.status is None:
+            self._reap()
+
+    def run(self, request: Any, deadline: Optional[float], memory: Optional[float]
+            ) -> Tuple[Optional[bytes], Optional[str]]:
+        """Send a job and wait for its pickled outcome: ``(outcome, None)``, or ``(None, reason)``
+        with reason "timeout" or "memory" (the process is killed), or ``(None, None)`` when the
+        process ended without an outcome (a crash; :attr:`status` says how).  Raises
+        ``BrokenPipeError`` when the process had ended before the job was sent.
+        """
+        try:
+            _send(self.requests, pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL))
+        except OSError:
+            self._reap()
+            raise BrokenPipeError("the job process has ended") from None
+        buf, need, reason = bytearray(), None, None
+        while need is None or len(buf) < need:
+            wait = 0.2 if memory else None
+            if deadline is not None:
+                left = deadline - time.perf_counter()
+                if left <= 0:
+                    reason = "timeout"
+                    break
+                wait = left if wait is None else min(wait, left)
+            ready, _, _ = select.select([self.results], [], [], wait)
+            if ready:
+                chunk = os.read(self.results, 1 << 20)
+                if not chunk:
+                    break
+                buf += chunk
+                if need is None and len(buf) >= _HEADER.size:
+                    need = _HEADER.size + _HEADER.unpack_from(buf)[0]
+            elif memory and _rss_bytes(self.pid) > memory:
+                reason = "memory"
+                break
+        if reason is not None:
+            os.kill(self.pid, signal.SIGKILL)
+            self._reap()
+            return None, reason
+        if need is None or len(buf) < need:
+            self._reap()
+            return None, None
+        return buf[_HEADER.size:need], None
+
+    def _reap(self) -> None:
+        for fd in (self.requests, self.results):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        _, self.status = os.waitpid(self.pid, 0)
 
 
 def _die_with_parent(ppid: int) -> None:

@@ -21,6 +21,7 @@ import os
 import signal
 import threading
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
@@ -192,8 +193,9 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
     threads : int, optional
         Core threads per job (default: cores per worker of the default cluster, else 1).
     isolate : bool
-        Run each job in a forked child of the worker (POSIX), so that timeouts, memory limits
-        and crashes fail the job and not the worker.
+        Run the jobs in a forked child of the worker (POSIX; one per worker thread, reused by
+        its next jobs of this run), so that timeouts, memory limits and crashes fail the job
+        and not the worker.
     progress : callable, optional
         Called with a :class:`Progress` after each finished job (and about once a second).
 
@@ -260,9 +262,10 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
 def _drive(ex: cf.Executor, todo: List[Job], store: Store, counts: Dict[str, int], report: Callable[[], None],
            threads: int, timeout: Optional[float], memory: Optional[float], isolate: bool) -> None:
     pending: Dict[cf.Future, Job] = {}
+    session = uuid.uuid4().hex  # a run's jobs share their workers' job processes, no other run's
     try:
         for job in todo:
-            pending[ex.submit(execute, job.to_dict(), threads, timeout, memory, isolate)] = job
+            pending[ex.submit(execute, job.to_dict(), threads, timeout, memory, isolate, session)] = job
         while pending:
             finished, _ = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
             outcomes = []
