@@ -289,3 +289,39 @@ def test_batch_report_renders(browser, tmp_path):
     WebDriverWait(browser, 60).until(lambda d: d.execute_script("return document.body.dataset.ready"))
     assert browser.execute_script("return window.ebcage.data.kind") == "run"
     assert_clean(browser)
+
+
+def test_bound_vs_samples_figure(browser, tmp_path):
+    """Issue 16: an anytime run's report draws the best cage's lower and upper bounds against the
+    samples (log x) from its history; a single-pass run's report says how to get the figure instead
+    of drawing empty axes; `--convergence` reruns give the single-pass run its points."""
+    from ebcage.anytime import synthesize_to_gap
+    from ebcage.report import report_file
+
+    res = synthesize_to_gap(scenes.load("v-push"), samples=10_000, seed=0, target_gap=0.01, max_samples=20_000)
+    assert [h["samples"] for h in res.history] == [10_000, 20_000]
+    open_page(browser, res.report(tmp_path / "anytime.html", slices=8))
+    assert_clean(browser)
+    assert browser.execute_script("return document.getElementById('convergence').layout.xaxis.type") == "log"
+    assert browser.execute_script("return document.querySelectorAll('#convergence .main-svg .trace').length") == 2
+    low = trace(browser, "convergence", "lower (certified)")
+    up = trace(browser, "convergence", "upper (escape path)")
+    assert low["x"] == [10_000, 20_000]
+    assert low["y"] == pytest.approx([h["lower"] for h in res.history], rel=1e-6)
+    assert up["y"] == pytest.approx([h["upper"] for h in res.history if h["upper"] is not None], rel=1e-6)
+    assert "max samples" in browser.find_element(By.ID, "convergence-hint").text
+
+    single = synthesize(scenes.load("cup"), samples=8_000, seed=1)
+    open_page(browser, single.report(tmp_path / "single.html", slices=8))
+    assert_clean(browser)
+    assert browser.execute_script("return document.getElementById('convergence').hidden") is True
+    assert "--convergence K" in browser.find_element(By.ID, "convergence-hint").text
+
+    single.to_json(tmp_path / "single.json")
+    out = report_file(tmp_path / "single.json", tmp_path / "reruns.html", rerun=False, slices=8, convergence=2)
+    open_page(browser, out)
+    assert_clean(browser)
+    low = trace(browser, "convergence", "lower (certified)")
+    assert low["x"][-1] == 8_000 and low["y"][-1] == pytest.approx(single.best.energy, rel=1e-6)
+    assert set(low["x"]) <= {2_000, 4_000, 8_000}
+    assert "independent runs" in browser.find_element(By.ID, "convergence-hint").text

@@ -35,6 +35,9 @@ def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParse
                         "only the reported pairs; the rerun uses the file's seed and options)")
     p.add_argument("--job-reports", action="store_true",
                    help="batch: also write a report per finished job beside the batch report")
+    p.add_argument("--convergence", type=nonneg_int, default=0, metavar="K",
+                   help="a result without a history: rerun it at K smaller sample counts (halving; same seed and "
+                        "options) and plot the bound against samples (0)")
     p.add_argument("--threads", type=nonneg_int, default=0, help="threads of the rerun (default: all cores)")
     p.set_defaults(func=run)
     return p
@@ -43,6 +46,16 @@ def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParse
 def _check_output(out: Path, inputs: list) -> None:
     """Refuse to overwrite an input, and fail before any work on an unwritable or non-HTML target."""
     check_output_path(out, "--out", inputs=[i for i in inputs if i is not None], suffixes=(".html", ".htm"))
+
+
+def _rerun_printer(args: argparse.Namespace):
+    """One stderr line per --convergence rerun."""
+    def say(done: int, total: int, row: dict) -> None:
+        low = "no cage" if row["lower"] is None and not row["complete"] else \
+            ("complete cage" if row["complete"] else f"lower {row['lower']:.6g}")
+        print(f"  convergence {done}/{total}: {row['samples']} samples, {low} ({row['seconds']:.1f} s)",
+              file=sys.stderr, flush=True)
+    return say
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,6 +75,6 @@ def run(args: argparse.Namespace) -> int:
     from ..report import report_file
     report_file(src, out, scene=args.scene, rerun=args.rerun, escape_paths=args.escape_paths,
                 simulation=args.simulation, slices=args.slices, command=command, threads=args.threads,
-                time_limit=args.time_limit)
+                time_limit=args.time_limit, convergence=args.convergence, progress=_rerun_printer(args))
     print(f"wrote {out}")
     return 0

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import datetime as _dt
 from pathlib import Path
-from typing import Any, Dict, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 from .._files import write_text_atomic
 from ..results import Result
@@ -57,12 +57,12 @@ def escape_paths_of(result: Result, count: int, time_limit: float = 10.0) -> Dic
 def run_html(result: Result, *, slices: int = 72, escape_paths: Union[int, Dict[int, Any]] = 0,
              simulation: Optional[Sequence[Dict[str, Any]]] = None, problems: Sequence[str] = (),
              prov: Optional[Dict[str, Any]] = None, doc: Optional[Dict[str, Any]] = None,
-             time_limit: float = 10.0) -> str:
+             time_limit: float = 10.0, convergence: Optional[Sequence[Dict[str, Any]]] = None) -> str:
     """The report page of a run, as a string (see :func:`run_report`)."""
     paths = escape_paths if isinstance(escape_paths, dict) else \
         (escape_paths_of(result, escape_paths, time_limit) if escape_paths else {})
     data = run_data(result, slices=slices, doc=doc, prov=prov, problems=problems, escape_paths=paths,
-                    simulation=simulation)
+                    simulation=simulation, convergence=convergence)
     return render_page(data)
 
 
@@ -82,6 +82,9 @@ def run_report(result: Result, path: Union[str, Path], **kwargs: Any) -> Path:
         Rows of ``ebcage simulate`` (retention curves).
     problems : sequence of str
         Warnings to show at the top.
+    convergence : list of dict, optional
+        For a run without a history: rows of reruns at fewer samples
+        (:func:`ebcage.report.convergence.convergence_rows`) for the bound-vs-samples figure.
 
     Returns
     -------
@@ -110,13 +113,17 @@ def notebook_html(obj: Union[Result, Scene], slices: int = 36) -> str:
 def report_file(result_path: Union[str, Path], out: Union[str, Path], *, scene: Union[None, str, Path] = None,
                 rerun: bool = True, escape_paths: int = 0, simulation: Union[None, str, Path] = None,
                 slices: int = 72, command: Optional[Sequence[str]] = None, threads: int = 0,
-                time_limit: float = 10.0) -> Path:
+                time_limit: float = 10.0, convergence: int = 0,
+                progress: Optional[Callable[[int, int, Dict[str, Any]], None]] = None) -> Path:
     """The report of a result file (what ``ebcage report`` does).
 
     Problems that still allow a report (another version, a rerun that disagrees) are shown
     at the top of the page; the others raise a one-line :class:`~ebcage.errors.EbcageError`.
+    With ``convergence`` K > 0, a result without a history is rerun at K smaller sample
+    counts (same seed and options) for the bound-vs-samples figure; ``progress(done, total,
+    row)`` follows those reruns.
     """
-    from .reading import file_hash, read_result, read_simulation
+    from .reading import RUN_KEYS, file_hash, options_of, read_result, read_simulation
     rows = None
     if simulation is not None:  # checked before the rerun, which may take as long as the run
         rows = read_simulation(simulation)
@@ -134,8 +141,15 @@ def report_file(result_path: Union[str, Path], out: Union[str, Path], *, scene: 
         run["date"] = _dt.datetime.fromtimestamp(mtime, _dt.timezone.utc).strftime(
             "%Y-%m-%d %H:%M:%S UTC (file modified)")
     prov = provenance(command, inputs, run)
+    reruns = None
+    if convergence and not doc.get("history"):
+        if any(doc.get(k) is None for k in RUN_KEYS) or any("direction" in c for c in doc["cages"]):
+            back.problems.append("no bound-vs-samples reruns: the file lacks the run's options or is a push sweep")
+        else:
+            from .convergence import convergence_rows
+            reruns = convergence_rows(doc, back.result.scene, options_of(doc, threads), convergence, progress)
     page = run_html(back.result, slices=slices, escape_paths=escape_paths, simulation=rows,
-                    problems=back.problems, prov=prov, doc=doc, time_limit=time_limit)
+                    problems=back.problems, prov=prov, doc=doc, time_limit=time_limit, convergence=reruns)
     write_text_atomic(out, page)
     return Path(out)
 

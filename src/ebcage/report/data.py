@@ -34,7 +34,7 @@ from ..results import Result
 from ..scene import Scene
 from . import cspace
 
-__all__ = ["run_data", "scene_only_data", "scene_data", "provenance", "sha256_text", "SHOWN_OUTLINES"]
+__all__ = ["run_data", "scene_only_data", "scene_data", "provenance", "sha256_text", "SHOWN_OUTLINES", "NO_HISTORY"]
 
 #: Cages drawn as outlines in the scene and the slices (all cages get a marker).
 SHOWN_OUTLINES = 24
@@ -232,10 +232,40 @@ def _simulation(rows: Optional[Sequence[Dict[str, Any]]]) -> List[Dict[str, Any]
     return [{k: r.get(k) for k in keep} for r in (rows or []) if isinstance(r, dict) and "rate" in r]
 
 
+#: What the report says in place of the bound-vs-samples figure for a single-pass run.
+NO_HISTORY = ("This run had a single pass, so there is no bound-vs-samples history: run 'ebcage synth' with "
+              "--target-gap G (anytime) or --refine R, or rerun at fewer samples with "
+              "'ebcage report RESULT.json --convergence K --out REPORT.html'.")
+
+
+def _convergence(doc: Dict[str, Any], reruns: Optional[Sequence[Dict[str, Any]]]) -> Dict[str, Any]:
+    """The rows of the bound-vs-samples figure: the run's own history (refinement or anytime
+    rounds), else reruns at fewer samples (``reruns``, JSON-form history rows), else a note.
+    """
+    rows = doc.get("history") if isinstance(doc.get("history"), list) else []
+    source = "anytime rounds" if doc.get("anytime") else "refinement rounds"
+    if not rows and reruns:
+        rows, source = list(reruns), "independent runs at fewer samples (same seed and options)"
+    if not rows:
+        return {"rows": [], "source": None, "note": NO_HISTORY}
+    keep = ("round", "samples", "colliding", "lower", "complete", "upper", "gap", "seconds")
+    out = [{k: (_r(r.get(k), 8) if isinstance(r.get(k), float) else r.get(k)) for k in keep}
+           for r in rows if isinstance(r, dict)]
+    any_ = doc.get("anytime") if isinstance(doc.get("anytime"), dict) else None
+    note = None
+    if any_:
+        gap = any_.get("gap")
+        note = (f"stopped by {str(any_.get('stopped_by')).replace('_', ' ')} after {any_.get('rounds')} round(s); "
+                f"final gap {'unknown' if gap is None else f'{100 * gap:.3g} %'} "
+                f"(target {100 * float(any_.get('target_gap', 0)):.3g} %)")
+    return {"rows": out, "source": source, "note": note, "target_gap": any_.get("target_gap") if any_ else None}
+
+
 def run_data(result: Result, *, slices: int = 72, doc: Optional[Dict[str, Any]] = None,
              prov: Optional[Dict[str, Any]] = None, problems: Sequence[str] = (),
              escape_paths: Optional[Dict[int, Any]] = None,
-             simulation: Optional[Sequence[Dict[str, Any]]] = None) -> Dict[str, Any]:
+             simulation: Optional[Sequence[Dict[str, Any]]] = None,
+             convergence: Optional[Sequence[Dict[str, Any]]] = None) -> Dict[str, Any]:
     """The data of a run report.
 
     Parameters
@@ -255,6 +285,9 @@ def run_data(result: Result, *, slices: int = 72, doc: Optional[Dict[str, Any]] 
         Cage index -> escape path (an (n, 3) array or an object with ``path`` and ``upper``).
     simulation : list of dict, optional
         Rows of ``ebcage simulate``.
+    convergence : list of dict, optional
+        For a run without a history: history rows of reruns at fewer samples
+        (:func:`ebcage.report.convergence.convergence_rows`), drawn as its bound-vs-samples figure.
     """
     scene = result.scene
     doc = result.to_dict() if doc is None else doc
@@ -279,7 +312,7 @@ def run_data(result: Result, *, slices: int = 72, doc: Optional[Dict[str, Any]] 
             "shown_outlines": SHOWN_OUTLINES, "push_directions": [list(d) for d in sweep],
             "diagram": _diagram(pairs, cages), "cspace": cspace.slices(scene, slices),
             "levels": _levels(scene, cages, sd["box"]), "timings": _timings(doc.get("timings", {})),
-            "escape": escapes, "simulation": _simulation(simulation)}
+            "escape": escapes, "simulation": _simulation(simulation), "convergence": _convergence(doc, convergence)}
 
 
 def scene_only_data(scene: Scene, slices: int = 72) -> Dict[str, Any]:
@@ -288,5 +321,6 @@ def scene_only_data(scene: Scene, slices: int = 72) -> Dict[str, Any]:
     return {"kind": "scene", "title": f"ebcage scene: {scene.name}", "version": __version__,
             "provenance": None, "problems": [], "parameters": {}, "stats": {}, "scene": sd, "cages": [],
             "shown_outlines": SHOWN_OUTLINES, "push_directions": [], "diagram": None,
-            "cspace": cspace.slices(scene, slices), "levels": [], "timings": [], "escape": [], "simulation": []}
+            "cspace": cspace.slices(scene, slices), "levels": [], "timings": [], "escape": [], "simulation": [],
+            "convergence": None}
 

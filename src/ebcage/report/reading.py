@@ -36,7 +36,8 @@ from ..scene import Scene
 from ..synthesis import synthesize
 from .data import sha256_text
 
-__all__ = ["ReadResult", "read_result", "result_from_doc", "file_hash", "read_simulation", "load_scene_spec"]
+__all__ = ["ReadResult", "read_result", "result_from_doc", "file_hash", "read_simulation", "load_scene_spec",
+           "options_of", "RUN_KEYS"]
 
 
 @dataclass
@@ -152,21 +153,29 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
     return out
 
 
+#: The keys of a result file that give the options of its run.
+RUN_KEYS = ("samples", "seed", "copies", "lambda", "eps", "nu", "filtration", "periodic")
+
+
+def options_of(doc: Dict[str, Any], threads: int = 0) -> ComplexOptions:
+    """The options of the run that wrote the result ``doc`` (its sampling region from its stats)."""
+    stats = doc.get("stats") if isinstance(doc.get("stats"), dict) else {}
+    return ComplexOptions(samples=doc["samples"], seed=doc["seed"], copies=doc["copies"], lam=doc["lambda"],
+                          eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"], periodic=doc["periodic"],
+                          threads=threads, region=stats.get("region") or "reach")
+
+
 def _rerun(out: ReadResult, name: str, threads: int) -> None:
     """Fill ``out.result.pairs`` by recomputing the complex, or say why not."""
     doc = out.doc
     if any("direction" in c for c in doc["cages"]) or doc.get("sweep"):
         out.rerun = "not rerun (a push sweep): the diagram shows the reported pairs only"
         return
-    keys = ("samples", "seed", "copies", "lambda", "eps", "nu", "filtration", "periodic")
-    if any(doc.get(k) is None for k in keys):
+    if any(doc.get(k) is None for k in RUN_KEYS):
         out.rerun = "not rerun (the file lacks the run's options): the diagram shows the reported pairs only"
         return
     try:
-        opts = ComplexOptions(samples=doc["samples"], seed=doc["seed"], copies=doc["copies"], lam=doc["lambda"],
-                              eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"],
-                              periodic=doc["periodic"], threads=threads)
-        again = synthesize(out.result.scene, opts, threshold=float(doc.get("threshold") or 0.0))
+        again = synthesize(out.result.scene, options_of(doc, threads), threshold=float(doc.get("threshold") or 0.0))
     except SoundnessError:
         raise  # a contradicted bound is a bug to report (exit 3), never a footnote
     except Exception as e:  # noqa: BLE001 - the rerun only adds the diagram's density; say why it is missing

@@ -313,6 +313,44 @@ EB.loadData().then(function (data) {
     pick.addEventListener('change', draw);
     return draw();
   }
+  function convergenceFigure() {
+    const V = D.convergence, hint = document.getElementById('convergence-hint');
+    if (!V || !V.rows.length) {  // a single-pass run: say how to get the figure, draw no empty axes
+      hint.textContent = V ? V.note : '';
+      hint.classList.add('note');
+      document.getElementById('convergence').hidden = true;
+      return Promise.resolve();
+    }
+    hint.textContent += ' Points: ' + V.source + '.' + (V.note ? ' The run ' + V.note + '.' : '');
+    const rows = V.rows, n = function (r) { return r.samples; };
+    const low = rows.filter(function (r) { return r.lower !== null; });
+    const up = rows.filter(function (r) { return r.upper !== null; });
+    const comp = rows.filter(function (r) { return r.complete; });
+    function text(r) {
+      return 'round ' + r.round + ': ' + r.samples + ' samples (' + r.colliding + ' colliding)<br>lower ' +
+        (r.complete ? 'complete cage' : EB.fmt(r.lower, 6)) + (r.upper === null ? '' : ', upper ' + EB.fmt(r.upper, 6)) +
+        (r.gap === null ? '' : '<br>gap ' + EB.fmt(100 * r.gap, 3) + ' %') +
+        (r.seconds === null ? '' : '<br>' + EB.fmt(r.seconds, 3) + ' s');
+    }
+    const traces = [
+      {x: low.map(n), y: low.map(function (r) { return r.lower; }), type: 'scatter', mode: 'lines+markers',
+       name: 'lower (certified)', text: low.map(text), hoverinfo: 'text', marker: {color: 'rgb(31,119,180)'}},
+      {x: up.map(n), y: up.map(function (r) { return r.upper; }), type: 'scatter', mode: 'lines+markers',
+       name: 'upper (escape path)', text: up.map(text), hoverinfo: 'text',
+       line: {dash: 'dash'}, marker: {color: 'rgb(214,39,40)', symbol: 'triangle-down'}}];
+    if (comp.length) {  // infinite energy: named, not drawn
+      hint.textContent += ' A complete cage (no escape at any energy) at ' + comp.map(n).join(', ') + ' samples.';
+    }
+    if (!low.length && !up.length) {
+      hint.classList.add('note');
+      document.getElementById('convergence').hidden = true;
+      return Promise.resolve();
+    }
+    return Plotly.newPlot('convergence', traces, {
+      margin: {l: 60, r: 10, t: 10, b: 45}, hovermode: 'closest', legend: {orientation: 'h', y: 1.12},
+      xaxis: {type: 'log', title: {text: 'samples drawn'}},
+      yaxis: {title: {text: 'escape energy of the best cage'}}}, EB.plotConfig);
+  }
   function simulationFigure() {
     if (!D.simulation.length) return Promise.resolve();
     document.getElementById('simulation-row').hidden = false;
@@ -361,7 +399,7 @@ EB.loadData().then(function (data) {
       yaxis: {title: {text: 'birth (potential of the closing triangle)'}}}, EB.plotConfig).then(function () {
       linkEvents('diagram');
     }));
-    drawn.push(timingFigure(), escapeFigure(), simulationFigure());
+    drawn.push(timingFigure(), escapeFigure(), simulationFigure(), convergenceFigure());
   }
   EB.ready(drawn);
 }).catch(EB.fail);
