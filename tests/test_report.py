@@ -364,3 +364,39 @@ def test_push_sweep_report_shows_every_direction(tmp_path):
     res.to_json(tmp_path / "push.json")
     d = read_data(report_file(tmp_path / "push.json", tmp_path / "p2.html", slices=6).read_text())
     assert d["diagram"]["source"] == "cages" and d["diagram"]["note"]
+
+
+@pytest.mark.slow
+def test_bound_vs_samples_data_history_note_and_convergence_reruns(cup_result, tmp_path, capsys):
+    """Issue 16: the figure's rows are the run's history; a single-pass run's page carries the one-line
+    note instead; --convergence K reruns it at K halved sample counts, each point equal to a direct
+    run at that count, with one progress line per rerun on stderr."""
+    from ebcage.cli import main
+    from ebcage.report.data import NO_HISTORY
+    refined = synthesize(scenes.load("cup"), samples=16_000, seed=3, refine=1)
+    conv = run_data(refined, slices=4)["convergence"]
+    assert [r["samples"] for r in conv["rows"]] == [h["samples"] for h in refined.history] == [9_600, 16_000]
+    assert conv["rows"][-1]["lower"] == pytest.approx(refined.best.energy, rel=1e-7)
+    assert conv["source"] == "refinement rounds"
+    single = run_data(cup_result, slices=4)["convergence"]
+    assert single["rows"] == [] and single["note"] == NO_HISTORY and "--convergence K" in NO_HISTORY
+
+    src = tmp_path / "cup.json"
+    cup_result.to_json(src)
+    assert main(["report", str(src), "--out", str(tmp_path / "c.html"), "--slices", "4", "--no-rerun",
+                 "--convergence", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "convergence 1/2: 7500 samples" in err and "convergence 2/2: 15000 samples" in err
+    rows = page_data((tmp_path / "c.html").read_text())["convergence"]["rows"]
+    assert [r["samples"] for r in rows] == [7_500, 15_000, 30_000]
+    for r in rows[:-1]:  # each rerun is the run of the same seed and options at that count
+        direct = synthesize(scenes.load("cup"), samples=r["samples"], seed=3)
+        assert r["lower"] == pytest.approx(direct.best.energy, rel=1e-7)
+    assert rows[-1]["lower"] == pytest.approx(cup_result.best.energy, rel=1e-7)
+    # a result with a history is drawn from it: no reruns
+    refined.to_json(tmp_path / "refined.json")
+    assert main(["report", str(tmp_path / "refined.json"), "--out", str(tmp_path / "r.html"), "--slices", "4",
+                 "--no-rerun", "--convergence", "2"]) == 0
+    assert "convergence 1/2" not in capsys.readouterr().err
+    assert [r["samples"] for r in page_data((tmp_path / "r.html").read_text())["convergence"]["rows"]] == \
+        [9_600, 16_000]
