@@ -79,6 +79,10 @@ def test_history_round_trips_through_json_and_the_schema(cup_run, tmp_path):
     assert back.to_dict()["history"] == doc["history"] and back.anytime == cup_run.anytime
     assert [r["lower"] for r in back.history] == [r["lower"] for r in cup_run.history]
     np.testing.assert_array_equal(back.history[-1]["pose"], cup_run.history[-1]["pose"])
+    # the report's rerun (for the whole diagram) redoes the first pass and each round: the same cages
+    from ebcage.report.reading import read_result
+    rerun = read_result(path)
+    assert rerun.problems == [] and rerun.rerun.endswith(f"the same {len(cup_run.cages)} cage(s)")
     # a file of before the history (no 'history' key) still loads, with none
     del doc["history"], doc["anytime"]
     old = Result.from_dict(doc)

@@ -398,5 +398,8 @@ def test_bound_vs_samples_data_history_note_and_convergence_reruns(cup_result, t
     assert main(["report", str(tmp_path / "refined.json"), "--out", str(tmp_path / "r.html"), "--slices", "4",
                  "--no-rerun", "--convergence", "2"]) == 0
     assert "convergence 1/2" not in capsys.readouterr().err
+    # the rerun for the diagram redoes the first pass and the round: the file's cages again
+    back = read_result(tmp_path / "refined.json")
+    assert back.problems == [] and back.rerun.endswith(f"the same {len(refined.cages)} cage(s)")
     assert [r["samples"] for r in page_data((tmp_path / "r.html").read_text())["convergence"]["rows"]] == \
         [9_600, 16_000]

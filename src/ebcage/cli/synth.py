@@ -94,7 +94,11 @@ def run(args: argparse.Namespace) -> int:
     check_anytime(args)
     res = run_synthesis(args, scene_from_args(args))
     if args.upper_bound:
+        best = res.best
+        kept = None if best is None or best.upper is None else (best.upper, best.path_length)
         add_upper_bounds(res, progress=count_printer("escape paths", args.quiet))
+        if kept and (best.upper is None or kept[0] < best.upper):  # the anytime search's tighter path
+            best.upper, best.path_length = kept
     print(res.summary(top=args.show))
     write_outputs(args, res)
     return 0

@@ -33,7 +33,7 @@ from ..errors import SceneError, SoundnessError
 from ..options import ComplexOptions
 from ..results import Cage, Result
 from ..scene import Scene
-from ..synthesis import synthesize
+from ..synthesis import CageComplex, synthesize
 from .data import sha256_text
 
 __all__ = ["ReadResult", "read_result", "result_from_doc", "file_hash", "read_simulation", "load_scene_spec",
@@ -165,6 +165,21 @@ def options_of(doc: Dict[str, Any], threads: int = 0) -> ComplexOptions:
                           threads=threads, region=stats.get("region") or "reach")
 
 
+def _again(scene: Scene, doc: Dict[str, Any], threads: int) -> Result:
+    """The run of ``doc`` again: a single pass, or, for a refined or anytime run, its first pass
+    and then one refinement round per row of its history (the same draws, round by round).
+    """
+    opts, threshold = options_of(doc, threads), float(doc.get("threshold") or 0.0)
+    rows = doc.get("history") if isinstance(doc.get("history"), list) else []
+    counts = [r.get("samples") for r in rows if isinstance(r, dict)]
+    if len(counts) < 2 or not all(isinstance(n, int) and n > 0 for n in counts) or counts[-1] != doc["samples"]:
+        return synthesize(scene, opts, threshold=threshold)
+    cc = CageComplex(scene, opts.replace(samples=counts[0]))
+    for a, b in zip(counts, counts[1:]):
+        cc.refine_round(b - a)
+    return cc.cages(threshold=threshold)
+
+
 def _rerun(out: ReadResult, name: str, threads: int) -> None:
     """Fill ``out.result.pairs`` by recomputing the complex, or say why not."""
     doc = out.doc
@@ -175,7 +190,7 @@ def _rerun(out: ReadResult, name: str, threads: int) -> None:
         out.rerun = "not rerun (the file lacks the run's options): the diagram shows the reported pairs only"
         return
     try:
-        again = synthesize(out.result.scene, options_of(doc, threads), threshold=float(doc.get("threshold") or 0.0))
+        again = _again(out.result.scene, doc, threads)
     except SoundnessError:
         raise  # a contradicted bound is a bug to report (exit 3), never a footnote
     except Exception as e:  # noqa: BLE001 - the rerun only adds the diagram's density; say why it is missing
