@@ -182,3 +182,17 @@ def test_cli_anytime_run_writes_its_history(tmp_path, capsys):
     assert doc["anytime"]["stopped_by"] == "complete" and doc["anytime"]["time_limit"] == 60
     assert [r["samples"] for r in doc["history"]] == [20_000] and math.isclose(doc["history"][0]["gap"], 0.0)
     assert errors(RESULT, doc) == []
+
+
+@pytest.mark.slow
+def test_a_round_too_large_for_the_memory_limit_is_halved_then_the_run_stops():
+    from ebcage.options import estimate_memory
+    first = CageComplex(scenes.load("v-push"), samples=10_000, seed=0).colliding
+    # the first pass fits, a doubling does not, half of one does (by the run's own memory estimate)
+    limit = 1.001 * estimate_memory(15_000, first + 5_000, 2)
+    assert estimate_memory(20_000, first + 10_000, 2) > limit
+    res = synthesize_to_gap(scenes.load("v-push"), samples=10_000, seed=0, target_gap=0.01, max_memory=limit)
+    rows = res.history
+    assert res.anytime["stopped_by"] == "memory"
+    assert rows[0]["colliding"] == first and rows[1]["samples"] == 15_000
+    assert all(estimate_memory(r["samples"], r["colliding"], 2) <= limit for r in rows)

@@ -26,7 +26,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 from ._checks import check_int, check_number
 from .errors import ParameterError, SoundnessError
 from .escape import escape_path
-from .options import MAX_SAMPLES, ComplexOptions
+from .options import MAX_SAMPLES, ComplexOptions, estimate_memory
 from .results import Result
 from .scene import Scene
 from .synthesis import CageComplex, Progress
@@ -34,7 +34,7 @@ from .synthesis import CageComplex, Progress
 __all__ = ["synthesize_to_gap", "STOPS", "DEFAULT_GROWTH"]
 
 #: What can end an anytime run (``Result.anytime["stopped_by"]``).
-STOPS = ("target_gap", "complete", "time_limit", "max_samples")
+STOPS = ("target_gap", "complete", "time_limit", "max_samples", "memory")
 #: The default sample budget, as a multiple of the first pass (five doublings).
 DEFAULT_GROWTH = 32
 
@@ -66,6 +66,8 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
     - ``"target_gap"``: ``(upper - lower) / upper <= target_gap`` for the best cage;
     - ``"complete"``: the best cage is complete (no escape at any energy: nothing to refine);
     - ``"max_samples"``: the budget is spent;
+    - ``"memory"``: even an eighth of a doubling would exceed ``max_memory`` (a round that
+      does not fit is halved first);
     - ``"time_limit"``: the next round (predicted from the last one) would end after
       ``time_limit`` seconds.
 
@@ -127,6 +129,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
     left = (lambda: math.inf) if time_limit is None else (lambda: time_limit - (time.perf_counter() - t0))
     uppers: Dict[tuple, Tuple[Optional[float], int]] = {}  # the upper bound depends on the pose only
     search_seconds = 0.0
+    memory = opts.memory_limit
 
     def bracket(res: Result) -> Dict[str, Any]:
         """The history row of a pass: the best cage's bounds (searching its escape path)."""
@@ -173,6 +176,13 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         n = min(cc.samples, budget - cc.samples)
         if n <= 0:
             stop = "max_samples"
+            break
+        # a round that would not fit in memory is halved, down to an eighth of a doubling
+        fits = lambda k: estimate_memory(cc.samples + k, cc.colliding + k, cc.copies) <= memory  # noqa: E731
+        while not fits(n) and n >= 2 * max(1, cc.samples // 8):
+            n //= 2
+        if not fits(n):
+            stop = "memory"
             break
         # a round rebuilds from all colliding samples, and its draws nearly all collide: its time
         # grows with the colliding samples it will have
