@@ -316,6 +316,9 @@ def test_bound_vs_samples_figure(browser, tmp_path):
     assert_clean(browser)
     assert browser.execute_script("return document.getElementById('convergence').hidden") is True
     assert "--convergence K" in browser.find_element(By.ID, "convergence-hint").text
+    # hidden figures and rows take no room: no empty axes, no empty escape or simulation panels
+    for div in ("convergence", "escape-row", "simulation-row"):
+        assert browser.execute_script(f"return getComputedStyle(document.getElementById('{div}')).display") == "none"
 
     single.to_json(tmp_path / "single.json")
     out = report_file(tmp_path / "single.json", tmp_path / "reruns.html", rerun=False, slices=8, convergence=2)
