@@ -21,13 +21,13 @@ from __future__ import annotations
 import dataclasses
 import os
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
 from ._checks import check_bool, check_choice, check_int, check_number, did_you_mean
 from .errors import ParameterError
 
-__all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "estimate_memory",
-           "default_memory_limit", "check_memory"]
+__all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "MemoryEstimate",
+           "memory_estimate", "estimate_memory", "polygon_vertices", "default_memory_limit", "check_memory"]
 
 #: Triangle-value rules of the filtration (see the README's "What the numbers mean").
 FILTRATIONS = ("sharp", "cone", "vertex")
@@ -137,16 +137,98 @@ def _check_names(names: Mapping[str, Any]) -> None:
             raise ParameterError(f"unknown option {k!r}{did_you_mean(k, fields)}; options: {', '.join(fields)}")
 
 
-# Measured on the cup (2026-12): about 1.5 kB per lifted point for the triangulation, its
-# export and the dual graph, plus the drawn samples and the interpreter.
-_BYTES_PER_LIFTED = 1600
-_BYTES_PER_SAMPLE = 80
-_BASE_BYTES = 150e6
+# Peak resident memory of a run, measured (2026-12, ru_maxrss of a child process) on the built-in
+# scenes at 5k-400k samples, copies 1-4, periodic or not, 1-2 threads, and on 5,000-50,000-gon
+# parts, then rounded up.  Per lifted point (2R + 1 per colliding sample): the CGAL regular
+# triangulation (about 6.4 cells of ~110 B and a ~70 B vertex), its canonical numbering (~80 B
+# per cell while it runs), the exported tetrahedra, neighbours and alpha flags (37 B per cell),
+# the dual graph (a class-key hash map per node, 12 B per edge) and the persistence sort (two
+# 16 B buffers per edge plus the union-find arrays); the plain stack keeps every translate as a
+# node, hence more.  Per drawn sample: the candidate poses, their depths and the kept rows.
+# Per polygon vertex: the convex tiling and depth pieces (CGAL partition, shapely cuts), the
+# packed arrays, the hull, and the vertex index of the symmetry test; all linear in vertices.
+_BASE_BYTES = 150e6           # interpreter, numpy, shapely, matplotlib, the compiled core
+_RUN_BYTES = 15e6             # a run's fixed buffers (thread stacks, first-call allocations)
+_BYTES_PER_LIFTED = 1500
+_BYTES_PER_LIFTED_PLAIN = 1750
+_BYTES_PER_SAMPLE = 60
+_BYTES_PER_VERTEX = 1500
 
 
-def estimate_memory(samples: int, colliding: int, copies: int) -> float:
-    """Estimated peak memory in bytes of a run (``colliding`` may be 0 before sampling)."""
-    return _BASE_BYTES + _BYTES_PER_SAMPLE * samples + _BYTES_PER_LIFTED * colliding * (2 * copies + 1)
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """Estimated peak memory of a run in bytes, by cause (see :func:`memory_estimate`).
+
+    ``base``: the interpreter, its modules and a run's fixed buffers; ``polygons``: what the
+    part's and the gripper's polygons take (convex pieces, depth pieces, indexes), for
+    ``part_vertices`` and ``gripper_vertices`` (holes and an unsimplified original included);
+    ``samples``: the ``sample_count`` drawn poses and the complex built on the ``colliding``
+    ones (0 before sampling: then only the draws are counted).
+    """
+
+    base: float
+    polygons: float
+    samples: float
+    part_vertices: int = 0
+    gripper_vertices: int = 0
+    sample_count: int = 0
+    colliding: int = 0
+
+    @property
+    def total(self) -> float:
+        return self.base + self.polygons + self.samples
+
+    @property
+    def cause(self) -> str:
+        """``"polygons"`` or ``"samples"``: the larger of the two parts that grow."""
+        return "polygons" if self.polygons > self.samples else "samples"
+
+
+def polygon_vertices(scene: Any) -> Tuple[int, int]:
+    """Vertices of a scene's part (shell and holes) and of its gripper (polygons and their
+    holes), each with those of the unsimplified ``original`` (exact tests use its tilings).
+
+    Examples
+    --------
+    >>> from ebcage.library import scenes
+    >>> polygon_vertices(scenes.load("cup"))
+    (32, 12)
+    """
+    part = gripper = 0
+    while scene is not None:
+        part += sum(len(r) for r in (scene.polygon, *scene.holes))
+        gripper += sum(len(r) for r in scene.gripper)
+        gripper += sum(len(h) for hs in (scene.gripper_holes or ()) for h in hs)
+        scene = getattr(scene, "original", None)
+    return int(part), int(gripper)
+
+
+def memory_estimate(samples: int, colliding: int, copies: int, scene: Any = None,
+                    periodic: bool = True) -> MemoryEstimate:
+    """Estimated peak memory of a run of ``samples`` draws of which ``colliding`` collide (0
+    before sampling), with ``2 copies + 1`` lifted copies, for ``scene``'s polygons (None: not
+    counted).
+
+    Examples
+    --------
+    >>> from ebcage.library import scenes
+    >>> est = memory_estimate(200_000, 25_000, 2, scenes.load("cup"))
+    >>> round(est.total / 1e9, 2), est.cause
+    (0.36, 'samples')
+    """
+    part, gripper = (0, 0) if scene is None else polygon_vertices(scene)
+    per_lifted = _BYTES_PER_LIFTED if periodic else _BYTES_PER_LIFTED_PLAIN
+    grows = _RUN_BYTES + _BYTES_PER_SAMPLE * samples + per_lifted * colliding * (2 * copies + 1)
+    return MemoryEstimate(base=_BASE_BYTES, polygons=float(_BYTES_PER_VERTEX * (part + gripper)),
+                          samples=float(grows), part_vertices=part, gripper_vertices=gripper,
+                          sample_count=int(samples), colliding=int(colliding))
+
+
+def estimate_memory(samples: int, colliding: int, copies: int, scene: Any = None, periodic: bool = True) -> float:
+    """Estimated peak memory in bytes of a run (``colliding`` may be 0 before sampling); the
+    total of :func:`memory_estimate`.
+    """
+    return memory_estimate(samples, colliding, copies, scene, periodic).total
 
 
 def default_memory_limit() -> float:
@@ -164,8 +246,32 @@ def default_memory_limit() -> float:
         return float("inf")
 
 
-def check_memory(estimate: float, limit: float, stage: str) -> None:
-    if estimate > limit:
-        raise ParameterError(
-            f"estimated memory {estimate / 1e9:.3g} GB for the {stage} exceeds the limit "
-            f"{limit / 1e9:.3g} GB; take fewer samples or raise --max-memory (GB)")
+def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: str) -> None:
+    """Refuse a run whose ``estimate`` (bytes, or a :class:`MemoryEstimate`, whose message then
+    names the cause: the sample count or the polygons' size) exceeds ``limit`` bytes.
+
+    Examples
+    --------
+    >>> check_memory(memory_estimate(1_000, 0, 2), 1e9, "sampling")  # fits: nothing happens
+    >>> check_memory(MemoryEstimate(base=1.5e8, polygons=1.5e8, samples=1e7, part_vertices=99_988,
+    ...                             gripper_vertices=12), 2e8, "sampling")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: estimated memory 0.31 GB ... (99,988 part and 12 gripper vertices) take 0.15 GB; ...
+    """
+    total = estimate.total if isinstance(estimate, MemoryEstimate) else float(estimate)
+    if total <= limit:
+        return
+    head = f"estimated memory {total / 1e9:.3g} GB for the {stage} exceeds the limit {limit / 1e9:.3g} GB"
+    if not isinstance(estimate, MemoryEstimate):
+        raise ParameterError(f"{head}; take fewer samples or raise --max-memory (GB)")
+    if estimate.base > limit:
+        raise ParameterError(f"{head}: even an empty run takes {estimate.base / 1e9:.3g} GB; "
+                             "raise --max-memory (GB)")
+    if estimate.cause == "polygons":
+        raise ParameterError(f"{head}: the polygons ({estimate.part_vertices:,} part and "
+                             f"{estimate.gripper_vertices:,} gripper vertices) take {estimate.polygons / 1e9:.3g} GB; "
+                             "simplify them (e.g. ebcage import --max-vertices N) or raise --max-memory (GB)")
+    counted = f" ({estimate.colliding:,} in collision)" if estimate.colliding else ""
+    raise ParameterError(f"{head}: {estimate.sample_count:,} samples{counted} take {estimate.samples / 1e9:.3g} GB; "
+                         "take fewer samples or raise --max-memory (GB)")

@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, Optional
 
 from ..analysis import add_upper_bounds
 from ..errors import ParameterError
+from ..options import check_memory, memory_estimate
 from ..results import Result
 from ..scene import Scene
 from ..synthesis import synthesize
@@ -27,8 +28,14 @@ from ._common import (
 
 
 def register(sub: "argparse._SubParsersAction") -> None:
-    p = sub.add_parser("synth", help="synthesise energy-bounded cages of a scene")
+    p = sub.add_parser("synth", help="synthesise energy-bounded cages of a scene",
+                       description="Synthesise energy-bounded cages of a scene.  --save-scene writes the "
+                                   "(composed) scene before the synthesis starts; with --scene-only the "
+                                   "command stops there (ebcage import ... --out scene.json also writes "
+                                   "scenes, from mesh, CAD and URDF files).")
     add_scene_options(p)
+    p.add_argument("--scene-only", action="store_true",
+                   help="with --save-scene: write the scene and exit without synthesising")
     add_run_options(p, 200_000)
     p.add_argument("--out", metavar="RESULT.json", help="write the result as JSON")
     p.add_argument("--plot", metavar="FIG.png", help="write a figure of the cages and the diagram")
@@ -79,20 +86,40 @@ def round_printer(quiet: bool) -> Optional[Callable[[Dict[str, Any]], None]]:
 
 def run_synthesis(args: argparse.Namespace, scene: Scene) -> Result:
     """Synthesis with a command's options (shared by synth and demo)."""
+    options = complex_options(args)
+    # the polygons' share, before any work (the core's stages check the samples' as they go)
+    check_memory(memory_estimate(options.samples, 0, options.copies, scene, options.periodic),
+                 options.memory_limit, "sampling")
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
     if getattr(args, "target_gap", None) is not None:
         from ..anytime import synthesize_to_gap
-        return synthesize_to_gap(scene, complex_options(args), target_gap=args.target_gap,
+        return synthesize_to_gap(scene, options, target_gap=args.target_gap,
                                  time_limit=args.time_limit, max_samples=args.max_samples,
                                  threshold=args.threshold, top=args.top, on_round=round_printer(args.quiet))
-    return synthesize(scene, complex_options(args), threshold=args.threshold, top=args.top,
+    return synthesize(scene, options, threshold=args.threshold, top=args.top,
                       progress=progress_printer(args.quiet))
+
+
+def check_scene_only(args: argparse.Namespace) -> None:
+    """--scene-only needs --save-scene and takes no result option."""
+    if not args.scene_only:
+        return
+    if not args.save_scene:
+        raise ParameterError("--scene-only writes the scene of --save-scene FILE.json: give --save-scene too")
+    for flag in ("out", "plot", "upper_bound", "target_gap"):
+        if getattr(args, flag, None):
+            raise ParameterError(f"--scene-only runs no synthesis, so --{flag.replace('_', '-')} does not "
+                                 "apply; drop one of them")
 
 
 def run(args: argparse.Namespace) -> int:
     check_anytime(args)
-    res = run_synthesis(args, scene_from_args(args))
+    check_scene_only(args)
+    scene = scene_from_args(args)  # writes --save-scene now, so an interrupted run keeps it
+    if args.scene_only:
+        return 0
+    res = run_synthesis(args, scene)
     if args.upper_bound:
         best = res.best
         kept = None if best is None or best.upper is None else (best.upper, best.path_length)
