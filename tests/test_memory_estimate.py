@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,3 +140,58 @@ def test_cli_refuses_too_many_samples_naming_them(capsys):
     assert main(["synth", "cup", "--samples", "5000000", "--max-memory", "0.25", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "5,000,000 samples" in err[0] and "fewer samples" in err[0], err
+
+
+def comb_gripper_scene(teeth):
+    """The cup with its floor's top a comb of ``teeth`` vertices 0.2 mm apart (far finer than rho)."""
+    from ebcage.scene import Scene
+    cup = scenes.load("cup")
+    cx, cy = cup.centroid
+    xs = np.linspace(cx - 0.1, cx + 0.1, teeth)
+    top = np.column_stack([xs, cy - 0.035 + 0.002 * (np.arange(teeth) % 2)])
+    floor = np.vstack([[[cx - 0.1, cy - 0.06], [cx + 0.1, cy - 0.06]], top[::-1]])
+    return Scene(cup.polygon, [floor, *cup.gripper[1:]], cup.potential, name="comb")
+
+
+def test_reach_region_of_a_many_vertex_gripper_is_small_and_holds_the_reach():
+    import shapely
+
+    from ebcage.sampling import _workspace, reach_region
+    scene = comb_gripper_scene(800)
+    region, fraction = reach_region(scene)
+    # the simplified outline is grown: a few hundred vertices, not GEOS's noded offset arcs
+    assert shapely.get_num_coordinates(region) < 2_000
+    # every workspace point within rho of the gripper is in the region (a superset is sound)
+    x0, y0, x1, y1 = _workspace(scene)
+    rng = np.random.default_rng(7)
+    pts = rng.uniform([x0, y0], [x1, y1], size=(20_000, 2))
+    near = shapely.distance(shapely.union_all([shapely.Polygon(g) for g in scene.gripper]),
+                            shapely.points(pts)) < scene.rho
+    assert near.any() and shapely.intersects_xy(region, pts[near, 0], pts[near, 1]).all()
+    # and not much more: the share of the workspace within 1.5 rho bounds it
+    within = shapely.distance(shapely.union_all([shapely.Polygon(g) for g in scene.gripper]),
+                              shapely.points(pts)) < 1.5 * scene.rho
+    assert fraction <= within.mean() + 0.01
+
+
+@linux_only
+def test_reach_region_memory_is_linear_in_gripper_vertices():
+    # GEOS's buffer of the 800-vertex comb itself peaked 230 MB above the start (quadratic)
+    child = r"""
+import sys
+sys.path.insert(0, sys.argv[1])
+from test_memory_estimate import comb_gripper_scene
+from ebcage.sampling import reach_region
+def status(key):
+    for line in open("/proc/self/status"):
+        if line.startswith(key + ":"):
+            return int(line.split()[1]) * 1024
+scene = comb_gripper_scene(800)
+before = status("VmRSS")
+reach_region(scene)
+print(status("VmHWM") - before)
+"""
+    p = subprocess.run([sys.executable, "-c", child, str(Path(__file__).parent)], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert int(p.stdout.split()[-1]) < 20e6

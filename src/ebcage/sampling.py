@@ -49,13 +49,35 @@ def _workspace(scene: Scene) -> Tuple[float, float, float, float]:
     return cx - l, cy - l, cx + l, cy + l
 
 
+# Above this many vertices a gripper polygon is simplified before it is grown (see _grown).
+_SIMPLIFY_ABOVE = 500
+
+
+def _grown(polygon: np.ndarray, rho: float):
+    """The polygon grown by rho (shapely, 32 segments a quarter circle).
+
+    GEOS nodes every pair of offset arcs that overlap, which for a long wiggly outline is
+    quadratic (a 2,000-tooth comb took 1.4 GB): a larger polygon is first simplified within
+    tol = rho / 4 (every point of it then lies within tol of the simplified one, Douglas-Peucker
+    keeping each dropped chain within tol of its segment) and grown by rho + 2 tol, which holds
+    its whole reach (the chords lose far less than tol).  A larger drawing region costs draws,
+    never soundness.
+    """
+    import shapely
+    shape = shapely.Polygon(polygon)
+    if len(polygon) <= _SIMPLIFY_ABOVE:
+        return shape.buffer(rho, quad_segs=32)
+    tol = 0.25 * rho
+    return shape.simplify(tol, preserve_topology=True).buffer(rho + 2 * tol, quad_segs=32)
+
+
 @lru_cache(maxsize=8)  # scenes hash by identity
 def _reach(scene: Scene):
     import shapely
     box = shapely.box(*_workspace(scene))
     # buffer vertices lie on the offset arcs, so the polygon lies inside the true region:
     # it can only lose grazing poses, never add any
-    grown = shapely.union_all([shapely.Polygon(p).buffer(scene.rho, quad_segs=32) for p in scene.gripper])
+    grown = shapely.union_all([_grown(p, scene.rho) for p in scene.gripper])
     region = grown.intersection(box)
     shapely.prepare(region)
     return region, float(region.area / box.area), region.bounds
