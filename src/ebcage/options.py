@@ -146,7 +146,9 @@ def _check_names(names: Mapping[str, Any]) -> None:
 # 16 B buffers per edge plus the union-find arrays); the plain stack keeps every translate as a
 # node, hence more.  Per drawn sample: the candidate poses, their depths and the kept rows.
 # Per polygon vertex: the convex tiling and depth pieces (CGAL partition, shapely cuts), the
-# packed arrays, the hull, and the vertex index of the symmetry test; all linear in vertices.
+# packed arrays, the hull, the reach region and the vertex index of the symmetry test; all
+# linear in vertices.  The per-pose collision tests hold one placed piece per thread: their
+# time grows with the pieces, their memory does not.
 _BASE_BYTES = 150e6           # interpreter, numpy, shapely, matplotlib, the compiled core
 _RUN_BYTES = 15e6             # a run's fixed buffers (thread stacks, first-call allocations)
 _BYTES_PER_LIFTED = 1500
@@ -271,7 +273,8 @@ def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: st
     if estimate.cause == "polygons":
         raise ParameterError(f"{head}: the polygons ({estimate.part_vertices:,} part and "
                              f"{estimate.gripper_vertices:,} gripper vertices) take {estimate.polygons / 1e9:.3g} GB; "
-                             "simplify them (e.g. ebcage import --max-vertices N) or raise --max-memory (GB)")
+                             "simplify them (ebcage.importing.simplify_inner; ebcage import --max-vertices N "
+                             "for mesh, CAD and SVG files) or raise --max-memory (GB)")
     counted = f" ({estimate.colliding:,} in collision)" if estimate.colliding else ""
     raise ParameterError(f"{head}: {estimate.sample_count:,} samples{counted} take {estimate.samples / 1e9:.3g} GB; "
                          "take fewer samples or raise --max-memory (GB)")
