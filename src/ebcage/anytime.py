@@ -75,8 +75,9 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
     keeps refining (more samples can only raise the certified bounds) until the budget or the
     time ends.  The rounds depend only on the scene, the options (seed included), the target
     and the budget: the same seed gives the same rounds and the same result, unless the time
-    limit (the one stop that depends on the machine) or an escape search cut short by
-    ``escape_time_limit`` intervenes.
+    limit (the one stop that depends on the machine's speed), an escape search cut short by
+    ``escape_time_limit``, or the memory limit (by default 75 % of the machine's memory)
+    intervenes.
 
     Parameters
     ----------
