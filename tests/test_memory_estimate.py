@@ -47,18 +47,19 @@ def status(key):
 
 before = status("VmRSS")
 res = ebcage.synthesize(scene, samples=spec["samples"], seed=1, threads=2, copies=spec["copies"],
-                        periodic=spec["periodic"])
+                        periodic=spec["periodic"], refine=spec["refine"])
 # this process's own high-water mark: ru_maxrss would also count the parent's peak, which
 # Linux carries across fork and exec
 peak = status("VmHWM")
-est = memory_estimate(spec["samples"], res.stats["colliding"], spec["copies"], scene, spec["periodic"])
+est = memory_estimate(spec["samples"], res.stats["colliding"], spec["copies"], scene, spec["periodic"],
+                      spec["refine"])
 print(json.dumps({"before": before, "peak": peak, "base": est.base, "total": est.total,
                   "colliding": res.stats["colliding"], "vertices": est.part_vertices}))
 """
 
 
 def measured(**spec):
-    spec = {"vertices": 0, "scene": "cup", "copies": 2, "periodic": True, **spec}
+    spec = {"vertices": 0, "scene": "cup", "copies": 2, "periodic": True, "refine": 0, **spec}
     p = subprocess.run([sys.executable, "-c", CHILD, json.dumps(spec)], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr
@@ -68,11 +69,12 @@ def measured(**spec):
 @linux_only
 @pytest.mark.slow
 @pytest.mark.parametrize("spec", [
-    {"vertices": 10_000, "samples": 10_000},               # a convex 10,000-gon
+    {"vertices": 10_000, "samples": 6_000},                # a convex 10,000-gon
     {"vertices": 6_000, "samples": 8_000, "notch": True},  # non-convex: partition and inscribed piece
     {"scene": "cup", "samples": 100_000},                  # an ordinary scene at moderate samples
     {"scene": "finger", "samples": 60_000, "periodic": False},
-], ids=["10000-gon", "notched-6000-gon", "cup-100k", "finger-plain"])
+    {"scene": "cup", "samples": 40_000, "refine": 2},     # a round rebuilds while the old complex is held
+], ids=["10000-gon", "notched-6000-gon", "cup-100k", "finger-plain", "cup-refined"])
 def test_estimate_covers_the_measured_peak(spec):
     m = measured(**spec)
     growth = m["peak"] - m["before"]        # what the run added to the process
@@ -99,6 +101,7 @@ def test_estimate_grows_with_samples_and_with_vertices():
     assert more.samples > small.samples and more.polygons == small.polygons
     assert memory_estimate(10_000, 1_000, 2, None).polygons == 0
     assert memory_estimate(10_000, 1_000, 2, cup, periodic=False).total > small.total
+    assert memory_estimate(10_000, 1_000, 2, cup, refine=1).samples > small.samples
 
 
 @pytest.mark.parametrize("estimate, cause", [

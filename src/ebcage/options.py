@@ -206,10 +206,11 @@ def polygon_vertices(scene: Any) -> Tuple[int, int]:
 
 
 def memory_estimate(samples: int, colliding: int, copies: int, scene: Any = None,
-                    periodic: bool = True) -> MemoryEstimate:
+                    periodic: bool = True, refine: int = 0) -> MemoryEstimate:
     """Estimated peak memory of a run of ``samples`` draws of which ``colliding`` collide (0
     before sampling), with ``2 copies + 1`` lifted copies, for ``scene``'s polygons (None: not
-    counted).
+    counted).  With ``refine`` rounds the complex counts twice: a round rebuilds it while the
+    previous one is still held.
 
     Examples
     --------
@@ -220,17 +221,19 @@ def memory_estimate(samples: int, colliding: int, copies: int, scene: Any = None
     """
     part, gripper = (0, 0) if scene is None else polygon_vertices(scene)
     per_lifted = _BYTES_PER_LIFTED if periodic else _BYTES_PER_LIFTED_PLAIN
-    grows = _RUN_BYTES + _BYTES_PER_SAMPLE * samples + per_lifted * colliding * (2 * copies + 1)
+    rebuilds = 2 if refine else 1
+    grows = _RUN_BYTES + _BYTES_PER_SAMPLE * samples + rebuilds * per_lifted * colliding * (2 * copies + 1)
     return MemoryEstimate(base=_BASE_BYTES, polygons=float(_BYTES_PER_VERTEX * (part + gripper)),
                           samples=float(grows), part_vertices=part, gripper_vertices=gripper,
                           sample_count=int(samples), colliding=int(colliding))
 
 
-def estimate_memory(samples: int, colliding: int, copies: int, scene: Any = None, periodic: bool = True) -> float:
+def estimate_memory(samples: int, colliding: int, copies: int, scene: Any = None, periodic: bool = True,
+                    refine: int = 0) -> float:
     """Estimated peak memory in bytes of a run (``colliding`` may be 0 before sampling); the
     total of :func:`memory_estimate`.
     """
-    return memory_estimate(samples, colliding, copies, scene, periodic).total
+    return memory_estimate(samples, colliding, copies, scene, periodic, refine).total
 
 
 def default_memory_limit() -> float:

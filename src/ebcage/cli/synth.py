@@ -88,7 +88,7 @@ def run_synthesis(args: argparse.Namespace, scene: Scene) -> Result:
     """Synthesis with a command's options (shared by synth and demo)."""
     options = complex_options(args)
     # the polygons' share, before any work (the core's stages check the samples' as they go)
-    check_memory(memory_estimate(options.samples, 0, options.copies, scene, options.periodic),
+    check_memory(memory_estimate(options.samples, 0, options.copies, scene, options.periodic, options.refine),
                  options.memory_limit, "sampling")
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
