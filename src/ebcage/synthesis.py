@@ -17,7 +17,7 @@ from ._checks import check_choice, check_int, check_number, check_pose
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
-from .options import FILTRATIONS, ComplexOptions, check_memory, estimate_memory
+from .options import FILTRATIONS, ComplexOptions, check_memory, memory_estimate
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
@@ -66,7 +66,7 @@ class CageComplex:
         say = progress or (lambda stage, seconds: None)
         limit = opts.memory_limit
         copies = self.copies
-        check_memory(estimate_memory(self.samples, 0, copies), limit, "sampling")
+        check_memory(memory_estimate(self.samples, 0, copies, scene, opts.periodic, opts.refine), limit, "sampling")
         t0 = time.perf_counter()
         self.region, self.refine_rounds = opts.region, opts.refine
         first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
@@ -103,7 +103,7 @@ class CageComplex:
         (4000, 12000)
         """
         n = check_int(samples, "samples", 1)
-        check_memory(estimate_memory(self.samples + n, self.colliding + n, self.copies),
+        check_memory(memory_estimate(self.samples + n, self.colliding + n, self.copies, self.scene, self.periodic, 1),
                      self.options.memory_limit, "refinement")
         self.samples += n
         rec = self._round(n, progress or (lambda stage, seconds: None))
@@ -195,7 +195,8 @@ class CageComplex:
         self.hits = hits
         self.colliding = len(hits.poses)
         self.lifted: LiftedSamples = lift(hits.poses, hits.depth, scene.rho, self.lam, copies, self.eps, self.nu)
-        check_memory(estimate_memory(self.samples, self.lifted.samples, copies), limit, "triangulation")
+        check_memory(memory_estimate(self.samples, self.lifted.samples, copies, scene, self.periodic,
+                                     len(self.refinement)), limit, "triangulation")
         self.timings["sampling"] = time.perf_counter() - t0
         say("sampling", self.timings["sampling"])
 

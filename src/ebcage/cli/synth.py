@@ -9,7 +9,6 @@ from typing import Any, Callable, Dict, Optional
 
 from ..analysis import add_upper_bounds
 from ..errors import ParameterError
-from ..options import check_memory, memory_estimate
 from ..results import Result
 from ..scene import Scene
 from ..synthesis import synthesize
@@ -86,10 +85,7 @@ def round_printer(quiet: bool) -> Optional[Callable[[Dict[str, Any]], None]]:
 
 def run_synthesis(args: argparse.Namespace, scene: Scene) -> Result:
     """Synthesis with a command's options (shared by synth and demo)."""
-    options = complex_options(args)
-    # the polygons' share, before any work (the core's stages check the samples' as they go)
-    check_memory(memory_estimate(options.samples, 0, options.copies, scene, options.periodic, options.refine),
-                 options.memory_limit, "sampling")
+    options = complex_options(args)  # the synthesis checks the memory estimate before any work
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
     if getattr(args, "target_gap", None) is not None:
