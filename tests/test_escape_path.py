@@ -207,7 +207,7 @@ def test_ring_spin_has_no_escape():
 
 def test_budget_exhaustion_is_reported():
     s = ebcage.library.scenes.load("cup")
-    res = escape_path(s, CUP_POSE, max_nodes=50)
+    res = escape_path(s, CUP_POSE, max_nodes=50, planner="lattice")  # the lattice's budget (OMPL would find one)
     assert not res.found and res.upper is None and not res.exhausted
     assert res.expanded <= 50
 

@@ -34,6 +34,7 @@ Examples
 from __future__ import annotations
 
 import heapq
+import importlib.util
 import itertools
 import math
 import time
@@ -43,7 +44,7 @@ from typing import List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._checks import check_instance, check_int, check_number, check_pose
+from ._checks import check_choice, check_instance, check_int, check_number, check_pose
 from .clearance import translation_is_free
 from .errors import ParameterError
 from .scene import Scene
@@ -71,9 +72,8 @@ class EscapePath:
         bound on the minimum escape energy.  None when no path was found.
     path : numpy.ndarray, shape (k, 3)
         Poses ``(x, y, theta)``; ``path[0]`` is exactly the given pose, the last pose is
-        beyond the gripper's reach.  Consecutive poses are joined by straight segments
-        in (x, y, theta) (theta not wrapped), each certified collision-free.  Only the
-        start pose when no path was found.
+        beyond the gripper's reach.  Consecutive poses are joined by straight segments in
+        (x, y, theta) (theta not wrapped), each certified free.  Only the start if not found.
     found : bool
         Whether a path was found within the budget.
     expanded : int
@@ -84,16 +84,15 @@ class EscapePath:
         True when the search ran out of reachable lattice poses (not out of budget): no
         path exists on these lattices.  This is not a proof that the part cannot escape.
     exit_direction : numpy.ndarray or None
-        Unit vector (dx, dy): from the last pose, translating the part along this ray
-        never meets the gripper and never raises the potential, so the part leaves to
-        infinity at no extra energy.
+        Unit vector (dx, dy): translating the part from the last pose along it never meets
+        the gripper nor raises the potential (it leaves to infinity at no extra energy).
     resolution : tuple of float
         The lattice spacing ``(h, dtheta)`` of the pass that found the path (else the first).
     evaluated : int
         Poses at which the clearance was computed (lattice nodes and bisection points).
     method : str
-        Which search found the path: ``"lattice"`` with its axis angle and spacing, e.g.
-        ``"lattice(angle=45deg, h=0.0031)"``; ``""`` when none did.
+        Which search found the path: ``"lattice(angle=45deg, h=0.0031)"`` (axis angle and
+        spacing), ``"ompl(PRM+gaps, level bisection)"`` (the planner); ``""`` when none did.
     passes : int
         Lattice searches run (axis angles and spacings tried).
     """
@@ -476,7 +475,7 @@ class LatticeEscapeSearch:
 def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                 time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
-                angles: Optional[Sequence[float]] = None, refinements: int = 2) -> EscapePath:
+                angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto") -> EscapePath:
     """Certified escape path of least maximal potential, searched on lattices of poses.
 
     Runs :class:`LatticeEscapeSearch` on a lattice with axes at each of ``angles`` (default
@@ -484,8 +483,9 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     angle are followed), then, while budget remains and the best path is not yet
     ``good_enough``, on lattices of half the spacing (``refinements`` times, as long as the
     lattice fits in memory), so that exits narrower than the first spacing are found.
-    The path with the lowest maximal potential is returned; every one of its segments is
-    certified collision-free (see the module docstring).
+    Then, if no lattice path is ``good_enough`` (or none was found), an OMPL planner searches
+    in the time left (:func:`ebcage.escape_planner.plan_escape`).  The path of lowest maximal
+    potential is returned; each of its segments is certified free (see the module docstring).
 
     Parameters
     ----------
@@ -512,6 +512,8 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         Axis angles of the lattices (radians).
     refinements : int
         How many times the spacing may be halved.
+    planner : {"auto", "lattice", "ompl"}
+        ``"auto"``: lattices in half the time limit, then OMPL if installed; or only the one.
 
     Returns
     -------
@@ -544,6 +546,8 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     time_limit = check_number(time_limit, "time_limit", positive=True)
     min_fraction = check_number(min_fraction, "min_fraction", positive=True, maximum=1.0)
     refinements = check_int(refinements, "refinements", 0, 6)
+    planner = check_choice(planner, "planner", ("auto", "lattice", "ompl"))
+    use_ompl = planner == "ompl" or (planner == "auto" and importlib.util.find_spec("ompl") is not None)
     h, dth = _resolution(scene, resolution)
     cert = SegmentCertifier(scene, threads, min_fraction)
     depth0 = cert.depth(q0.reshape(1, 3))[0]
@@ -552,13 +556,14 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                              f"(penetration depth {depth0:.3g}); give a collision-free pose")
     angles = lattice_angles(scene) if angles is None else [float(a) for a in angles]
     deadline = t_start + time_limit
+    lattice_deadline = t_start + (0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0) * time_limit
     best = EscapePath(upper=None, path=q0.reshape(1, 3).copy(), found=False, expanded=0, seconds=0.0,
                       resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - 1e-9)))))
     expanded, passes, exhausted = 0, 0, True
     for level in range(refinements + 1):
         scale = 0.5 ** level
         for angle in angles:
-            if time.perf_counter() > deadline or expanded >= max_nodes or (
+            if time.perf_counter() > lattice_deadline or expanded >= max_nodes or (
                     best.found and good_enough is not None and best.upper <= good_enough):
                 break
             search = LatticeEscapeSearch(scene, q0, h * scale, dth * scale, angle, cert)
@@ -570,7 +575,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
             if bool(search.beyond(np.array(q0[0]), np.array(q0[1]))):
                 return replace(best, upper=0.0, found=True, seconds=time.perf_counter() - t_start,
                                exit_direction=search.exit_direction(q0[0], q0[1]), method="start is beyond reach")
-            path, done = search.run(max_nodes - expanded, deadline)
+            path, done = search.run(max_nodes - expanded, lattice_deadline)
             passes += 1
             expanded += search.expanded
             exhausted &= done
@@ -583,5 +588,13 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                                    method=f"lattice(angle={math.degrees(angle):.0f}deg, h={search.lattice.h:.4g})")
         if best.found and good_enough is None:
             break  # the default: refine only to find a path at all
+    if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and (good_enough is None or
+                                                                            best.upper <= good_enough)):
+        from .escape_planner import plan_escape  # (exhausted lattices hint at a closed cage: less time)
+        plan = plan_escape(scene, q0, (deadline - time.perf_counter()) * (0.25 if exhausted and passes else 1.0),
+                           threads=threads, good_enough=good_enough, certifier=cert)
+        if plan.found and (not best.found or plan.upper < best.upper):  # keep the better
+            best = replace(best, upper=plan.upper, path=plan.path, found=True, method=plan.method,
+                           exit_direction=plan.exit_direction)
     return replace(best, expanded=expanded, seconds=time.perf_counter() - t_start, evaluated=cert.evaluated,
-                   exhausted=exhausted and not best.found, passes=passes)
+                   exhausted=exhausted and passes > 0 and not best.found, passes=passes)

@@ -1,0 +1,475 @@
+"""Escape paths planned with OMPL: certified upper bounds through narrow exits.
+
+:func:`plan_escape` searches a path from a pose to a pose *beyond the gripper's reach*
+with a sampling-based planner of OMPL (``pip install ebcage[planning]``), by bisection on
+the energy level ``E``: a pose is valid when its clearance (:func:`ebcage.clearance.clearance`,
+a lower bound on the part-gripper distance) is at least ``margin`` and ``P(q) <= P(pose) + E``.
+OMPL's motion validator is ebcage's :class:`~ebcage.escape.SegmentCertifier` (the clearance
+sum rule with bisection, see :mod:`ebcage.escape`), not a discrete check, so every motion
+the planner uses is certified collision-free over its whole length; the returned path is
+certified once more, segment by segment, and rejected if any segment fails.  A start pose
+in contact (clearance below ``margin``) first leaves by a short pure translation certified
+by the exact swept-region test.  ``P`` is linear in ``x, y``, so its maximum on a segment
+is at an end: ``upper = max P over the path's poses - P(pose)`` is an energy with which the
+part provably escapes.
+
+Narrow exits: pairs of gripper pieces closer than the part's diameter are *gaps*; where the
+part fits through one (its width across the gap, at some angle, is below the gap's width)
+the planner samples poses along the gap's axis at those angles as well as uniformly, with
+PRM (a roadmap, which keeps such rare samples; OMPL's samplers are replaced through
+``setValidStateSamplerAllocator``).  Without gaps RRTConnect is used.  A failed level is
+no proof that no path exists there: the bisection only narrows the upper bound.
+
+Randomness: the samplers here use NumPy's generator seeded with ``seed``; OMPL's own
+generator is seeded once per process (``ompl.util.RNG.setSeed``, honoured only before
+OMPL's first random draw), and planning under a time limit depends on the machine's speed,
+so runs are reproducible only up to that.
+
+Examples
+--------
+>>> import ebcage
+>>> scene = ebcage.library.scenes.load("cup")
+>>> res = plan_escape(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0), time_limit=3.0)
+>>> res.found, bool(9.81 * 0.06 <= res.upper <= 1.1 * 9.81 * 0.06)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ._checks import check_choice, check_instance, check_int, check_number, check_pose
+from .errors import EbcageError, ParameterError
+from .escape import LatticeEscapeSearch, SegmentCertifier
+from .scene import Scene
+
+__all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS"]
+
+#: OMPL planners :func:`plan_escape` accepts ("auto": PRM with gap sampling, else RRTConnect).
+PLANNERS = ("auto", "RRTConnect", "PRM", "RRTstar", "BITstar")
+# Angles tried for the part's width across a gap, and deepest bisection of one motion.
+_ANGLES = 1440
+_MAX_DEPTH = 16
+# Shortest time given to one level after the first success (seconds).
+_MIN_ATTEMPT = 0.25
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A narrow exit between two gripper pieces: ``mid`` its centre, ``normal`` the unit
+    vector across it, ``width`` the pieces' distance, ``angles`` part angles (radians)
+    at which the part's width across the gap is below ``width`` minus twice the margin,
+    ``offsets`` the centroid's offset across the gap that centres the part at each angle.
+    """
+
+    mid: np.ndarray
+    normal: np.ndarray
+    width: float
+    angles: np.ndarray
+    offsets: np.ndarray
+
+
+@dataclass(frozen=True)
+class PlannedEscape:
+    """Result of :func:`plan_escape` (fields as in :class:`~ebcage.escape.EscapePath`).
+
+    ``levels`` lists ``(E, found, seconds)`` per planning attempt (``E`` the level above
+    ``P(pose)``); ``method`` names the planner, e.g. ``"ompl(PRM+gaps, level bisection)"``.
+    """
+
+    found: bool
+    upper: Optional[float]
+    path: np.ndarray
+    method: str
+    seconds: float
+    exit_direction: Optional[np.ndarray] = None
+    evaluated: int = 0
+    levels: List[Tuple[float, bool, float]] = field(default_factory=list)
+
+
+def _ompl() -> Tuple[Any, Any, Any]:
+    try:
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+    except ImportError as e:
+        raise EbcageError(f"planned escape paths need OMPL: pip install ebcage[planning] ({e})") from None
+    return ob, og, ou
+
+
+def narrow_gaps(scene: Scene, margin: float = 0.0) -> List[Gap]:
+    """Gaps between gripper pieces narrower than the part's diameter that the part fits through.
+
+    Examples
+    --------
+    >>> import ebcage
+    >>> narrow_gaps(ebcage.library.scenes.load("cup"))  # the cup's opening is wide
+    []
+    """
+    from shapely.geometry import Polygon
+    from shapely.ops import nearest_points
+    pieces = [Polygon(p) for p in scene.gripper_pieces]
+    local = scene.local_polygon
+    th = np.arange(_ANGLES) * (2.0 * math.pi / _ANGLES)
+    gaps = []
+    for i, a in enumerate(pieces):
+        for b in pieces[i + 1:]:
+            w = float(a.distance(b))
+            if not 0.0 < w < scene.object_diameter:
+                continue
+            pa, pb = (np.array(p.coords[0]) for p in nearest_points(a, b))
+            n = (pb - pa) / np.linalg.norm(pb - pa)
+            # the part's extent along n at angle t: local points rotated by t, projected on n
+            proj = (np.cos(th)[:, None] * local[:, 0] - np.sin(th)[:, None] * local[:, 1]) * n[0] + \
+                   (np.sin(th)[:, None] * local[:, 0] + np.cos(th)[:, None] * local[:, 1]) * n[1]
+            lo, hi = proj.min(1), proj.max(1)
+            fits = hi - lo < w - 2.0 * margin
+            if fits.any():
+                gaps.append(Gap(0.5 * (pa + pb), n, w, th[fits], -0.5 * (lo + hi)[fits]))
+    return gaps
+
+
+def certify_path(cert: SegmentCertifier, path: np.ndarray, min_length: float) -> np.ndarray:
+    """Which segments of ``path`` are certified collision-free: the clearance sum rule,
+    bisected down to pieces of about ``min_length``, or, for a pure translation with an end
+    in contact, the exact swept-region test.
+    """
+    qa, qb = path[:-1], path[1:]
+    ca, cb = cert.clearance(qa), cert.clearance(qb)
+    L = float(cert.length(qa, qb).max(initial=0.0))
+    depth = int(min(_MAX_DEPTH + 4, max(0, math.ceil(math.log2(max(L, min_length) / min_length)) + 2)))
+    ok = cert.certify(qa, qb, ca, cb, depth)
+    for e in np.flatnonzero(~ok & (qa[:, 2] == qb[:, 2]) & (np.minimum(ca, cb) <= 0)):
+        ok[e] = cert.translation(qa[e], qb[e])
+    return ok
+
+
+class _Problem:
+    """The validity of poses at one energy level, vectorised, and the samplers' pools."""
+
+    def __init__(self, cert: SegmentCertifier, grad: Tuple[float, float], level: float, margin: float,
+                 lo: np.ndarray, hi: np.ndarray, gaps: List[Gap], rng: np.random.Generator, reach: float):
+        self.cert, (self.a, self.b), self.level, self.margin = cert, grad, level, margin
+        self.lo, self.hi, self.gaps, self.rng, self.reach = lo, hi, gaps, rng, reach
+        self.step = 0.5 * reach  # the longest motion tried (in the certifier's length)
+        self.pool = np.zeros((0, 3))
+
+    def valid(self, q: np.ndarray) -> np.ndarray:
+        ok = (self.a * q[:, 0] + self.b * q[:, 1] <= self.level) & np.all(q[:, :2] >= self.lo, 1) & \
+            np.all(q[:, :2] <= self.hi, 1)
+        ok[ok] = self.cert.clearance(q[ok]) >= self.margin
+        return ok
+
+    def motion(self, qa: np.ndarray, qb: np.ndarray) -> bool:
+        """The straight motion qa -> qb (qb's angle unwrapped) is certified and qb is valid.
+
+        Motions longer than ``reach`` are refused (the planners then connect near poses); 33
+        evenly spaced poses must have clearance >= margin / 2, and the pieces between them are
+        certified by the sum rule with bisection.
+        """
+        L = float(self.cert.length(qa[None], qb[None])[0])
+        if L > self.step or not self.valid(qb[None])[0]:
+            return False
+        t = np.linspace(0.0, 1.0, 33)[:, None]
+        q = (1.0 - t) * qa + t * qb
+        c = self.cert.clearance(q)
+        if c[1:-1].min() < 0.5 * self.margin:
+            return False
+        depth = int(min(_MAX_DEPTH, max(0, math.ceil(math.log2(max(L / 32, self.margin) / self.margin)) + 2)))
+        return bool(self.cert.certify(q[:-1], q[1:], c[:-1], c[1:], depth).all())
+
+    def candidates(self, n: int) -> np.ndarray:
+        """Poses drawn uniformly in the bounds and, with gaps, half along the gaps' axes."""
+        r = self.rng
+        q = np.column_stack([r.uniform(self.lo[0], self.hi[0], n), r.uniform(self.lo[1], self.hi[1], n),
+                             r.uniform(-math.pi, math.pi, n)])
+        if self.gaps:
+            m = n // 2
+            g = r.integers(len(self.gaps), size=m)
+            for k, gap in enumerate(self.gaps):
+                sel = np.flatnonzero(g == k)
+                j = r.integers(len(gap.angles), size=sel.size)
+                th = gap.angles[j] + r.uniform(-0.5, 0.5, sel.size) * (2.0 * math.pi / _ANGLES)
+                tangent = np.array([-gap.normal[1], gap.normal[0]])
+                slack = 0.5 * gap.width - self.margin
+                across = gap.offsets[j] + r.uniform(-1.0, 1.0, sel.size) * slack * 0.5
+                along = r.uniform(-self.reach, self.reach, sel.size)
+                # half of them at any angle near the axis: the poses of tilting into the gap
+                free = r.random(sel.size) < 0.5
+                th[free] = r.uniform(-math.pi, math.pi, int(free.sum()))
+                across[free] = r.uniform(-self.reach, self.reach, int(free.sum())) * 0.5
+                xy = gap.mid + across[:, None] * gap.normal + along[:, None] * tangent
+                q[sel] = np.column_stack([xy, np.mod(th + math.pi, 2.0 * math.pi) - math.pi])
+        return q
+
+    def draw(self) -> Optional[np.ndarray]:
+        """A valid pose from the pool, refilled in vectorised batches."""
+        for _ in range(20):
+            if len(self.pool):
+                q, self.pool = self.pool[-1], self.pool[:-1]
+                return q
+            c = self.candidates(512)
+            self.pool = c[self.valid(c)]
+        return None
+
+
+def _classes(ob: Any) -> Tuple[type, type]:
+    """OMPL subclasses (defined once OMPL is imported): the certified motion validator and the
+    pooled valid-state sampler.
+    """
+
+    def pose(s: Any, ref: Optional[np.ndarray] = None) -> np.ndarray:
+        th = s.getYaw()
+        if ref is not None:  # OMPL interpolates the angle along the shorter arc
+            th = ref[2] + (th - ref[2] + math.pi) % (2.0 * math.pi) - math.pi
+        return np.array([s.getX(), s.getY(), th])
+
+    class CertifiedMotions(ob.MotionValidator):
+        def __init__(self, si: Any, problem: _Problem):
+            super().__init__(si)
+            self.problem = problem
+
+        def checkMotion(self, s1: Any, s2: Any, *last_valid: Any) -> bool:
+            if last_valid:  # the variant reporting the last valid state: not offered
+                return False
+            qa = pose(s1)
+            return self.problem.motion(qa, pose(s2, qa))
+
+    class PooledSampler(ob.ValidStateSampler):
+        def __init__(self, si: Any, problem: _Problem):
+            super().__init__(si)
+            self.problem = problem
+
+        def sample(self, s: Any) -> bool:
+            q = self.problem.draw()
+            if q is None:
+                return False
+            s.setX(float(q[0])), s.setY(float(q[1])), s.setYaw(float(q[2]))
+            return True
+
+        def sampleNear(self, s: Any, near: Any, distance: float) -> bool:
+            c = pose(near) + self.problem.rng.uniform(-distance, distance, (32, 3))
+            c[:, 2] = np.mod(c[:, 2] + math.pi, 2.0 * math.pi) - math.pi
+            c = c[self.problem.valid(c)]
+            if not len(c):
+                return False
+            s.setX(float(c[0, 0])), s.setY(float(c[0, 1])), s.setYaw(float(c[0, 2]))
+            return True
+
+    return CertifiedMotions, PooledSampler
+
+
+def _lift_off(cert: SegmentCertifier, q0: np.ndarray, grad: Tuple[float, float], margin: float
+              ) -> Optional[np.ndarray]:
+    """A pose of clearance >= margin reached from q0 by a pure translation that the exact
+    swept-region test certifies, of least potential (then shortest); None if none is found.
+    """
+    ang = np.arange(72) * (2.0 * math.pi / 72)
+    dist = 2.0 * margin * 2.0 ** np.arange(max(1, int(math.log2(cert.rho / (2.0 * margin))) + 1))
+    d = (dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], 1)[None]).reshape(-1, 2)
+    q = np.column_stack([q0[0] + d[:, 0], q0[1] + d[:, 1], np.full(len(d), q0[2])])
+    ok = np.flatnonzero(cert.clearance(q) >= margin)
+    order = ok[np.lexsort((np.hypot(d[ok, 0], d[ok, 1]), grad[0] * q[ok, 0] + grad[1] * q[ok, 1]))]
+    for k in order[:64]:
+        if cert.translation(q0, q[k]):
+            return q[k]
+    return None
+
+
+def _goals(search: LatticeEscapeSearch, gaps: List[Gap], theta0: float, offset: float) -> np.ndarray:
+    """Poses beyond the gripper's reach on a ring around its bounding box, at a few angles."""
+    lo, hi = search.lo, search.hi
+    t = (np.arange(8) + 0.5) / 8
+    xs, ys = lo[0] + t * (hi[0] - lo[0]), lo[1] + t * (hi[1] - lo[1])
+    pts = [np.column_stack([xs, np.full(8, lo[1] - offset)]), np.column_stack([xs, np.full(8, hi[1] + offset)]),
+           np.column_stack([np.full(8, lo[0] - offset), ys]), np.column_stack([np.full(8, hi[0] + offset), ys])]
+    c = offset / math.sqrt(2.0)
+    pts.append(np.array([[lo[0] - c, lo[1] - c], [hi[0] + c, lo[1] - c], [hi[0] + c, hi[1] + c],
+                         [lo[0] - c, hi[1] + c]]))
+    xy = np.vstack(pts)
+    thetas = [theta0, theta0 + 0.5 * math.pi] + [float(g.angles[len(g.angles) // 2]) for g in gaps[:4]]
+    thetas = np.mod(np.asarray(thetas) + math.pi, 2.0 * math.pi) - math.pi
+    q = np.column_stack([np.repeat(xy, len(thetas), 0), np.tile(thetas, len(xy))])
+    return q[search.beyond(q[:, 0], q[:, 1])]
+
+
+def _plan_level(problem: _Problem, start: np.ndarray, goals: np.ndarray, name: str, seconds: float,
+                reach: float) -> Optional[np.ndarray]:
+    """One OMPL query at the problem's level: the simplified path (angles unwrapped) or None."""
+    ob, og, _ = _ompl()
+    motions_cls, sampler_cls = _classes(ob)
+    space = ob.SE2StateSpace()
+    b = ob.RealVectorBounds(2)
+    for i in range(2):
+        b.setLow(i, float(problem.lo[i]))
+        b.setHigh(i, float(problem.hi[i]))
+    space.setBounds(b)
+    space.setSubspaceWeight(1, float(problem.cert.rho))  # OMPL's distance = the certifier's length
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: bool(problem.valid(np.array([[s.getX(), s.getY(), s.getYaw()]]))[0]))
+    keep: list = [motions_cls(si, problem)]  # Python owns the subclass instances: keep them alive
+    si.setMotionValidator(keep[0])
+
+    def allocate(si_: Any) -> Any:
+        keep.append(sampler_cls(si_, problem))
+        return keep[-1]
+    si.setValidStateSamplerAllocator(allocate)
+    si.setup()
+
+    def state(q: np.ndarray) -> Any:
+        s = space.allocState()
+        s.setX(float(q[0])), s.setY(float(q[1])), s.setYaw(float(math.remainder(q[2], 2.0 * math.pi)))
+        return s
+    pdef = ob.ProblemDefinition(si)
+    pdef.addStartState(state(start))
+    goal = ob.GoalStates(si)
+    # PRM adds goal states after the first from a second thread, which would need the GIL
+    # while OMPL's solve() holds it: give PRM one goal, the one of least potential
+    for q in (goals[:1] if name.startswith("PRM") else goals):
+        goal.addState(state(q))
+    pdef.setGoal(goal)
+    planner = getattr(og, name)(si)
+    if hasattr(planner, "setRange"):
+        planner.setRange(0.45 * reach)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    planner.solve(float(seconds))
+    if not pdef.hasExactSolution():
+        return None
+    path = pdef.getSolutionPath()
+    og.PathSimplifier(si).simplify(path, max(0.05, 0.2 * seconds))
+    out = [start.astype(float)]
+    for s in path.getStates()[1:]:
+        th = out[-1][2] + math.remainder(s.getYaw() - out[-1][2], 2.0 * math.pi)
+        out.append(np.array([s.getX(), s.getY(), th]))
+    return np.array(out)
+
+
+def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *, planner: str = "auto",
+                seed: int = 0, margin: Optional[float] = None, threads: int = 0, lower: Optional[float] = None,
+                good_enough: Optional[float] = None, tolerance: float = 0.02,
+                certifier: Optional[SegmentCertifier] = None) -> PlannedEscape:
+    """Certified escape path planned with OMPL, by bisection on the energy level.
+
+    Parameters
+    ----------
+    scene : Scene
+    pose : sequence of 3 floats
+        Collision-free start pose (touching is allowed).
+    time_limit : float
+        Wall-clock budget (seconds) of all planning attempts.
+    planner : str
+        One of :data:`PLANNERS`; ``"auto"``: PRM sampling along narrow gaps when the gripper
+        has any (:func:`narrow_gaps`), else RRTConnect.
+    seed : int
+        Seed of the samplers (see the module docstring on OMPL's own generator).
+    margin : float, optional
+        Least clearance of the planner's poses (default ``diameter(part) / 1000``).
+    threads : int
+        Threads of the clearance kernel (0: all cores).
+    lower : float, optional
+        A lower bound on the escape energy: the bisection does not try levels below it.
+    good_enough : float, optional
+        Stop once the upper bound is at most this.
+    tolerance : float
+        Stop once the bisection's bracket is below this fraction of the upper bound.
+    certifier : SegmentCertifier, optional
+        Share a certifier (and its evaluation count) with a caller.
+
+    Returns
+    -------
+    PlannedEscape
+
+    Raises
+    ------
+    EbcageError
+        If OMPL is not installed (``pip install ebcage[planning]``).
+    ParameterError
+        If ``pose`` is in collision or an argument is out of range.
+    """
+    t0 = time.perf_counter()
+    check_instance(scene, "scene", Scene, "an ebcage.Scene")
+    q0 = check_pose(pose)
+    time_limit = check_number(time_limit, "time_limit", positive=True)
+    planner = check_choice(planner, "planner", PLANNERS)
+    seed = check_int(seed, "seed", 0)
+    threads = check_int(threads, "threads", 0)
+    tolerance = check_number(tolerance, "tolerance", positive=True, maximum=1.0)
+    margin = scene.object_diameter / 1000.0 if margin is None else check_number(margin, "margin", positive=True)
+    _, _, ou = _ompl()
+    ou.setLogLevel(ou.LOG_NONE)
+    if seed:
+        ou.RNG.setSeed(seed)
+    cert = certifier or SegmentCertifier(scene, threads)
+    if cert.depth(q0[None])[0] > 0:
+        raise ParameterError(f"plan_escape: the start pose {q0.tolist()} is in collision")
+    deadline = t0 + time_limit
+    grad = scene.gradient()
+    p0 = grad[0] * q0[0] + grad[1] * q0[1]
+    search = LatticeEscapeSearch(scene, q0, margin, margin / scene.rho, 0.0, cert)
+    if bool(search.beyond(np.array(q0[0]), np.array(q0[1]))):
+        return PlannedEscape(True, 0.0, q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
+                             search.exit_direction(q0[0], q0[1]))
+    gaps = narrow_gaps(scene, margin)
+    name = ("PRM" if gaps else "RRTConnect") if planner == "auto" else planner
+    method = f"ompl({name}{'+gaps' if gaps else ''}, level bisection)"
+    start = q0 if cert.clearance(q0[None])[0] >= margin else _lift_off(cert, q0, grad, margin)
+    if start is None:
+        return PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
+    reach = 2.0 * scene.rho
+    lo, hi = search.lo - (2.0 * reach + 4.0 * margin), search.hi + (2.0 * reach + 4.0 * margin)
+    goals_all = _goals(search, gaps, float(q0[2]), scene.rho + 3.0 * margin)
+    pg = grad[0] * goals_all[:, 0] + grad[1] * goals_all[:, 1]
+    corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]])
+    e_top = float(np.max(corners @ np.asarray(grad)) - p0)
+    e_low = max(float(lower or 0.0), float(grad[0] * start[0] + grad[1] * start[1] - p0), 0.0)
+    rng = np.random.default_rng(seed)
+    best: Optional[np.ndarray] = None
+    upper = math.inf
+    levels: List[Tuple[float, bool, float]] = []
+    t_found = math.inf  # how long the first successful attempt took: the scale of later ones
+    step = 0.2
+    while True:
+        left = deadline - time.perf_counter()
+        if left <= 0.05 or (best is not None and (min(upper - e_low, step * upper) <= tolerance * upper or
+                                                   (good_enough is not None and upper <= good_enough))):
+            break
+        # below the best path, by ``step`` (halved after a failure), or midway to the lower bound
+        E = e_top if best is None else max(0.5 * (e_low + upper), (1.0 - step) * upper)
+        goals = goals_all[pg <= p0 + E][np.argsort(pg[pg <= p0 + E], kind="stable")]
+        path = None
+        if len(goals):
+            problem = _Problem(cert, grad, p0 + E, margin, lo, hi, gaps, rng, reach)
+            if best is None:  # the first level (all of the box below the top): half the time
+                share = 0.5 * left
+            else:  # lower levels are harder: a few times the first success, at most 20 % of what is left
+                share = min(0.2 * left, max(_MIN_ATTEMPT, 4.0 * t_found))
+            t_level = time.perf_counter()
+            path = _plan_level(problem, start, goals, name, max(0.05, share), reach)
+            if path is not None:
+                path = np.vstack([q0, path]) if start is not q0 else path
+                if not certify_path(cert, path, 0.5 * margin).all():
+                    path = None
+        levels.append((E, path is not None, time.perf_counter() - t_level if len(goals) else 0.0))
+        if path is not None and best is None:
+            t_found = levels[-1][2]
+        if path is None:
+            if best is None:  # no path even at the top level: no use trying lower ones
+                break
+            if best is not None:
+                e_low, step = E, 0.5 * step
+            continue
+        u = max(0.0, float(np.max(grad[0] * path[:, 0] + grad[1] * path[:, 1]) - p0))
+        if u < upper:
+            best, upper = path, u
+        e_top = min(e_top, upper)
+    if best is None:
+        return PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated,
+                             levels=levels)
+    return PlannedEscape(True, upper, best, method, time.perf_counter() - t0,
+                         search.exit_direction(best[-1, 0], best[-1, 1]), cert.evaluated, levels)
