@@ -590,9 +590,9 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
             break  # the default: refine only to find a path at all
     if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and (good_enough is None or
                                                                             best.upper <= good_enough)):
-        from .escape_planner import plan_escape  # (exhausted lattices hint at a closed cage: less time)
-        plan = plan_escape(scene, q0, (deadline - time.perf_counter()) * (0.25 if exhausted and passes else 1.0),
-                           threads=threads, good_enough=good_enough, certifier=cert)
+        from .escape_planner import plan_escape
+        plan = plan_escape(scene, q0, deadline - time.perf_counter(), threads=threads, good_enough=good_enough,
+                           certifier=cert)
         if plan.found and (not best.found or plan.upper < best.upper):  # keep the better
             best = replace(best, upper=plan.upper, path=plan.path, found=True, method=plan.method,
                            exit_direction=plan.exit_direction)

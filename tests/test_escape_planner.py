@@ -1,0 +1,156 @@
+"""OMPL-planned escape paths (issue 12 item 5): certified upper bounds through narrow exits.
+
+Every path returned is re-certified here independently of ebcage's kernels: shapely's exact
+distances between the placed part and the gripper feed the clearance sum rule (a motion of
+largest point displacement L between poses at distances d1, d2 is free if d1 + d2 > L),
+bisected where needed; a pure translation out of contact is checked by shapely on the
+region the (convex) part sweeps, the hull of its two placements; and dense exact collision
+checks (``Scene.collision_free``) run along every segment.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+import shapely
+
+import ebcage
+from ebcage.errors import EbcageError
+from ebcage.escape import escape_path
+from ebcage.escape_planner import narrow_gaps, plan_escape
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+import _scenes_quality as Q  # noqa: E402
+
+CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
+
+
+def _distances(scene, poses, grip):
+    parts = shapely.polygons(np.stack([scene.object_at(q) for q in poses]))
+    return shapely.distance(parts, grip)
+
+
+def _assert_certified(scene, path, depth=14):
+    """Independent certification of every segment of ``path`` (see the module docstring)."""
+    assert len(scene.local_holes) == 0 and shapely.Polygon(scene.local_polygon).convex_hull.area == \
+        pytest.approx(shapely.Polygon(scene.local_polygon).area)  # the swept-hull test needs a convex part
+    grip = shapely.union_all([shapely.Polygon(g) for g in scene.gripper])
+    rho = float(np.max(np.hypot(*scene.local_polygon.T)))
+    for qa, qb in zip(path[:-1], path[1:]):
+        da, db = _distances(scene, [qa, qb], grip)
+        if qa[2] == qb[2] and min(da, db) <= 1e-12:  # a translation out of (or into) contact
+            swept = shapely.Polygon(np.vstack([scene.object_at(qa), scene.object_at(qb)])).convex_hull
+            assert swept.intersection(grip).area < 1e-14, (qa, qb)
+            continue
+        stack = [(qa, qb, da, db, 0)]
+        while stack:  # the sum rule, bisected
+            a, b, ca, cb, k = stack.pop()
+            if ca + cb > np.hypot(*(b[:2] - a[:2])) + rho * abs(b[2] - a[2]):
+                continue
+            assert k < depth, f"segment {qa} -> {qb} not certified near {a}"
+            m = 0.5 * (a + b)
+            cm = float(_distances(scene, [m], grip)[0])
+            stack += [(a, m, ca, cm, k + 1), (m, b, cm, cb, k + 1)]
+        # and dense exact collision checks, far below the part's clearances
+        n = int(np.ceil((np.hypot(*(qb[:2] - qa[:2])) + rho * abs(qb[2] - qa[2])) / 2e-5)) + 2
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        assert scene.collision_free((1 - t) * qa + t * qb).all()
+
+
+def _beyond(scene, q):
+    pts = np.concatenate(scene.gripper)
+    lo, hi = pts.min(0), pts.max(0)
+    d = np.maximum(np.maximum(lo - q[:2], q[:2] - hi), 0.0)
+    return np.hypot(*d) > float(np.max(np.hypot(*scene.local_polygon.T)))
+
+
+def _check_result(scene, pose, res):
+    assert res.found
+    assert np.array_equal(res.path[0], np.asarray(pose, float))
+    assert _beyond(scene, res.path[-1])
+    P = scene.potential_at(res.path)
+    assert res.upper == pytest.approx(max(0.0, P.max() - P[0]), abs=1e-12)
+    _assert_certified(scene, res.path)
+
+
+def test_cup_planned_bound_brackets_the_exact_escape_energy():
+    scene = ebcage.library.scenes.load("cup")
+    u_star = 9.81 * scene.mass * 0.06  # the disk must rise over the walls (exact)
+    res = plan_escape(scene, CUP_POSE, time_limit=3.0, seed=1)
+    assert res.method == "ompl(RRTConnect, level bisection)"
+    assert u_star <= res.upper <= 1.1 * u_star
+    assert res.levels[0][1] and all(E >= u_star or not found for E, found, _ in res.levels)
+    _check_result(scene, CUP_POSE, res)
+
+
+def test_cup_has_no_narrow_gaps_and_the_slot_bar_has_its_slot():
+    assert narrow_gaps(ebcage.library.scenes.load("cup")) == []
+    scene, _ = Q.slot_bar()
+    gaps = [g for g in narrow_gaps(scene) if g.width < 0.011]
+    assert len(gaps) == 1 and gaps[0].width == pytest.approx(0.0106)
+    assert np.allclose(gaps[0].mid, [0.0, -0.005], atol=0.0051) and abs(gaps[0].normal[0]) == pytest.approx(1.0)
+    # the bar fits only standing (its 0.01 side across the 0.0106 slot)
+    assert np.all(np.abs(np.abs(np.sin(gaps[0].angles)) - 1.0) < 1e-3)
+
+
+def test_missing_ompl_is_a_clear_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ompl", None)
+    scene = ebcage.library.scenes.load("cup")
+    with pytest.raises(EbcageError, match=r"pip install ebcage\[planning\]"):
+        plan_escape(scene, CUP_POSE, time_limit=1.0)
+    with pytest.raises(EbcageError, match=r"ebcage\[planning\]"):
+        escape_path(scene, CUP_POSE, time_limit=1.0, planner="ompl")
+    res = escape_path(scene, CUP_POSE)  # "auto" goes on with the lattices alone
+    assert res.found and res.method.startswith("lattice")
+
+
+def test_bad_arguments_are_parameter_errors():
+    scene = ebcage.library.scenes.load("cup")
+    with pytest.raises(EbcageError, match="planner"):
+        escape_path(scene, CUP_POSE, planner="rrt")
+    with pytest.raises(EbcageError, match="collision"):
+        plan_escape(scene, (0.0, 0.0, 0.0))
+
+
+def slot_bar_lower_bound(scene, rest, length=0.08, width=0.01, slot=0.0106):
+    """A closed-form lower bound on the slot-bar's escape energy from its resting pose.
+
+    The box is closed but for the floor's slot (width s, top face y = 0), so the bar's centroid
+    must at some time first reach y = 0; it is then in the slot's mouth, and the line y = 0
+    cuts the bar (width w) in a chord of length at most s.  A chord through both long sides
+    has length w / cos(phi), phi the bar's angle from the vertical, so then phi <= phi* =
+    acos(w / s).  The bar starts flat (phi = 90 deg), so before that time phi passes every
+    value in (phi*, 90 deg]; while phi > phi*, y = 0 can cut the bar only near a corner, a
+    right-angled triangle of hypotenuse at most s and height at most s / 2 below the floor,
+    so the centroid is at least (L/2) cos(phi) + (w/2) sin(phi) - s/2 high.  The supremum
+    over phi > phi* (the function decreases there) is at phi*.
+    """
+    phi = math.acos(width / slot)
+    y_min = 0.5 * length * math.cos(phi) + 0.5 * width * math.sin(phi) - 0.5 * slot
+    return scene.gradient()[1] * (y_min - rest[1])
+
+
+@pytest.mark.slow
+def test_slot_bar_escapes_through_the_slot():
+    scene, _ = Q.slot_bar()
+    rest = (0.0, 0.005, 0.0)  # lying on the floor over the slot
+    res = escape_path(scene, rest, time_limit=30.0)
+    assert res.method.startswith("ompl(PRM+gaps"), res.method
+    _check_result(scene, rest, res)
+    lower = slot_bar_lower_bound(scene, rest)
+    assert 0.25 < lower <= res.upper
+    assert res.path[-1][1] < -0.01  # out through the floor: the slot is the only exit
+
+
+@pytest.mark.slow
+def test_v_nested_escapes_up_and_out_of_the_v():
+    scene, _ = Q.v_nested()
+    result = ebcage.synthesize(scene, samples=20_000, seed=0)
+    cage = result.cages[0]
+    res = escape_path(scene, cage.pose, time_limit=20.0)
+    assert res.found, res
+    _check_result(scene, cage.pose, res)
+    assert res.upper >= cage.energy  # the certified lower bound
+    assert res.path[:, 1].max() > 0.15 * math.cos(math.radians(35.0))  # over an arm's top
