@@ -187,12 +187,14 @@ def test_cli_anytime_run_writes_its_history(tmp_path, capsys):
 @pytest.mark.slow
 def test_a_round_too_large_for_the_memory_limit_is_halved_then_the_run_stops():
     from ebcage.options import estimate_memory
-    first = CageComplex(scenes.load("v-push"), samples=10_000, seed=0).colliding
-    # the first pass fits, a doubling does not, half of one does (by the run's own memory estimate)
-    limit = 1.001 * estimate_memory(15_000, first + 5_000, 2)
-    assert estimate_memory(20_000, first + 10_000, 2) > limit
-    res = synthesize_to_gap(scenes.load("v-push"), samples=10_000, seed=0, target_gap=0.01, max_memory=limit)
+    s = scenes.load("v-push")
+    first = CageComplex(s, samples=10_000, seed=0).colliding
+    # the first pass fits, a doubling does not, half of one does (by the estimate refine_round checks)
+    estimate = lambda n, c: estimate_memory(n, c, 2, s, True, 1)  # noqa: E731
+    limit = 1.001 * estimate(15_000, first + 5_000)
+    assert estimate(20_000, first + 10_000) > limit
+    res = synthesize_to_gap(s, samples=10_000, seed=0, target_gap=0.01, max_memory=limit)
     rows = res.history
     assert res.anytime["stopped_by"] == "memory"
     assert rows[0]["colliding"] == first and rows[1]["samples"] == 15_000
-    assert all(estimate_memory(r["samples"], r["colliding"], 2) <= limit for r in rows)
+    assert all(estimate(r["samples"], r["colliding"]) <= limit for r in rows)

@@ -178,8 +178,10 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         if n <= 0:
             stop = "max_samples"
             break
-        # a round that would not fit in memory is halved, down to an eighth of a doubling
-        fits = lambda k: estimate_memory(cc.samples + k, cc.colliding + k, cc.copies) <= memory  # noqa: E731
+        # a round that would not fit in memory is halved, down to an eighth of a doubling (the
+        # estimate is refine_round's own check, which would refuse the round)
+        fits = lambda k: estimate_memory(cc.samples + k, cc.colliding + k, cc.copies, scene,  # noqa: E731
+                                         cc.periodic, 1) <= memory
         while not fits(n) and n >= 2 * max(1, cc.samples // 8):
             n //= 2
         if not fits(n):
