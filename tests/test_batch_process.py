@@ -78,3 +78,16 @@ def test_a_process_that_ended_between_jobs_is_replaced(jobs):
                 break
     second = batch_jobs.execute(jobs[1].to_dict(), session="run-4")
     assert second["row"]["status"] == "done" and second["row"]["pid"] != first["row"]["pid"]
+
+
+@pytest.mark.timeout(180)
+def test_concurrent_threads_see_their_own_crashes(jobs):
+    from concurrent.futures import ThreadPoolExecutor
+    crash = copy.deepcopy(jobs[1].to_dict())
+    crash["content"]["options"]["threshold"] = 99.0
+    todo = [crash if k % 2 else jobs[0].to_dict() for k in range(8)]
+    with ThreadPoolExecutor(4) as ex:  # job processes forked from four threads at once
+        outs = list(ex.map(lambda d: batch_jobs.execute(d, session="run-5"), todo))
+    assert [o["row"]["status"] for o in outs] == ["done", "failed"] * 4
+    assert all(o["row"]["reason"] == "crashed" for o in outs[1::2])
+    assert len({o["cages"][0]["energy"] for o in outs[::2]}) == 1

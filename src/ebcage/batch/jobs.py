@@ -335,26 +335,35 @@ class JobProcess:
     """
 
     _local = threading.local()
+    # Forks of several threads must not interleave with the pipes' set-up: a child that
+    # inherited another's result pipe writer would keep that pipe open, and a crash there
+    # would never be seen.  Each child also closes the parent's ends of the others' pipes.
+    _fork_lock = threading.Lock()
+    _parent_ends: set = set()
 
     def __init__(self, session: str = "") -> None:
         ppid = os.getpid()
-        req_r, req_w = os.pipe()
-        res_r, res_w = os.pipe()
-        pid = os.fork()
-        if pid == 0:  # the child: serve until the worker goes, leave without cleanup
-            code = 0
-            try:
-                os.close(req_w)
-                os.close(res_r)
-                signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch driver decides when to stop
-                _die_with_parent(ppid)
-                _serve(req_r, res_w)
-            except BaseException:
-                code = 1
-            finally:
-                os._exit(code)
-        os.close(req_r)
-        os.close(res_w)
+        with JobProcess._fork_lock:
+            req_r, req_w = os.pipe()
+            res_r, res_w = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: serve until the worker goes, leave without cleanup
+                code = 0
+                try:
+                    JobProcess._fork_lock = threading.Lock()  # held in the copy; a job may fork its own
+                    for fd in (req_w, res_r, *JobProcess._parent_ends):
+                        os.close(fd)
+                    JobProcess._parent_ends = set()
+                    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the batch driver decides when to stop
+                    _die_with_parent(ppid)
+                    _serve(req_r, res_w)
+                except BaseException:
+                    code = 1
+                finally:
+                    os._exit(code)
+            os.close(req_r)
+            os.close(res_w)
+            JobProcess._parent_ends.update((req_w, res_r))
         self.pid, self.requests, self.results, self.parent, self.session = pid, req_w, res_r, ppid, session
         self.status: Optional[int] = None  # wait status once it has ended
 
@@ -372,8 +381,12 @@ class JobProcess:
         return proc
 
     def close(self) -> None:
-        """End the process between jobs (it leaves when its request pipe closes)."""
+        """End the process (idle between jobs, so nothing is lost)."""
         if self.status is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self._reap()
 
     def run(self, request: Any, deadline: Optional[float], memory: Optional[float]
@@ -418,11 +431,13 @@ class JobProcess:
         return buf[_HEADER.size:need], None
 
     def _reap(self) -> None:
-        for fd in (self.requests, self.results):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+        with JobProcess._fork_lock:
+            JobProcess._parent_ends.difference_update((self.requests, self.results))
+            for fd in (self.requests, self.results):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
         _, self.status = os.waitpid(self.pid, 0)
 
 
