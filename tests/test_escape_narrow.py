@@ -73,5 +73,5 @@ def test_axis_aligned_lattice_alone_misses_the_rotated_channel():
     # the reason for the rotated lattices: the staircase of an axis-aligned lattice cannot move
     # a bar through a 0.6 mm clearance at 45 degrees
     scene, pose, _ = _channel_scene()
-    res = escape_path(scene, pose, angles=[0.0], refinements=0, time_limit=20)
+    res = escape_path(scene, pose, angles=[0.0], refinements=0, time_limit=20, planner="lattice")  # (OMPL finds it)
     assert not res.found

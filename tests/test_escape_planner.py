@@ -145,6 +145,17 @@ def test_slot_bar_escapes_through_the_slot():
 
 
 @pytest.mark.slow
+def test_planner_alone_follows_a_45_degree_channel():
+    from test_escape_narrow import _channel_scene  # a bar in a channel 0.6 mm wider, at 45 degrees
+    scene, pose, u_star = _channel_scene()
+    res = escape_path(scene, pose, time_limit=20.0, planner="ompl")
+    assert res.method == "ompl(PRM+gaps, level bisection)"
+    _check_result(scene, pose, res)
+    # the centroid rises by at least the channel's length minus half the bar (sin 45)
+    assert 9.81 * (0.12 - 0.03) * math.sin(math.pi / 4) <= res.upper <= 1.15 * u_star
+
+
+@pytest.mark.slow
 def test_v_nested_escapes_up_and_out_of_the_v():
     scene, _ = Q.v_nested()
     result = ebcage.synthesize(scene, samples=20_000, seed=0)

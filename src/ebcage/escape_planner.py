@@ -64,7 +64,9 @@ class Gap:
     """A narrow exit between two gripper pieces: ``mid`` its centre, ``normal`` the unit
     vector across it, ``width`` the pieces' distance, ``angles`` part angles (radians)
     at which the part's width across the gap is below ``width`` minus twice the margin,
-    ``offsets`` the centroid's offset across the gap that centres the part at each angle.
+    ``offsets`` the centroid's offset across the gap that centres the part at each angle,
+    ``span`` the interval along the gap (from ``mid``, along the normal turned +90 degrees)
+    where both pieces face each other (a long channel has a long span).
     """
 
     mid: np.ndarray
@@ -72,6 +74,7 @@ class Gap:
     width: float
     angles: np.ndarray
     offsets: np.ndarray
+    span: Tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -130,7 +133,10 @@ def narrow_gaps(scene: Scene, margin: float = 0.0) -> List[Gap]:
             lo, hi = proj.min(1), proj.max(1)
             fits = hi - lo < w - 2.0 * margin
             if fits.any():
-                gaps.append(Gap(0.5 * (pa + pb), n, w, th[fits], -0.5 * (lo + hi)[fits]))
+                mid, tangent = 0.5 * (pa + pb), np.array([-n[1], n[0]])
+                ta, tb = (np.asarray(p.exterior.coords) @ tangent - mid @ tangent for p in (a, b))
+                span = (float(max(ta.min(), tb.min())), float(min(ta.max(), tb.max())))
+                gaps.append(Gap(mid, n, w, th[fits], -0.5 * (lo + hi)[fits], (min(span[0], 0.0), max(span[1], 0.0))))
     return gaps
 
 
@@ -198,7 +204,7 @@ class _Problem:
                 tangent = np.array([-gap.normal[1], gap.normal[0]])
                 slack = 0.5 * gap.width - self.margin
                 across = gap.offsets[j] + r.uniform(-1.0, 1.0, sel.size) * slack * 0.5
-                along = r.uniform(-self.reach, self.reach, sel.size)
+                along = r.uniform(gap.span[0] - self.reach, gap.span[1] + self.reach, sel.size)
                 # half of them at any angle near the axis: the poses of tilting into the gap
                 free = r.random(sel.size) < 0.5
                 th[free] = r.uniform(-math.pi, math.pi, int(free.sum()))
@@ -444,8 +450,8 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
         path = None
         if len(goals):
             problem = _Problem(cert, grad, p0 + E, margin, lo, hi, gaps, rng, reach)
-            if best is None:  # the first level (all of the box below the top): half the time
-                share = 0.5 * left
+            if best is None:  # the first level (the whole box): most of the time, it ends when it succeeds
+                share = 0.9 * left
             else:  # lower levels are harder: a few times the first success, at most 20 % of what is left
                 share = min(0.2 * left, max(_MIN_ATTEMPT, 4.0 * t_found))
             t_level = time.perf_counter()
