@@ -36,94 +36,145 @@ std::vector<std::int32_t> order_by_value(const double *value, std::int64_t n) {
   for (std::int64_t i = 0; i < n; ++i) out[i] = a[i].i;
   return out;
 }
+
+// The level at which each edge opens in the backward run: its triangle's value, raised to the
+// values of the nodes it joins (an edge never opens before its nodes exist).
+std::vector<double> edge_levels(const double *node_value, const std::int32_t *edge_node,
+                                const std::int32_t *edge_other, const double *edge_value, std::int64_t E) {
+  std::vector<double> level(E);
+  for (std::int64_t e = 0; e < E; ++e) {
+    double v = std::max(edge_value[e], node_value[edge_node[e]]);
+    if (edge_other[e] >= 0) v = std::max(v, node_value[edge_other[e]]);
+    level[e] = v;
+  }
+  return level;
+}
+
+// Union-find with path halving and union by rank.
+class UnionFind {
+ public:
+  explicit UnionFind(std::int64_t n) : up_(n), rank_(n, 0) { std::iota(up_.begin(), up_.end(), 0); }
+
+  std::int32_t find(std::int32_t x) {
+    while (up_[x] != x) { up_[x] = up_[up_[x]]; x = up_[x]; }
+    return x;
+  }
+
+  // Joins the components of the roots ra != rb; returns the root of the union.
+  std::int32_t join(std::int32_t ra, std::int32_t rb) {
+    if (rank_[ra] < rank_[rb]) std::swap(ra, rb);
+    up_[rb] = ra;
+    if (rank_[ra] == rank_[rb]) ++rank_[ra];
+    return ra;
+  }
+
+ private:
+  std::vector<std::int32_t> up_, rank_;
+};
+
+// The backward run over nodes 0..N-1 and the outside (node N, the oldest component): nodes
+// enter, edges merge components, and by the elder rule the younger component dies, giving a
+// persistence pair when it dies above its own value.
+class VoidSweep {
+ public:
+  VoidSweep(const double *node_value, std::int64_t N, const double *candidate)
+      : node_value_(node_value), candidate_(candidate), outside_(std::int32_t(N)), components_(N + 1),
+        elder_(N + 1), born_(N + 1, -1), parent_(N + 1, -1), best_(N + 1, -1), death_level_(N + 1, kInf) {
+    std::iota(elder_.begin(), elder_.end(), 0);
+    deaths_.reserve(N);
+  }
+
+  std::int32_t outside() const { return outside_; }
+
+  // Node v enters: born now, its own best candidate if its centroid is collision-free.
+  void enter(std::int32_t v) {
+    born_[v] = std::int32_t(clock_++);
+    if (std::isfinite(candidate_[v])) best_[v] = v;
+  }
+
+  // Edge e opens at `level` between nodes a and b (b may be the outside).
+  void open(std::int32_t e, std::int32_t a, std::int32_t b, double level, Persistence &out) {
+    std::int32_t ra = components_.find(a), rb = components_.find(b);
+    if (ra == rb) return;
+    std::int32_t ea = elder_[ra], eb = elder_[rb];
+    std::int32_t young = age(ea) > age(eb) ? ea : eb, old = young == ea ? eb : ea;
+    parent_[young] = old;
+    death_level_[young] = level;
+    deaths_.push_back(young);
+    if (level > node_value_[young]) record(out, level, young, e);
+    if (old != outside_) best_[old] = better(best_[old], best_[young]);
+    elder_[components_.join(ra, rb)] = old;
+  }
+
+  // Components that never reach the outside are complete cages: born at +infinity.
+  void add_complete_cages(Persistence &out) const {
+    for (std::int32_t v = 0; v < outside_; ++v)
+      if (parent_[v] < 0) record(out, kInf, v, -1);
+  }
+
+  // The level at which each node joins the outside: parents die after their children, so
+  // walk the deaths backwards.
+  std::vector<double> escape_levels() const {
+    std::vector<double> level(outside_, kInf);
+    for (auto it = deaths_.rbegin(); it != deaths_.rend(); ++it) {
+      std::int32_t v = *it, p = parent_[v];
+      level[v] = (p == outside_) ? death_level_[v] : level[p];
+    }
+    return level;
+  }
+
+ private:
+  // elder rule: the component created later (larger birth clock) dies; the outside is oldest
+  std::int32_t age(std::int32_t x) const { return x == outside_ ? -1 : born_[x]; }
+
+  std::int32_t better(std::int32_t a, std::int32_t b) const {  // lower candidate value wins
+    if (a < 0) return b;
+    if (b < 0) return a;
+    return candidate_[b] < candidate_[a] ? b : a;
+  }
+
+  void record(Persistence &out, double birth, std::int32_t v, std::int32_t e) const {
+    out.birth.push_back(birth);
+    out.death.push_back(node_value_[v]);
+    out.node.push_back(v);
+    out.edge.push_back(e);
+    out.best.push_back(best_[v]);
+  }
+
+  const double *node_value_, *candidate_;
+  std::int32_t outside_;
+  UnionFind components_;
+  std::vector<std::int32_t> elder_;  // per union-find root: the oldest node of its component
+  std::vector<std::int32_t> born_, parent_, best_;
+  std::vector<double> death_level_;
+  std::vector<std::int32_t> deaths_;  // chronological
+  std::int64_t clock_ = 0;
+};
 }  // namespace
 
 Persistence void_persistence(const double *node_value, std::int64_t N, const std::int32_t *edge_node,
                              const std::int32_t *edge_other, const double *edge_value, std::int64_t E,
                              const double *candidate) {
   Persistence out;
-  const std::int32_t OUT = std::int32_t(N);
-  // backward run: increasing value, nodes before edges on ties
-  std::vector<double> ev(E);
-  for (std::int64_t e = 0; e < E; ++e) {
-    double v = std::max(edge_value[e], node_value[edge_node[e]]);
-    if (edge_other[e] >= 0) v = std::max(v, node_value[edge_other[e]]);
-    ev[e] = v;
-  }
-  // ties broken by index: the same order as a stable sort, whatever the sorting algorithm
-  std::vector<std::int32_t> order_n = order_by_value(node_value, N), order_e = order_by_value(ev.data(), E);
-  std::vector<std::int32_t> uf(N + 1), elder(N + 1), rank_(N + 1, 0), born(N + 1, -1);
-  std::vector<std::int32_t> parent(N + 1, -1), best(N + 1, -1);
-  std::vector<double> death_level(N + 1, kInf);
-  std::vector<std::int32_t> deaths;  // chronological
-  deaths.reserve(N);
-  std::iota(uf.begin(), uf.end(), 0);
-  std::iota(elder.begin(), elder.end(), 0);
-  born[OUT] = -1;
-  auto find = [&](std::int32_t x) {
-    while (uf[x] != x) { uf[x] = uf[uf[x]]; x = uf[x]; }
-    return x;
-  };
-  auto better = [&](std::int32_t a, std::int32_t b) {  // lower candidate value wins
-    if (a < 0) return b;
-    if (b < 0) return a;
-    return candidate[b] < candidate[a] ? b : a;
-  };
-  std::int64_t in = 0, ie = 0, clock = 0, steps = 0;
+  std::vector<double> level = edge_levels(node_value, edge_node, edge_other, edge_value, E);
+  // backward run: increasing value, nodes before edges on ties; ties broken by index: the same
+  // order as a stable sort, whatever the sorting algorithm
+  std::vector<std::int32_t> order_n = order_by_value(node_value, N), order_e = order_by_value(level.data(), E);
+  VoidSweep sweep(node_value, N, candidate);
+  std::int64_t in = 0, ie = 0, steps = 0;
   while (ie < E) {
     if ((++steps & 65535) == 0) interruption_point();
-    if (in < N && node_value[order_n[in]] <= ev[order_e[ie]]) {
-      std::int32_t v = order_n[in++];
-      born[v] = std::int32_t(clock++);
-      if (std::isfinite(candidate[v])) best[v] = v;
+    if (in < N && node_value[order_n[in]] <= level[order_e[ie]]) {
+      sweep.enter(order_n[in++]);
       continue;
     }
     std::int32_t e = order_e[ie++];
-    if (!std::isfinite(ev[e])) { ie = E; break; }  // walls that never open
-    std::int32_t a = edge_node[e], b = edge_other[e] < 0 ? OUT : edge_other[e];
-    std::int32_t ra = find(a), rb = find(b);
-    if (ra == rb) continue;
-    std::int32_t ea = elder[ra], eb = elder[rb];
-    // elder rule: the component created later (larger birth clock) dies; OUT is oldest
-    auto age = [&](std::int32_t x) { return x == OUT ? -1 : born[x]; };
-    std::int32_t young = age(ea) > age(eb) ? ea : eb, old = young == ea ? eb : ea;
-    parent[young] = old;
-    death_level[young] = ev[e];
-    deaths.push_back(young);
-    if (ev[e] > node_value[young]) {
-      out.birth.push_back(ev[e]);
-      out.death.push_back(node_value[young]);
-      out.node.push_back(young);
-      out.edge.push_back(e);
-      out.best.push_back(best[young]);
-    }
-    if (old != OUT) best[old] = better(best[old], best[young]);
-    if (rank_[ra] < rank_[rb]) std::swap(ra, rb);
-    uf[rb] = ra;
-    if (rank_[ra] == rank_[rb]) ++rank_[ra];
-    elder[ra] = old;
+    if (!std::isfinite(level[e])) break;  // walls that never open
+    sweep.open(e, edge_node[e], edge_other[e] < 0 ? sweep.outside() : edge_other[e], level[e], out);
   }
-  while (in < N) {  // nodes with no edge left to process
-    std::int32_t v = order_n[in++];
-    born[v] = std::int32_t(clock++);
-    if (std::isfinite(candidate[v])) best[v] = v;
-  }
-  // components that never reach the outside are complete cages: born at +infinity
-  for (std::int32_t v = 0; v < N; ++v) {
-    if (parent[v] < 0) {
-      out.birth.push_back(kInf);
-      out.death.push_back(node_value[v]);
-      out.node.push_back(v);
-      out.edge.push_back(-1);
-      out.best.push_back(best[v]);
-    }
-  }
-  // escape level: parents die after their children, so walk the deaths backwards
-  out.escape_level.assign(N, kInf);
-  for (auto it = deaths.rbegin(); it != deaths.rend(); ++it) {
-    std::int32_t v = *it, p = parent[v];
-    out.escape_level[v] = (p == OUT) ? death_level[v] : out.escape_level[p];
-  }
+  while (in < N) sweep.enter(order_n[in++]);  // nodes with no edge left to process
+  sweep.add_complete_cages(out);
+  out.escape_level = sweep.escape_levels();
   return out;
 }
 
