@@ -142,6 +142,7 @@ def test_refined_run_records_its_history():
     (dict(target_gap=0.1, max_samples=10), "max_samples must be >= 1000"),
     (dict(target_gap=0.1, escape_time_limit=-1), "escape_time_limit must be positive"),
     (dict(target_gap=0.1, on_round=3), "on_round must be callable"),
+    (dict(target_gap=0.1, escape_planner="rrt"), "escape_planner"),
 ])
 def test_bad_arguments_are_refused_naming_them(kwargs, match):
     with pytest.raises(ebcage.ParameterError, match=match):
