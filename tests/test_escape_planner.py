@@ -119,16 +119,18 @@ def slot_bar_lower_bound(scene, rest, length=0.08, width=0.01, slot=0.0106):
 
     The box is closed but for the floor's slot (width s, top face y = 0), so the bar's centroid
     must at some time first reach y = 0; it is then in the slot's mouth, and the line y = 0
-    cuts the bar (width w) in a chord of length at most s.  A chord through both long sides
-    has length w / cos(phi), phi the bar's angle from the vertical, so then phi <= phi* =
-    acos(w / s).  The bar starts flat (phi = 90 deg), so before that time phi passes every
-    value in (phi*, 90 deg]; while phi > phi*, y = 0 can cut the bar only near a corner, a
-    right-angled triangle of hypotenuse at most s and height at most s / 2 below the floor,
-    so the centroid is at least (L/2) cos(phi) + (w/2) sin(phi) - s/2 high.  The supremum
-    over phi > phi* (the function decreases there) is at phi*.
+    cuts the bar (length L, width w) in a chord of length at most s.  A chord through both
+    long sides has length w / cos(phi), phi the bar's angle from the vertical, so then
+    phi <= phi* = acos(w / s).  The bar starts flat (phi = 90 deg), so before that time phi
+    passes every value in (phi*, 90 deg].  While phi > phi* the line y = 0 can cut the bar only
+    across a corner (an end face and a long side): a corner at depth d below y = 0 makes a
+    chord d tan(phi) + d / tan(phi) <= s, so d <= (s / 2) sin(2 phi), and the centroid is
+    (L/2) cos(phi) + (w/2) sin(phi) above that corner.  So the centroid rises to at least
+    f(phi) = (L/2) cos(phi) + (w/2) sin(phi) - (s/2) sin(2 phi) for every phi in (phi*, 90 deg],
+    hence to at least f(phi*) (f is continuous).
     """
     phi = math.acos(width / slot)
-    y_min = 0.5 * length * math.cos(phi) + 0.5 * width * math.sin(phi) - 0.5 * slot
+    y_min = 0.5 * length * math.cos(phi) + 0.5 * width * math.sin(phi) - 0.5 * slot * math.sin(2.0 * phi)
     return scene.gradient()[1] * (y_min - rest[1])
 
 
@@ -140,7 +142,7 @@ def test_slot_bar_escapes_through_the_slot():
     assert res.method.startswith("ompl(PRM+gaps"), res.method
     _check_result(scene, rest, res)
     lower = slot_bar_lower_bound(scene, rest)
-    assert 0.25 < lower <= res.upper
+    assert 0.3 < lower <= res.upper
     assert res.path[-1][1] < -0.01  # out through the floor: the slot is the only exit
 
 
