@@ -25,9 +25,11 @@ from .errors import EbcageError, GeometryError, ParameterError, SceneError, Soun
 # line start fast and a Ctrl-C at start-up finds the CLI's handler already in place.
 _LAZY = {"Scene": "scene", "Potential": "scene", "ComplexOptions": "options", "Cage": "results",
          "PushCage": "results", "Result": "results", "CageComplex": "synthesis", "synthesize": "synthesis",
-         "Analysis": "analysis", "analyze": "analysis", "escape_path": "escape"}
+         "Analysis": "analysis", "analyze": "analysis", "escape_path": "escape",
+         "synthesize_to_gap": "anytime"}
 
-__all__ = ["Scene", "Potential", "ComplexOptions", "synthesize", "analyze", "Analysis", "escape_path", "library",
+__all__ = ["Scene", "Potential", "ComplexOptions", "synthesize", "synthesize_to_gap", "analyze", "Analysis",
+           "escape_path", "library",
            "CageComplex", "Result", "Cage", "PushCage", "EbcageError", "SceneError", "GeometryError",
            "ParameterError", "SoundnessError", "__version__"]
 
