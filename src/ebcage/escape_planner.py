@@ -114,29 +114,31 @@ def narrow_gaps(scene: Scene, margin: float = 0.0) -> List[Gap]:
     >>> narrow_gaps(ebcage.library.scenes.load("cup"))  # the cup's opening is wide
     []
     """
+    from shapely import STRtree
     from shapely.geometry import Polygon
     from shapely.ops import nearest_points
     pieces = [Polygon(p) for p in scene.gripper_pieces]
     local = scene.local_polygon
     th = np.arange(_ANGLES) * (2.0 * math.pi / _ANGLES)
     gaps = []
-    for i, a in enumerate(pieces):
-        for b in pieces[i + 1:]:
-            w = float(a.distance(b))
-            if not 0.0 < w < scene.object_diameter:
-                continue
-            pa, pb = (np.array(p.coords[0]) for p in nearest_points(a, b))
-            n = (pb - pa) / np.linalg.norm(pb - pa)
-            # the part's extent along n at angle t: local points rotated by t, projected on n
-            proj = (np.cos(th)[:, None] * local[:, 0] - np.sin(th)[:, None] * local[:, 1]) * n[0] + \
-                   (np.sin(th)[:, None] * local[:, 0] + np.cos(th)[:, None] * local[:, 1]) * n[1]
-            lo, hi = proj.min(1), proj.max(1)
-            fits = hi - lo < w - 2.0 * margin
-            if fits.any():
-                mid, tangent = 0.5 * (pa + pb), np.array([-n[1], n[0]])
-                ta, tb = (np.asarray(p.exterior.coords) @ tangent - mid @ tangent for p in (a, b))
-                span = (float(max(ta.min(), tb.min())), float(min(ta.max(), tb.max())))
-                gaps.append(Gap(mid, n, w, th[fits], -0.5 * (lo + hi)[fits], (min(span[0], 0.0), max(span[1], 0.0))))
+    near = STRtree(pieces).query(pieces, predicate="dwithin", distance=scene.object_diameter)
+    for i, j in near.T[near[0] < near[1]]:  # pairs of pieces closer than the part's diameter
+        a, b = pieces[i], pieces[j]
+        w = float(a.distance(b))
+        if not 0.0 < w < scene.object_diameter:
+            continue
+        pa, pb = (np.array(p.coords[0]) for p in nearest_points(a, b))
+        n = (pb - pa) / np.linalg.norm(pb - pa)
+        # the part's extent along n at angle t: local points rotated by t, projected on n
+        proj = (np.cos(th)[:, None] * local[:, 0] - np.sin(th)[:, None] * local[:, 1]) * n[0] + \
+               (np.sin(th)[:, None] * local[:, 0] + np.cos(th)[:, None] * local[:, 1]) * n[1]
+        lo, hi = proj.min(1), proj.max(1)
+        fits = hi - lo < w - 2.0 * margin
+        if fits.any():
+            mid, tangent = 0.5 * (pa + pb), np.array([-n[1], n[0]])
+            ta, tb = (np.asarray(p.exterior.coords) @ tangent - mid @ tangent for p in (a, b))
+            span = (float(max(ta.min(), tb.min())), float(min(ta.max(), tb.max())))
+            gaps.append(Gap(mid, n, w, th[fits], -0.5 * (lo + hi)[fits], (min(span[0], 0.0), max(span[1], 0.0))))
     return gaps
 
 
