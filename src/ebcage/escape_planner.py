@@ -4,7 +4,7 @@
 with a sampling-based planner of OMPL (``pip install ebcage[planning]``), by bisection on
 the energy level ``E``: a pose is valid when its clearance (:func:`ebcage.clearance.clearance`,
 a lower bound on the part-gripper distance) is at least ``margin`` and ``P(q) <= P(pose) + E``.
-OMPL's motion validator is ebcage's :class:`~ebcage.escape.SegmentCertifier` (the clearance
+OMPL's motion validator is ebcage's :class:`~ebcage.escape_lattice.SegmentCertifier` (the clearance
 sum rule with bisection, see :mod:`ebcage.escape`), not a discrete check, so every motion
 the planner uses is certified collision-free over its whole length; the returned path is
 certified once more, segment by segment, and rejected if any segment fails.  A start pose
@@ -45,7 +45,7 @@ import numpy as np
 
 from ._checks import check_choice, check_instance, check_int, check_number, check_pose
 from .errors import EbcageError, ParameterError
-from .escape import LatticeEscapeSearch, SegmentCertifier
+from .escape_lattice import LatticeEscapeSearch, SegmentCertifier
 from .scene import Scene
 
 __all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS"]
