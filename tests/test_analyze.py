@@ -100,3 +100,28 @@ def test_disk_in_a_v_under_push_bounds_bracket_the_exact_value():
     assert a.lower <= hi_star * (1 + 1e-12)
     assert a.upper >= lo_star * (1 - 1e-12)
     assert a.upper - a.lower <= 0.15 * lo_star
+
+
+@pytest.mark.parametrize("complete", [False, True])
+def test_an_escape_path_below_the_lower_bound_is_a_soundness_error(monkeypatch, complete):
+    """The guard of analyze and add_upper_bounds: a certified path below the certified lower
+    bound, or out of a complete cage, is reported as a broken promise, never returned."""
+    import ebcage.analysis as analysis
+    from ebcage.errors import SoundnessError
+    from ebcage.escape import EscapePath
+    scene = scenes.load("ring") if complete else scenes.load("cup")
+    samples = 80_000 if complete else 20_000
+    res = ebcage.synthesize(scene, samples=samples, seed=0)
+    cage = next(c for c in res.cages if c.complete == complete)
+    asked = {}
+
+    def fake(scene, pose, **kw):
+        asked.update(kw)
+        return EscapePath(upper=0.5 * cage.energy if not complete else 1.0, path=np.array([pose, pose]),
+                          found=True, expanded=1, seconds=0.0)
+    monkeypatch.setattr(analysis, "escape_path", fake)
+    with pytest.raises(SoundnessError, match="complete cage" if complete else "lower bound"):
+        analysis.add_upper_bounds(res)
+    assert asked["planner"] == ("lattice" if complete else "auto")  # no planner time on a complete cage
+    with pytest.raises(SoundnessError):
+        analysis.analyze(scene, cage.pose, samples=samples, seed=0)

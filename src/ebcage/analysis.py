@@ -146,13 +146,11 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     if upper:
         t1 = time.perf_counter()
         esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads,
-                          good_enough=_good_enough(lower), refinements=1)
+                          good_enough=_good_enough(lower), refinements=1, planner=_planner(lower))
         timings["upper"] = time.perf_counter() - t1
         if esc.found:
             up, path = esc.upper, esc.path
-            if not math.isinf(lower) and up < lower - 1e-9 * max(1.0, abs(up)):
-                raise SoundnessError(f"lower bound {lower} of pose {q.tolist()} is above the escape "
-                                     f"path's upper bound {up}")
+            _check_bracket(lower, up, q)
     timings["total"] = time.perf_counter() - t0
     return Analysis(scene, q, True, lower, up, path, timings, esc)
 
@@ -164,6 +162,23 @@ GOOD_ENOUGH = 1.0 / 0.9
 
 def _good_enough(lower: float) -> Optional[float]:
     return lower * GOOD_ENOUGH if math.isfinite(lower) and lower > 0 else None
+
+
+def _planner(lower: float) -> str:
+    """A complete cage has no escape: the lattices' exhaustive search is the cross-check (the
+    planner would only spend the time limit failing).
+    """
+    return "lattice" if math.isinf(lower) else "auto"
+
+
+def _check_bracket(lower: float, upper: float, pose: Any) -> None:
+    """A certified escape path below the certified lower bound (or from a complete cage)
+    would break the bound's promise.
+    """
+    if upper < lower - 1e-9 * max(1.0, abs(upper)):
+        what = "a complete cage" if math.isinf(lower) else f"lower bound {lower}"
+        raise SoundnessError(f"{what} at pose {list(map(float, pose))} is above the escape path's upper "
+                             f"bound {upper}")
 
 
 def add_upper_bounds(result: Result, time_limit: float = 60.0,
@@ -182,11 +197,10 @@ def add_upper_bounds(result: Result, time_limit: float = 60.0,
     t0 = time.perf_counter()
     for i, c in enumerate(result.cages):
         esc = escape_path(result.scene, c.pose, time_limit=time_limit, good_enough=_good_enough(c.energy),
-                          refinements=1)
+                          refinements=1, planner=_planner(c.energy))
         c.upper, c.path_length = (esc.upper if esc.found else None), len(esc.path)
-        if esc.found and not c.complete and esc.upper < c.energy - 1e-9 * max(1.0, abs(c.energy)):
-            raise SoundnessError(f"lower bound {c.energy} of the cage at {list(map(float, c.pose))} "
-                                 f"is above the escape path's {esc.upper}")
+        if esc.found:
+            _check_bracket(c.energy, esc.upper, c.pose)
         if progress is not None:
             progress(i + 1, len(result.cages))
     result.timings["upper_bound"] = time.perf_counter() - t0
