@@ -14,12 +14,15 @@ The same lifted weighted points as ebcage (same samples, seed and lift), then
 5. extraction of the best energy for the NON-periodic pipeline (GUDHI has no periodic
    identification): the void of an H2 pair of birth b is the connected component of its
    dying tetrahedron (from ``persistence_pairs``) in the dual graph of the tetrahedra
-   joined through triangles of value below b, found by a breadth-first search; its
-   energy is b - P at its lowest-potential collision-free tetrahedron centroid
-   (``scene.collision_free``), reported only when that centroid lies in the middle copy
-   of the stack, as ``ebcage.synthesize(..., periodic=False)`` does.  Pairs are taken by
-   decreasing persistence, which bounds the energy (u <= b - d), until none left can beat
-   the best found; a scene without a cage (the cup, whose part spins) examines them all.
+   joined through triangles of value below b, found by a breadth-first search; its best
+   pose is its lowest-potential collision-free point: a tetrahedron centroid
+   (``scene.collision_free``) or, where a centroid of the middle copy collides, the lowest
+   free one of ebcage's witness candidates (:func:`ebcage.lifting.witness_points`, tested
+   exactly); the pose's energy is the level at which its tetrahedron joins the outside
+   (minimax over paths, from scipy's minimum spanning tree: independent of ebcage's
+   union-find) minus its potential, reported when the void cages it (b above it) and its
+   centroid lies in the middle copy of the stack, as ``ebcage.synthesize(...,
+   periodic=False)`` does.  Every pair is examined (a pose's energy can exceed b - d).
 """
 
 from __future__ import annotations
@@ -38,11 +41,47 @@ def face_keys(tri: np.ndarray, n: int) -> np.ndarray:
     return (t[..., 0] * n + t[..., 1]) * n + t[..., 2]
 
 
+def escape_levels(nb: np.ndarray, fv: np.ndarray, tv: np.ndarray) -> np.ndarray:
+    """Per tetrahedron, the lowest level at which it joins the outside: the minimax, over paths of
+    face-adjacent tetrahedra to the outside, of the face and tetrahedron values met (+inf: never).
+    Minimax paths run along a minimum spanning tree (scipy), so it is the largest weight on the
+    tree path to the outside node.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
+    m = len(tv)
+    src = np.repeat(np.arange(m), 4)
+    dst = nb.reshape(-1)
+    w = np.maximum(fv.reshape(-1), tv[src])
+    w = np.where(dst < m, np.maximum(w, tv[np.minimum(dst, m - 1)]), w)
+    keep = np.isfinite(w) & ((dst == m) | (src < dst))  # each inner face once
+    src, dst, w = src[keep], dst[keep], w[keep]
+    if len(w) == 0:
+        return np.full(m, np.inf)
+    # scipy takes a zero weight as no edge: shift every weight to >= 1 (the order is what counts)
+    lo = float(w.min())
+    graph = coo_matrix((w - lo + 1.0, (src, dst)), shape=(m + 1, m + 1)).tocsr()
+    tree = minimum_spanning_tree(graph)
+    tree = (tree + tree.T).tocsr()
+    order, pred = breadth_first_order(tree, m, directed=False, return_predecessors=True)
+    level = np.full(m + 1, np.inf)
+    level[m] = -np.inf
+    up = np.full(m + 1, m)
+    reached = order[1:]
+    up[reached] = pred[reached]
+    level[reached] = np.asarray(tree[reached, pred[reached]]).ravel() + lo - 1.0
+    for _ in range(int(np.ceil(np.log2(m + 2))) + 1):  # pointer jumping: the max over the tree path
+        level = np.maximum(level, level[up])
+        up = up[up]
+    return level[:m]
+
+
 def run(scene, lifted, middle: Tuple[float, float], threads: int = 0) -> Dict:
     """The GUDHI pipeline on ``lifted``; returns timings, sizes, the H2 diagram and the best energy."""
     import gudhi
 
-    from ebcage.lifting import lifted_to_pose
+    from ebcage.lifting import lifted_to_pose, witness_points
     from ebcage.persistence import face_values
 
     t: Dict[str, float] = {}
@@ -133,21 +172,28 @@ def run(scene, lifted, middle: Tuple[float, float], threads: int = 0) -> Dict:
         dts = np.sort(death_tet, axis=1)
         dt[has_death] = np.where((tets[c0] == dts).all(axis=1), c0, c1)
         assert (tets[dt[has_death]] == dts).all()
-    # potential and collision status of every tetrahedron's centroid, once
+    # potential and collision status of every tetrahedron's centroid, once; where a centroid
+    # of the middle copy collides, the lowest free point among ebcage's witness candidates
+    zlo, zhi = middle
     cen_all = lifted.points[tets].mean(axis=1)
     free_all = scene.collision_free(lifted_to_pose(cen_all, lifted.lam, lifted.rho), threads)
     p_all = np.where(free_all, a * cen_all[:, 0] + b * cen_all[:, 1], np.inf)
+    need = np.flatnonzero(~free_all & ~tet_in_a & (cen_all[:, 2] >= zlo) & (cen_all[:, 2] < zhi))
+    cand = witness_points(lifted.points, lifted.radii, tets[need], gradient).reshape(-1, 3)
+    test = np.flatnonzero(np.isfinite(cand[:, 0]))
+    p_cand = np.full(len(cand), np.inf)
+    free_c = scene.collision_free(lifted_to_pose(cand[test], lifted.lam, lifted.rho), threads)
+    p_cand[test[free_c]] = a * cand[test[free_c], 0] + b * cand[test[free_c], 1]
+    p_all[need] = p_cand.reshape(len(need), -1).min(axis=1)
+    esc = escape_levels(nb, fv, tv)
     pers = birth - death
     order = np.argsort(-pers, kind="stable")
     stamp = np.zeros(m, dtype=np.int32)
-    zlo, zhi = middle
     best_u, best_pair, examined = None, None, 0
     for gen, i in enumerate(order.tolist(), start=1):
         if not pers[i] > 0 or dt[i] < 0:
             continue
-        if best_u is not None and pers[i] <= best_u:
-            break  # u <= birth - death: nothing left can beat it
-        examined += 1
+        examined += 1  # a pose's energy is its own escape level's, which can exceed b - d: no early stop
         lev = float(birth[i])
         # breadth-first search of the void from its dying tetrahedron
         start = int(dt[i])
@@ -166,7 +212,9 @@ def run(scene, lifted, middle: Tuple[float, float], threads: int = 0) -> Dict:
                         stack.append(y)
         if best_t < 0 or not (zlo <= cen_all[best_t, 2] < zhi):
             continue  # no free centroid, or its translate in the middle copy is the one reported
-        u = np.inf if np.isinf(lev) else lev - best_p
+        if not lev - best_p > 0:
+            continue  # the void does not cage its best pose (it lies above the birth)
+        u = float(esc[best_t] - best_p)  # the level at which the pose's tetrahedron joins the outside
         if u > 0 and (best_u is None or u > best_u):
             best_u, best_pair = u, (lev, float(death[i]))
     t["extraction"] = time.perf_counter() - t0
