@@ -2,6 +2,7 @@
 real difference still fails it (issue 11)."""
 
 import numpy as np
+import pytest
 from benchmarks.run import diagram_difference
 
 
@@ -31,3 +32,21 @@ def test_a_real_difference_is_found():
     b2[200] += 0.05
     assert diagram_difference(b, e, b2, e) != ""
     assert "pairs" in diagram_difference(b, e, b[:-1], e[:-1])
+
+
+@pytest.mark.slow
+def test_gudhi_baseline_finds_the_best_energy_ebcage_reports():
+    """The independent pipeline (GUDHI persistence, BFS voids, escape levels from a minimum
+    spanning tree) and ebcage's non-periodic run agree on the best energy, also where nested
+    voids make it exceed the void's birth (v-gravity)."""
+    pytest.importorskip("gudhi")
+    pytest.importorskip("scipy")
+    from benchmarks.run import energies_agree, worker_gudhi
+
+    import ebcage
+    from ebcage.library import scenes
+    for name in ("v-gravity", "cup"):
+        res = ebcage.synthesize(scenes.load(name), samples=25_000, seed=0, periodic=False, filtration="sharp")
+        ours = None if res.best is None else float(res.best.energy)
+        theirs = worker_gudhi(name, 25_000, 0, None)["best_energy"]
+        assert energies_agree(ours, theirs), (name, ours, theirs)
