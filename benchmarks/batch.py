@@ -12,9 +12,11 @@ overhead is (batch time - direct time) / direct time with 1 worker, the cluster'
 (reported apart) excluded; best of ``--repeat`` runs for each.
 
 On a shared machine wall times follow the load, so the overhead is also measured in CPU
-seconds: this process's and its children's (the workers and their job processes, counted when
-the cluster has shut down), minus the CPU of starting and stopping a cluster for one tiny job;
-and as the wall time of the 1-worker run outside the jobs' own time (``time_job``).
+seconds: this process's and its waited children's (scheduler, nannies, workers, counted when
+the cluster has shut down) plus the jobs' own (``cpu_job``, measured in the job processes, which
+their workers end without waiting for them), minus the CPU of starting and stopping a cluster
+for one tiny job; and as the wall time of the 1-worker run outside the jobs' own time
+(``time_job``).
 """
 
 from __future__ import annotations
@@ -62,8 +64,11 @@ def batched(spec: dict, workers: int):
         res = run(spec, out=out, workers=workers, threads=1, progress=lambda p: ready.append(p.elapsed))
         assert res.done == res.total, res
         startup = ready[0]
-        inside = float(load(out)["time_job"].sum())  # wall seconds the jobs themselves took
-        return res.seconds - startup, startup, cpu() - c0, inside
+        table = load(out)
+        inside = float(table["time_job"].sum())  # wall seconds the jobs themselves took
+        # the job processes outlive the run's bookkeeping (their workers end them, unwaited for):
+        # their CPU is what the jobs measured, added to this process's and its waited children's
+        return res.seconds - startup, startup, cpu() - c0 + float(table["cpu_job"].sum()), inside
     finally:
         shutil.rmtree(out, ignore_errors=True)
 

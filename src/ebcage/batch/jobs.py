@@ -145,7 +145,7 @@ def _base_row(job: Job) -> Dict[str, Any]:
 
 def run_job(job: Job, threads: int = 1, worker: str = "") -> Dict[str, Any]:
     """Run one job here; the outcome (``row``, ``cages``, ``result``).  Errors propagate."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     scene = resolve_scene(job)
     opts = _options(job, threads)
     o, settings = job.content["options"], job.content["analyses"]
@@ -179,6 +179,7 @@ def run_job(job: Job, threads: int = 1, worker: str = "") -> Dict[str, Any]:
                upper_bound=None if best is None else _finite(best.upper),
                colliding=int(res.stats["colliding"]), time_synth=timings["synth"],
                time_upper=timings.get("upper"), time_simulate=timings.get("simulate"), time_job=timings["total"],
+               cpu_job=time.process_time() - c0,
                worker=worker or socket.gethostname())
     if sim_rows:
         trials = sum(r["trials"] for r in sim_rows)

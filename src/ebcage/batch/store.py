@@ -27,7 +27,8 @@ values (one column per grid key, e.g. ``gripper.opening``), ``replicate``, ``see
 cage, null when no cage), ``best_complete``, ``upper_bound`` (escape-path upper bound of the best
 cage, with the ``upper`` analysis), ``cages``, ``complete_cages``, ``colliding``, ``sim_trials``,
 ``sim_rate``, ``sim_contradictions`` (with ``simulate``), ``time_synth``, ``time_upper``,
-``time_simulate``, ``time_job`` (seconds), ``worker``, ``attempt_id``, ``finished_at`` (UTC),
+``time_simulate``, ``time_job`` (seconds), ``cpu_job`` (CPU seconds of the job's process
+during the job, all its threads), ``worker``, ``attempt_id``, ``finished_at`` (UTC),
 ``result_path`` (relative to the folder).
 """
 
@@ -53,8 +54,8 @@ JOB_COLUMNS = {
     "samples": "int64", "analyses": "string", "best_energy": "float64", "best_complete": "bool",
     "upper_bound": "float64", "cages": "int64", "complete_cages": "int64", "colliding": "int64",
     "sim_trials": "int64", "sim_rate": "float64", "sim_contradictions": "int64", "time_synth": "float64",
-    "time_upper": "float64", "time_simulate": "float64", "time_job": "float64", "worker": "string",
-    "attempt_id": "string", "finished_at": "timestamp", "result_path": "string",
+    "time_upper": "float64", "time_simulate": "float64", "time_job": "float64", "cpu_job": "float64",
+    "worker": "string", "attempt_id": "string", "finished_at": "timestamp", "result_path": "string",
 }
 CAGE_COLUMNS = {
     "job_id": "string", "attempt_id": "string", "rank": "int64", "x": "float64", "y": "float64",
@@ -62,7 +63,8 @@ CAGE_COLUMNS = {
     "upper": "float64", "angle": "float64", "normalized_energy": "float64",
 }
 #: Columns that differ between two runs of the same batch (times, where and when it ran).
-VOLATILE_COLUMNS = ("time_synth", "time_upper", "time_simulate", "time_job", "worker", "attempt_id", "finished_at")
+VOLATILE_COLUMNS = ("time_synth", "time_upper", "time_simulate", "time_job", "cpu_job", "worker", "attempt_id",
+                    "finished_at")
 
 
 def pyarrow_modules():
