@@ -26,7 +26,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 from ._checks import check_choice, check_int, check_number
 from .errors import ParameterError, SoundnessError
 from .escape import escape_path
-from .options import MAX_SAMPLES, ComplexOptions, estimate_memory
+from .options import MAX_SAMPLES, ComplexOptions
 from .results import Result
 from .scene import Scene
 from .synthesis import CageComplex, Progress
@@ -187,8 +187,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
             break
         # a round that would not fit in memory is halved, down to an eighth of a doubling (the
         # estimate is refine_round's own check, which would refuse the round)
-        fits = lambda k: estimate_memory(cc.samples + k, cc.colliding + k, cc.copies, scene,  # noqa: E731
-                                         cc.periodic, 1) <= memory
+        fits = lambda k: cc.round_memory(k).total <= memory  # noqa: E731
         while not fits(n) and n >= 2 * max(1, cc.samples // 8):
             n //= 2
         if not fits(n):

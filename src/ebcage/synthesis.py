@@ -17,7 +17,7 @@ from ._checks import check_choice, check_int, check_number, check_pose
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
-from .options import FILTRATIONS, ComplexOptions, check_memory, memory_estimate
+from .options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate
 from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
 from .results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
@@ -91,6 +91,13 @@ class CageComplex:
             left -= n_r
             self._round(n_r, say)
 
+    def round_memory(self, samples: int) -> MemoryEstimate:
+        """Estimated peak memory of a :meth:`refine_round` of ``samples`` draws (what it checks
+        against the memory limit; its draws are counted as colliding, as nearly all are).
+        """
+        return memory_estimate(self.samples + samples, self.colliding + samples, self.copies, self.scene,
+                               self.periodic, 1)
+
     def refine_round(self, samples: int, progress: Optional[Progress] = None) -> Dict[str, Any]:
         """One more refinement round of ``samples`` draws beyond the budget (anytime use, e.g.
         until an upper bound is close enough); returns its record (also in ``stats``).
@@ -103,8 +110,7 @@ class CageComplex:
         (4000, 12000)
         """
         n = check_int(samples, "samples", 1)
-        check_memory(memory_estimate(self.samples + n, self.colliding + n, self.copies, self.scene, self.periodic, 1),
-                     self.options.memory_limit, "refinement")
+        check_memory(self.round_memory(n), self.options.memory_limit, "refinement")
         self.samples += n
         rec = self._round(n, progress or (lambda stage, seconds: None))
         self.timings["build"] += self.timings["last_round"]
