@@ -122,19 +122,11 @@ def test_same_seed_same_result_whatever_the_threads(name):
 
 
 def test_ctrl_c_stops_cleanly_and_writes_nothing(tmp_path):
-    import signal
+    from _processes import interrupt_after
     out = tmp_path / "r.json"
-    p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "1000000", "--out",
-                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # interrupt once the run is under way: after the sampling stage reported itself
-    seen = []
-    for line in p.stderr:
-        seen.append(line)
-        if "sampling" in line:
-            break
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=300)
-    err = "".join(seen) + err
-    assert p.returncode == 130
+    rc, _, _, err = interrupt_after([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "1000000",
+                                     "--out", str(out)], "sampling", "stderr", timeout=300)
+    assert rc == 130
     assert "interrupted" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []

@@ -1,13 +1,13 @@
 """``ebcage synth --save-scene``: the scene is written before the synthesis starts, and
 ``--scene-only`` writes it without synthesising (issue 11); bad paths are one-line errors."""
 import json
-import signal
 import subprocess
 import sys
 
 import pytest
 
 import ebcage
+from _processes import interrupt_after
 from ebcage.cli import main
 from ebcage.cli import synth as synth_command
 
@@ -53,17 +53,11 @@ def test_scene_is_written_before_the_synthesis_is_refused(tmp_path, capsys):
 
 def test_interrupted_run_keeps_the_saved_scene(tmp_path):
     scene, out = tmp_path / "cup.json", tmp_path / "r.json"
-    p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "1000000", "--save-scene",
-                          str(scene), "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    seen = []
-    for line in p.stderr:  # interrupt once the synthesis is under way
-        seen.append(line)
-        if "sampling" in line:
-            break
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=300)
-    err = "".join(seen) + err
-    assert p.returncode == 130 and f"kept {scene} (complete)" in err, err
+    # interrupt once the synthesis is under way
+    rc, _, _, err = interrupt_after([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "1000000",
+                                     "--save-scene", str(scene), "--out", str(out)], "sampling", "stderr",
+                                    timeout=300)
+    assert rc == 130 and f"kept {scene} (complete)" in err, err
     assert not out.exists()
     assert main(["synth", "cup", "--save-scene", str(tmp_path / "again.json"), "--scene-only"]) == 0
     assert scene.read_bytes() == (tmp_path / "again.json").read_bytes()

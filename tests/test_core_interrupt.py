@@ -4,13 +4,12 @@ with 130 and a one-line message.
 """
 
 import os
-import signal
-import subprocess
 import sys
 import textwrap
-import time
 
 import pytest
+
+from _processes import interrupt_after
 
 pytestmark = pytest.mark.slow
 
@@ -50,25 +49,6 @@ except KeyboardInterrupt:
 """
 
 
-def interrupt_after(cmd, ready):
-    """Start cmd, wait for a line containing `ready` on its stdout, send SIGINT; returns
-    (exit code, seconds from signal to exit, stdout, stderr)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    seen = []
-    for line in proc.stdout:
-        seen.append(line)
-        if ready in line:
-            break
-    else:
-        proc.kill()
-        pytest.fail(f"never saw {ready!r}: {''.join(seen)} {proc.stderr.read()}")
-    t = time.perf_counter()
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    late = time.perf_counter() - t
-    return proc.returncode, late, "".join(seen) + out, err
-
-
 @pytest.mark.parametrize("stage", sorted(STAGES))
 def test_core_stage_raises_keyboard_interrupt_promptly(stage):
     setup, call = STAGES[stage]
@@ -81,17 +61,8 @@ def test_core_stage_raises_keyboard_interrupt_promptly(stage):
 
 def test_synth_exits_130_without_traceback():
     ebcage = os.path.join(os.path.dirname(sys.executable), "ebcage")
-    proc = subprocess.Popen([ebcage, "synth", "cup", "--samples", "200000"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    seen = []
-    for line in proc.stderr:  # progress lines: the triangulation starts right after sampling
-        seen.append(line)
-        if "sampling" in line:
-            break
-    t = time.perf_counter()
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    late = time.perf_counter() - t
-    assert proc.returncode == 130, "".join(seen) + err
+    # progress lines on stderr: the triangulation starts right after sampling
+    rc, late, _, err = interrupt_after([ebcage, "synth", "cup", "--samples", "200000"], "sampling", "stderr")
+    assert rc == 130, err
     assert "Traceback" not in err and "interrupted" in err
     assert late < LATE, f"exited {late:.2f} s after the signal"
