@@ -255,12 +255,7 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
     worker = _worker_name()
     t0 = time.perf_counter()
     if not isolate or not hasattr(os, "fork"):
-        try:
-            out = run_job(job, threads, worker)
-        except Exception as e:
-            out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
-                                 time.perf_counter() - t0)
-        return stamp(out)
+        return stamp(_run_reported(job, threads, worker, Exception))
     _preload(job)
     deadline = None if timeout is None else t0 + timeout
     try:
@@ -289,7 +284,22 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
     return stamp(failed_outcome(job, "crashed", what, worker=worker, seconds=seconds))
 
 
+def _run_reported(job: Job, threads: int, worker: str, catch: type) -> Dict[str, Any]:
+    """:func:`run_job`'s outcome, or a failed outcome naming what it raised (``catch``)."""
+    t0 = time.perf_counter()
+    try:
+        return run_job(job, threads, worker)
+    except catch as e:
+        return failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
+                              time.perf_counter() - t0)
+
+
 _HEADER = struct.Struct("<Q")  # length of the pickled message that follows
+
+
+def _message_end(buf: bytearray) -> Optional[int]:
+    """Where the message at the start of ``buf`` ends, once its length has arrived."""
+    return _HEADER.size + _HEADER.unpack_from(buf)[0] if len(buf) >= _HEADER.size else None
 
 
 def _send(fd: int, data: bytes) -> None:
@@ -302,12 +312,12 @@ def _send(fd: int, data: bytes) -> None:
 def _receive_blocking(fd: int) -> Optional[Any]:
     """The next message on ``fd``, or None at end of file."""
     buf = bytearray()
-    while len(buf) < _HEADER.size or len(buf) < _HEADER.size + _HEADER.unpack_from(buf)[0]:
+    while (end := _message_end(buf)) is None or len(buf) < end:
         chunk = os.read(fd, 1 << 20)
         if not chunk:
             return None
         buf += chunk
-    return pickle.loads(buf[_HEADER.size:])
+    return pickle.loads(buf[_HEADER.size:end])
 
 
 def _serve(requests: int, results: int) -> None:
@@ -317,13 +327,7 @@ def _serve(requests: int, results: int) -> None:
         if msg is None:  # the worker has gone
             return
         job_dict, threads, worker = msg
-        t0 = time.perf_counter()
-        job = Job.from_dict(job_dict)
-        try:
-            out = run_job(job, threads, worker)
-        except BaseException as e:  # noqa: B902 - everything is reported
-            out = failed_outcome(job, _reason(e), _describe(e), traceback.format_exc(), worker,
-                                 time.perf_counter() - t0)
+        out = _run_reported(Job.from_dict(job_dict), threads, worker, BaseException)  # everything is reported
         _send(results, pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL))
 
 
@@ -417,8 +421,7 @@ class JobProcess:
                 if not chunk:
                     break
                 buf += chunk
-                if need is None and len(buf) >= _HEADER.size:
-                    need = _HEADER.size + _HEADER.unpack_from(buf)[0]
+                need = _message_end(buf)
             elif memory and _rss_bytes(self.pid) > memory:
                 reason = "memory"
                 break
