@@ -68,6 +68,10 @@ struct Persistence {
   std::vector<double> birth, death;
   std::vector<std::int32_t> node, edge, best;
   std::vector<double> escape_level;  // per node: level at which it joins the outside
+  // per node, the merge forest: the older node its component died into (N: the outside; -1:
+  // never, a complete cage or the last survivor) and the level of that merge
+  std::vector<std::int32_t> parent;
+  std::vector<double> merge_level;
 };
 
 Persistence void_persistence(const double *node_value, std::int64_t N, const std::int32_t *edge_node,

@@ -171,7 +171,9 @@ NB_MODULE(_core, m) {
       "    the tetrahedron that fills the void\n"
       "node : int32 (pairs,), the dying node; edge : int32 (pairs,), the closing edge (-1: complete)\n"
       "best : int32 (pairs,), node of the void with the lowest candidate value (-1: none)\n"
-      "escape_level : float64 (nodes,), level at which each node joins the outside")
+      "escape_level : float64 (nodes,), level at which each node joins the outside\n"
+      "parent, merge_level : the merge forest per node (the older node its component died into, N\n"
+      "    for the outside, -1 for none, and the level of that merge)")
       .def_prop_ro("birth", [](const Persistence &p) { return view(p.birth, {p.birth.size()}); },
                    nb::rv_policy::reference_internal, "float64 (pairs,): value of the closing triangle")
       .def_prop_ro("death", [](const Persistence &p) { return view(p.death, {p.death.size()}); },
@@ -183,7 +185,12 @@ NB_MODULE(_core, m) {
       .def_prop_ro("best", [](const Persistence &p) { return view(p.best, {p.best.size()}); },
                    nb::rv_policy::reference_internal, "int32 (pairs,): best candidate node, -1: none")
       .def_prop_ro("escape_level", [](const Persistence &p) { return view(p.escape_level, {p.escape_level.size()}); },
-                   nb::rv_policy::reference_internal, "float64 (nodes,): level at which a node joins the outside");
+                   nb::rv_policy::reference_internal, "float64 (nodes,): level at which a node joins the outside")
+      .def_prop_ro("parent", [](const Persistence &p) { return view(p.parent, {p.parent.size()}); },
+                   nb::rv_policy::reference_internal,
+                   "int32 (nodes,): the older node each node's component died into (nodes: the outside, -1: none)")
+      .def_prop_ro("merge_level", [](const Persistence &p) { return view(p.merge_level, {p.merge_level.size()}); },
+                   nb::rv_policy::reference_internal, "float64 (nodes,): the level of that merge (inf: none)");
 
   nb::class_<RegularComplex>(m, "RegularComplex",
       "Regular triangulation of weighted points and its alpha = 0 complex, canonically numbered\n"

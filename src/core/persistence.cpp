@@ -122,6 +122,8 @@ class VoidSweep {
     }
     return level;
   }
+  const std::vector<std::int32_t> &parents() const { return parent_; }
+  const std::vector<double> &merge_levels() const { return death_level_; }
 
  private:
   // elder rule: the component created later (larger birth clock) dies; the outside is oldest
@@ -175,6 +177,8 @@ Persistence void_persistence(const double *node_value, std::int64_t N, const std
   while (in < N) sweep.enter(order_n[in++]);  // nodes with no edge left to process
   sweep.add_complete_cages(out);
   out.escape_level = sweep.escape_levels();
+  out.parent.assign(sweep.parents().begin(), sweep.parents().begin() + N);
+  out.merge_level.assign(sweep.merge_levels().begin(), sweep.merge_levels().begin() + N);
   return out;
 }
 

@@ -11,7 +11,7 @@ dual graph (notes section 4), in the compiled core.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from .complex import DualGraph, WeightedComplex
 from .errors import ParameterError
 from .lifting import LiftedSamples
 
-__all__ = ["Filtration", "VoidPairs", "filtration_values", "face_values", "triangle_values", "void_pairs"]
+__all__ = ["Filtration", "VoidPairs", "extract", "filtration_values", "face_values", "triangle_values", "void_pairs"]
 
 RULES = ("sharp", "cone", "vertex")
 
@@ -95,6 +95,8 @@ class VoidPairs:
     edge: np.ndarray
     best: np.ndarray
     escape_level: np.ndarray
+    parent: Optional[np.ndarray] = None       # merge forest per node (see _core.Persistence)
+    merge_level: Optional[np.ndarray] = None
 
     @property
     def persistence(self) -> np.ndarray:
@@ -113,4 +115,41 @@ def void_pairs(graph: DualGraph, filtration: Filtration, candidate: np.ndarray) 
     out = _core.void_persistence(filtration.node_value, graph.edge_node, graph.edge_other,
                                  filtration.edge_value, np.ascontiguousarray(candidate, dtype=float))
     return VoidPairs(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
-                     escape_level=out.escape_level)
+                     escape_level=out.escape_level, parent=out.parent, merge_level=out.merge_level)
+
+
+def extract(pairs: VoidPairs, points: np.ndarray, gradient: Tuple[float, float],
+            threshold: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Pairs to report and their energies, highest first, one per cage pose.
+
+    Every void is examined: the core already found, for each, the lowest-potential
+    collision-free node point (tetrahedron centroid or witness) among its members.  Its
+    energy is that pose's own bound, the level at which its tetrahedron joins the outside
+    minus P(pose) (what :meth:`CageComplex.escape_lower_bound` computes), not the void's
+    birth: a nested void's pose escapes only when its host does.  All members of a void
+    share its escape level (they hang below the void's node in the merge forest), which is
+    at least the void's birth, so the lowest-potential member is the void's best pose.
+
+    A void is reported when its best pose is caged by the void itself (birth above the
+    pose's potential, or a complete void): the same voids as with birth-based energies, so
+    the collision bubbles inside a cage whose best pose lies above their birth are not
+    reported again as cages of their own.
+    """
+    a, b = gradient
+    has = pairs.best >= 0
+    best = np.maximum(pairs.best, 0)
+    at = points[best]
+    p_best = np.where(has, a * at[:, 0] + b * at[:, 1], 0.0)
+    level = pairs.escape_level[best] if len(pairs.escape_level) else np.zeros(len(best))
+    with np.errstate(invalid="ignore"):
+        own = np.where(pairs.complete, np.inf, pairs.birth - p_best)
+        energy = np.where(np.isinf(level), np.inf, level - p_best)
+    ok = has & (pairs.persistence > 0) & (own > 0) & (energy > threshold)
+    idx = np.flatnonzero(ok)
+    # highest energy first; ties broken by node for determinism
+    order = np.lexsort((pairs.best[idx], -energy[idx]))
+    idx = idx[order]
+    # one report per pose: a nested void can reach the same best node as its host
+    _, first = np.unique(pairs.best[idx], return_index=True)
+    idx = idx[np.sort(first)]
+    return idx, energy[idx]
