@@ -1,0 +1,557 @@
+"""Exact slices of the configuration space: a second certified lower bound, and cages of its own.
+
+The sampled complex certifies what its balls cover; where the free space is thin (a slot a
+fraction of a millimetre wider than the part, fingertips far from a palm) it needs many samples
+near the walls.  Slices certify the same quantity from the exact polygons, whatever the samples:
+
+1. **Cores.** The circle of angles is cut into slabs [a, b].  The part's *core* over a slab is
+   the intersection of its copies rotated to the middles of ``sub`` equal parts of [a, b] (width
+   h), eroded by rho h / 2: within h / 2 of one of those angles every point of the part moves at
+   most rho h / 2, so the core lies inside the part at every angle of the slab (after Varava,
+   Kragic and Pokorny's epsilon-cores for path non-existence).
+2. **Free slices.** A translation t puts the part in collision at every angle of the slab when
+   the core, placed at t, overlaps the gripper: t in the interior of G + (-core), a union of
+   Minkowski sums of convex pieces (CGAL partition, GEOS union).  Its complement F in a box
+   around the gripper's reach holds every free translation of every angle of the slab.
+3. **Sublevel connectivity.** P is linear, so the sublevel sets of F are connected as the
+   lower-star subgraph of any triangulation of F without Steiner points (GEOS constrained
+   Delaunay): nodes are F's vertices at their potential, edges the triangulation's edges at the
+   higher of their ends.  Consecutive slabs meet at their common angle: a path crossing there
+   does so at a point of F_k and F_k+1, and every sublevel component of their intersection
+   contains one of its vertices, so each vertex of the intersection joins, at its potential,
+   the nodes of the triangles that hold it in both slabs.  The box's corners join the outside.
+4. **Union-find.** The same elder-rule sweep as the complex's dual graph gives each node the
+   level at which it joins the outside, the voids of the slice graph, and per void its
+   lowest-potential collision-free witness (candidate poses inside its triangles, each tested
+   exactly).
+
+A pose's bound is the escape level of the nodes of the triangles that hold it, minus P(pose).
+Sound because F only grows (cores, erosion margins, point location within a tolerance, values
+lowered by rounding margins): every collision-free escape path is a path in the slices' union.
+Tight as the slabs narrow; :meth:`SliceGraph.refined` splits the slabs where a pose's escape is
+decided.
+
+Examples
+--------
+>>> from ebcage.library.scenes import cup_scene
+>>> s = cup_scene()
+>>> g = SliceGraph(s, slabs=32)
+>>> pose = np.array([0.0, 0.05, 0.0])     # the disk resting in the cup
+>>> bool(0.5 < g.lower_bound(pose[None])[0] <= s.mass * 9.81 * 0.06)
+True
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _core
+from ._checks import check_int, check_poses
+from .geometry import convex_pieces_with_holes
+from .persistence import VoidPairs, extract
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .scene import Scene
+
+__all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB"]
+
+#: Slabs over the full turn and rotated copies per slab at the defaults.
+DEFAULT_SLABS = 90
+DEFAULT_SUB = 8
+#: Beyond these the synthesis skips the slices (and says so in ``stats``).
+MAX_PART_VERTICES = 400
+MAX_PIECE_PAIRS = 1000
+# Chord sagitta of GEOS's round joins (16 segments a quarter circle): eroding by r / cos(pi / 64)
+# keeps every chord of the eroded outline at least r from the part's boundary.
+_ARC = 1.0 / math.cos(math.pi / 64.0)
+_CACHE_LOCK = threading.Lock()
+
+
+# Slabs and seams of the last few geometries, so that other potentials (push sweeps), other
+# seeds and refinement rounds of the same part and gripper reuse them.
+_CACHE: "OrderedDict[Tuple, Dict]" = OrderedDict()
+_CACHE_SCENES = 8
+
+
+def _geometry_cache(key: Tuple) -> Dict:
+    with _CACHE_LOCK:
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+        else:
+            _CACHE[key] = {}
+            while len(_CACHE) > _CACHE_SCENES:
+                _CACHE.popitem(last=False)
+        return _CACHE[key]
+
+
+def _rotate_copies(poly, angles: np.ndarray):
+    """Copies of a shapely polygon rotated about the origin to each angle (one array)."""
+    import shapely
+    nc = int(shapely.get_num_coordinates(poly))
+    copies = np.full(len(angles), poly, dtype=object)
+    c = np.repeat(np.cos(angles), nc)
+    s = np.repeat(np.sin(angles), nc)
+
+    def rotate(xy: np.ndarray) -> np.ndarray:
+        x, y = xy[:, 0], xy[:, 1]
+        return np.column_stack([c * x - s * y, s * x + c * y])
+    return shapely.transform(copies, rotate)
+
+
+def _polygon_rings(geom) -> List[Tuple[np.ndarray, List[np.ndarray]]]:
+    """(shell, holes) of each polygon of a (multi)polygon, counter-clockwise shells, no closing vertex."""
+    import shapely
+    out = []
+    for p in shapely.get_parts(shapely.orient_polygons(geom)):
+        if p.geom_type != "Polygon" or p.is_empty or p.area <= 0.0:
+            continue
+        out.append((np.asarray(p.exterior.coords)[:-1], [np.asarray(r.coords)[:-1] for r in p.interiors]))
+    return out
+
+
+def _convex(shell: np.ndarray) -> bool:
+    """A counter-clockwise ring turns left (or goes straight) at every vertex."""
+    d = np.roll(shell, -1, axis=0) - shell
+    e = np.roll(d, -1, axis=0)
+    return bool(np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] >= 0.0))
+
+
+@dataclass
+class _Slab:
+    """One slab's free slice F (shapely) and what the graph needs of it, all independent of the
+    potential: the triangles (t, 3, 2), the distinct vertices (v, 2), each triangle's vertex
+    numbers (t, 3), the triangulation's edges (e, 2), the vertices on the box (the outside), and
+    the collision-free candidate poses (w, 3) with the triangle holding each.
+    """
+
+    lo: float
+    hi: float
+    free: object
+    triangles: np.ndarray
+    vertices: np.ndarray = None  # type: ignore[assignment]
+    corners: np.ndarray = None  # type: ignore[assignment]
+    edges: np.ndarray = None  # type: ignore[assignment]
+    on_box: np.ndarray = None  # type: ignore[assignment]
+    witness: np.ndarray = None  # type: ignore[assignment]
+    witness_triangle: np.ndarray = None  # type: ignore[assignment]
+    _tree: object = None
+
+    def tables(self, box_lo: np.ndarray, box_hi: np.ndarray, scene: "Scene") -> None:
+        tri = self.triangles
+        flat = np.ascontiguousarray(tri.reshape(-1, 2))
+        key = flat.view(np.dtype((np.void, 16))).ravel()   # vertices are shared bit for bit
+        _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+        self.vertices = flat[first]
+        self.corners = inv.reshape(-1, 3).astype(np.int64)
+        c = self.corners
+        e = np.sort(np.concatenate([c[:, [0, 1]], c[:, [1, 2]], c[:, [0, 2]]]), axis=1)
+        self.edges = np.unique(e, axis=0) if len(e) else np.zeros((0, 2), np.int64)
+        v = self.vertices
+        self.on_box = np.flatnonzero(np.any(v == box_lo, axis=1) | np.any(v == box_hi, axis=1))
+        # candidate poses strictly inside each triangle, tested exactly: near each corner (the
+        # lowest one is the void's best pose for any potential) and the centre at the slab's
+        # middle angle; only triangles with none free try the others (farther in, the slab's ends)
+        centre = tri.mean(axis=1)
+        mid, ends = 0.5 * (self.lo + self.hi), (self.lo, self.hi)
+        first = [(tri[:, j] + 0.01 * (centre - tri[:, j]), mid) for j in range(3)] + [(centre, mid)]
+        later = [(tri[:, j] + 0.1 * (centre - tri[:, j]), mid) for j in range(3)]
+        later += [(p, t) for p, _ in first for t in ends]
+        found_q, found_t = [], []
+        todo = np.arange(len(tri))
+        for batch in (first, later):
+            if not len(todo):
+                break
+            q = np.concatenate([np.column_stack([p[todo], np.full(len(todo), t)]) for p, t in batch])
+            owner = np.tile(todo, len(batch))
+            free = scene.collision_free(q)
+            found_q.append(q[free])
+            found_t.append(owner[free])
+            todo = np.setdiff1d(todo, owner[free])
+        self.witness = np.concatenate(found_q) if found_q else np.zeros((0, 3))
+        self.witness_triangle = np.concatenate(found_t) if found_t else np.zeros(0, np.int64)
+
+    def locate(self, xy: np.ndarray, margin: float) -> Tuple[np.ndarray, np.ndarray]:
+        """(point, triangle) pairs: the triangles within ``margin`` of each point."""
+        import shapely
+        if not len(xy) or not len(self.triangles):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        if self._tree is None:
+            lo, hi = self.triangles.min(axis=1), self.triangles.max(axis=1)
+            self._tree = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        m = margin
+        p, t = self._tree.query(shapely.box(xy[:, 0] - m, xy[:, 1] - m, xy[:, 0] + m, xy[:, 1] + m))
+        v, q = self.triangles[t], xy[p]
+        d = np.roll(v, -1, axis=1) - v
+        cross = d[:, :, 0] * (q[:, None, 1] - v[:, :, 1]) - d[:, :, 1] * (q[:, None, 0] - v[:, :, 0])
+        orient = np.sign(d[:, 0, 0] * d[:, 1, 1] - d[:, 0, 1] * d[:, 1, 0])
+        inside = np.all(cross * orient[:, None] >= -m * np.hypot(d[:, :, 0], d[:, :, 1]), axis=1)
+        return p[inside], t[inside]
+
+
+@dataclass
+class _Seam:
+    """Where two consecutive slabs meet: the vertices of F_a & F_b, and the triangles of each
+    slab holding them ((point, triangle) pairs).
+    """
+
+    points: np.ndarray
+    in_a: Tuple[np.ndarray, np.ndarray]
+    in_b: Tuple[np.ndarray, np.ndarray]
+
+
+class SliceGraph:
+    """The slice graph of a scene for its potential (see the module docstring).
+
+    Parameters
+    ----------
+    scene : Scene
+    slabs : int or array_like
+        The number of equal slabs over [0, 2 pi), or the increasing slab edges (first 0,
+        last 2 pi).
+    sub : int
+        Rotated copies per slab (the erosion is rho (b - a) / (2 sub)); default 8 for a convex
+        part, 1 otherwise (the copies' intersection of a non-convex part has many reflex vertices,
+        so many convex pieces).
+    margin : float, optional
+        Absolute safety added to the erosion and taken from every value (default 1e-9 of
+        the box size).
+    """
+
+    def __init__(self, scene: "Scene", slabs: "int | Sequence[float]" = DEFAULT_SLABS, sub: Optional[int] = None,
+                 margin: Optional[float] = None, _cache: Optional[Dict[Tuple[float, float], _Slab]] = None):
+        import shapely
+        self.scene = scene
+        convex_part = not len(scene.holes) and len(scene.object_pieces) == 1
+        self.sub = (DEFAULT_SUB if convex_part else 1) if sub is None else check_int(sub, "sub", 1, 64)
+        if np.ndim(slabs) == 0:
+            k = check_int(slabs, "slabs", 1, 100_000)
+            edges = np.linspace(0.0, 2.0 * math.pi, k + 1)
+        else:
+            edges = np.asarray(slabs, float)
+            if edges.ndim != 1 or len(edges) < 2 or edges[0] != 0.0 or edges[-1] != 2.0 * math.pi \
+                    or np.any(np.diff(edges) <= 0.0):
+                from .errors import ParameterError
+                raise ParameterError("slabs must be a count or increasing edges from 0 to 2 pi")
+        self.edges = edges
+        # a simplified scene's own polygons lie inside the originals: sound, and far fewer vertices
+        self._part = shapely.Polygon(scene.local_polygon, list(scene.local_holes))
+        self._rho = float(scene.rho)
+        self._gripper = [np.asarray(p, float) for p in scene._own_gripper_pieces]
+        true = scene.original if scene.original is not None else scene
+        pts = np.concatenate(true.gripper + scene.gripper)
+        grow = 2.0 * self._rho + 1e-3 * float(np.ptp(pts, axis=0).max())
+        self.box_lo, self.box_hi = pts.min(0) - grow, pts.max(0) + grow
+        size = float(np.max(self.box_hi - self.box_lo))
+        self.margin = 1e-9 * size if margin is None else float(margin)
+        self._box = shapely.box(*self.box_lo, *self.box_hi)
+        self._cache = _geometry_cache(self._cache_key()) if _cache is None else _cache
+        self._build_slabs()
+        self._build_graph()
+
+    @staticmethod
+    def too_large(scene: "Scene") -> Optional[str]:
+        """Why the slices would be slow for this scene (None: they are not): the Minkowski sums
+        per slab grow with the part's and the gripper's convex pieces.
+        """
+        pieces = len(scene._own_object_pieces) * len(scene._own_gripper_pieces)
+        vertices = len(scene.polygon) + sum(len(h) for h in scene.holes)
+        if vertices > MAX_PART_VERTICES or pieces > MAX_PIECE_PAIRS:
+            return (f"the part has {vertices} vertices and {pieces} pairs of convex pieces with the gripper "
+                    f"(at most {MAX_PART_VERTICES} and {MAX_PIECE_PAIRS}): simplify it")
+        return None
+
+    def _cache_key(self) -> Tuple:
+        """What the slabs' geometry depends on (not the potential)."""
+        return (self._part.wkb, tuple(g.tobytes() for g in self._gripper), self._rho, self.sub, self.margin,
+                self.box_lo.tobytes(), self.box_hi.tobytes())
+
+    # ------------------------------------------------------------------ geometry
+    def _build_slabs(self) -> None:
+        import shapely
+        lo, hi = self.edges[:-1], self.edges[1:]
+        todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
+        if todo:
+            a, b = lo[todo], hi[todo]
+            frac = (np.arange(self.sub) + 0.5) / self.sub      # the middles of sub equal parts
+            angles = (a[:, None] + (b - a)[:, None] * frac[None, :]).ravel()
+            cores = shapely.intersection_all(_rotate_copies(self._part, angles).reshape(len(todo), -1), axis=1)
+            erosion = self._rho * (b - a) / (2.0 * self.sub) + self.margin
+            cores = self._eroded(cores, erosion, self.margin)
+            coords: List[np.ndarray] = []
+            owner: List[int] = []
+            for j, core in enumerate(cores):
+                for shell, holes in _polygon_rings(core):
+                    if not holes and _convex(shell):
+                        # Douglas-Peucker keeps a subset of the vertices: inside a convex core
+                        kept = shapely.simplify(shapely.Polygon(shell), 0.5 * erosion[j], preserve_topology=False)
+                        pieces = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
+                    else:
+                        pieces = convex_pieces_with_holes(shell, holes)
+                    for p in pieces:
+                        for g in self._gripper:   # vertices of g + (-p): their hull is the sum
+                            coords.append((g[None, :, :] - p[:, None, :]).reshape(-1, 2))
+                            owner.append(j)
+            union = np.full(len(todo), None, dtype=object)
+            if coords:
+                counts = np.array([len(c) for c in coords])
+                hulls = shapely.convex_hull(shapely.multipoints(np.concatenate(coords),
+                                                                indices=np.repeat(np.arange(len(coords)), counts)))
+                owner_a = np.asarray(owner)
+                order = np.argsort(owner_a, kind="stable")
+                per = np.bincount(owner_a, minlength=len(todo))
+                grid = np.full((len(todo), max(1, int(per.max()))), None, dtype=object)
+                col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
+                grid[owner_a[order], col] = hulls[order]
+                union = shapely.union_all(grid, axis=1)
+            free = np.array([self._box if u is None or u.is_empty else shapely.difference(self._box, u)
+                             for u in union], dtype=object)
+            tc, index = self._triangulated(free)
+            split = np.searchsorted(index, np.arange(len(todo) + 1))
+            for j, i in enumerate(todo):
+                slab = _Slab(lo[i], hi[i], free[j], tc[split[j]:split[j + 1]])
+                slab.tables(self.box_lo, self.box_hi, self.scene)
+                self._cache[(lo[i], hi[i])] = slab
+        self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
+        self._seams = self._build_seams()
+
+    def _build_seams(self) -> List[Optional[_Seam]]:
+        """The seam after each slab (None for a single slab: it meets itself)."""
+        import shapely
+        k = len(self._slabs)
+        if k == 1:
+            return [None]
+        keys = [(self._slabs[i].lo, self._slabs[i].hi, self._slabs[(i + 1) % k].lo, self._slabs[(i + 1) % k].hi)
+                for i in range(k)]
+        todo = [i for i in range(k) if ("seam",) + keys[i] not in self._cache]
+        if todo:
+            a = np.array([self._slabs[i].free for i in todo], dtype=object)
+            b = np.array([self._slabs[(i + 1) % k].free for i in todo], dtype=object)
+            pts, which = shapely.get_coordinates(shapely.intersection(a, b), return_index=True)
+            split = np.searchsorted(which, np.arange(len(todo) + 1))
+            for j, i in enumerate(todo):
+                xy = np.unique(pts[split[j]:split[j + 1]], axis=0)
+                self._cache[("seam",) + keys[i]] = _Seam(xy, self._slabs[i].locate(xy, self.margin),
+                                                         self._slabs[(i + 1) % k].locate(xy, self.margin))
+        return [self._cache[("seam",) + keys[i]] for i in range(k)]
+
+    def _triangulated(self, free: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """GEOS's constrained Delaunay triangles of each free slice (t, 3, 2) and their slice.
+        A slice whose triangles do not cover it (their area differs) is replaced by the whole
+        box: the graph must hold every free point, and the box holds them all.
+        """
+        import shapely
+        tris, index = shapely.get_parts(shapely.constrained_delaunay_triangles(free), return_index=True)
+        tc = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+        d1, d2 = tc[:, 1] - tc[:, 0], tc[:, 2] - tc[:, 0]
+        area = np.bincount(index, np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / 2.0, minlength=len(free))
+        want = shapely.area(free)
+        bad = np.flatnonzero(np.abs(area - want) > 1e-9 * self._box.area)
+        if len(bad):
+            free[bad] = self._box
+            return self._triangulated(free)
+        return tc, index
+
+    @staticmethod
+    def _eroded(cores: np.ndarray, need: np.ndarray, margin: float) -> np.ndarray:
+        """The cores eroded by ``need``: mitred (few vertices; the mitre lines lie outside the
+        circles of the exact erosion), checked to keep ``need - margin / 2`` from the core's
+        boundary, else round with chords pushed outside the circles.
+        """
+        import shapely
+        mitred = shapely.buffer(cores, -need, join_style="mitre", mitre_limit=10.0)
+        gap = shapely.distance(shapely.boundary(mitred), shapely.boundary(cores))
+        ok = shapely.is_empty(mitred) | (shapely.within(mitred, cores) & (gap >= need - 0.5 * margin))
+        if not np.all(ok):
+            bad = ~ok
+            mitred[bad] = shapely.buffer(cores[bad], -need[bad] * _ARC, quad_segs=16)
+        return mitred
+
+    def _build_graph(self) -> None:
+        a, b = self.scene.gradient()
+        slabs, k = self._slabs, len(self._slabs)
+        n_vert = np.array([len(sl.vertices) for sl in slabs])
+        offset = np.concatenate([[0], np.cumsum(n_vert)])
+        xy = np.concatenate([sl.vertices for sl in slabs])
+        value = a * xy[:, 0] + b * xy[:, 1]
+        lows: List[np.ndarray] = []     # per slab: each triangle's lowest vertex (global number)
+        src: List[np.ndarray] = []
+        dst: List[np.ndarray] = []
+        for i, sl in enumerate(slabs):
+            c = sl.corners + offset[i]
+            lows.append(c[np.arange(len(c)), np.argmin(value[c], axis=1)] if len(c) else np.zeros(0, np.int64))
+            src.append(sl.edges[:, 0] + offset[i])
+            dst.append(sl.edges[:, 1] + offset[i])
+            src.append(sl.on_box + offset[i])          # the box's corners join the outside (-1)
+            dst.append(np.full(len(sl.on_box), -1))
+        aux_value: List[np.ndarray] = []
+        n_nodes = len(value)
+        for i, seam in enumerate(self._seams):
+            if seam is None:
+                continue
+            # every vertex of F_i & F_i+1 joins, at its potential, the triangles holding it on
+            # both sides (through an auxiliary node of that value)
+            aux = n_nodes + np.arange(len(seam.points))
+            aux_value.append(a * seam.points[:, 0] + b * seam.points[:, 1])
+            for side, (p, t) in ((i, seam.in_a), ((i + 1) % k, seam.in_b)):
+                src.append(aux[p])
+                dst.append(lows[side][t])
+            n_nodes += len(seam.points)
+        tol = self._value_margin()
+        self.node_value = np.concatenate([value] + aux_value) - tol
+        edge_node = np.concatenate(src).astype(np.int32)
+        edge_other = np.concatenate(dst).astype(np.int32)
+        # an edge opens at the higher of its ends (the core raises it to its nodes' values)
+        edge_value = np.full(len(edge_node), -np.inf)
+        # per node: the lowest collision-free candidate pose of its triangles (those it is lowest of)
+        cand = np.full(n_nodes, np.inf)
+        self.node_pose = np.full((n_nodes, 3), np.nan)
+        wq = np.concatenate([sl.witness for sl in slabs])
+        owner = np.concatenate([lows[i][sl.witness_triangle] for i, sl in enumerate(slabs)])
+        if len(wq):
+            pv = a * wq[:, 0] + b * wq[:, 1]
+            order = np.lexsort((pv, owner))
+            first = order[np.unique(owner[order], return_index=True)[1]]
+            cand[owner[first]] = pv[first] - tol
+            self.node_pose[owner[first]] = wq[first]
+        out = _core.void_persistence(np.ascontiguousarray(self.node_value), edge_node, edge_other, edge_value, cand)
+        self.pairs = VoidPairs(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
+                               escape_level=out.escape_level, parent=out.parent, merge_level=out.merge_level)
+        self.n_vertex_nodes = len(value)
+        self.node_slab = np.repeat(np.arange(k), n_vert)
+        self._lows = lows
+        self._edge_node, self._edge_other = edge_node, edge_other
+
+    def _value_margin(self) -> float:
+        a, b = self.scene.gradient()
+        scale = float(np.max(np.abs(np.concatenate([self.box_lo, self.box_hi]))))
+        return (abs(a) + abs(b)) * (self.margin + 1e-12 * scale)
+
+    # ------------------------------------------------------------------ queries
+    def slab_of(self, theta: np.ndarray) -> np.ndarray:
+        """Index of the slab holding each angle (mod 2 pi)."""
+        t = np.mod(theta, 2.0 * math.pi)
+        return np.clip(np.searchsorted(self.edges, t, side="right") - 1, 0, len(self.edges) - 2)
+
+    def _pose_nodes(self, poses: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """(pose index, node) pairs: the lowest vertices of the triangles holding each pose, in
+        its slab and in the neighbour whose edge is within rounding of its angle.
+        """
+        t = np.mod(poses[:, 2], 2.0 * math.pi)
+        k = self.slab_of(t)
+        n = len(self.edges) - 1
+        idx = [np.arange(len(poses))]
+        slab = [k]
+        near_lo = np.abs(t - self.edges[k]) <= 1e-12 * 2 * math.pi
+        near_hi = np.abs(self.edges[k + 1] - t) <= 1e-12 * 2 * math.pi
+        near_hi |= np.abs(t - 2 * math.pi) <= 1e-12 * 2 * math.pi   # 2 pi - tiny is also 0
+        idx += [np.flatnonzero(near_lo), np.flatnonzero(near_hi)]
+        slab += [(k[near_lo] - 1) % n, (k[near_hi] + 1) % n]
+        pi, si = np.concatenate(idx), np.concatenate(slab)
+        out_p: List[np.ndarray] = []
+        out_n: List[np.ndarray] = []
+        for k_ in np.unique(si):
+            rows = np.flatnonzero(si == k_)
+            p, t = self._slabs[k_].locate(poses[pi[rows], :2], self.margin)
+            out_p.append(pi[rows[p]])
+            out_n.append(self._lows[k_][t])
+        if not out_p:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate(out_p), np.concatenate(out_n)
+
+    def escape_levels(self, poses: np.ndarray) -> np.ndarray:
+        """Certified level each pose must reach to escape (inf: complete cage; -inf: not located)."""
+        q = check_poses(poses)
+        p, node = self._pose_nodes(q)
+        level = np.full(len(q), np.inf)
+        np.minimum.at(level, p, self.pairs.escape_level[node])
+        level[np.setdiff1d(np.arange(len(q)), p)] = -np.inf
+        return level
+
+    def lower_bound(self, poses: np.ndarray) -> np.ndarray:
+        """Certified lower bound on u* at each collision-free pose (inf: complete cage)."""
+        q = check_poses(poses)
+        with np.errstate(invalid="ignore"):
+            u = self.escape_levels(q) - self.scene.potential_at(q)
+        return np.where(np.isnan(u), 0.0, np.maximum(u, 0.0))
+
+    def voids_of(self, poses: np.ndarray) -> np.ndarray:
+        """The outermost void of the slice graph holding each pose: the component of its node
+        just before it joins the outside, named by its elder node (-1: none).  Nested voids
+        share their host's: two poses with the same void escape together.
+        """
+        q = check_poses(poses)
+        p, node = self._pose_nodes(q)
+        out = np.full(len(q), -1, np.int64)
+        best = np.full(len(q), np.inf)
+        outside = len(self.node_value)
+        parent, merge, level = self.pairs.parent, self.pairs.merge_level, self.pairs.escape_level
+        for i, v in zip(p, node):
+            a = int(v)
+            if level[a] > best[i]:
+                continue
+            while 0 <= parent[a] < outside and merge[a] < level[v]:
+                a = int(parent[a])
+            out[i], best[i] = a, level[v]
+        return out
+
+    def cages(self, threshold: float = 0.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The slice graph's own cages, highest energy first: (poses (n, 3), energies, pair indices).
+
+        One per void with a collision-free witness, as the complex's voids are read
+        (:func:`~ebcage.persistence.extract`).
+        """
+        idx, energy = extract(self.pairs, self.node_pose, self.scene.gradient(), threshold)
+        return self.node_pose[self.pairs.best[idx]], energy, idx
+
+    def refined_for(self, poses: np.ndarray, rounds: int, parts: int = 4) -> "SliceGraph":
+        """Split, ``rounds`` times, the slabs where the poses' escapes are decided."""
+        g = self
+        for _ in range(check_int(rounds, "rounds", 0, 64)):
+            slabs = [g.decisive_slabs(q) for q in check_poses(poses)]
+            slabs = np.unique(np.concatenate(slabs)) if slabs else np.zeros(0, np.int64)
+            if not len(slabs):
+                break
+            g = g.refined(slabs, parts)
+        return g
+
+    def decisive_slabs(self, pose: np.ndarray) -> np.ndarray:
+        """Slabs of the edge at which the pose's component joins the outside (empty if none)."""
+        p, node = self._pose_nodes(check_poses(np.asarray(pose, float)[None]))
+        if not len(node):
+            return np.zeros(0, np.int64)
+        level = self.pairs.escape_level[node].min()
+        if not np.isfinite(level):
+            return np.zeros(0, np.int64)
+        hit = np.flatnonzero((self.pairs.birth == level) & (self.pairs.edge >= 0))
+        slabs: List[int] = []
+        for e in self.pairs.edge[hit]:
+            for v in (self._edge_node[e], self._edge_other[e]):
+                if 0 <= v < self.n_vertex_nodes:
+                    slabs.append(int(self.node_slab[v]))
+                elif v >= self.n_vertex_nodes:   # an auxiliary node: the slabs on both sides
+                    nb = self._edge_other[self._edge_node == v]
+                    slabs += [int(self.node_slab[w]) for w in nb if 0 <= w < self.n_vertex_nodes]
+        return np.unique(np.asarray(slabs, np.int64))
+
+    def refined(self, slabs: np.ndarray, parts: int = 4) -> "SliceGraph":
+        """A new graph with the given slabs split into ``parts`` equal slabs (others reused)."""
+        edges = [self.edges[:1]]
+        split = set(int(s) for s in np.atleast_1d(slabs))
+        for i in range(len(self.edges) - 1):
+            a, b = self.edges[i], self.edges[i + 1]
+            edges.append(np.linspace(a, b, parts + 1)[1:] if i in split else np.array([b]))
+        return SliceGraph(self.scene, np.concatenate(edges), self.sub, self.margin, _cache=self._cache)
+
+    @property
+    def slabs(self) -> int:
+        return len(self.edges) - 1
+
+    @property
+    def triangles(self) -> int:
+        return int(sum(len(sl.triangles) for sl in self._slabs))

@@ -1,0 +1,161 @@
+"""The exact slice certificate (ebcage.slices): its pieces checked against shapely, its bounds
+against analytic escape energies and certified escape paths, and its use by the synthesis.
+"""
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+import ebcage
+from _scenes_quality import BUILDERS
+from ebcage.geometry import rectangle, regular_polygon
+from ebcage.library import scenes
+from ebcage.library.scenes import cup_escape_energy
+from ebcage.scene import Potential, Scene
+from ebcage.slices import SliceGraph
+
+H, R_DISK, SIDES = 0.06, 0.05, 32
+
+
+def _rotated_part(scene, theta):
+    c, s = math.cos(theta), math.sin(theta)
+    R = np.array([[c, -s], [s, c]])
+    return shapely.Polygon(scene.local_polygon @ R.T, [h @ R.T for h in scene.local_holes])
+
+
+def _free_poses(scene, n, rng, box=None):
+    pts = np.concatenate(scene.gripper)
+    lo, hi = box if box is not None else (pts.min(0) - scene.rho, pts.max(0) + scene.rho)
+    q = np.column_stack([rng.uniform(lo[0], hi[0], n), rng.uniform(lo[1], hi[1], n), rng.uniform(0, 2 * np.pi, n)])
+    return q[scene.collision_free(q)]
+
+
+@pytest.mark.parametrize("name", ["comb", "t-slot", "slot-bar"])
+def test_every_free_pose_lies_in_its_slabs_free_slice(name):
+    # F_k must hold every collision-free translation of every angle of slab k (shapely, exact
+    # collision tests); a pose outside it would let the graph miss part of the free space
+    scene, _ = BUILDERS[name]()
+    g = SliceGraph(scene, 24)
+    q = _free_poses(scene, 40_000, np.random.default_rng(0))
+    assert len(q) > 1000
+    k = g.slab_of(q[:, 2])
+    free = np.array([g._slabs[i].free for i in k], dtype=object)
+    d = shapely.distance(free, shapely.points(q[:, :2]))
+    assert np.all(d <= g.margin), f"{np.count_nonzero(d > g.margin)} free poses outside their slab's slice"
+
+
+@pytest.mark.parametrize("name", ["comb", "fingers-palm", "t-slot"])
+def test_cores_lie_inside_the_part_at_every_angle_of_their_slab(name):
+    scene, _ = BUILDERS[name]()
+    g = SliceGraph(scene, 48)
+    import ebcage.slices as S
+    for i in (0, 5, 11, 30):
+        a, b = g.edges[i], g.edges[i + 1]
+        frac = (np.arange(g.sub) + 0.5) / g.sub
+        copies = S._rotate_copies(g._part, a + (b - a) * frac)
+        core = g._eroded(np.array([shapely.intersection_all(copies)]),
+                         np.array([g._rho * (b - a) / (2 * g.sub) + g.margin]), g.margin)[0]
+        assert not core.is_empty
+        for th in np.linspace(a, b, 41):
+            assert _rotated_part(scene, th).buffer(1e-12).covers(core), (i, th)
+
+
+def test_cup_bounds_are_sound_and_tight():
+    s = scenes.load("cup")
+    g = SliceGraph(s, 90)
+    rng = np.random.default_rng(1)
+    q = _free_poses(s, 20_000, rng, (np.array([-0.07, 0.0]), np.array([0.07, 0.11])))
+    u = g.lower_bound(q)
+    exact = np.maximum(0.0, [cup_escape_energy(s, H, y) for y in q[:, 1]])  # above the rim: 0
+    assert np.all(u <= exact * (1 + 1e-12) + 1e-12), "a bound above the cup's exact u*"
+    rest = np.array([[0.0, R_DISK * math.cos(math.pi / SIDES), 0.3]])
+    assert g.lower_bound(rest)[0] >= 0.98 * s.mass * 9.81 * H
+
+
+@pytest.mark.parametrize("name", ["fingers-palm", "comb", "t-slot"])
+def test_bounds_stay_below_explicit_escape_paths(name):
+    # the quality scenes' closed-form levels are potentials of explicit escape paths
+    scene, level = BUILDERS[name]()
+    g = SliceGraph(scene, 60)
+    q = _free_poses(scene, 30_000, np.random.default_rng(2))
+    u = g.lower_bound(q)
+    p = scene.potential_at(q)
+    checked = 0
+    for qi, ui, pi in zip(q, u, p):
+        L = level(qi)
+        if L is None or (name == "t-slot" and not -0.02 < qi[2] < 0.02 and not 2 * np.pi - 0.02 < qi[2]):
+            continue
+        checked += 1
+        assert ui <= max(0.0, L - pi) + 1e-9, (qi, ui, L - pi)  # the path up from qi, then out
+    assert checked > 50
+
+
+def test_refined_bounds_stay_below_the_planners_path_on_the_slot_bar():
+    from ebcage.escape import escape_path
+    scene, _ = BUILDERS["slot-bar"]()
+    pose = np.array([0.0271, 0.0052, 0.0001])
+    g = SliceGraph(scene, 90).refined_for(pose[None], 3)
+    u = g.lower_bound(pose[None])[0]
+    esc = escape_path(scene, pose, time_limit=30, planner="ompl")
+    assert esc.found
+    assert 0.29 <= u <= esc.upper
+    # and above the closed-form bound's neighbourhood: the lying bar must stand up to drop
+    assert u >= 0.95 * 0.305
+
+
+def test_a_spinning_part_in_four_discs_is_a_complete_cage():
+    # gaps of 0.013 between the discs (the part is 0.02 wide), 0.033 free about the centre (its
+    # half diagonal is 0.0316): it spins but cannot leave
+    discs = tuple(regular_polygon(48, 0.057, c) for c in [(0.09, 0), (-0.09, 0), (0, 0.09), (0, -0.09)])
+    s = Scene(polygon=rectangle(-0.03, -0.01, 0.03, 0.01), gripper=discs, potential=Potential("none"))
+    assert s.collision_free(np.column_stack([np.zeros(20), np.zeros(20), np.linspace(0, 6.3, 20)])).all()
+    g = SliceGraph(s, 60)
+    assert np.isinf(g.lower_bound(np.array([[0.0, 0.0, 0.4]]))[0])
+    # opened by moving one disc away: no longer complete
+    s2 = Scene(polygon=s.polygon, gripper=discs[:3] + (regular_polygon(48, 0.057, (0, -0.3)),),
+               potential=Potential("none"))
+    assert SliceGraph(s2, 60).lower_bound(np.array([[0.0, 0.0, 0.4]]))[0] == 0.0
+
+
+def test_angles_on_slab_edges_and_at_two_pi_agree():
+    s = scenes.load("cup")
+    g = SliceGraph(s, 16)
+    y = R_DISK * math.cos(math.pi / SIDES) + 1e-4
+    a = g.lower_bound(np.array([[0, y, 0.0], [0, y, 2 * np.pi], [0, y, 2 * np.pi - 1e-15], [0, y, g.edges[3]]]))
+    assert np.all(a > 0.5 * s.mass * 9.81 * H)
+    assert a[0] == a[1] == a[2]
+
+
+def test_synthesis_reports_which_certificate_gave_each_energy():
+    s = scenes.load("cup")
+    plain = ebcage.synthesize(s, samples=30_000, seed=0, slices=0)
+    both = ebcage.synthesize(s, samples=30_000, seed=0)
+    assert all(c.certified_by == "complex" for c in plain.cages)
+    assert both.best.energy >= plain.best.energy
+    assert both.best.certified_by == "slices"
+    assert both.best.energy >= 0.98 * s.mass * 9.81 * H
+    d = both.to_dict()
+    assert d["cages"][0]["certified_by"] == "slices" and d["slices"] == 90
+    assert ebcage.Result.from_dict(d).best.certified_by == "slices"
+
+
+def test_slices_find_the_cage_the_samples_miss():
+    # a small disk on two fingertips far from a palm: no cage at 50k samples from the complex
+    scene, level = BUILDERS["fingers-palm"]()
+    plain = ebcage.synthesize(scene, samples=50_000, seed=0, slices=0)
+    both = ebcage.synthesize(scene, samples=50_000, seed=0)
+    assert plain.best is None or plain.best.energy < 0.5 * level(plain.best.pose)
+    b = both.best
+    assert b is not None and scene.collision_free(np.array([b.pose]))[0]
+    ref = level(b.pose) - float(scene.potential_at(np.array(b.pose)))
+    assert 0.9 * ref <= b.energy <= ref
+
+
+def test_bad_slab_edges_are_refused():
+    s = scenes.load("cup")
+    for bad in ([0.0, 1.0], [0.0, 3.0, 2.0, 2 * np.pi], [[0.0, 2 * np.pi]]):
+        with pytest.raises(ebcage.ParameterError, match="slabs"):
+            SliceGraph(s, bad)
+    with pytest.raises(ebcage.ParameterError, match="slices"):
+        ebcage.ComplexOptions(slices=-1)
