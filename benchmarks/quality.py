@@ -1,14 +1,15 @@
 """Quality per second (issue 12): best certified energy over a reference value against time,
-plain and refined sampling at equal total samples, on scenes of the hard kinds.
+for the sampled complex alone, the defaults (complex and exact slices) and refined sampling,
+at equal total samples, on scenes of the hard kinds.
 
-The reference is the potential of an explicit escape path minus the pose's (the cup's is
-exact; see tests/_scenes_quality.py), else the certified escape-path upper bound
-(:func:`ebcage.escape.escape_path`) from the best cage's pose.  Ratios are therefore at most
-1 when the bound is sound, and understate the quality where the reference is only an upper
-bound of u*.  For the nested-V scene the secondary (ledge) cage is also compared with what
+The reference is the lower of the potential of a closed-form escape path minus the pose's (the
+cup's is exact; see tests/_scenes_quality.py) and the certified escape-path upper bound
+(:func:`ebcage.escape.escape_path`, lattices then the OMPL planner) from the best cage's pose.
+Ratios are therefore at most 1 when the bound is sound, and understate the quality where the
+reference is only an upper bound of u*.  For the nested-V scene the secondary (ledge) cage is also compared with what
 ``analyze`` certifies at its pose from the same complex.
 
-Run: ``python -m benchmarks.quality [--samples 50000,200000] [--scenes cup,comb] [--seeds 0]``.
+Run: ``python -m benchmarks.quality [--samples 50000,200000] [--scenes cup,comb] [--seeds 0] [--modes default]``.
 Prints a table; it is not a timed test.
 """
 from __future__ import annotations
@@ -27,44 +28,48 @@ from ebcage.synthesis import CageComplex  # noqa: E402
 
 
 def reference(scene, level, pose, time_limit: float) -> "tuple[Optional[float], str]":
-    """(reference u* at ``pose``, where it comes from)."""
+    """(reference u* at ``pose``, where it comes from): the lower of the closed-form path's
+    level and the certified escape path's (lattices, then the OMPL planner)."""
+    from ebcage.escape import escape_path
     p = float(scene.potential_at(np.asarray(pose)))
+    best, src = None, "none found"
     if level is not None:
         L = level(np.asarray(pose))
         if L is not None:
-            return L - p, "path (closed form)"
-    from ebcage.escape import escape_path
-    esc = escape_path(scene, pose, time_limit=time_limit)
-    return (esc.upper, "escape path") if esc.found else (None, "none found")
+            best, src = L - p, "path (closed form)"
+    esc = escape_path(scene, pose, time_limit=time_limit, good_enough=None)
+    if esc.found and (best is None or esc.upper < best):
+        best, src = esc.upper, f"escape path ({esc.method})"
+    return best, src
+
+
+MODES = {"complex": dict(slices=0), "default": {}, "refine": dict(slices=0)}
 
 
 def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, share: float,
-        time_limit: float) -> None:
+        time_limit: float, modes: List[str]) -> None:
     print(f"{'scene':13s} {'mode':9s} {'samples':>8s} {'seed':>4s} {'colliding':>9s} {'seconds':>8s} "
-          f"{'best':>10s} {'reference':>10s} {'ratio':>6s}  reference from")
+          f"{'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s}  reference from")
     for name in names:
         scene, level = Q.BUILDERS[name]()
         for n in budgets:
             for seed in seeds:
-                for mode, r in (("plain", 0), (f"refine={refine}", refine)):
+                for mode in modes:
+                    opts = dict(MODES[mode], refine=refine if mode == "refine" else 0, refine_share=share)
+                    label = f"refine={refine}" if mode == "refine" else mode
                     t0 = time.perf_counter()
-                    cc = CageComplex(scene, samples=n, seed=seed, refine=r, refine_share=share)
+                    cc = CageComplex(scene, samples=n, seed=seed, **opts)
                     res = cc.cages()
                     dt = time.perf_counter() - t0
                     b = res.best
-                    if b is None:
-                        print(f"{name:13s} {mode:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f} "
-                              f"{'none':>10s}")
-                        continue
-                    if b.complete:
-                        print(f"{name:13s} {mode:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f} "
-                              f"{'complete':>10s}")
+                    head = f"{name:13s} {label:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f}"
+                    if b is None or b.complete:
+                        print(f"{head} {'none' if b is None else 'complete':>10s}", flush=True)
                         continue
                     ref, src = reference(scene, level, b.pose, time_limit)
                     ratio = f"{b.energy / ref:6.3f}" if ref else "   n/a"
                     refs = f"{ref:10.4g}" if ref else f"{'n/a':>10s}"
-                    print(f"{name:13s} {mode:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f} "
-                          f"{b.energy:10.4g} {refs} {ratio}  {src}", flush=True)
+                    print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s}  {src}", flush=True)
                     if name == "v-nested":
                         pocket = [c for c in res.cages if c.pose[1] > 0.06 and c.pose[0] < 0]
                         for c in pocket[:1]:
@@ -81,9 +86,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--refine", type=int, default=1, help="rounds of the refined runs (default 1)")
     ap.add_argument("--share", type=float, default=0.4, help="refinement share of the budget (default 0.4)")
     ap.add_argument("--time-limit", type=float, default=20.0, help="escape-path search budget (s)")
+    ap.add_argument("--modes", default="complex,default,refine",
+                    help="comma-separated: complex (slices off), default (the defaults: complex and slices), "
+                         "refine (slices off, --refine rounds)")
     a = ap.parse_args(argv)
     run(a.scenes.split(","), [int(v) for v in a.samples.split(",")], [int(v) for v in a.seeds.split(",")],
-        a.refine, a.share, a.time_limit)
+        a.refine, a.share, a.time_limit, a.modes.split(","))
     return 0
 
 

@@ -100,7 +100,9 @@ def worker_pipeline(scene: str, samples: int, seed: int, rule: str, periodic: bo
             prof = cProfile.Profile()
             prof.enable()
         t0, c0 = time.perf_counter(), time.process_time()
-        cc = CageComplex(s, samples=samples, seed=seed, periodic=periodic)
+        # the sampled complex's pipeline (the slice certificate, sample-independent, is timed
+        # by benchmarks/quality.py)
+        cc = CageComplex(s, samples=samples, seed=seed, periodic=periodic, slices=0)
         res = cc.cages(rule=rule)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if prof is not None:
@@ -181,7 +183,7 @@ def worker_efficiency(scene: str, sizes: List[int], seeds: List[int], rule: str)
     s = scenes.load(scene)
     out = {}
     for seed in seeds:
-        out[str(seed)] = [_energy(ebcage.synthesize(s, samples=n, seed=seed, filtration=rule).best)
+        out[str(seed)] = [_energy(ebcage.synthesize(s, samples=n, seed=seed, filtration=rule, slices=0).best)
                           for n in sizes]
     return {"scene": scene, "sizes": sizes, "energies": out}
 
@@ -194,7 +196,7 @@ def worker_push(samples: int, seed: int) -> Dict[str, Any]:
     """Push sweep on v-push: the shared build against the per-direction work."""
     from ebcage.library import scenes
     from ebcage.pushing import push_sweep
-    res = push_sweep(scenes.load("v-push"), directions=5, samples=samples, seed=seed)
+    res = push_sweep(scenes.load("v-push"), directions=5, samples=samples, seed=seed, slices=0)
     return {"build": res.timings["build"], "per_direction": res.timings["per_direction"],
             "total": res.timings["total"], "cages": len(res.cages)}
 

@@ -18,7 +18,8 @@ from ebcage.synthesis import CageComplex
 from test_schemas import RESULT, errors
 
 H = 0.06  # the cup's wall height
-CUP = dict(samples=20_000, seed=1)
+# the loop's mechanics on the complex alone (with the slices the first pass is already tight)
+CUP = dict(samples=20_000, seed=1, slices=0)
 
 
 def history_without_seconds(res):
@@ -50,6 +51,14 @@ def test_cup_stops_at_the_target_gap_and_every_round_is_sound(cup_run):
     assert res.best.energy == rows[-1]["lower"] and res.best.upper == rows[-1]["upper"]
     assert res.parameters["samples"] == rows[-1]["samples"]
     assert res.timings["total"] >= rows[-1]["seconds"] > rows[0]["seconds"]
+
+
+def test_with_the_slices_the_first_pass_meets_the_target():
+    s = scenes.load("cup")
+    res = synthesize_to_gap(s, target_gap=0.15, samples=20_000, seed=1)
+    assert res.anytime["stopped_by"] == "target_gap" and res.anytime["rounds"] == 0
+    exact = cup_escape_energy(s, H, res.best.pose[1])
+    assert 0.9 * exact <= res.best.energy <= exact * (1 + 1e-12) and res.best.certified_by == "slices"
 
 
 @pytest.mark.slow

@@ -46,7 +46,8 @@ def test_gudhi_baseline_finds_the_best_energy_ebcage_reports():
     import ebcage
     from ebcage.library import scenes
     for name in ("v-gravity", "cup"):
-        res = ebcage.synthesize(scenes.load(name), samples=25_000, seed=0, periodic=False, filtration="sharp")
+        res = ebcage.synthesize(scenes.load(name), samples=25_000, seed=0, periodic=False, filtration="sharp",
+                                slices=0)
         ours = None if res.best is None else float(res.best.energy)
         theirs = worker_gudhi(name, 25_000, 0, None)["best_energy"]
         assert energies_agree(ours, theirs), (name, ours, theirs)

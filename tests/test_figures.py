@@ -35,7 +35,9 @@ def test_result_figure_labels_units_titles_and_numbers(cup_result):
     legend = cages.get_legend()
     fig.canvas.draw()
     assert legend.get_window_extent().x0 >= cages.get_window_extent().x1 - 1
-    assert any(t.get_text() == "#1" for t in diagram.texts)
+    # the diagram numbers the cages found by the complex with their rank
+    first = 1 + next(k for k, c in enumerate(cup_result.cages) if c.found_by == "complex")
+    assert any(t.get_text() == f"#{first}" for t in diagram.texts)
     pyplot().close(fig)
 
 

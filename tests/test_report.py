@@ -128,7 +128,9 @@ def test_run_data_matches_the_run(cup_result):
     assert sum(g["complete_counts"]) == p.complete.sum()
     # the numbered points are the reported pairs, one per cage, in rank order
     rp = res.reported_pairs
-    assert [pt["rank"] for pt in g["points"]] == list(range(1, len(res.cages) + 1))
+    assert len(rp) == len(res.cages)   # -1: a cage the slices found, not in this diagram
+    assert [pt["rank"] for pt in g["points"]] == [k + 1 for k, i in enumerate(rp) if i >= 0]
+    rp = rp[rp >= 0]
     for pt, i in zip(g["points"], rp):
         assert pt["death"] == pytest.approx(p.death[i], rel=1e-7)
         if not p.complete[i]:
@@ -320,7 +322,9 @@ def test_batch_report_with_failed_jobs(tmp_path):
     for part, grip_row in zip(d["heatmap"]["parts"], d["heatmap"]["values"]):
         for grip, v in zip(d["heatmap"]["grippers"], grip_row):
             sel = done[(done["part_spec"].fillna(done["part"]) == part) & (done["gripper_spec"] == grip)]
-            if len(sel):
+            if len(sel) and np.isinf(float(sel["best_energy"].max())):
+                assert v == "complete"   # e.g. the hex in the zymark box, certified complete by the slices
+            elif len(sel):
                 assert v == pytest.approx(float(sel["best_energy"].max()))
             else:
                 assert v is None

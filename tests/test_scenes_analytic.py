@@ -52,9 +52,13 @@ def test_cup_sound_for_other_seeds_and_fewer_samples(seed):
 
 def test_cup_without_periodic_identification_finds_no_cage():
     # the disk spins freely: in the finite stack it leaves through the top (notes section 5)
-    res = ebcage.synthesize(scenes.load("cup"), samples=50_000, seed=0, periodic=False)
+    res = ebcage.synthesize(scenes.load("cup"), samples=50_000, seed=0, periodic=False, slices=0)
     check_cup_cages(res)
     assert res.best is None or res.best.energy < 0.2 * 9.81 * H
+    # the slices, periodic by construction, find it whatever the stack
+    res = ebcage.synthesize(scenes.load("cup"), samples=50_000, seed=0, periodic=False)
+    check_cup_cages(res)
+    assert res.best.energy >= 0.95 * 9.81 * H
 
 
 @pytest.mark.parametrize("periodic", [True, False])

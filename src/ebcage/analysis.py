@@ -146,7 +146,7 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     if upper:
         t1 = time.perf_counter()
         esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads,
-                          good_enough=_good_enough(lower), refinements=1, planner=_planner(lower))
+                          good_enough=_good_enough(lower), refinements=1, planner=_planner(lower), lower=lower)
         timings["upper"] = time.perf_counter() - t1
         if esc.found:
             up, path = esc.upper, esc.path
@@ -197,7 +197,7 @@ def add_upper_bounds(result: Result, time_limit: float = 60.0,
     t0 = time.perf_counter()
     for i, c in enumerate(result.cages):
         esc = escape_path(result.scene, c.pose, time_limit=time_limit, good_enough=_good_enough(c.energy),
-                          refinements=1, planner=_planner(c.energy))
+                          refinements=1, planner=_planner(c.energy), lower=c.energy)
         c.upper, c.path_length = (esc.upper if esc.found else None), len(esc.path)
         if esc.found:
             _check_bracket(c.energy, esc.upper, c.pose)

@@ -113,7 +113,8 @@ class EscapePath:
 def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                 time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
-                angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto") -> EscapePath:
+                angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
+                lower: Optional[float] = None) -> EscapePath:
     """Certified escape path of least maximal potential, searched on lattices of poses.
 
     Runs :class:`LatticeEscapeSearch` on a lattice with axes at each of ``angles`` (default
@@ -152,6 +153,8 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         How many times the spacing may be halved.
     planner : {"auto", "lattice", "ompl"}
         ``"auto"``: lattices in half the time limit, then OMPL if installed; or only the one.
+    lower : float, optional
+        A certified lower bound on u* at ``pose``: the planner's level bisection starts there.
 
     Returns
     -------
@@ -229,7 +232,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and (good_enough is None or
                                                                             best.upper <= good_enough)):
         plan = plan_escape(scene, q0, deadline - time.perf_counter(), threads=threads, good_enough=good_enough,
-                           certifier=cert)
+                           certifier=cert, lower=lower if lower is not None and math.isfinite(lower) else None)
         if plan.found and (not best.found or plan.upper < best.upper):  # keep the better
             best = replace(best, upper=plan.upper, path=plan.path, found=True, method=plan.method,
                            exit_direction=plan.exit_direction)

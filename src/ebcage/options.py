@@ -37,6 +37,8 @@ MAX_REFINE = 20
 MAX_SAMPLES = 50_000_000
 MAX_THREADS = 1024
 MAX_COPIES = 10
+MAX_SLABS = 100_000
+MAX_SLICE_ROUNDS = 16
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,12 @@ class ComplexOptions:
         refined run costs several times a plain one of the same ``samples``; it is opt-in.
     refine_share : float
         Share of ``samples`` kept for the refinement rounds (0 < share < 1).
+    slices : int
+        Slabs of the exact slice certificate (:mod:`ebcage.slices`, 0 turns it off, default
+        90): every cage's energy is the higher of the complex's bound and the slices' at its
+        pose, and the slices' own voids add the cages the samples missed.
+    slice_rounds : int
+        Rounds splitting the slabs where the best cages' escapes are decided (default 2).
     """
 
     samples: int = 200_000
@@ -89,6 +97,8 @@ class ComplexOptions:
     region: str = "reach"
     refine: int = 0
     refine_share: float = 0.4
+    slices: int = 90
+    slice_rounds: int = 2
 
     def __post_init__(self) -> None:
         put = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
@@ -107,6 +117,8 @@ class ComplexOptions:
         put("region", check_choice(self.region, "region", REGIONS))
         put("refine", check_int(self.refine, "refine", 0, MAX_REFINE))
         put("refine_share", check_number(self.refine_share, "refine_share", positive=True, maximum=0.95))
+        put("slices", check_int(self.slices, "slices", 0, MAX_SLABS))
+        put("slice_rounds", check_int(self.slice_rounds, "slice_rounds", 0, MAX_SLICE_ROUNDS))
 
     def replace(self, **changes: Any) -> "ComplexOptions":
         """A copy with some fields changed (checked like the constructor)."""

@@ -88,7 +88,8 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
                 unreachable += 1
                 continue
             cages.append(PushCage(pose=c.pose, energy=c.energy, birth=c.birth, death=c.death, node=c.node,
-                                  direction=v, angle=float(a), force=scene.potential.force, reachable=True))
+                                  direction=v, angle=float(a), force=scene.potential.force, reachable=True,
+                                  certified_by=c.certified_by, found_by=c.found_by))
         per_direction.append(time.perf_counter() - t1)
         if progress:
             progress(f"direction {math.degrees(a):+.1f} deg", per_direction[-1])

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ._checks import check_int, check_pose, check_vector
+from ._checks import check_choice, check_int, check_pose, check_vector
 from ._files import json_text, read_json
 from ._version import __version__
 from .errors import EbcageError, SceneError
@@ -41,6 +41,8 @@ class Cage:
     node: int = -1
     upper: Optional[float] = None       # from an explicit escape path, if searched
     path_length: Optional[int] = None   # poses on that path
+    certified_by: str = "complex"       # which certificate gave ``energy``: "complex" or "slices"
+    found_by: str = "complex"           # where the pose comes from: a void of the complex or of the slices
 
     @property
     def complete(self) -> bool:
@@ -54,7 +56,7 @@ class Cage:
         fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
         d = {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
              "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
-             "persistence": fin(self.persistence)}
+             "persistence": fin(self.persistence), "certified_by": self.certified_by, "found_by": self.found_by}
         if self.path_length is not None:
             d["upper"] = None if self.upper is None else float(self.upper)
             d["path_length"] = self.path_length
@@ -97,6 +99,9 @@ class Result:
             "timings": {k: [round(x, 6) for x in v] if isinstance(v, list) else round(v, 6)
                         for k, v in self.timings.items()},
         }
+        for k in ("slices", "slice_rounds"):
+            if p.get(k) is not None:
+                d[k] = int(p[k])
         if self.history:
             d["history"] = [_history_row(r) for r in self.history]
         if self.anytime is not None:
@@ -138,7 +143,7 @@ class Result:
                   "lam": d.get("lambda"), "eps": d.get("eps"), "nu": d.get("nu"),
                   "filtration": d.get("filtration"), "periodic": d.get("periodic"),
                   "threshold": d.get("threshold", 0.0), "version": d.get("ebcage")}
-        for k in ("directions", "angle_limit"):
+        for k in ("directions", "angle_limit", "slices", "slice_rounds"):
             if k in d:
                 params[k] = d[k]
         stats = d.get("stats") if isinstance(d.get("stats"), dict) else {}
@@ -323,7 +328,11 @@ def _cage_from_dict(c: Any, where: str, scene: Scene) -> Cage:
     death = _number_or_none(c.get("death"), f"{where}.death")
     fields = dict(pose=pose, energy=math.inf if energy is None else energy,
                   birth=math.inf if birth is None else birth, death=math.nan if death is None else death,
-                  upper=_number_or_none(c.get("upper"), f"{where}.upper"), path_length=c.get("path_length"))
+                  upper=_number_or_none(c.get("upper"), f"{where}.upper"), path_length=c.get("path_length"),
+                  certified_by=check_choice(c.get("certified_by", "complex"), f"{where}.certified_by",
+                                            ("complex", "slices"), error=SceneError),
+                  found_by=check_choice(c.get("found_by", "complex"), f"{where}.found_by",
+                                        ("complex", "slices"), error=SceneError))
     if "direction" in c:
         direction = check_vector(c["direction"], f"{where}.direction", 2, error=SceneError)
         return PushCage(**fields, direction=direction, angle=float(c.get("angle", 0.0)),

@@ -8,6 +8,7 @@ queries reuse it.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
@@ -18,10 +19,11 @@ from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .errors import ParameterError
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
 from .options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate
-from .persistence import _FACE_ROWS, Filtration, VoidPairs, filtration_values, void_pairs
+from .persistence import _FACE_ROWS, Filtration, VoidPairs, extract, filtration_values, void_pairs
 from .results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
 from .scene import Scene
+from .slices import SliceGraph
 
 __all__ = ["CageComplex", "synthesize"]
 
@@ -166,7 +168,13 @@ class CageComplex:
         gradient = self.scene.gradient()
         filt, pairs, _ = self.persistence(gradient)
         idx, energy = extract(pairs, self.centroids, gradient, 0.0)
-        self._lower_before = float(energy[0]) if len(energy) else None  # the best cage's bound, for the history
+        # the best cage's bound, for the history: as the result reports it (with the slices)
+        self._lower_before = float(energy[0]) if len(energy) else None
+        if self.options.slices:
+            top = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]), birth=float(pairs.birth[i]),
+                        death=float(pairs.death[i])) for k, i in enumerate(idx[:5])]
+            ranked, _, _ = self._sliced(top, idx[:5], self.scene, 0.0)
+            self._lower_before = ranked[0].energy if ranked else None
         fin = np.isfinite(energy)
         if not fin.any():
             return np.zeros((0, 3, 3)), None
@@ -360,13 +368,77 @@ class CageComplex:
         if not scene.collision_free(np.array([pose], float))[0]:
             raise ParameterError(f"pose {list(map(float, pose))} is in collision")
         node, certified = self.node_at(pose)
+        q = np.array([pose], float)
+        sliced = self.slice_graph(scene, q)
+        own = 0.0 if sliced is None else float(sliced.lower_bound(q)[0])
         if node < 0 or not certified:
-            return 0.0
+            return own
         gradient = scene.gradient()
         _, pairs, _ = self.persistence(gradient, rule)
         level = float(pairs.escape_level[node])
         p0 = float(scene.potential_at(np.array(pose, float)))
-        return max(0.0, level - p0)
+        return max(0.0, level - p0, own)
+
+    def slice_graph(self, scene: Optional[Scene] = None, poses: Optional[np.ndarray] = None
+                    ) -> Optional[SliceGraph]:
+        """The exact slice certificate for ``scene``'s potential (:mod:`ebcage.slices`; None
+        when ``options.slices`` is 0), its slabs split ``options.slice_rounds`` times where
+        the escapes of ``poses`` (default: none) are decided.  The slabs' geometry is kept for
+        the last few scenes and shared by every potential.
+        """
+        if self.options.slices == 0 or SliceGraph.too_large(self.scene if scene is None else scene):
+            return None
+        scene = self.scene if scene is None else scene
+        graph = SliceGraph(scene, self.options.slices)
+        if poses is not None and len(poses) and self.options.slice_rounds:
+            graph = graph.refined_for(poses, self.options.slice_rounds)
+        return graph
+
+    def _sliced(self, cages: list, idx: np.ndarray, scene: Scene, threshold: float
+                ) -> Tuple[list, np.ndarray, Dict[str, Any]]:
+        """The complex's cages with the slice certificate: each energy raised to the slices'
+        bound at its pose, and the best cage of each outermost void of the slices that holds no
+        reported cage added (pair index -1).  Sorted by energy, highest first.
+        """
+        if self.options.slices and SliceGraph.too_large(scene):
+            return cages, idx, {"slices_skipped": SliceGraph.too_large(scene)}
+        first = self.slice_graph(scene)
+        if first is None:
+            return cages, idx, {}
+        own_poses, own_energy, _ = first.cages(threshold)
+        known = np.array([c.pose for c in cages], float).reshape(-1, 3)
+        bound = first.lower_bound(known) if len(known) else np.zeros(0)
+        # split the slabs where the best few escapes (of either list) are decided
+        every = np.concatenate([known, own_poses])
+        best = np.concatenate([np.maximum([c.energy for c in cages], bound) if cages else np.zeros(0),
+                               own_energy])
+        focus = every[np.argsort(-best, kind="stable")[:3]]
+        graph = first.refined_for(focus, self.options.slice_rounds) if len(focus) else first
+        if graph is not first:
+            own_poses, own_energy, _ = graph.cages(threshold)
+            bound = graph.lower_bound(known) if len(known) else np.zeros(0)
+        out = []
+        for c, u in zip(cages, bound):
+            if u > c.energy:
+                c = replace(c, energy=float(u), certified_by="slices")
+            out.append(c)
+        voids = set(graph.voids_of(known).tolist()) if len(known) else set()
+        own_voids = graph.voids_of(own_poses) if len(own_poses) else np.zeros(0, np.int64)
+        pair = graph.pairs
+        birth_of = dict(zip(pair.node.tolist(), pair.birth.tolist()))
+        added = 0
+        for q, u, v in zip(own_poses, own_energy, own_voids):  # highest energy first
+            if v < 0 or v in voids:
+                continue
+            voids.add(int(v))
+            out.append(Cage(pose=np.asarray(q, float), energy=float(u), birth=float(birth_of.get(int(v), np.inf)),
+                            death=float(graph.node_value[v]), certified_by="slices", found_by="slices"))
+            added += 1
+        rows = np.concatenate([np.asarray(idx, dtype=int), np.full(added, -1, dtype=int)])
+        order = sorted(range(len(out)), key=lambda k: (-out[k].energy, k))
+        stats = {"slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added,
+                 "slice_raised": int(sum(c.certified_by == "slices" for c in out[:len(cages)]))}
+        return [out[k] for k in order], rows[order], stats
 
     def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: Optional[str] = None,
               top: Optional[int] = None) -> Result:
@@ -383,66 +455,35 @@ class CageComplex:
         cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
                       birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
                  for k, i in enumerate(idx)]
+        t_slices = time.perf_counter()
+        cages, idx, slice_stats = self._sliced(cages, idx, scene, threshold)
+        t_slices = time.perf_counter() - t_slices
         # one report per physical grasp: poses a symmetry of the part maps onto each other
         keep = symmetric_duplicates_dropped(cages, scene)
         cages, idx = [cages[k] for k in keep], np.asarray(idx)[keep]
         if top is not None:
             cages, idx = cages[:top], idx[:top]
-        extraction = time.perf_counter() - t0
+        extraction = time.perf_counter() - t0 - t_slices
         timings = {"sampling": self.timings["sampling"], "triangulation": self.timings["triangulation"],
                    "alpha": self.timings["alpha"], "filtration": times["filtration"],
                    "persistence": self.timings["dual_graph"] + times["persistence"],
                    "extraction": self.timings["centroids"] + extraction}
         if "refinement" in self.timings:  # the earlier passes and rounds, rebuilds included
             timings["refinement"] = self.timings["refinement"]
-        timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction
+        if self.options.slices:
+            timings["slices"] = t_slices
+        timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction + t_slices
         stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
-                     complete_voids=int(np.count_nonzero(pairs.complete)))
+                     complete_voids=int(np.count_nonzero(pairs.complete)), **slice_stats)
         params = {"samples": self.samples, "seed": self.seed, "copies": self.copies, "lam": self.lam,
                   "eps": self.eps, "nu": self.nu, "filtration": rule, "periodic": self.periodic,
-                  "threshold": float(threshold), "region": self.region, "refine": self.refine_rounds}
+                  "threshold": float(threshold), "region": self.region, "refine": self.refine_rounds,
+                  "slices": self.options.slices, "slice_rounds": self.options.slice_rounds}
         history = refinement_history(self.refinement, self.round_bounds, self.samples, self.colliding,
                                      cages[0].energy if cages else None, timings["total"]) \
             if self.refinement and scene is self.scene and rule == self.options.filtration else []
         return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int), history=history)
-
-
-def extract(pairs: VoidPairs, points: np.ndarray, gradient: Tuple[float, float],
-            threshold: float) -> Tuple[np.ndarray, np.ndarray]:
-    """Pairs to report and their energies, highest first, one per cage pose.
-
-    Every void is examined: the core already found, for each, the lowest-potential
-    collision-free node point (tetrahedron centroid or witness) among its members.  Its
-    energy is that pose's own bound, the level at which its tetrahedron joins the outside
-    minus P(pose) (what :meth:`CageComplex.escape_lower_bound` computes), not the void's
-    birth: a nested void's pose escapes only when its host does.  All members of a void
-    share its escape level (they hang below the void's node in the merge forest), which is
-    at least the void's birth, so the lowest-potential member is the void's best pose.
-
-    A void is reported when its best pose is caged by the void itself (birth above the
-    pose's potential, or a complete void): the same voids as with birth-based energies, so
-    the collision bubbles inside a cage whose best pose lies above their birth are not
-    reported again as cages of their own.
-    """
-    a, b = gradient
-    has = pairs.best >= 0
-    best = np.maximum(pairs.best, 0)
-    at = points[best]
-    p_best = np.where(has, a * at[:, 0] + b * at[:, 1], 0.0)
-    level = pairs.escape_level[best] if len(pairs.escape_level) else np.zeros(len(best))
-    with np.errstate(invalid="ignore"):
-        own = np.where(pairs.complete, np.inf, pairs.birth - p_best)
-        energy = np.where(np.isinf(level), np.inf, level - p_best)
-    ok = has & (pairs.persistence > 0) & (own > 0) & (energy > threshold)
-    idx = np.flatnonzero(ok)
-    # highest energy first; ties broken by node for determinism
-    order = np.lexsort((pairs.best[idx], -energy[idx]))
-    idx = idx[order]
-    # one report per pose: a nested void can reach the same best node as its host
-    _, first = np.unique(pairs.best[idx], return_index=True)
-    idx = idx[np.sort(first)]
-    return idx, energy[idx]
 
 
 def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, threshold: float = 0.0,

@@ -98,6 +98,11 @@ def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool
                    help=f"adaptive refinement rounds within the --samples budget (default {ComplexOptions.refine})")
     p.add_argument("--refine-share", type=finite_float, default=ComplexOptions.refine_share, metavar="F",
                    help=f"share of --samples drawn by the refinement rounds (default {ComplexOptions.refine_share})")
+    p.add_argument("--slices", type=nonneg_int, default=ComplexOptions.slices, metavar="K",
+                   help=f"slabs of the exact slice certificate, 0: off (default {ComplexOptions.slices})")
+    p.add_argument("--slice-rounds", type=nonneg_int, default=ComplexOptions.slice_rounds, metavar="R",
+                   help="rounds splitting the slabs where the best cages' escapes are decided "
+                        f"(default {ComplexOptions.slice_rounds})")
     p.add_argument("--no-periodic", dest="periodic", action="store_false",
                    help="do not identify the theta copies (the papers' finite stack)")
     p.add_argument("--threads", type=nonneg_int, default=0, help="threads (default: all cores)")
@@ -123,7 +128,9 @@ def complex_options(args: argparse.Namespace) -> ComplexOptions:
                           nu=args.nu, filtration=args.filtration, periodic=args.periodic, threads=args.threads,
                           max_memory=None if args.max_memory is None else args.max_memory * 1e9,
                           region=getattr(args, "region", "reach"), refine=getattr(args, "refine", 0),
-                          refine_share=getattr(args, "refine_share", ComplexOptions.refine_share))
+                          refine_share=getattr(args, "refine_share", ComplexOptions.refine_share),
+                          slices=getattr(args, "slices", ComplexOptions.slices),
+                          slice_rounds=getattr(args, "slice_rounds", ComplexOptions.slice_rounds))
 
 
 def progress_printer(quiet: bool) -> Optional[Callable[[str, float], None]]:

@@ -6,10 +6,12 @@ noise in x, y and theta (or poses the user supplies).  A noisy initial pose q co
 
 1. q is collision-free,
 2. q lies in a dual-graph node whose tetrahedron is certified to belong to the periodic
-   triangulation (:meth:`~ebcage.synthesis.CageComplex.nodes_at`),
-3. the certified escape-energy lower bound at q, ``escape_level[node] - P(q)`` (the same
-   number :meth:`~ebcage.synthesis.CageComplex.escape_lower_bound` gives), is at least the
-   threshold u_t and positive (a pose that is not caged at all has bound 0), and
+   triangulation (:meth:`~ebcage.synthesis.CageComplex.nodes_at`), or the exact slices
+   (:mod:`ebcage.slices`) certify a positive bound there,
+3. the certified escape-energy lower bound at q, the higher of ``escape_level[node] - P(q)``
+   and the slices' bound (the number :meth:`~ebcage.synthesis.CageComplex.escape_lower_bound`
+   gives), is at least the threshold u_t and positive (a pose that is not caged at all has
+   bound 0), and
 4. with a push potential, the part can arrive at q from far along the push direction
    (the straight approach of :func:`ebcage.pushing.approach_is_free`, here tested for all
    poses at once).
@@ -81,8 +83,9 @@ def lower_bounds(cc: CageComplex, poses: np.ndarray, scene: Optional[Scene] = No
     """Certified escape-energy lower bounds of many poses from one complex.
 
     Returns ``(lower, free, certified)``: ``lower`` is NaN where the pose is in collision, 0
-    where it is free but not in a certified node, else ``max(0, escape_level - P(q))``
-    (``inf`` in a complete cage), exactly :meth:`CageComplex.escape_lower_bound` per pose.
+    where it is free and certified by neither the complex nor the slices, else the higher of
+    ``max(0, escape_level - P(q))`` and the slices' bound (``inf`` in a complete cage), exactly
+    :meth:`CageComplex.escape_lower_bound` per pose.
     ``scene`` gives the potential (default the complex's).
     """
     scene = cc.scene if scene is None else scene
@@ -94,6 +97,12 @@ def lower_bounds(cc: CageComplex, poses: np.ndarray, scene: Optional[Scene] = No
     level = pairs.escape_level[np.maximum(nodes, 0)]
     with np.errstate(invalid="ignore"):
         lower = np.where(cert, np.maximum(0.0, level - scene.potential_at(q)), 0.0)
+    sliced = cc.slice_graph(scene)
+    if sliced is not None and np.any(free):
+        # the exact slices certify poses the samples did not (see ebcage.slices)
+        own = sliced.lower_bound(q[free])
+        lower[free] = np.maximum(lower[free], own)
+        cert[free] |= own > 0
     lower[~free] = np.nan
     return lower, free, cert
 

@@ -86,6 +86,8 @@ def plot_diagram(result: "Result", ax: "Axes") -> None:
     else:
         ax.scatter(death[fin], birth[fin], s=5, c="0.45", alpha=0.6, lw=0, label="voids")
     rep = np.asarray(result.reported_pairs, dtype=int)
+    number = np.flatnonzero(rep >= 0) + 1   # cage numbers; -1: a cage of the slices, not in this diagram
+    rep = rep[rep >= 0]
     numbered = not result.sweep  # a push sweep shows the best direction's diagram only
     vals = np.concatenate([death[keep], birth[fin]]) if np.any(keep) else np.array([0.0, 1.0])
     lo, hi = float(vals.min()), float(vals.max())
@@ -97,8 +99,8 @@ def plot_diagram(result: "Result", ax: "Axes") -> None:
         ax.scatter(death[rep], y, s=26, c="tab:red", zorder=5,
                    marker="o", label="reported cages (complete: at the top)")
         if numbered:
-            for k, (xk, yk) in enumerate(zip(death[rep], y)):
-                ax.annotate(f"#{k + 1}", (xk, yk), xytext=(3, 3), textcoords="offset points", fontsize=7,
+            for k, xk, yk in zip(number, death[rep], y):
+                ax.annotate(f"#{k}", (xk, yk), xytext=(3, 3), textcoords="offset points", fontsize=7,
                             color="tab:red")
     if np.any(p.complete[keep]):
         ax.axhline(top, color="0.7", lw=0.5, ls="--")

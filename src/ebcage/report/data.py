@@ -133,7 +133,7 @@ def _cage_rows(cages: Sequence[Dict[str, Any]], scene: Scene) -> List[Dict[str, 
                "persistence": _r(c.get("persistence"), 8), "p0": _r(a * x + b * y, 8),
                # energy over |grad P|: the distance the centroid must climb (push: normalized_energy)
                "normalized": _r(e / grad, 8) if (e is not None and grad > 0) else None,
-               "colour": colours[i]}
+               "colour": colours[i], "found_by": c.get("found_by", "complex")}
         for k in ("direction", "angle", "reachable"):
             if k in c:
                 row[k] = c[k]
@@ -173,7 +173,7 @@ def _diagram(pairs: Optional[VoidPairs], cages: List[Dict[str, Any]], bins: int 
         out["complete_counts"] = np.histogram(comp_d, bins=edges)[0].astype(int).tolist()
     out["points"] = [{"rank": c["rank"], "death": c["death"],
                       "birth": c["birth"] if c["birth"] is not None else _r(top), "complete": c["complete"]}
-                     for c in cages if c["death"] is not None]
+                     for c in cages if c["death"] is not None and c.get("found_by") != "slices"]
     return out
 
 

@@ -158,11 +158,14 @@ RUN_KEYS = ("samples", "seed", "copies", "lambda", "eps", "nu", "filtration", "p
 
 
 def options_of(doc: Dict[str, Any], threads: int = 0) -> ComplexOptions:
-    """The options of the run that wrote the result ``doc`` (its sampling region from its stats)."""
+    """The options of the run that wrote the result ``doc`` (its sampling region from its stats;
+    a file without ``slices`` was written before the slice certificate, so without it).
+    """
     stats = doc.get("stats") if isinstance(doc.get("stats"), dict) else {}
     return ComplexOptions(samples=doc["samples"], seed=doc["seed"], copies=doc["copies"], lam=doc["lambda"],
                           eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"], periodic=doc["periodic"],
-                          threads=threads, region=stats.get("region") or "reach")
+                          threads=threads, region=stats.get("region") or "reach", slices=doc.get("slices", 0),
+                          slice_rounds=doc.get("slice_rounds", ComplexOptions.slice_rounds))
 
 
 def _again(scene: Scene, doc: Dict[str, Any], threads: int) -> Result:
