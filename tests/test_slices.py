@@ -45,18 +45,15 @@ def test_every_free_pose_lies_in_its_slabs_free_slice(name):
     assert np.all(d <= g.margin), f"{np.count_nonzero(d > g.margin)} free poses outside their slab's slice"
 
 
-@pytest.mark.parametrize("name", ["comb", "fingers-palm", "t-slot"])
+@pytest.mark.parametrize("name", ["comb", "fingers-palm", "t-slot", "cup"])
 def test_cores_lie_inside_the_part_at_every_angle_of_their_slab(name):
+    # the cup's disk and the fingertips' disk are convex: half-plane cores; the others GEOS's
     scene, _ = BUILDERS[name]()
     g = SliceGraph(scene, 48)
-    import ebcage.slices as S
     for i in (0, 5, 11, 30):
         a, b = g.edges[i], g.edges[i + 1]
-        frac = (np.arange(g.sub) + 0.5) / g.sub
-        copies = S._rotate_copies(g._part, a + (b - a) * frac)
-        core = g._eroded(np.array([shapely.intersection_all(copies)]),
-                         np.array([g._rho * (b - a) / (2 * g.sub) + g.margin]), g.margin)[0]
-        assert not core.is_empty
+        core = g.cores(a, b)[0][0]
+        assert not core.is_empty and core.area > 0
         for th in np.linspace(a, b, 41):
             assert _rotated_part(scene, th).buffer(1e-12).covers(core), (i, th)
 
@@ -159,3 +156,42 @@ def test_bad_slab_edges_are_refused():
             SliceGraph(s, bad)
     with pytest.raises(ebcage.ParameterError, match="slices"):
         ebcage.ComplexOptions(slices=-1)
+
+
+def _random_scene(seed):
+    """A random part (convex, or an L) in a random pocket of rectangles and convex blobs."""
+    from _shapes import random_convex
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        part = random_convex(rng, 7, 0.012)
+    else:
+        a, b = rng.uniform(0.015, 0.03, 2)
+        part = np.array([[0, 0], [a, 0], [a, 0.008], [0.008, 0.008], [0.008, b], [0, b]], float)
+    w = rng.uniform(0.03, 0.05)
+    grip = [rectangle(-w - 0.01, -0.01, w + 0.01, 0.0), rectangle(-w - 0.01, 0.0, -w, 0.04),
+            rectangle(w, 0.0, w + 0.01, rng.uniform(0.01, 0.05))]
+    grip += [random_convex(rng, 6, 0.006, (rng.uniform(-w, w), rng.uniform(0.01, 0.04))) for _ in range(2)]
+    pot = Potential("gravity") if seed % 3 else Potential("push", direction=(rng.normal(), 1.0))
+    return Scene(polygon=part, gripper=tuple(grip), potential=pot, name=f"random-{seed}")
+
+
+@pytest.mark.slow
+def test_bounds_below_certified_escape_paths_on_random_scenes():
+    # an independent reference: every certified escape path (the lattices' exact segment checks)
+    # has an energy at least u*, so at least any sound lower bound
+    from ebcage.escape import escape_path
+    checked = 0
+    for seed in range(8):
+        s = _random_scene(seed)
+        g = SliceGraph(s, 45)
+        q = _free_poses(s, 4000, np.random.default_rng(100 + seed))
+        u = g.lower_bound(q)
+        for i in np.argsort(-u)[:3]:   # the most caged poses are the ones a wrong bound would show
+            if not np.isfinite(u[i]) or u[i] <= 0:
+                continue
+            u2 = g.refined_for(q[i][None], 2).lower_bound(q[i][None])[0]
+            esc = escape_path(s, q[i], time_limit=4.0, planner="lattice")
+            if esc.found:
+                checked += 1
+                assert u[i] <= esc.upper + 1e-12 and u2 <= esc.upper + 1e-12, (seed, q[i], u[i], u2, esc.upper)
+    assert checked >= 6   # the scenes are built so that many caged poses also escape

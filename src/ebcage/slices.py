@@ -104,6 +104,68 @@ def _rotate_copies(poly, angles: np.ndarray):
     return shapely.transform(copies, rotate)
 
 
+def _convex_cores(piece: np.ndarray, angles: np.ndarray, erosion: np.ndarray) -> np.ndarray:
+    """Cores of a convex part (counter-clockwise, about its reference point inside it): per row
+    of ``angles``, the points at least ``erosion`` inside every rotated copy, i.e. the
+    intersection of the copies' edge half-planes n . x <= h - erosion.  Those all contain the
+    origin when not empty, so the intersection is the polar of the hull of the points n / h'
+    (GEOS hulls, all slabs at once).
+    """
+    import shapely
+    d = np.roll(piece, -1, axis=0) - piece
+    n = np.column_stack([d[:, 1], -d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]   # outward normals
+    h = np.einsum("ij,ij->i", n, piece)                                               # support values
+    out = np.full(len(angles), None, dtype=object)
+    hk = h[None, :] - erosion[:, None]                       # (slabs, edges)
+    polar = np.all(hk > 0.0, axis=1)
+    for k in np.flatnonzero(~polar):   # the origin is not that far inside: clip half-planes
+        out[k] = _halfplane_core(n, hk[k], angles[k])
+    rows = np.flatnonzero(polar)
+    if not len(rows):
+        return out
+    c, s_ = np.cos(angles[rows]), np.sin(angles[rows])       # (r, copies)
+    nx = c[:, :, None] * n[None, None, :, 0] - s_[:, :, None] * n[None, None, :, 1]
+    ny = s_[:, :, None] * n[None, None, :, 0] + c[:, :, None] * n[None, None, :, 1]
+    hh = hk[rows][:, None, :]
+    pts = np.stack([nx / hh, ny / hh], axis=-1).reshape(len(rows), -1, 2)
+    hulls = shapely.convex_hull(shapely.multipoints(pts.reshape(-1, 2),
+                                                    indices=np.repeat(np.arange(len(rows)), pts.shape[1])))
+    ring, which = shapely.get_coordinates(shapely.get_exterior_ring(hulls), return_index=True)
+    for r, k in enumerate(rows):
+        v = ring[which == r][:-1]
+        if _signed_area2(v) < 0:
+            v = v[::-1]
+        p, q = v, np.roll(v, -1, axis=0)     # consecutive hull points: the core's vertex has p.x = q.x = 1
+        det = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
+        out[k] = shapely.Polygon(np.column_stack([(q[:, 1] - p[:, 1]) / det, (p[:, 0] - q[:, 0]) / det]))
+    return out
+
+
+def _signed_area2(v: np.ndarray) -> float:
+    return float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+
+
+def _halfplane_core(n: np.ndarray, h: np.ndarray, angles: np.ndarray):
+    """The same intersection by clipping a box with each half-plane (shapely), for cores that
+    may be empty or not hold the origin.
+    """
+    import shapely
+    big = 1e3 * float(np.max(np.abs(h))) + 1.0
+    region = shapely.box(-big, -big, big, big)
+    for t in angles:
+        c, s_ = math.cos(t), math.sin(t)
+        for (nx, ny), hk in zip(n, h):
+            ux, uy = c * nx - s_ * ny, s_ * nx + c * ny
+            # the half-plane u . x <= hk as a large polygon
+            px, py = ux * hk, uy * hk
+            region = region.intersection(shapely.Polygon([
+                (px - uy * big, py + ux * big), (px - uy * big - ux * big, py + ux * big - uy * big),
+                (px + uy * big - ux * big, py - ux * big - uy * big), (px + uy * big, py - ux * big)]))
+            if region.is_empty:
+                return region
+    return region
+
+
 def _polygon_rings(geom) -> List[Tuple[np.ndarray, List[np.ndarray]]]:
     """(shell, holes) of each polygon of a (multi)polygon, counter-clockwise shells, no closing vertex."""
     import shapely
@@ -227,7 +289,9 @@ class SliceGraph:
                  margin: Optional[float] = None, _cache: Optional[Dict[Tuple[float, float], _Slab]] = None):
         import shapely
         self.scene = scene
-        convex_part = not len(scene.holes) and len(scene.object_pieces) == 1
+        convex_part = not len(scene.holes) and len(scene._own_object_pieces) == 1
+        # a convex part's cores are half-plane intersections (exact erosion, no GEOS overlay)
+        self._convex = scene._own_object_pieces[0] if convex_part else None
         self.sub = (DEFAULT_SUB if convex_part else 1) if sub is None else check_int(sub, "sub", 1, 64)
         if np.ndim(slabs) == 0:
             k = check_int(slabs, "slabs", 1, 100_000)
@@ -277,12 +341,7 @@ class SliceGraph:
         lo, hi = self.edges[:-1], self.edges[1:]
         todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
         if todo:
-            a, b = lo[todo], hi[todo]
-            frac = (np.arange(self.sub) + 0.5) / self.sub      # the middles of sub equal parts
-            angles = (a[:, None] + (b - a)[:, None] * frac[None, :]).ravel()
-            cores = shapely.intersection_all(_rotate_copies(self._part, angles).reshape(len(todo), -1), axis=1)
-            erosion = self._rho * (b - a) / (2.0 * self.sub) + self.margin
-            cores = self._eroded(cores, erosion, self.margin)
+            cores, erosion = self.cores(lo[todo], hi[todo])
             coords: List[np.ndarray] = []
             owner: List[int] = []
             for j, core in enumerate(cores):
@@ -340,6 +399,18 @@ class SliceGraph:
                                                          self._slabs[(i + 1) % k].locate(xy, self.margin))
         return [self._cache[("seam",) + keys[i]] for i in range(k)]
 
+    def cores(self, a: np.ndarray, b: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """The part's cores over the slabs [a_i, b_i] (shapely) and their erosions (step 1)."""
+        import shapely
+        a, b = np.atleast_1d(np.asarray(a, float)), np.atleast_1d(np.asarray(b, float))
+        frac = (np.arange(self.sub) + 0.5) / self.sub      # the middles of sub equal parts
+        angles = a[:, None] + (b - a)[:, None] * frac[None, :]
+        erosion = self._rho * (b - a) / (2.0 * self.sub) + self.margin
+        if self._convex is not None:
+            return _convex_cores(self._convex, angles, erosion), erosion
+        cores = shapely.intersection_all(_rotate_copies(self._part, angles.ravel()).reshape(len(a), -1), axis=1)
+        return self._eroded(cores, erosion, self.margin), erosion
+
     def _triangulated(self, free: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """GEOS's constrained Delaunay triangles of each free slice (t, 3, 2) and their slice.
         A slice whose triangles do not cover it (their area differs) is replaced by the whole
@@ -379,16 +450,18 @@ class SliceGraph:
         offset = np.concatenate([[0], np.cumsum(n_vert)])
         xy = np.concatenate([sl.vertices for sl in slabs])
         value = a * xy[:, 0] + b * xy[:, 1]
-        lows: List[np.ndarray] = []     # per slab: each triangle's lowest vertex (global number)
-        src: List[np.ndarray] = []
-        dst: List[np.ndarray] = []
-        for i, sl in enumerate(slabs):
-            c = sl.corners + offset[i]
-            lows.append(c[np.arange(len(c)), np.argmin(value[c], axis=1)] if len(c) else np.zeros(0, np.int64))
-            src.append(sl.edges[:, 0] + offset[i])
-            dst.append(sl.edges[:, 1] + offset[i])
-            src.append(sl.on_box + offset[i])          # the box's corners join the outside (-1)
-            dst.append(np.full(len(sl.on_box), -1))
+        def stacked(arrays: List[np.ndarray]) -> np.ndarray:   # per-slab vertex numbers made global
+            return np.concatenate(arrays) + np.repeat(offset[:-1], [len(x) for x in arrays]).reshape(
+                (-1,) + (1,) * (arrays[0].ndim - 1))
+        corners = stacked([sl.corners for sl in slabs])
+        n_tri = np.array([len(sl.corners) for sl in slabs])
+        tri_offset = np.concatenate([[0], np.cumsum(n_tri)])
+        low = corners[np.arange(len(corners)), np.argmin(value[corners], axis=1)]   # each triangle's lowest vertex
+        lows = [low[tri_offset[i]:tri_offset[i + 1]] for i in range(k)]
+        edges = stacked([sl.edges for sl in slabs])
+        on_box = stacked([sl.on_box for sl in slabs])
+        src: List[np.ndarray] = [edges[:, 0], on_box]      # the box's corners join the outside (-1)
+        dst: List[np.ndarray] = [edges[:, 1], np.full(len(on_box), -1)]
         aux_value: List[np.ndarray] = []
         n_nodes = len(value)
         for i, seam in enumerate(self._seams):
@@ -412,7 +485,8 @@ class SliceGraph:
         cand = np.full(n_nodes, np.inf)
         self.node_pose = np.full((n_nodes, 3), np.nan)
         wq = np.concatenate([sl.witness for sl in slabs])
-        owner = np.concatenate([lows[i][sl.witness_triangle] for i, sl in enumerate(slabs)])
+        owner = low[np.concatenate([sl.witness_triangle for sl in slabs]) +
+                    np.repeat(tri_offset[:-1], [len(sl.witness) for sl in slabs])]
         if len(wq):
             pv = a * wq[:, 0] + b * wq[:, 1]
             order = np.lexsort((pv, owner))

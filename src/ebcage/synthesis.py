@@ -532,6 +532,7 @@ def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, thresh
     cc = CageComplex(scene, options, progress=progress, **overrides)
     res = cc.cages(threshold=threshold, top=top)
     if progress:
-        for k in ("filtration", "persistence", "extraction"):
-            progress(k, res.timings[k])
+        for k in ("filtration", "persistence", "extraction", "slices"):
+            if k in res.timings:
+                progress(k, res.timings[k])
     return res
