@@ -14,6 +14,7 @@ test:
 bench:
 	@scripts/bootstrap.sh bench
 	@.venv/bin/python -m benchmarks.run $(ARGS)
+	@.venv/bin/python -m benchmarks.quality $(QUALITY_ARGS)
 
 clean:
 	rm -rf build demo-output .pytest_cache

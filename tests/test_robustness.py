@@ -37,12 +37,17 @@ def test_translation_moves_cages_and_keeps_energies():
 @pytest.mark.parametrize("k", [1e-3, 1e3])
 def test_scaling_scales_gravity_energies(k):
     s = scenes.load("cup")
-    a = ebcage.synthesize(s, samples=60_000, seed=1)
-    b = ebcage.synthesize(moved(s, scale=k), samples=60_000, seed=1)
+    # the sampled complex: to rounding
+    a = ebcage.synthesize(s, samples=60_000, seed=1, slices=0)
+    b = ebcage.synthesize(moved(s, scale=k), samples=60_000, seed=1, slices=0)
     assert len(a.cages) == len(b.cages) > 0
     for ca, cb in zip(a.cages, b.cages):
         assert cb.energy == pytest.approx(k * ca.energy, rel=1e-6)
         assert cb.pose[:2] == pytest.approx(k * ca.pose[:2], rel=1e-6, abs=1e-9 * k)
+    # with the slices, GEOS's rounding can pick another of nearly equal witnesses or slabs to split
+    a = ebcage.synthesize(s, samples=60_000, seed=1)
+    b = ebcage.synthesize(moved(s, scale=k), samples=60_000, seed=1)
+    assert b.best.energy == pytest.approx(k * a.best.energy, rel=1e-3)
 
 
 def test_rotation_with_the_push_keeps_energies_sound_and_close():

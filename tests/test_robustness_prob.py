@@ -38,13 +38,17 @@ def test_matches_one_analyze_per_pose():
     u_t = 0.25
     g = success_probability(s, nominal, sigma=(0.01, 0.01, 0.2), threshold=u_t, count=120, seed=5, cage_complex=cc)
     ref = []
+    sliced = cc.slice_graph()
     for q, lb in zip(g.poses, g.lower):
         a = analyze(s, q, upper=False, cage_complex=cc)     # one lower bound per pose, the slow way
-        ref.append(a.collision_free and a.lower > 0 and a.lower >= u_t)
         if a.collision_free:
-            assert lb == a.lower
+            # the complex's bound and the slices' (their first pass) at this pose
+            own = max(cc.escape_lower_bound(q, slices=False), float(sliced.lower_bound(np.array([q]))[0]))
+            assert lb == own
+            assert a.lower >= lb    # analyze also splits the slabs where this pose's escape is decided
         else:
             assert np.isnan(lb)
+        ref.append(a.collision_free and lb > 0 and lb >= u_t)
     ref = np.array(ref)
     assert 0 < ref.sum() < len(ref)           # the comparison is not trivial
     assert np.array_equal(g.success, ref)

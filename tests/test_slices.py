@@ -45,10 +45,17 @@ def test_every_free_pose_lies_in_its_slabs_free_slice(name):
     assert np.all(d <= g.margin), f"{np.count_nonzero(d > g.margin)} free poses outside their slab's slice"
 
 
-@pytest.mark.parametrize("name", ["comb", "fingers-palm", "t-slot", "cup"])
+def _off_centre():
+    # a convex part whose reference point lies 1e-4 inside an edge: its cores do not hold it
+    box = rectangle(-0.02, -0.01, 0.02, 0.01)
+    return Scene(polygon=box, gripper=(rectangle(-0.1, -0.05, 0.1, -0.04),), reference=np.array([0.0, 0.0099]),
+                 potential=Potential("gravity")), None
+
+
+@pytest.mark.parametrize("name", ["comb", "fingers-palm", "t-slot", "cup", "off-centre"])
 def test_cores_lie_inside_the_part_at_every_angle_of_their_slab(name):
-    # the cup's disk and the fingertips' disk are convex: half-plane cores; the others GEOS's
-    scene, _ = BUILDERS[name]()
+    # the disks are convex: half-plane cores (clipped ones for the off-centre box); the others GEOS's
+    scene, _ = _off_centre() if name == "off-centre" else BUILDERS[name]()
     g = SliceGraph(scene, 48)
     for i in (0, 5, 11, 30):
         a, b = g.edges[i], g.edges[i + 1]

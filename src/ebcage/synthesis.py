@@ -359,17 +359,19 @@ class CageComplex:
         return _core.class_keys(np.ascontiguousarray(tets, dtype=np.int32), self.lifted.samples, self.copies)
 
     def escape_lower_bound(self, pose: Sequence[float], scene: Optional[Scene] = None,
-                           rule: Optional[str] = None) -> float:
+                           rule: Optional[str] = None, slices: bool = True) -> float:
         """Certified lower bound on the minimum escape energy of a collision-free ``pose``:
         the level at which its tetrahedron first joins the outside, minus P(pose) (notes
-        section 4); ``inf`` for a complete cage, 0 when nothing can be certified.
+        section 4), or, if higher and ``slices`` (and ``options.slices``), the slice
+        certificate's with its slabs split where this pose's escape is decided; ``inf`` for a
+        complete cage, 0 when nothing can be certified.
         """
         scene = self.scene if scene is None else scene
         if not scene.collision_free(np.array([pose], float))[0]:
             raise ParameterError(f"pose {list(map(float, pose))} is in collision")
         node, certified = self.node_at(pose)
         q = np.array([pose], float)
-        sliced = self.slice_graph(scene, q)
+        sliced = self.slice_graph(scene, q) if slices else None
         own = 0.0 if sliced is None else float(sliced.lower_bound(q)[0])
         if node < 0 or not certified:
             return own

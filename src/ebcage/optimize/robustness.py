@@ -9,9 +9,8 @@ noise in x, y and theta (or poses the user supplies).  A noisy initial pose q co
    triangulation (:meth:`~ebcage.synthesis.CageComplex.nodes_at`), or the exact slices
    (:mod:`ebcage.slices`) certify a positive bound there,
 3. the certified escape-energy lower bound at q, the higher of ``escape_level[node] - P(q)``
-   and the slices' bound (the number :meth:`~ebcage.synthesis.CageComplex.escape_lower_bound`
-   gives), is at least the threshold u_t and positive (a pose that is not caged at all has
-   bound 0), and
+   and the slices' bound (their first pass, for all poses at once), is at least the threshold
+   u_t and positive (a pose that is not caged at all has bound 0), and
 4. with a push potential, the part can arrive at q from far along the push direction
    (the straight approach of :func:`ebcage.pushing.approach_is_free`, here tested for all
    poses at once).
@@ -84,8 +83,9 @@ def lower_bounds(cc: CageComplex, poses: np.ndarray, scene: Optional[Scene] = No
 
     Returns ``(lower, free, certified)``: ``lower`` is NaN where the pose is in collision, 0
     where it is free and certified by neither the complex nor the slices, else the higher of
-    ``max(0, escape_level - P(q))`` and the slices' bound (``inf`` in a complete cage), exactly
-    :meth:`CageComplex.escape_lower_bound` per pose.
+    ``max(0, escape_level - P(q))`` and the slices' bound from their first pass (``inf`` in a
+    complete cage); :meth:`CageComplex.escape_lower_bound` also splits the slabs for its one
+    pose, so it may be higher.
     ``scene`` gives the potential (default the complex's).
     """
     scene = cc.scene if scene is None else scene

@@ -1,44 +1,5 @@
-"""Exact slices of the configuration space: a second certified lower bound, and cages of its own.
-
-The sampled complex certifies what its balls cover; where the free space is thin (a slot a
-fraction of a millimetre wider than the part, fingertips far from a palm) it needs many samples
-near the walls.  Slices certify the same quantity from the exact polygons, whatever the samples:
-
-1. **Cores.** The circle of angles is cut into slabs [a, b].  The part's *core* over a slab is
-   the intersection of its copies rotated to the middles of ``sub`` equal parts of [a, b] (width
-   h), eroded by rho h / 2: within h / 2 of one of those angles every point of the part moves at
-   most rho h / 2, so the core lies inside the part at every angle of the slab (after Varava,
-   Kragic and Pokorny's epsilon-cores for path non-existence).
-2. **Free slices.** A translation t puts the part in collision at every angle of the slab when
-   the core, placed at t, overlaps the gripper: t in the interior of G + (-core), a union of
-   Minkowski sums of convex pieces (CGAL partition, GEOS union).  Its complement F in a box
-   around the gripper's reach holds every free translation of every angle of the slab.
-3. **Sublevel connectivity.** P is linear, so the sublevel sets of F are connected as the
-   lower-star subgraph of any triangulation of F without Steiner points (GEOS constrained
-   Delaunay): nodes are F's vertices at their potential, edges the triangulation's edges at the
-   higher of their ends.  Consecutive slabs meet at their common angle: a path crossing there
-   does so at a point of F_k and F_k+1, and every sublevel component of their intersection
-   contains one of its vertices, so each vertex of the intersection joins, at its potential,
-   the nodes of the triangles that hold it in both slabs.  The box's corners join the outside.
-4. **Union-find.** The same elder-rule sweep as the complex's dual graph gives each node the
-   level at which it joins the outside, the voids of the slice graph, and per void its
-   lowest-potential collision-free witness (candidate poses inside its triangles, each tested
-   exactly).
-
-A pose's bound is the escape level of the nodes of the triangles that hold it, minus P(pose).
-Sound because F only grows (cores, erosion margins, point location within a tolerance, values
-lowered by rounding margins): every collision-free escape path is a path in the slices' union.
-Tight as the slabs narrow; :meth:`SliceGraph.refined` splits the slabs where a pose's escape is
-decided.
-
-Examples
---------
->>> from ebcage.library.scenes import cup_scene
->>> s = cup_scene()
->>> g = SliceGraph(s, slabs=32)
->>> pose = np.array([0.0, 0.05, 0.0])     # the disk resting in the cup
->>> bool(0.5 < g.lower_bound(pose[None])[0] <= s.mass * 9.81 * 0.06)
-True
+"""Steps 2-4 of the slices: free slices, their lower-star graph, seams and the union-find (see
+:mod:`ebcage.slices`).
 """
 
 from __future__ import annotations
@@ -51,15 +12,17 @@ from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import _core
-from ._checks import check_int, check_poses
-from .geometry import convex_pieces_with_holes
-from .persistence import VoidPairs, extract
+from .. import _core
+from .._checks import check_int, check_poses
+from ..errors import ParameterError
+from ..geometry import convex_pieces_with_holes
+from ..persistence import VoidPairs, extract
+from ._cores import convex_cores, eroded, is_convex, polygon_rings, rotate_copies
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .scene import Scene
+    from ..scene import Scene
 
-__all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB"]
+__all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
 
 #: Slabs over the full turn and rotated copies per slab at the defaults.
 DEFAULT_SLABS = 90
@@ -67,12 +30,7 @@ DEFAULT_SUB = 8
 #: Beyond these the synthesis skips the slices (and says so in ``stats``).
 MAX_PART_VERTICES = 400
 MAX_PIECE_PAIRS = 1000
-# Chord sagitta of GEOS's round joins (16 segments a quarter circle): eroding by r / cos(pi / 64)
-# keeps every chord of the eroded outline at least r from the part's boundary.
-_ARC = 1.0 / math.cos(math.pi / 64.0)
 _CACHE_LOCK = threading.Lock()
-
-
 # Slabs and seams of the last few geometries, so that other potentials (push sweeps), other
 # seeds and refinement rounds of the same part and gripper reuse them.
 _CACHE: "OrderedDict[Tuple, Dict]" = OrderedDict()
@@ -88,100 +46,6 @@ def _geometry_cache(key: Tuple) -> Dict:
             while len(_CACHE) > _CACHE_SCENES:
                 _CACHE.popitem(last=False)
         return _CACHE[key]
-
-
-def _rotate_copies(poly, angles: np.ndarray):
-    """Copies of a shapely polygon rotated about the origin to each angle (one array)."""
-    import shapely
-    nc = int(shapely.get_num_coordinates(poly))
-    copies = np.full(len(angles), poly, dtype=object)
-    c = np.repeat(np.cos(angles), nc)
-    s = np.repeat(np.sin(angles), nc)
-
-    def rotate(xy: np.ndarray) -> np.ndarray:
-        x, y = xy[:, 0], xy[:, 1]
-        return np.column_stack([c * x - s * y, s * x + c * y])
-    return shapely.transform(copies, rotate)
-
-
-def _convex_cores(piece: np.ndarray, angles: np.ndarray, erosion: np.ndarray) -> np.ndarray:
-    """Cores of a convex part (counter-clockwise, about its reference point inside it): per row
-    of ``angles``, the points at least ``erosion`` inside every rotated copy, i.e. the
-    intersection of the copies' edge half-planes n . x <= h - erosion.  Those all contain the
-    origin when not empty, so the intersection is the polar of the hull of the points n / h'
-    (GEOS hulls, all slabs at once).
-    """
-    import shapely
-    d = np.roll(piece, -1, axis=0) - piece
-    n = np.column_stack([d[:, 1], -d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]   # outward normals
-    h = np.einsum("ij,ij->i", n, piece)                                               # support values
-    out = np.full(len(angles), None, dtype=object)
-    hk = h[None, :] - erosion[:, None]                       # (slabs, edges)
-    polar = np.all(hk > 0.0, axis=1)
-    for k in np.flatnonzero(~polar):   # the origin is not that far inside: clip half-planes
-        out[k] = _halfplane_core(n, hk[k], angles[k])
-    rows = np.flatnonzero(polar)
-    if not len(rows):
-        return out
-    c, s_ = np.cos(angles[rows]), np.sin(angles[rows])       # (r, copies)
-    nx = c[:, :, None] * n[None, None, :, 0] - s_[:, :, None] * n[None, None, :, 1]
-    ny = s_[:, :, None] * n[None, None, :, 0] + c[:, :, None] * n[None, None, :, 1]
-    hh = hk[rows][:, None, :]
-    pts = np.stack([nx / hh, ny / hh], axis=-1).reshape(len(rows), -1, 2)
-    hulls = shapely.convex_hull(shapely.multipoints(pts.reshape(-1, 2),
-                                                    indices=np.repeat(np.arange(len(rows)), pts.shape[1])))
-    ring, which = shapely.get_coordinates(shapely.get_exterior_ring(hulls), return_index=True)
-    for r, k in enumerate(rows):
-        v = ring[which == r][:-1]
-        if _signed_area2(v) < 0:
-            v = v[::-1]
-        p, q = v, np.roll(v, -1, axis=0)     # consecutive hull points: the core's vertex has p.x = q.x = 1
-        det = p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]
-        out[k] = shapely.Polygon(np.column_stack([(q[:, 1] - p[:, 1]) / det, (p[:, 0] - q[:, 0]) / det]))
-    return out
-
-
-def _signed_area2(v: np.ndarray) -> float:
-    return float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
-
-
-def _halfplane_core(n: np.ndarray, h: np.ndarray, angles: np.ndarray):
-    """The same intersection by clipping a box with each half-plane (shapely), for cores that
-    may be empty or not hold the origin.
-    """
-    import shapely
-    big = 1e3 * float(np.max(np.abs(h))) + 1.0
-    region = shapely.box(-big, -big, big, big)
-    for t in angles:
-        c, s_ = math.cos(t), math.sin(t)
-        for (nx, ny), hk in zip(n, h):
-            ux, uy = c * nx - s_ * ny, s_ * nx + c * ny
-            # the half-plane u . x <= hk as a large polygon
-            px, py = ux * hk, uy * hk
-            region = region.intersection(shapely.Polygon([
-                (px - uy * big, py + ux * big), (px - uy * big - ux * big, py + ux * big - uy * big),
-                (px + uy * big - ux * big, py - ux * big - uy * big), (px + uy * big, py - ux * big)]))
-            if region.is_empty:
-                return region
-    return region
-
-
-def _polygon_rings(geom) -> List[Tuple[np.ndarray, List[np.ndarray]]]:
-    """(shell, holes) of each polygon of a (multi)polygon, counter-clockwise shells, no closing vertex."""
-    import shapely
-    out = []
-    for p in shapely.get_parts(shapely.orient_polygons(geom)):
-        if p.geom_type != "Polygon" or p.is_empty or p.area <= 0.0:
-            continue
-        out.append((np.asarray(p.exterior.coords)[:-1], [np.asarray(r.coords)[:-1] for r in p.interiors]))
-    return out
-
-
-def _convex(shell: np.ndarray) -> bool:
-    """A counter-clockwise ring turns left (or goes straight) at every vertex."""
-    d = np.roll(shell, -1, axis=0) - shell
-    e = np.roll(d, -1, axis=0)
-    return bool(np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] >= 0.0))
 
 
 @dataclass
@@ -300,7 +164,6 @@ class SliceGraph:
             edges = np.asarray(slabs, float)
             if edges.ndim != 1 or len(edges) < 2 or edges[0] != 0.0 or edges[-1] != 2.0 * math.pi \
                     or np.any(np.diff(edges) <= 0.0):
-                from .errors import ParameterError
                 raise ParameterError("slabs must be a count or increasing edges from 0 to 2 pi")
         self.edges = edges
         # a simplified scene's own polygons lie inside the originals: sound, and far fewer vertices
@@ -345,8 +208,8 @@ class SliceGraph:
             coords: List[np.ndarray] = []
             owner: List[int] = []
             for j, core in enumerate(cores):
-                for shell, holes in _polygon_rings(core):
-                    if not holes and _convex(shell):
+                for shell, holes in polygon_rings(core):
+                    if not holes and is_convex(shell):
                         # Douglas-Peucker keeps a subset of the vertices: inside a convex core
                         kept = shapely.simplify(shapely.Polygon(shell), 0.5 * erosion[j], preserve_topology=False)
                         pieces = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
@@ -407,9 +270,9 @@ class SliceGraph:
         angles = a[:, None] + (b - a)[:, None] * frac[None, :]
         erosion = self._rho * (b - a) / (2.0 * self.sub) + self.margin
         if self._convex is not None:
-            return _convex_cores(self._convex, angles, erosion), erosion
-        cores = shapely.intersection_all(_rotate_copies(self._part, angles.ravel()).reshape(len(a), -1), axis=1)
-        return self._eroded(cores, erosion, self.margin), erosion
+            return convex_cores(self._convex, angles, erosion), erosion
+        cores = shapely.intersection_all(rotate_copies(self._part, angles.ravel()).reshape(len(a), -1), axis=1)
+        return eroded(cores, erosion, self.margin), erosion
 
     def _triangulated(self, free: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """GEOS's constrained Delaunay triangles of each free slice (t, 3, 2) and their slice.
@@ -427,21 +290,6 @@ class SliceGraph:
             free[bad] = self._box
             return self._triangulated(free)
         return tc, index
-
-    @staticmethod
-    def _eroded(cores: np.ndarray, need: np.ndarray, margin: float) -> np.ndarray:
-        """The cores eroded by ``need``: mitred (few vertices; the mitre lines lie outside the
-        circles of the exact erosion), checked to keep ``need - margin / 2`` from the core's
-        boundary, else round with chords pushed outside the circles.
-        """
-        import shapely
-        mitred = shapely.buffer(cores, -need, join_style="mitre", mitre_limit=10.0)
-        gap = shapely.distance(shapely.boundary(mitred), shapely.boundary(cores))
-        ok = shapely.is_empty(mitred) | (shapely.within(mitred, cores) & (gap >= need - 0.5 * margin))
-        if not np.all(ok):
-            bad = ~ok
-            mitred[bad] = shapely.buffer(cores[bad], -need[bad] * _ARC, quad_segs=16)
-        return mitred
 
     def _build_graph(self) -> None:
         a, b = self.scene.gradient()
