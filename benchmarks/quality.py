@@ -27,9 +27,10 @@ import _scenes_quality as Q  # noqa: E402
 from ebcage.synthesis import CageComplex  # noqa: E402
 
 
-def reference(scene, level, pose, time_limit: float) -> "tuple[Optional[float], str]":
+def reference(scene, level, pose, time_limit: float, lower: float) -> "tuple[Optional[float], str]":
     """(reference u* at ``pose``, where it comes from): the lower of the closed-form path's
-    level and the certified escape path's (lattices, then the OMPL planner)."""
+    level and the certified escape path's (lattices, then the OMPL planner, whose level
+    bisection starts at the certified ``lower``)."""
     from ebcage.escape import escape_path
     p = float(scene.potential_at(np.asarray(pose)))
     best, src = None, "none found"
@@ -37,7 +38,7 @@ def reference(scene, level, pose, time_limit: float) -> "tuple[Optional[float], 
         L = level(np.asarray(pose))
         if L is not None:
             best, src = L - p, "path (closed form)"
-    esc = escape_path(scene, pose, time_limit=time_limit, good_enough=None)
+    esc = escape_path(scene, pose, time_limit=time_limit, good_enough=1.02 * lower, lower=lower)
     if esc.found and (best is None or esc.upper < best):
         best, src = esc.upper, f"escape path ({esc.method})"
     return best, src
@@ -66,7 +67,7 @@ def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, sha
                     if b is None or b.complete:
                         print(f"{head} {'none' if b is None else 'complete':>10s}", flush=True)
                         continue
-                    ref, src = reference(scene, level, b.pose, time_limit)
+                    ref, src = reference(scene, level, b.pose, time_limit, b.energy)
                     ratio = f"{b.energy / ref:6.3f}" if ref else "   n/a"
                     refs = f"{ref:10.4g}" if ref else f"{'n/a':>10s}"
                     print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s}  {src}", flush=True)
@@ -85,7 +86,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
     ap.add_argument("--refine", type=int, default=1, help="rounds of the refined runs (default 1)")
     ap.add_argument("--share", type=float, default=0.4, help="refinement share of the budget (default 0.4)")
-    ap.add_argument("--time-limit", type=float, default=20.0, help="escape-path search budget (s)")
+    ap.add_argument("--time-limit", type=float, default=30.0, help="escape-path search budget (s)")
     ap.add_argument("--modes", default="complex,default,refine",
                     help="comma-separated: complex (slices off), default (the defaults: complex and slices), "
                          "refine (slices off, --refine rounds)")

@@ -441,6 +441,7 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
     levels: List[Tuple[float, bool, float]] = []
     t_found = math.inf  # how long the first successful attempt took: the scale of later ones
     step = 0.2
+    retries, boost = 0, 1.0  # with a certified lower bound, a failed level is tried again, longer
     while True:
         left = deadline - time.perf_counter()
         if left <= 0.05 or (best is not None and (min(upper - e_low, step * upper) <= tolerance * upper or
@@ -455,7 +456,7 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
             if best is None:  # the first level (the whole box): most of the time, it ends when it succeeds
                 share = 0.9 * left
             else:  # lower levels are harder: a few times the first success, at most 20 % of what is left
-                share = min(0.2 * left, max(_MIN_ATTEMPT, 4.0 * t_found))
+                share = min(0.5 * left, boost * min(0.2 * left, max(_MIN_ATTEMPT, 4.0 * t_found)))
             t_level = time.perf_counter()
             path = _plan_level(problem, start, goals, name, max(0.05, share), reach)
             if path is not None:
@@ -468,9 +469,13 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
         if path is None:
             if best is None:  # no path even at the top level: no use trying lower ones
                 break
-            if best is not None:
-                e_low, step = E, 0.5 * step
+            if lower is not None and retries < 2:  # a failure is no proof: the same level, twice as long
+                retries, boost = retries + 1, 2.0 * boost
+                continue
+            retries, boost = 0, 1.0
+            e_low, step = E, 0.5 * step
             continue
+        retries, boost = 0, 1.0
         u = max(0.0, float(np.max(grad[0] * path[:, 0] + grad[1] * path[:, 1]) - p0))
         if u < upper:
             best, upper = path, u
