@@ -447,10 +447,15 @@ class SliceGraph:
         p, node = self._pose_nodes(check_poses(np.asarray(pose, float)[None]))
         if not len(node):
             return np.zeros(0, np.int64)
-        level = self.pairs.escape_level[node].min()
-        if not np.isfinite(level):
+        v = int(node[np.argmin(self.pairs.escape_level[node])])
+        if not np.isfinite(self.pairs.escape_level[v]):
             return np.zeros(0, np.int64)
-        hit = np.flatnonzero((self.pairs.birth == level) & (self.pairs.edge >= 0))
+        # up the merge forest to the component that joins the outside; its pair holds the edge
+        parent, merge, outside = self.pairs.parent, self.pairs.merge_level, len(self.node_value)
+        a = v
+        while 0 <= parent[a] < outside and merge[a] < self.pairs.escape_level[v]:
+            a = int(parent[a])
+        hit = np.flatnonzero((self.pairs.node == a) & (self.pairs.edge >= 0))
         slabs: List[int] = []
         for e in self.pairs.edge[hit]:
             for v in (self._edge_node[e], self._edge_other[e]):
