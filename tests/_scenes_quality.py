@@ -105,7 +105,10 @@ def t_rotated_slot(angle_deg: float = 45.0, clearance: float = 0.0003) -> Tuple[
               np.array([[g, mouth], [0.06, mouth], [0.06, -0.07], [g, -0.07]])]
     blocks.append(np.array([[-0.06, -0.07], [0.06, -0.07], [0.06, -0.08], [-0.06, -0.08]]))
     part = T @ R.T
-    grip = tuple((b @ R.T)[::-1] if np.cross(*(b[1:3] - b[0:2])) < 0 else b @ R.T for b in blocks)
+    def turns_right(b: np.ndarray) -> bool:
+        (ax, ay), (bx, by) = b[1:3] - b[0:2]
+        return ax * by - ay * bx < 0
+    grip = tuple((b @ R.T)[::-1] if turns_right(b) else b @ R.T for b in blocks)
     s = Scene(polygon=part, gripper=grip, potential=Potential("gravity"), name="t-slot")
     axis = R @ np.array([0.0, 1.0])          # out of the slot
     mouth_point = R @ np.array([0.0, mouth])
