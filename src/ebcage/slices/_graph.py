@@ -16,6 +16,7 @@ from .. import _core
 from .._checks import check_int, check_poses
 from ..errors import ParameterError
 from ..geometry import convex_pieces_with_holes
+from ..options import ComplexOptions
 from ..persistence import VoidPairs, extract
 from ._cores import convex_cores, eroded, is_convex, polygon_rings, rotate_copies
 
@@ -24,8 +25,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
 
-#: Slabs over the full turn and rotated copies per slab at the defaults.
-DEFAULT_SLABS = 90
+#: Slabs over the full turn (the synthesis's default) and rotated copies of a convex part per slab.
+DEFAULT_SLABS = ComplexOptions.slices
 DEFAULT_SUB = 8
 #: Beyond these the synthesis skips the slices (and says so in ``stats``).
 MAX_PART_VERTICES = 400
