@@ -69,7 +69,7 @@ class _Slab:
     witness_triangle: np.ndarray = None  # type: ignore[assignment]
     _tree: object = None
 
-    def tables(self, box_lo: np.ndarray, box_hi: np.ndarray, scene: "Scene") -> None:
+    def tables(self, box_lo: np.ndarray, box_hi: np.ndarray) -> None:
         tri = self.triangles
         flat = np.ascontiguousarray(tri.reshape(-1, 2))
         key = flat.view(np.dtype((np.void, 16))).ravel()   # vertices are shared bit for bit
@@ -81,27 +81,6 @@ class _Slab:
         self.edges = np.unique(e, axis=0) if len(e) else np.zeros((0, 2), np.int64)
         v = self.vertices
         self.on_box = np.flatnonzero(np.any(v == box_lo, axis=1) | np.any(v == box_hi, axis=1))
-        # candidate poses strictly inside each triangle, tested exactly: near each corner (the
-        # lowest one is the void's best pose for any potential) and the centre at the slab's
-        # middle angle; only triangles with none free try the others (farther in, the slab's ends)
-        centre = tri.mean(axis=1)
-        mid, ends = 0.5 * (self.lo + self.hi), (self.lo, self.hi)
-        first = [(tri[:, j] + 0.01 * (centre - tri[:, j]), mid) for j in range(3)] + [(centre, mid)]
-        later = [(tri[:, j] + 0.1 * (centre - tri[:, j]), mid) for j in range(3)]
-        later += [(p, t) for p, _ in first for t in ends]
-        found_q, found_t = [], []
-        todo = np.arange(len(tri))
-        for batch in (first, later):
-            if not len(todo):
-                break
-            q = np.concatenate([np.column_stack([p[todo], np.full(len(todo), t)]) for p, t in batch])
-            owner = np.tile(todo, len(batch))
-            free = scene.collision_free(q)
-            found_q.append(q[free])
-            found_t.append(owner[free])
-            todo = np.setdiff1d(todo, owner[free])
-        self.witness = np.concatenate(found_q) if found_q else np.zeros((0, 3))
-        self.witness_triangle = np.concatenate(found_t) if found_t else np.zeros(0, np.int64)
 
     def locate(self, xy: np.ndarray, margin: float) -> Tuple[np.ndarray, np.ndarray]:
         """(point, triangle) pairs: the triangles within ``margin`` of each point."""
@@ -119,6 +98,41 @@ class _Slab:
         orient = np.sign(d[:, 0, 0] * d[:, 1, 1] - d[:, 0, 1] * d[:, 1, 0])
         inside = np.all(cross * orient[:, None] >= -m * np.hypot(d[:, :, 0], d[:, :, 1]), axis=1)
         return p[inside], t[inside]
+
+
+def _witnesses(slabs: List[_Slab], scene: "Scene") -> None:
+    """Each slab's candidate poses strictly inside its triangles, tested exactly (all slabs in
+    one query): near each corner (the lowest one is the void's best pose for any potential) and
+    the centre at the slab's middle angle; only triangles with none free try the others
+    (farther in, at the slab's ends).
+    """
+    counts = [len(sl.triangles) for sl in slabs]
+    tri = np.concatenate([sl.triangles for sl in slabs]) if sum(counts) else np.zeros((0, 3, 2))
+    lo = np.repeat([sl.lo for sl in slabs], counts)
+    hi = np.repeat([sl.hi for sl in slabs], counts)
+    centre = tri.mean(axis=1)
+    mid = 0.5 * (lo + hi)
+    first = [(tri[:, j] + 0.01 * (centre - tri[:, j]), mid) for j in range(3)] + [(centre, mid)]
+    later = [(tri[:, j] + 0.1 * (centre - tri[:, j]), mid) for j in range(3)]
+    later += [(p, t) for p, _ in first for t in (lo, hi)]
+    found_q, found_t = [], []
+    todo = np.arange(len(tri))
+    for batch in (first, later):
+        if not len(todo):
+            break
+        q = np.concatenate([np.column_stack([p[todo], t[todo]]) for p, t in batch])
+        owner = np.tile(todo, len(batch))
+        free = scene.collision_free(q)
+        found_q.append(q[free])
+        found_t.append(owner[free])
+        todo = np.setdiff1d(todo, owner[free])
+    q = np.concatenate(found_q) if found_q else np.zeros((0, 3))
+    t = np.concatenate(found_t) if found_t else np.zeros(0, np.int64)
+    start = np.concatenate([[0], np.cumsum(counts)])
+    which = np.searchsorted(start, t, side="right") - 1      # the slab of each witness's triangle
+    for k, sl in enumerate(slabs):
+        mine = which == k
+        sl.witness, sl.witness_triangle = q[mine], t[mine] - start[k]
 
 
 @dataclass
@@ -236,9 +250,13 @@ class SliceGraph:
                              for u in union], dtype=object)
             tc, index = self._triangulated(free)
             split = np.searchsorted(index, np.arange(len(todo) + 1))
+            made = []
             for j, i in enumerate(todo):
                 slab = _Slab(lo[i], hi[i], free[j], tc[split[j]:split[j + 1]])
-                slab.tables(self.box_lo, self.box_hi, self.scene)
+                slab.tables(self.box_lo, self.box_hi)
+                made.append(slab)
+            _witnesses(made, self.scene)
+            for i, slab in zip(todo, made):
                 self._cache[(lo[i], hi[i])] = slab
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
