@@ -98,6 +98,12 @@ class VoidPairs:
     parent: Optional[np.ndarray] = None       # merge forest per node (see _core.Persistence)
     merge_level: Optional[np.ndarray] = None
 
+    @classmethod
+    def from_core(cls, out: "_core.Persistence") -> "VoidPairs":
+        """The arrays of the core's union-find (:func:`_core.void_persistence`)."""
+        return cls(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
+                   escape_level=out.escape_level, parent=out.parent, merge_level=out.merge_level)
+
     @property
     def persistence(self) -> np.ndarray:
         return self.birth - self.death
@@ -114,8 +120,7 @@ def void_pairs(graph: DualGraph, filtration: Filtration, candidate: np.ndarray) 
     """Run the dual union-find; ``candidate[v]`` is P at node v's centroid (inf if in collision)."""
     out = _core.void_persistence(filtration.node_value, graph.edge_node, graph.edge_other,
                                  filtration.edge_value, np.ascontiguousarray(candidate, dtype=float))
-    return VoidPairs(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
-                     escape_level=out.escape_level, parent=out.parent, merge_level=out.merge_level)
+    return VoidPairs.from_core(out)
 
 
 def extract(pairs: VoidPairs, points: np.ndarray, gradient: Tuple[float, float],

@@ -361,8 +361,7 @@ class SliceGraph:
             cand[owner[first]] = pv[first] - tol
             self.node_pose[owner[first]] = wq[first]
         out = _core.void_persistence(np.ascontiguousarray(self.node_value), edge_node, edge_other, edge_value, cand)
-        self.pairs = VoidPairs(birth=out.birth, death=out.death, node=out.node, edge=out.edge, best=out.best,
-                               escape_level=out.escape_level, parent=out.parent, merge_level=out.merge_level)
+        self.pairs = VoidPairs.from_core(out)
         self.n_vertex_nodes = len(value)
         self.node_slab = np.repeat(np.arange(k), n_vert)
         self._lows = lows
