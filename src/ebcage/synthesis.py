@@ -402,8 +402,9 @@ class CageComplex:
         bound at its pose, and the best cage of each outermost void of the slices that holds no
         reported cage added (pair index -1).  Sorted by energy, highest first.
         """
-        if self.options.slices and SliceGraph.too_large(scene):
-            return cages, idx, {"slices_skipped": SliceGraph.too_large(scene)}
+        why = SliceGraph.too_large(scene) if self.options.slices else None
+        if why:
+            return cages, idx, {"slices_skipped": why}
         first = self.slice_graph(scene)
         if first is None:
             return cages, idx, {}

@@ -16,7 +16,7 @@ from .. import _core
 from .._checks import check_int, check_poses
 from ..errors import ParameterError
 from ..geometry import convex_pieces_with_holes
-from ..options import ComplexOptions
+from ..options import MAX_SLABS, ComplexOptions
 from ..persistence import VoidPairs, extract
 from ._cores import convex_cores, eroded, is_convex, polygon_rings, rotate_copies
 
@@ -173,7 +173,7 @@ class SliceGraph:
         self._convex = scene._own_object_pieces[0] if convex_part else None
         self.sub = (DEFAULT_SUB if convex_part else 1) if sub is None else check_int(sub, "sub", 1, 64)
         if np.ndim(slabs) == 0:
-            k = check_int(slabs, "slabs", 1, 100_000)
+            k = check_int(slabs, "slabs", 1, MAX_SLABS)
             edges = np.linspace(0.0, 2.0 * math.pi, k + 1)
         else:
             edges = np.asarray(slabs, float)
