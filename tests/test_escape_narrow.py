@@ -60,7 +60,7 @@ def _channel_scene(clearance=0.0006, angle=math.pi / 4):
 def test_bar_in_a_45_degree_channel_escapes_along_it():
     scene, pose, u_star = _channel_scene()
     assert any(abs(a - math.pi / 4) < 1e-9 for a in lattice_angles(scene))
-    res = escape_path(scene, pose, time_limit=60)
+    res = escape_path(scene, pose, time_limit=60, planner="lattice")
     assert res.found, res
     assert "angle=45deg" in res.method
     # the centroid rises by at least the channel's length minus half the bar (sin 45)

@@ -106,7 +106,7 @@ def test_clearance_scene_helper_and_touching():
 @pytest.fixture(scope="module")
 def cup_result():
     s = ebcage.library.scenes.load("cup")
-    return s, escape_path(s, CUP_POSE)
+    return s, escape_path(s, CUP_POSE, planner="lattice")
 
 
 def test_cup_upper_bound_brackets_exact_energy(cup_result):
@@ -154,7 +154,7 @@ def test_cup_exit_ray_is_free_and_does_not_raise_potential(cup_result):
 def test_coarse_lattice_uses_bisection_and_stays_free():
     # a coarse lattice makes many edges pass near the walls, where the direct test fails
     s = ebcage.library.scenes.load("cup")
-    res = escape_path(s, CUP_POSE, resolution=(0.011, 0.2))
+    res = escape_path(s, CUP_POSE, resolution=(0.011, 0.2), planner="lattice")
     assert res.found
     assert res.upper >= CUP_TRUE * (1 - 1e-9)
     assert res.evaluated > res.expanded

@@ -102,7 +102,9 @@ def test_missing_ompl_is_a_clear_error(monkeypatch):
         plan_escape(scene, CUP_POSE, time_limit=1.0)
     with pytest.raises(EbcageError, match=r"ebcage\[planning\]"):
         escape_path(scene, CUP_POSE, time_limit=1.0, planner="ompl")
-    res = escape_path(scene, CUP_POSE)  # "auto" goes on with the lattices alone
+    res = escape_path(scene, CUP_POSE)  # "auto" goes on with the slices and lattices alone
+    assert res.found and res.method.startswith("slices")
+    res = escape_path(scene, CUP_POSE, planner="lattice")
     assert res.found and res.method.startswith("lattice")
 
 
@@ -138,7 +140,7 @@ def slot_bar_lower_bound(scene, rest, length=0.08, width=0.01, slot=0.0106):
 def test_slot_bar_escapes_through_the_slot():
     scene, _ = Q.slot_bar()
     rest = (0.0, 0.005, 0.0)  # lying on the floor over the slot
-    res = escape_path(scene, rest, time_limit=30.0)
+    res = escape_path(scene, rest, time_limit=30.0, planner="ompl")
     assert res.method.startswith("ompl(PRM+gaps"), res.method
     _check_result(scene, rest, res)
     lower = slot_bar_lower_bound(scene, rest)

@@ -54,7 +54,9 @@ from .escape_lattice import (
     lattice_resolution,
 )
 from .escape_planner import plan_escape
+from .escape_slices import slice_escape
 from .scene import Scene
+from .slices import FreeSliceGraph
 
 # the lattice search's pieces are part of this room's interface
 __all__ = ["EscapePath", "escape_path", "Lattice", "SegmentCertifier", "LevelQueue", "LatticeEscapeSearch",
@@ -115,9 +117,13 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
                 angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
                 lower: Optional[float] = None) -> EscapePath:
-    """Certified escape path of least maximal potential, searched on lattices of poses.
+    """Certified escape path of least maximal potential: along the free slices, then on
+    lattices of poses, then planned.
 
-    Runs :class:`LatticeEscapeSearch` on a lattice with axes at each of ``angles`` (default
+    First takes the route along the free slices (:func:`ebcage.escape_slices.slice_escape`,
+    exact Minkowski sums; refined where its highest potential is reached) in up to half the
+    time limit; if it is ``good_enough`` (or found, without ``good_enough``) it is returned.
+    Otherwise runs :class:`LatticeEscapeSearch` on a lattice with axes at each of ``angles`` (default
     :func:`lattice_angles`: 0 and the gripper's main edge directions, so that slots at any
     angle are followed), then, while budget remains and the best path is not yet
     ``good_enough``, on lattices of half the spacing (``refinements`` times, as long as the
@@ -151,8 +157,9 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         Axis angles of the lattices (radians).
     refinements : int
         How many times the spacing may be halved.
-    planner : {"auto", "lattice", "ompl"}
-        ``"auto"``: lattices in half the time limit, then OMPL if installed; or only the one.
+    planner : {"auto", "slices", "lattice", "ompl"}
+        ``"auto"``: the slices, then lattices in half the time left, then OMPL if installed; or
+        only the one.
     lower : float, optional
         A certified lower bound on u* at ``pose``: the planner's level bisection starts there.
 
@@ -174,8 +181,10 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     >>> import ebcage
     >>> scene = ebcage.library.scenes.load("cup")
     >>> res = escape_path(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0))
-    >>> bool(9.81 * 0.06 <= res.upper <= 1.1 * 9.81 * 0.06), res.method
-    (True, 'lattice(angle=0deg, h=0.003125)')
+    >>> bool(9.81 * 0.06 <= res.upper <= 1.01 * 9.81 * 0.06), res.method   # u* = m g 0.06
+    (True, 'slices(243 slabs)')
+    >>> escape_path(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0), planner="lattice").method
+    'lattice(angle=0deg, h=0.003125)'
     >>> res.path[0].tolist() == [0.0, 0.05 * np.cos(np.pi / 32), 0.0]
     True
     """
@@ -187,7 +196,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     time_limit = check_number(time_limit, "time_limit", positive=True)
     min_fraction = check_number(min_fraction, "min_fraction", positive=True, maximum=1.0)
     refinements = check_int(refinements, "refinements", 0, 6)
-    planner = check_choice(planner, "planner", ("auto", "lattice", "ompl"))
+    planner = check_choice(planner, "planner", ("auto", "slices", "lattice", "ompl"))
     use_ompl = planner == "ompl" or (planner == "auto" and importlib.util.find_spec("ompl") is not None)
     h, dth = lattice_resolution(scene, resolution)
     cert = SegmentCertifier(scene, threads, min_fraction)
@@ -197,9 +206,18 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
                              f"(penetration depth {depth0:.3g}); give a collision-free pose")
     angles = lattice_angles(scene) if angles is None else [float(a) for a in angles]
     deadline = t_start + time_limit
-    lattice_deadline = t_start + (0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0) * time_limit
     best = EscapePath(upper=None, path=q0.reshape(1, 3).copy(), found=False, expanded=0, seconds=0.0,
                       resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - 1e-9)))))
+    if planner in ("auto", "slices") and FreeSliceGraph.too_large(scene) is None:
+        routed = slice_escape(scene, q0, time_limit if planner == "slices" else 0.5 * time_limit, threads=threads,
+                              good_enough=good_enough, certifier=cert)
+        if routed.found:
+            best = replace(best, upper=routed.upper, path=routed.path, found=True, method=routed.method,
+                           exit_direction=routed.exit_direction)
+        if planner == "slices" or (routed.found and (good_enough is None or routed.upper <= good_enough)):
+            return replace(best, seconds=time.perf_counter() - t_start, evaluated=cert.evaluated, passes=0)
+    now = time.perf_counter()
+    lattice_deadline = now + (0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0) * (deadline - now)
     expanded, passes, exhausted = 0, 0, True
     for level in range(refinements + 1):
         scale = 0.5 ** level

@@ -25,7 +25,7 @@ from .clearance import translation_is_free
 from .errors import ParameterError
 from .scene import Scene
 
-__all__ = ["Lattice", "SegmentCertifier", "LevelQueue", "LatticeEscapeSearch", "lattice_angles",
+__all__ = ["Lattice", "SegmentCertifier", "LevelQueue", "LatticeEscapeSearch", "lattice_angles", "certify_path",
            "lattice_resolution", "MAX_LATTICE", "MAX_REFINED_LATTICE"]
 
 # Steps of the lattice: (di, dj, dk) = +-u, +-v, +-theta (u, v: the lattice's translation axes).
@@ -177,6 +177,10 @@ class Lattice:
         return path
 
 
+# deepest bisection of a path's segment by certify_path
+_MAX_CERTIFY_DEPTH = 20
+
+
 class SegmentCertifier:
     """Certifies straight motions of the part collision-free (see the module docstring).
 
@@ -214,26 +218,65 @@ class SegmentCertifier:
 
     def certify(self, qa: np.ndarray, qb: np.ndarray, ca: np.ndarray, cb: np.ndarray,
                 depth: Optional[int] = None) -> np.ndarray:
-        """Which segments ``qa -> qb`` (end clearances ``ca``, ``cb``) are certified free."""
+        """Which segments ``qa -> qb`` (end clearances ``ca``, ``cb``) are certified free: the
+        sum rule, bisected at most ``depth`` times, all pieces of one depth in one batch.  A
+        segment fails at once when a midpoint is in collision.
+        """
         depth = self.max_depth if depth is None else depth
-        ok = ca + cb > self.length(qa, qb)
-        bad = np.flatnonzero(~ok)
-        if depth == 0 or bad.size == 0:
-            return ok
-        qa, qb, ca, cb = qa[bad], qb[bad], ca[bad], cb[bad]
-        qm = 0.5 * (qa + qb)
-        cm = self.clearance(qm)
-        left = self.certify(qa, qm, ca, cm, depth - 1)
-        sub = np.flatnonzero(left)
-        right = np.zeros_like(left)
-        if sub.size:
-            right[sub] = self.certify(qm[sub], qb[sub], cm[sub], cb[sub], depth - 1)
-        ok[bad] = left & right
+        ok = np.ones(len(qa), bool)
+        owner = np.arange(len(qa))
+        for level in range(depth + 1):
+            bad = ~(ca + cb > self.length(qa, qb))
+            if level == depth or not bad.any():
+                ok[owner[bad]] = False
+                break
+            qa, qb, ca, cb, owner = qa[bad], qb[bad], ca[bad], cb[bad], owner[bad]
+            qm = 0.5 * (qa + qb)
+            cm = self.clearance(qm)
+            touch = np.flatnonzero(cm <= 0.0)
+            if len(touch):
+                ok[owner[touch[self.depth(qm[touch]) > 0.0]]] = False
+            keep = ok[owner]                     # pieces of segments not yet refuted
+            qa, qb, qm, ca, cb, cm, owner = qa[keep], qb[keep], qm[keep], ca[keep], cb[keep], cm[keep], owner[keep]
+            qa, qb = np.concatenate([qa, qm]), np.concatenate([qm, qb])
+            ca, cb = np.concatenate([ca, cm]), np.concatenate([cm, cb])
+            owner = np.concatenate([owner, owner])
         return ok
 
     def translation(self, qa: np.ndarray, qb: np.ndarray) -> bool:
         """Exact test of a pure translation, which may start or end in contact."""
         return translation_is_free(self.scene, qa, qb[:2] - qa[:2], self.threads)
+
+
+    def lift_off(self, q0: np.ndarray, grad: Tuple[float, float], margin: float) -> Optional[np.ndarray]:
+        """A pose of clearance >= margin reached from q0 by a pure translation that the exact
+        swept-region test certifies, of least potential (then shortest); None if none is found.
+        """
+        ang = np.arange(72) * (2.0 * math.pi / 72)
+        dist = 2.0 * margin * 2.0 ** np.arange(max(1, int(math.log2(self.rho / (2.0 * margin))) + 1))
+        d = (dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], 1)[None]).reshape(-1, 2)
+        q = np.column_stack([q0[0] + d[:, 0], q0[1] + d[:, 1], np.full(len(d), q0[2])])
+        ok = np.flatnonzero(self.clearance(q) >= margin)
+        order = ok[np.lexsort((np.hypot(d[ok, 0], d[ok, 1]), grad[0] * q[ok, 0] + grad[1] * q[ok, 1]))]
+        for k in order[:64]:
+            if self.translation(q0, q[k]):
+                return q[k]
+        return None
+
+
+def certify_path(cert: SegmentCertifier, path: np.ndarray, min_length: float) -> np.ndarray:
+    """Which segments of ``path`` are certified collision-free: the clearance sum rule,
+    bisected down to pieces of about ``min_length``, or, for a pure translation with an end
+    in contact, the exact swept-region test.
+    """
+    qa, qb = path[:-1], path[1:]
+    ca, cb = cert.clearance(qa), cert.clearance(qb)
+    L = float(cert.length(qa, qb).max(initial=0.0))
+    depth = int(min(_MAX_CERTIFY_DEPTH, max(0, math.ceil(math.log2(max(L, min_length) / min_length)) + 2)))
+    ok = cert.certify(qa, qb, ca, cb, depth)
+    for e in np.flatnonzero(~ok & (qa[:, 2] == qb[:, 2]) & (np.minimum(ca, cb) <= 0)):
+        ok[e] = cert.translation(qa[e], qb[e])
+    return ok
 
 
 class LevelQueue:

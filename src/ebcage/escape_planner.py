@@ -45,7 +45,7 @@ import numpy as np
 
 from ._checks import check_choice, check_instance, check_int, check_number, check_pose
 from .errors import EbcageError, ParameterError
-from .escape_lattice import LatticeEscapeSearch, SegmentCertifier
+from .escape_lattice import LatticeEscapeSearch, SegmentCertifier, certify_path
 from .scene import Scene
 
 __all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS"]
@@ -140,21 +140,6 @@ def narrow_gaps(scene: Scene, margin: float = 0.0) -> List[Gap]:
             span = (float(max(ta.min(), tb.min())), float(min(ta.max(), tb.max())))
             gaps.append(Gap(mid, n, w, th[fits], -0.5 * (lo + hi)[fits], (min(span[0], 0.0), max(span[1], 0.0))))
     return gaps
-
-
-def certify_path(cert: SegmentCertifier, path: np.ndarray, min_length: float) -> np.ndarray:
-    """Which segments of ``path`` are certified collision-free: the clearance sum rule,
-    bisected down to pieces of about ``min_length``, or, for a pure translation with an end
-    in contact, the exact swept-region test.
-    """
-    qa, qb = path[:-1], path[1:]
-    ca, cb = cert.clearance(qa), cert.clearance(qb)
-    L = float(cert.length(qa, qb).max(initial=0.0))
-    depth = int(min(_MAX_DEPTH + 4, max(0, math.ceil(math.log2(max(L, min_length) / min_length)) + 2)))
-    ok = cert.certify(qa, qb, ca, cb, depth)
-    for e in np.flatnonzero(~ok & (qa[:, 2] == qb[:, 2]) & (np.minimum(ca, cb) <= 0)):
-        ok[e] = cert.translation(qa[e], qb[e])
-    return ok
 
 
 class _Problem:
@@ -270,23 +255,6 @@ def _classes(ob: Any) -> Tuple[type, type]:
             return True
 
     return CertifiedMotions, PooledSampler
-
-
-def _lift_off(cert: SegmentCertifier, q0: np.ndarray, grad: Tuple[float, float], margin: float
-              ) -> Optional[np.ndarray]:
-    """A pose of clearance >= margin reached from q0 by a pure translation that the exact
-    swept-region test certifies, of least potential (then shortest); None if none is found.
-    """
-    ang = np.arange(72) * (2.0 * math.pi / 72)
-    dist = 2.0 * margin * 2.0 ** np.arange(max(1, int(math.log2(cert.rho / (2.0 * margin))) + 1))
-    d = (dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], 1)[None]).reshape(-1, 2)
-    q = np.column_stack([q0[0] + d[:, 0], q0[1] + d[:, 1], np.full(len(d), q0[2])])
-    ok = np.flatnonzero(cert.clearance(q) >= margin)
-    order = ok[np.lexsort((np.hypot(d[ok, 0], d[ok, 1]), grad[0] * q[ok, 0] + grad[1] * q[ok, 1]))]
-    for k in order[:64]:
-        if cert.translation(q0, q[k]):
-            return q[k]
-    return None
 
 
 def _goals(search: LatticeEscapeSearch, gaps: List[Gap], theta0: float, offset: float) -> np.ndarray:
@@ -425,7 +393,7 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
     gaps = narrow_gaps(scene, margin)
     name = ("PRM" if gaps else "RRTConnect") if planner == "auto" else planner
     method = f"ompl({name}{'+gaps' if gaps else ''}, level bisection)"
-    start = q0 if cert.clearance(q0[None])[0] >= margin else _lift_off(cert, q0, grad, margin)
+    start = q0 if cert.clearance(q0[None])[0] >= margin else cert.lift_off(q0, grad, margin)
     if start is None:
         return PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
     reach = 2.0 * scene.rho

@@ -45,6 +45,8 @@ from __future__ import annotations
 
 import numpy as np  # noqa: F401 - the example above
 
+from ._free import FreeSliceGraph, SliceRoute, alignment_angles
 from ._graph import DEFAULT_SLABS, DEFAULT_SUB, MAX_PART_VERTICES, MAX_PIECE_PAIRS, SliceGraph
 
-__all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
+__all__ = ["SliceGraph", "FreeSliceGraph", "SliceRoute", "alignment_angles", "DEFAULT_SLABS", "DEFAULT_SUB",
+           "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]

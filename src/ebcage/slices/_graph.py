@@ -135,6 +135,16 @@ def _witnesses(slabs: List[_Slab], scene: "Scene") -> None:
         sl.witness, sl.witness_triangle = q[mine], t[mine] - start[k]
 
 
+def convex_hulls(clouds: List[np.ndarray]) -> np.ndarray:
+    """GEOS convex hulls of point clouds (one array of polygons)."""
+    import shapely
+    if not clouds:
+        return np.zeros(0, dtype=object)
+    counts = np.array([len(c) for c in clouds])
+    return shapely.convex_hull(shapely.multipoints(np.concatenate(clouds),
+                                                   indices=np.repeat(np.arange(len(clouds)), counts)))
+
+
 @dataclass
 class _Seam:
     """Where two consecutive slabs meet: the vertices of F_a & F_b, and the triangles of each
@@ -178,13 +188,13 @@ class SliceGraph:
         else:
             edges = np.asarray(slabs, float)
             if edges.ndim != 1 or len(edges) < 2 or edges[0] != 0.0 or edges[-1] != 2.0 * math.pi \
-                    or np.any(np.diff(edges) <= 0.0):
+                    or np.any(np.diff(edges) < 0.0) or (not self._zero_width and np.any(np.diff(edges) == 0.0)):
                 raise ParameterError("slabs must be a count or increasing edges from 0 to 2 pi")
         self.edges = edges
         # a simplified scene's own polygons lie inside the originals: sound, and far fewer vertices
         self._part = shapely.Polygon(scene.local_polygon, list(scene.local_holes))
         self._rho = float(scene.rho)
-        self._gripper = [np.asarray(p, float) for p in scene._own_gripper_pieces]
+        self._gripper = [np.asarray(p, float) for p in self._gripper_pieces(scene)]
         true = scene.original if scene.original is not None else scene
         pts = np.concatenate(true.gripper + scene.gripper)
         grow = 2.0 * self._rho + 1e-3 * float(np.ptp(pts, axis=0).max())
@@ -196,12 +206,28 @@ class SliceGraph:
         self._build_slabs()
         self._build_graph()
 
+    #: Whether slabs of zero width (repeated edges) are allowed.
+    _zero_width = False
+
     @staticmethod
-    def too_large(scene: "Scene") -> Optional[str]:
+    def _gripper_pieces(scene: "Scene") -> List[np.ndarray]:
+        # a simplified scene's own polygons lie inside the originals: sound, and fewer vertices
+        return scene._own_gripper_pieces
+
+    @staticmethod
+    def _part_pieces(scene: "Scene") -> List[np.ndarray]:
+        return scene._own_object_pieces
+
+    def _fallback(self) -> object:
+        """What replaces a slice whose triangles do not cover it: the box holds every free point."""
+        return self._box
+
+    @classmethod
+    def too_large(cls, scene: "Scene") -> Optional[str]:
         """Why the slices would be slow for this scene (None: they are not): the Minkowski sums
         per slab grow with the part's and the gripper's convex pieces.
         """
-        pieces = len(scene._own_object_pieces) * len(scene._own_gripper_pieces)
+        pieces = len(cls._part_pieces(scene)) * len(cls._gripper_pieces(scene))
         vertices = len(scene.polygon) + sum(len(h) for h in scene.holes)
         if vertices > MAX_PART_VERTICES or pieces > MAX_PIECE_PAIRS:
             return (f"the part has {vertices} vertices and {pieces} pairs of convex pieces with the gripper "
@@ -219,27 +245,9 @@ class SliceGraph:
         lo, hi = self.edges[:-1], self.edges[1:]
         todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
         if todo:
-            cores, erosion = self.cores(lo[todo], hi[todo])
-            coords: List[np.ndarray] = []
-            owner: List[int] = []
-            for j, core in enumerate(cores):
-                for shell, holes in polygon_rings(core):
-                    if not holes and is_convex(shell):
-                        # Douglas-Peucker keeps a subset of the vertices: inside a convex core
-                        kept = shapely.simplify(shapely.Polygon(shell), 0.5 * erosion[j], preserve_topology=False)
-                        pieces = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
-                    else:
-                        pieces = convex_pieces_with_holes(shell, holes)
-                    for p in pieces:
-                        for g in self._gripper:   # vertices of g + (-p): their hull is the sum
-                            coords.append((g[None, :, :] - p[:, None, :]).reshape(-1, 2))
-                            owner.append(j)
+            hulls, owner_a = self._obstacles(lo[todo], hi[todo])
             union = np.full(len(todo), None, dtype=object)
-            if coords:
-                counts = np.array([len(c) for c in coords])
-                hulls = shapely.convex_hull(shapely.multipoints(np.concatenate(coords),
-                                                                indices=np.repeat(np.arange(len(coords)), counts)))
-                owner_a = np.asarray(owner)
+            if len(hulls):
                 order = np.argsort(owner_a, kind="stable")
                 per = np.bincount(owner_a, minlength=len(todo))
                 grid = np.full((len(todo), max(1, int(per.max()))), None, dtype=object)
@@ -255,11 +263,38 @@ class SliceGraph:
                 slab = _Slab(lo[i], hi[i], free[j], tc[split[j]:split[j + 1]])
                 slab.tables(self.box_lo, self.box_hi)
                 made.append(slab)
-            _witnesses(made, self.scene)
+            self._finish_slabs(made)
             for i, slab in zip(todo, made):
                 self._cache[(lo[i], hi[i])] = slab
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
+
+    def _obstacles(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Convex polygons (shapely) whose union is where the part collides at every angle of
+        each slab (the sums g + (-p) of the cores' convex pieces p and the gripper's g), and the
+        slab (row of ``lo``) of each.
+        """
+        import shapely
+        cores, erosion = self.cores(lo, hi)
+        coords: List[np.ndarray] = []
+        owner: List[int] = []
+        for j, core in enumerate(cores):
+            for shell, holes in polygon_rings(core):
+                if not holes and is_convex(shell):
+                    # Douglas-Peucker keeps a subset of the vertices: inside a convex core
+                    kept = shapely.simplify(shapely.Polygon(shell), 0.5 * erosion[j], preserve_topology=False)
+                    pieces = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
+                else:
+                    pieces = convex_pieces_with_holes(shell, holes)
+                for p in pieces:
+                    for g in self._gripper:   # vertices of g + (-p): their hull is the sum
+                        coords.append((g[None, :, :] - p[:, None, :]).reshape(-1, 2))
+                        owner.append(j)
+        return convex_hulls(coords), np.asarray(owner, np.int64)
+
+    def _finish_slabs(self, made: List[_Slab]) -> None:
+        """Per slab, its collision-free candidate poses (the voids' witnesses)."""
+        _witnesses(made, self.scene)
 
     def _build_seams(self) -> List[Optional[_Seam]]:
         """The seam after each slab (None for a single slab: it meets itself)."""
@@ -306,7 +341,7 @@ class SliceGraph:
         want = shapely.area(free)
         bad = np.flatnonzero(np.abs(area - want) > 1e-9 * self._box.area)
         if len(bad):
-            free[bad] = self._box
+            free[bad] = self._fallback()
             return self._triangulated(free)
         return tc, index
 
@@ -330,6 +365,8 @@ class SliceGraph:
         src: List[np.ndarray] = [edges[:, 0], on_box]      # the box's corners join the outside (-1)
         dst: List[np.ndarray] = [edges[:, 1], np.full(len(on_box), -1)]
         aux_value: List[np.ndarray] = []
+        aux_xy: List[np.ndarray] = [xy]
+        aux_slab: List[int] = []
         n_nodes = len(value)
         for i, seam in enumerate(self._seams):
             if seam is None:
@@ -338,6 +375,8 @@ class SliceGraph:
             # both sides (through an auxiliary node of that value)
             aux = n_nodes + np.arange(len(seam.points))
             aux_value.append(a * seam.points[:, 0] + b * seam.points[:, 1])
+            aux_xy.append(seam.points)
+            aux_slab += [i] * len(seam.points)
             for side, (p, t) in ((i, seam.in_a), ((i + 1) % k, seam.in_b)):
                 src.append(aux[p])
                 dst.append(lows[side][t])
@@ -363,7 +402,9 @@ class SliceGraph:
         out = _core.void_persistence(np.ascontiguousarray(self.node_value), edge_node, edge_other, edge_value, cand)
         self.pairs = VoidPairs.from_core(out)
         self.n_vertex_nodes = len(value)
-        self.node_slab = np.repeat(np.arange(k), n_vert)
+        # each node's translation and slab (an auxiliary node's: the first of its two)
+        self.node_xy = np.concatenate(aux_xy)
+        self.node_slab = np.concatenate([np.repeat(np.arange(k), n_vert), np.asarray(aux_slab, np.int64)])
         self._lows = lows
         self._edge_node, self._edge_other = edge_node, edge_other
 
@@ -490,8 +531,12 @@ class SliceGraph:
         split = set(int(s) for s in np.atleast_1d(slabs))
         for i in range(len(self.edges) - 1):
             a, b = self.edges[i], self.edges[i + 1]
-            edges.append(np.linspace(a, b, parts + 1)[1:] if i in split else np.array([b]))
-        return SliceGraph(self.scene, np.concatenate(edges), self.sub, self.margin, _cache=self._cache)
+            edges.append(np.linspace(a, b, parts + 1)[1:] if i in split and b > a else np.array([b]))
+        return self._with_edges(np.concatenate(edges))
+
+    def _with_edges(self, edges: np.ndarray) -> "SliceGraph":
+        """The same kind of graph over other slabs, sharing this one's geometry cache."""
+        return SliceGraph(self.scene, edges, self.sub, self.margin, _cache=self._cache)
 
     @property
     def slabs(self) -> int:
