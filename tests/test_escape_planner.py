@@ -1,11 +1,6 @@
 """OMPL-planned escape paths (issue 12 item 5): certified upper bounds through narrow exits.
 
-Every path returned is re-certified here independently of ebcage's kernels: shapely's exact
-distances between the placed part and the gripper feed the clearance sum rule (a motion of
-largest point displacement L between poses at distances d1, d2 is free if d1 + d2 > L),
-bisected where needed; a pure translation out of contact is checked by shapely on the
-region the (convex) part sweeps, the hull of its two placements; and dense exact collision
-checks (``Scene.collision_free``) run along every segment.
+Every path returned is re-certified here independently of ebcage's kernels (tests/_certify.py).
 """
 from __future__ import annotations
 
@@ -14,7 +9,6 @@ import sys
 
 import numpy as np
 import pytest
-import shapely
 
 import ebcage
 from ebcage.errors import EbcageError
@@ -23,56 +17,18 @@ from ebcage.escape_planner import narrow_gaps, plan_escape
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import _scenes_quality as Q  # noqa: E402
+from _certify import assert_certified, beyond  # noqa: E402
 
 CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
-
-
-def _distances(scene, poses, grip):
-    parts = shapely.polygons(np.stack([scene.object_at(q) for q in poses]))
-    return shapely.distance(parts, grip)
-
-
-def _assert_certified(scene, path, depth=14):
-    """Independent certification of every segment of ``path`` (see the module docstring)."""
-    assert len(scene.local_holes) == 0 and shapely.Polygon(scene.local_polygon).convex_hull.area == \
-        pytest.approx(shapely.Polygon(scene.local_polygon).area)  # the swept-hull test needs a convex part
-    grip = shapely.union_all([shapely.Polygon(g) for g in scene.gripper])
-    rho = float(np.max(np.hypot(*scene.local_polygon.T)))
-    for qa, qb in zip(path[:-1], path[1:]):
-        da, db = _distances(scene, [qa, qb], grip)
-        if qa[2] == qb[2] and min(da, db) <= 1e-12:  # a translation out of (or into) contact
-            swept = shapely.Polygon(np.vstack([scene.object_at(qa), scene.object_at(qb)])).convex_hull
-            assert swept.intersection(grip).area < 1e-14, (qa, qb)
-            continue
-        stack = [(qa, qb, da, db, 0)]
-        while stack:  # the sum rule, bisected
-            a, b, ca, cb, k = stack.pop()
-            if ca + cb > np.hypot(*(b[:2] - a[:2])) + rho * abs(b[2] - a[2]):
-                continue
-            assert k < depth, f"segment {qa} -> {qb} not certified near {a}"
-            m = 0.5 * (a + b)
-            cm = float(_distances(scene, [m], grip)[0])
-            stack += [(a, m, ca, cm, k + 1), (m, b, cm, cb, k + 1)]
-        # and dense exact collision checks, far below the part's clearances
-        n = int(np.ceil((np.hypot(*(qb[:2] - qa[:2])) + rho * abs(qb[2] - qa[2])) / 2e-5)) + 2
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        assert scene.collision_free((1 - t) * qa + t * qb).all()
-
-
-def _beyond(scene, q):
-    pts = np.concatenate(scene.gripper)
-    lo, hi = pts.min(0), pts.max(0)
-    d = np.maximum(np.maximum(lo - q[:2], q[:2] - hi), 0.0)
-    return np.hypot(*d) > float(np.max(np.hypot(*scene.local_polygon.T)))
 
 
 def _check_result(scene, pose, res):
     assert res.found
     assert np.array_equal(res.path[0], np.asarray(pose, float))
-    assert _beyond(scene, res.path[-1])
+    assert beyond(scene, res.path[-1])
     P = scene.potential_at(res.path)
     assert res.upper == pytest.approx(max(0.0, P.max() - P[0]), abs=1e-12)
-    _assert_certified(scene, res.path)
+    assert_certified(scene, res.path)
 
 
 def test_cup_planned_bound_brackets_the_exact_escape_energy():

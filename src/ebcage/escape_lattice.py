@@ -248,19 +248,42 @@ class SegmentCertifier:
         return translation_is_free(self.scene, qa, qb[:2] - qa[:2], self.threads)
 
 
-    def lift_off(self, q0: np.ndarray, grad: Tuple[float, float], margin: float) -> Optional[np.ndarray]:
+    def lift_off(self, q0: np.ndarray, grad: Tuple[float, float], margin: float,
+                 farthest: Optional[float] = None) -> Optional[np.ndarray]:
         """A pose of clearance >= margin reached from q0 by a pure translation that the exact
         swept-region test certifies, of least potential (then shortest); None if none is found.
+        Along each of 72 directions the first of doubling distances (up to ``farthest``, default
+        rho) that clears is bisected towards the last that does not.
         """
         ang = np.arange(72) * (2.0 * math.pi / 72)
-        dist = 2.0 * margin * 2.0 ** np.arange(max(1, int(math.log2(self.rho / (2.0 * margin))) + 1))
-        d = (dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], 1)[None]).reshape(-1, 2)
-        q = np.column_stack([q0[0] + d[:, 0], q0[1] + d[:, 1], np.full(len(d), q0[2])])
-        ok = np.flatnonzero(self.clearance(q) >= margin)
-        order = ok[np.lexsort((np.hypot(d[ok, 0], d[ok, 1]), grad[0] * q[ok, 0] + grad[1] * q[ok, 1]))]
-        for k in order[:64]:
-            if self.translation(q0, q[k]):
-                return q[k]
+        u = np.stack([np.cos(ang), np.sin(ang)], 1)
+        u[np.abs(u) < 1e-15] = 0.0       # along the axes exactly: a part as wide as a slot may slide in it
+        far = self.rho if farthest is None else max(float(farthest), self.rho)
+        dist = 2.0 * margin * 2.0 ** np.arange(max(1, int(math.log2(far / (2.0 * margin))) + 2))
+
+        def placed(d: np.ndarray, rows: np.ndarray) -> np.ndarray:
+            return np.column_stack([q0[0] + d * u[rows, 0], q0[1] + d * u[rows, 1], np.full(len(d), q0[2])])
+        rows = np.repeat(np.arange(72), len(dist))
+        grid = placed(np.tile(dist, 72), rows)
+        clear = (self.clearance(grid) >= margin).reshape(72, len(dist))
+        inside = (self.depth(grid) > 1e-9 * self.rho).reshape(72, len(dist))   # (rounding is not a wall)
+        first = np.argmax(clear, axis=1)
+        # directions that clear before passing through the gripper (the exact test decides)
+        hit = np.flatnonzero(clear.any(axis=1) & ~np.any(inside & (np.arange(len(dist)) < first[:, None]), axis=1))
+        if not len(hit):
+            return None
+        k = first[hit]
+        hi_d = dist[k]
+        lo_d = np.where(k > 0, dist[np.maximum(k - 1, 0)], 0.0)
+        for _ in range(12):   # the least clearing distance along each direction, within 1/4096
+            mid = 0.5 * (lo_d + hi_d)
+            ok = self.clearance(placed(mid, hit)) >= margin
+            hi_d, lo_d = np.where(ok, mid, hi_d), np.where(ok, lo_d, mid)
+        q = placed(hi_d, hit)
+        order = np.lexsort((hi_d, grad[0] * q[:, 0] + grad[1] * q[:, 1]))
+        for j in order[:64]:
+            if self.translation(q0, q[j]):
+                return q[j]
         return None
 
 

@@ -120,7 +120,8 @@ def slice_escape(scene: Scene, pose: Sequence[float], time_limit: float = 10.0, 
         return PlannedEscape(True, 0.0, q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
                              search.exit_direction(q0[0], q0[1]))
     # the route keeps delta from the gripper: a start nearer leaves by a certified translation first
-    start = q0 if cert.clearance(q0[None])[0] >= 2.0 * delta else cert.lift_off(q0, grad, 2.0 * delta)
+    start = q0 if cert.clearance(q0[None])[0] >= 2.0 * delta else \
+        cert.lift_off(q0, grad, 2.0 * delta, farthest=scene.gripper_diameter)
     none = PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
     if start is None:
         return none
