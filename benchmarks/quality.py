@@ -4,10 +4,13 @@ at equal total samples, on scenes of the hard kinds.
 
 The reference is the lower of the potential of a closed-form escape path minus the pose's (the
 cup's is exact; see tests/_scenes_quality.py) and the certified escape-path upper bound
-(:func:`ebcage.escape.escape_path`, lattices then the OMPL planner) from the best cage's pose.
-Ratios are therefore at most 1 when the bound is sound, and understate the quality where the
-reference is only an upper bound of u*.  For the nested-V scene the secondary (ledge) cage is also compared with what
-``analyze`` certifies at its pose from the same complex.
+(:func:`ebcage.escape.escape_path`: the route along the free slices, then lattices and the OMPL
+planner if it is not within 2 % of the lower bound) from the best cage's pose.  Ratios are
+therefore at most 1 when the bound is sound, and understate the quality where the reference is
+only an upper bound of u*.  ``gap`` is the bracket that ``analyze`` gives at its defaults at the
+best cage's pose: (upper - lower) / lower, at least (upper - lower) / u*.  For the nested-V scene
+the secondary (ledge) cage is also compared with what ``analyze`` certifies at its pose from the
+same complex.
 
 Run: ``python -m benchmarks.quality [--samples 50000,200000] [--scenes cup,comb] [--seeds 0] [--modes default]``.
 Prints a table; it is not a timed test.
@@ -24,6 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 import _scenes_quality as Q  # noqa: E402
+from ebcage.analysis import analyze  # noqa: E402
 from ebcage.synthesis import CageComplex  # noqa: E402
 
 
@@ -50,7 +54,8 @@ MODES = {"complex": dict(slices=0), "default": {}, "refine": dict(slices=0)}
 def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, share: float,
         time_limit: float, modes: List[str]) -> None:
     print(f"{'scene':13s} {'mode':9s} {'samples':>8s} {'seed':>4s} {'colliding':>9s} {'seconds':>8s} "
-          f"{'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s}  reference from")
+          f"{'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s} {'gap':>6s}  reference from; gap: "
+          f"(upper - lower) / lower of `analyze` at its defaults, at the best pose")
     for name in names:
         scene, level = Q.BUILDERS[name]()
         for n in budgets:
@@ -70,7 +75,9 @@ def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, sha
                     ref, src = reference(scene, level, b.pose, time_limit, b.energy)
                     ratio = f"{b.energy / ref:6.3f}" if ref else "   n/a"
                     refs = f"{ref:10.4g}" if ref else f"{'n/a':>10s}"
-                    print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s}  {src}", flush=True)
+                    a = analyze(scene, b.pose, cage_complex=cc)
+                    gap = f"{(a.upper - a.lower) / a.lower:6.1%}" if a.upper is not None and a.lower > 0 else "   n/a"
+                    print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s} {gap}  {src}", flush=True)
                     if name == "v-nested":
                         pocket = [c for c in res.cages if c.pose[1] > 0.06 and c.pose[0] < 0]
                         for c in pocket[:1]:

@@ -102,7 +102,7 @@ def test_history_round_trips_through_json_and_the_schema(cup_run, tmp_path):
 
 
 def test_time_limit_stops_before_a_round_that_would_pass_it():
-    res = synthesize_to_gap(scenes.load("v-push"), samples=20_000, seed=0, target_gap=0.01, time_limit=0.5)
+    res = synthesize_to_gap(scenes.load("v-push"), samples=20_000, seed=0, target_gap=1e-6, time_limit=0.5)
     assert res.anytime["stopped_by"] == "time_limit" and res.anytime["time_limit"] == 0.5
     assert len(res.history) == 1  # no round started: a doubling could not end within the limit
 
@@ -203,7 +203,7 @@ def test_a_round_too_large_for_the_memory_limit_is_halved_then_the_run_stops():
     estimate = lambda n, c: estimate_memory(n, c, 2, s, True, 1)  # noqa: E731
     limit = 1.001 * estimate(15_000, first + 5_000)
     assert estimate(20_000, first + 10_000) > limit
-    res = synthesize_to_gap(s, samples=10_000, seed=0, target_gap=0.01, max_memory=limit)
+    res = synthesize_to_gap(s, samples=10_000, seed=0, target_gap=1e-6, max_memory=limit)  # never reached
     rows = res.history
     assert res.anytime["stopped_by"] == "memory"
     assert rows[0]["colliding"] == first and rows[1]["samples"] == 15_000

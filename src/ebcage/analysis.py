@@ -7,8 +7,10 @@ along an explicit, certified escape path (:mod:`ebcage.escape`), minus P(pose).
 Examples
 --------
 >>> import ebcage
->>> a = ebcage.analyze(ebcage.library.scenes.load("cup"), (0.0, 0.0498, 0.0), samples=50_000)
->>> bool(a.lower <= 9.81 * 0.06 <= a.upper)
+>>> from ebcage.library.scenes import cup_escape_energy
+>>> cup = ebcage.library.scenes.load("cup")
+>>> a = ebcage.analyze(cup, (0.0, 0.0498, 0.0), samples=50_000)
+>>> bool(a.lower <= cup_escape_energy(cup, 0.06, 0.0498) <= a.upper)   # the exact u* there
 True
 """
 
@@ -113,17 +115,20 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     upper : bool
         Also search an escape path.
     time_limit, resolution
-        Budget and first lattice of the escape-path search (:func:`~ebcage.escape.escape_path`);
-        lattices along the gripper's edges, then one finer lattice, are tried until the
-        upper bound is within 10 % of the lower one or a path is found, within the budget.
+        Budget and first lattice of the escape-path search (:func:`~ebcage.escape.escape_path`):
+        the route along the free slices, refined until the upper bound is within 10 % of the
+        lower one; if it is not, lattices along the gripper's edges, one finer lattice and the
+        OMPL planner, within the budget.
     cage_complex : CageComplex, optional
         Reuse an already built complex (its parameters then apply).
 
     Examples
     --------
     >>> import ebcage
-    >>> a = ebcage.analyze(ebcage.library.scenes.load("cup"), (0.0, 0.0498, 0.0), samples=50_000)
-    >>> bool(a.lower <= 9.81 * 0.06 <= a.upper)
+    >>> from ebcage.library.scenes import cup_escape_energy
+    >>> cup = ebcage.library.scenes.load("cup")
+    >>> a = ebcage.analyze(cup, (0.0, 0.0498, 0.0), samples=50_000)
+    >>> bool(a.lower <= cup_escape_energy(cup, 0.06, 0.0498) <= a.upper)   # the exact u* there
     True
     """
     check_instance(scene, "scene", Scene, "an ebcage.Scene")

@@ -25,7 +25,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 from ._checks import check_choice, check_int, check_number
 from .errors import ParameterError, SoundnessError
-from .escape import escape_path
+from .escape import PLANNERS, escape_path
 from .options import MAX_SAMPLES, ComplexOptions
 from .results import Result
 from .scene import Scene
@@ -53,7 +53,7 @@ def _gap(lower: Optional[float], upper: Optional[float]) -> Optional[float]:
 def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *, target_gap: float,
                       time_limit: Optional[float] = None, max_samples: Optional[int] = None,
                       threshold: float = 0.0, top: Optional[int] = None, escape_time_limit: float = 30.0,
-                      escape_planner: str = "lattice", progress: Optional[Progress] = None,
+                      escape_planner: str = "deterministic", progress: Optional[Progress] = None,
                       on_round: Optional[Callable[[Dict[str, Any]], None]] = None, **overrides: Any) -> Result:
     """Synthesise cages, refining until the best cage's bounds are within ``target_gap``.
 
@@ -95,11 +95,11 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         As for :func:`~ebcage.synthesize`.
     escape_time_limit : float
         Seconds per escape-path search (also cut to the time left).
-    escape_planner : {"lattice", "auto", "ompl"}
-        The escape-path search (:func:`~ebcage.escape.escape_path`'s ``planner``): the
-        lattices only (default: deterministic, so the rounds are too), or OMPL's planner after
-        them (tighter upper bounds through narrow exits, but its result depends on the time it
-        gets, so the round that reaches the target may vary between runs).
+    escape_planner : {"deterministic", "slices", "lattice", "auto", "ompl"}
+        The escape-path search (:func:`~ebcage.escape.escape_path`'s ``planner``): the free
+        slices' route, then the lattices (default: deterministic, so the rounds are too), one
+        of them alone, or with OMPL's planner after them (``"auto"``: its result depends on the
+        time it gets, so the round that reaches the target may vary between runs).
     progress : callable, optional
         ``progress(stage, seconds)`` after each stage of each build.
     on_round : callable, optional
@@ -126,7 +126,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
     if time_limit is not None:
         time_limit = check_number(time_limit, "time_limit", positive=True)
     escape_time_limit = check_number(escape_time_limit, "escape_time_limit", positive=True)
-    escape_planner = check_choice(escape_planner, "escape_planner", ("lattice", "auto", "ompl"))
+    escape_planner = check_choice(escape_planner, "escape_planner", PLANNERS)
     budget = min(MAX_SAMPLES, DEFAULT_GROWTH * opts.samples) if max_samples is None else \
         check_int(max_samples, "max_samples", opts.samples, MAX_SAMPLES)
     for name, f in (("progress", progress), ("on_round", on_round)):
@@ -148,7 +148,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
             key = tuple(float(v) for v in best.pose)
             if key not in uppers and left() > 0:
                 t1 = time.perf_counter()
-                # stop refining the lattice once the path alone reaches the target
+                # stop refining the route once the path alone reaches the target
                 esc = escape_path(scene, best.pose, time_limit=min(escape_time_limit, left()),
                                   good_enough=best.energy / (1.0 - g), threads=opts.threads, refinements=1,
                                   planner=escape_planner)

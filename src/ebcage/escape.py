@@ -59,7 +59,10 @@ from .scene import Scene
 from .slices import FreeSliceGraph
 
 # the lattice search's pieces are part of this room's interface
-__all__ = ["EscapePath", "escape_path", "Lattice", "SegmentCertifier", "LevelQueue", "LatticeEscapeSearch",
+#: The searches :func:`escape_path` can run (its ``planner``).
+PLANNERS = ("auto", "deterministic", "slices", "lattice", "ompl")
+
+__all__ = ["EscapePath", "escape_path", "PLANNERS", "Lattice", "SegmentCertifier", "LevelQueue", "LatticeEscapeSearch",
            "lattice_angles"]
 
 
@@ -157,9 +160,9 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         Axis angles of the lattices (radians).
     refinements : int
         How many times the spacing may be halved.
-    planner : {"auto", "slices", "lattice", "ompl"}
-        ``"auto"``: the slices, then lattices in half the time left, then OMPL if installed; or
-        only the one.
+    planner : {"auto", "deterministic", "slices", "lattice", "ompl"}
+        ``"auto"``: the slices, then lattices in half the time left, then OMPL if installed;
+        ``"deterministic"``: the slices, then lattices (no random draws); or only the one.
     lower : float, optional
         A certified lower bound on u* at ``pose``: the planner's level bisection starts there.
 
@@ -196,7 +199,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     time_limit = check_number(time_limit, "time_limit", positive=True)
     min_fraction = check_number(min_fraction, "min_fraction", positive=True, maximum=1.0)
     refinements = check_int(refinements, "refinements", 0, 6)
-    planner = check_choice(planner, "planner", ("auto", "slices", "lattice", "ompl"))
+    planner = check_choice(planner, "planner", PLANNERS)
     use_ompl = planner == "ompl" or (planner == "auto" and importlib.util.find_spec("ompl") is not None)
     h, dth = lattice_resolution(scene, resolution)
     cert = SegmentCertifier(scene, threads, min_fraction)
@@ -208,7 +211,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
     deadline = t_start + time_limit
     best = EscapePath(upper=None, path=q0.reshape(1, 3).copy(), found=False, expanded=0, seconds=0.0,
                       resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - 1e-9)))))
-    if planner in ("auto", "slices") and FreeSliceGraph.too_large(scene) is None:
+    if planner in ("auto", "deterministic", "slices") and FreeSliceGraph.too_large(scene) is None:
         routed = slice_escape(scene, q0, time_limit if planner == "slices" else 0.5 * time_limit, threads=threads,
                               good_enough=good_enough, certifier=cert)
         if routed.found:

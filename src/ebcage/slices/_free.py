@@ -124,6 +124,10 @@ class FreeSliceGraph(SliceGraph):
             np.asarray(owner, np.int64)
 
     # ------------------------------------------------------------------ routes
+    @property
+    def _box_size(self) -> float:
+        return float(np.max(self.box_hi - self.box_lo))
+
     def _angle(self, k: int) -> float:
         return 0.5 * (self.edges[k] + self.edges[k + 1])
 
@@ -139,7 +143,7 @@ class FreeSliceGraph(SliceGraph):
         reach, along the graph (None if the start's triangles do not reach the outside).
         """
         from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import breadth_first_order
+        from scipy.sparse.csgraph import dijkstra
         q0 = np.asarray(start, float)
         k0 = self.start_slab(q0[2])
         _, tri = self._slabs[k0].locate(q0[None, :2], self.margin)
@@ -156,9 +160,15 @@ class FreeSliceGraph(SliceGraph):
         v = np.where(self._edge_other < 0, outside, self._edge_other).astype(np.int64)
         value = np.append(self.node_value, -np.inf)
         open_ = np.maximum(value[u], value[v]) <= top + 1e-12 * max(1.0, abs(top))
+        u, v = u[open_], v[open_]
+        # the shortest route of the sublevel set (edges weighted by the distance moved; a tiny
+        # floor keeps zero-length edges, which the sparse graph would drop)
+        xy = np.vstack([self.node_xy, self.node_xy[:1]])
+        length = np.hypot(*(xy[u] - xy[v]).T)
+        length[v == outside] = 0.0
         n = outside + 1
-        graph = coo_matrix((np.ones(int(open_.sum())), (u[open_], v[open_])), shape=(n, n)).tocsr()
-        _, pred = breadth_first_order(graph, first, directed=False, return_predecessors=True)
+        graph = coo_matrix((length + 1e-12 * self._box_size, (u, v)), shape=(n, n)).tocsr()
+        _, pred = dijkstra(graph, directed=False, indices=first, return_predecessors=True)
         if pred[outside] < 0:
             return None
         chain = [outside]
