@@ -298,7 +298,7 @@ def test_bound_vs_samples_figure(browser, tmp_path):
     from ebcage.anytime import synthesize_to_gap
     from ebcage.report import report_file
 
-    res = synthesize_to_gap(scenes.load("v-push"), samples=10_000, seed=0, target_gap=0.01, max_samples=20_000)
+    res = synthesize_to_gap(scenes.load("v-push"), samples=10_000, seed=0, target_gap=1e-6, max_samples=20_000)
     assert [h["samples"] for h in res.history] == [10_000, 20_000]
     open_page(browser, res.report(tmp_path / "anytime.html", slices=8))
     assert_clean(browser)

@@ -19,6 +19,7 @@ segment of it with the clearance rule before it counts as an upper bound.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -33,14 +34,16 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["FreeSliceGraph", "SliceRoute", "alignment_angles"]
 
 
+@dataclass(frozen=True)
 class SliceRoute:
     """An escape route of a :class:`FreeSliceGraph`: ``poses`` (k, 3), theta unwrapped, from the
     start to a pose on the box around the reach; ``level`` the highest potential of its nodes;
     ``decisive`` the slabs of the nodes at that level (where finer slabs could lower it).
     """
 
-    def __init__(self, poses: np.ndarray, level: float, decisive: np.ndarray):
-        self.poses, self.level, self.decisive = poses, level, decisive
+    poses: np.ndarray
+    level: float
+    decisive: np.ndarray
 
 
 class FreeSliceGraph(SliceGraph):
