@@ -10,6 +10,7 @@ exact collision checks (``Scene.collision_free``) run along every segment.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
 
@@ -59,3 +60,15 @@ def beyond(scene, q) -> bool:
     lo, hi = pts.min(0), pts.max(0)
     d = np.maximum(np.maximum(lo - q[:2], q[:2] - hi), 0.0)
     return bool(np.hypot(*d) > float(np.max(np.hypot(*scene.local_polygon.T))))
+
+
+def check_escape(scene, pose, res):
+    """A found escape path: it starts at the pose, ends beyond the reach, its ``upper`` is its
+    highest potential above the start, and every segment is certified independently.
+    """
+    assert res.found, res
+    assert np.array_equal(res.path[0], np.asarray(pose, float))
+    assert beyond(scene, res.path[-1])
+    P = scene.potential_at(res.path)
+    assert res.upper == pytest.approx(max(0.0, P.max() - P[0]), abs=1e-12)
+    assert_certified(scene, res.path)

@@ -17,18 +17,9 @@ from ebcage.escape_planner import narrow_gaps, plan_escape
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import _scenes_quality as Q  # noqa: E402
-from _certify import assert_certified, beyond  # noqa: E402
+from _certify import check_escape  # noqa: E402
 
 CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
-
-
-def _check_result(scene, pose, res):
-    assert res.found
-    assert np.array_equal(res.path[0], np.asarray(pose, float))
-    assert beyond(scene, res.path[-1])
-    P = scene.potential_at(res.path)
-    assert res.upper == pytest.approx(max(0.0, P.max() - P[0]), abs=1e-12)
-    assert_certified(scene, res.path)
 
 
 def test_cup_planned_bound_brackets_the_exact_escape_energy():
@@ -38,7 +29,7 @@ def test_cup_planned_bound_brackets_the_exact_escape_energy():
     assert res.method == "ompl(RRTConnect, level bisection)"
     assert u_star <= res.upper <= 1.1 * u_star
     assert res.levels[0][1] and all(E >= u_star or not found for E, found, _ in res.levels)
-    _check_result(scene, CUP_POSE, res)
+    check_escape(scene, CUP_POSE, res)
 
 
 def test_cup_has_no_narrow_gaps_and_the_slot_bar_has_its_slot():
@@ -98,7 +89,7 @@ def test_slot_bar_escapes_through_the_slot():
     rest = (0.0, 0.005, 0.0)  # lying on the floor over the slot
     res = escape_path(scene, rest, time_limit=30.0, planner="ompl")
     assert res.method.startswith("ompl(PRM+gaps"), res.method
-    _check_result(scene, rest, res)
+    check_escape(scene, rest, res)
     lower = slot_bar_lower_bound(scene, rest)
     assert 0.3 < lower <= res.upper
     assert res.path[-1][1] < -0.01  # out through the floor: the slot is the only exit
@@ -110,7 +101,7 @@ def test_planner_alone_follows_a_45_degree_channel():
     scene, pose, u_star = _channel_scene()
     res = escape_path(scene, pose, time_limit=20.0, planner="ompl")
     assert res.method == "ompl(PRM+gaps, level bisection)"
-    _check_result(scene, pose, res)
+    check_escape(scene, pose, res)
     # the centroid rises by at least the channel's length minus half the bar (sin 45)
     assert 9.81 * (0.12 - 0.03) * math.sin(math.pi / 4) <= res.upper <= 1.15 * u_star
 
@@ -122,6 +113,6 @@ def test_v_nested_escapes_up_and_out_of_the_v():
     cage = result.cages[0]
     res = escape_path(scene, cage.pose, time_limit=20.0)
     assert res.found, res
-    _check_result(scene, cage.pose, res)
+    check_escape(scene, cage.pose, res)
     assert res.upper >= cage.energy  # the certified lower bound
     assert res.path[:, 1].max() > 0.15 * math.cos(math.radians(35.0))  # over an arm's top

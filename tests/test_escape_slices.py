@@ -24,19 +24,10 @@ from ebcage.slices import FreeSliceGraph, SliceGraph, alignment_angles
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _scenes_quality as Q  # noqa: E402
-from _certify import assert_certified, beyond  # noqa: E402
+from _certify import assert_certified, check_escape  # noqa: E402
 from test_escape_planner import slot_bar_lower_bound  # noqa: E402
 
 CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
-
-
-def _check_route(scene, pose, res):
-    assert res.found, res
-    assert np.array_equal(res.path[0], np.asarray(pose, float))
-    assert beyond(scene, res.path[-1])
-    P = scene.potential_at(res.path)
-    assert res.upper == pytest.approx(max(0.0, P.max() - P[0]), abs=1e-12)
-    assert_certified(scene, res.path)
 
 
 def test_cup_route_brackets_the_exact_escape_energy():
@@ -46,7 +37,7 @@ def test_cup_route_brackets_the_exact_escape_energy():
     assert res.method.startswith("slices(")
     assert u_star * (1 - 1e-9) <= res.upper <= 1.005 * u_star
     assert res.levels and all(u >= u_star * (1 - 1e-9) for u, ok, _ in res.levels if ok)
-    _check_route(scene, CUP_POSE, res)
+    check_escape(scene, CUP_POSE, res)
     # escape_path takes it first, and keeps it when it is good enough
     auto = escape_path(scene, CUP_POSE, good_enough=1.01 * u_star)
     assert auto.method.startswith("slices(") and auto.upper == pytest.approx(res.upper)
@@ -99,7 +90,7 @@ def test_slot_bar_stands_up_and_drops_through_the_slot():
     lower = slot_bar_lower_bound(scene, rest)      # a closed-form lower bound of u* (0.305 J)
     assert lower <= res.upper <= 1.04 * lower
     assert res.path[-1][1] < -0.01                 # out through the floor: the only exit
-    _check_route(scene, rest, res)
+    check_escape(scene, rest, res)
 
 
 def test_t_in_a_rotated_slot_route_meets_the_certified_lower_bound():
@@ -110,7 +101,7 @@ def test_t_in_a_rotated_slot_route_meets_the_certified_lower_bound():
     closed = level(pose) - scene.potential_at(pose)    # drawing the stem straight out
     assert 0.1 < lower <= res.upper <= 1.06 * lower
     assert res.upper < 0.8 * closed                # it pivots out before the stem is clear
-    _check_route(scene, pose, res)
+    check_escape(scene, pose, res)
 
 
 def test_a_start_touching_the_floor_and_both_walls_leaves_first():
@@ -123,7 +114,7 @@ def test_a_start_touching_the_floor_and_both_walls_leaves_first():
     u_star = 9.81 * H     # lift by the wall height, then slide off the wall top
     assert u_star - 1e-9 <= res.upper <= 1.01 * u_star
     assert res.path[1][2] == pose[2] and res.path[1][1] > pose[1]    # a pure translation up first
-    _check_route(scene, pose, res)
+    check_escape(scene, pose, res)
 
 
 def test_bar_in_a_45_degree_channel_follows_it():
@@ -132,7 +123,7 @@ def test_bar_in_a_45_degree_channel_follows_it():
     assert any(abs(a - math.pi / 4) < 1e-9 for a in alignment_angles(scene))
     res = slice_escape(scene, pose)
     assert 9.81 * (0.12 - 0.03) * math.sin(math.pi / 4) <= res.upper <= u_star
-    _check_route(scene, pose, res)
+    check_escape(scene, pose, res)
 
 
 def test_a_complete_cage_has_no_route():

@@ -48,7 +48,7 @@ from .errors import EbcageError, ParameterError
 from .escape_lattice import LatticeEscapeSearch, SegmentCertifier, certify_path
 from .scene import Scene
 
-__all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS"]
+__all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS", "SearchStart"]
 
 #: OMPL planners :func:`plan_escape` accepts ("auto": PRM with gap sampling, else RRTConnect).
 PLANNERS = ("auto", "RRTConnect", "PRM", "RRTstar", "BITstar")
@@ -93,6 +93,27 @@ class PlannedEscape:
     exit_direction: Optional[np.ndarray] = None
     evaluated: int = 0
     levels: List[Tuple[float, bool, float]] = field(default_factory=list)
+
+
+class SearchStart:
+    """The checked start of an escape-path search: the pose (collision-free, else a
+    ParameterError naming ``caller``), its certifier, the potential's gradient and value there,
+    and a lattice search of spacing ``spacing`` that says what is beyond the reach.
+    """
+
+    def __init__(self, scene: Scene, q0: np.ndarray, caller: str, spacing: float, cert: SegmentCertifier):
+        if cert.depth(q0[None])[0] > 0:
+            raise ParameterError(f"{caller}: the start pose {q0.tolist()} is in collision")
+        self.q0, self.cert = q0, cert
+        self.grad = scene.gradient()
+        self.p0 = self.grad[0] * q0[0] + self.grad[1] * q0[1]
+        self.search = LatticeEscapeSearch(scene, q0, spacing, spacing / scene.rho, 0.0, cert)
+        self.beyond = bool(self.search.beyond(np.array(q0[0]), np.array(q0[1])))
+
+    def beyond_result(self, t0: float) -> "PlannedEscape":
+        """The answer for a start already beyond the reach: itself, at no energy."""
+        return PlannedEscape(True, 0.0, self.q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
+                             self.search.exit_direction(self.q0[0], self.q0[1]))
 
 
 def _ompl() -> Tuple[Any, Any, Any]:
@@ -380,16 +401,11 @@ def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *
     _, _, ou = _ompl()
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(seed + 1)  # (OMPL refuses 0; honoured only before its first draw in the process)
-    cert = certifier or SegmentCertifier(scene, threads)
-    if cert.depth(q0[None])[0] > 0:
-        raise ParameterError(f"plan_escape: the start pose {q0.tolist()} is in collision")
+    st = SearchStart(scene, q0, "plan_escape", margin, certifier or SegmentCertifier(scene, threads))
+    if st.beyond:
+        return st.beyond_result(t0)
+    cert, grad, p0, search = st.cert, st.grad, st.p0, st.search
     deadline = t0 + time_limit
-    grad = scene.gradient()
-    p0 = grad[0] * q0[0] + grad[1] * q0[1]
-    search = LatticeEscapeSearch(scene, q0, margin, margin / scene.rho, 0.0, cert)
-    if bool(search.beyond(np.array(q0[0]), np.array(q0[1]))):
-        return PlannedEscape(True, 0.0, q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
-                             search.exit_direction(q0[0], q0[1]))
     gaps = narrow_gaps(scene, margin)
     name = ("PRM" if gaps else "RRTConnect") if planner == "auto" else planner
     method = f"ompl({name}{'+gaps' if gaps else ''}, level bisection)"

@@ -33,9 +33,8 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from ._checks import check_instance, check_int, check_number, check_pose
-from .errors import ParameterError
-from .escape_lattice import LatticeEscapeSearch, SegmentCertifier, certify_path
-from .escape_planner import PlannedEscape
+from .escape_lattice import SegmentCertifier, certify_path
+from .escape_planner import PlannedEscape, SearchStart
 from .scene import Scene
 from .slices import FreeSliceGraph, alignment_angles
 
@@ -110,15 +109,10 @@ def slice_escape(scene: Scene, pose: Sequence[float], time_limit: float = 10.0, 
     threads = check_int(threads, "threads", 0)
     delta = scene.object_diameter / 4000.0 if clearance is None else check_number(clearance, "clearance",
                                                                                 positive=True)
-    cert = certifier or SegmentCertifier(scene, threads)
-    if cert.depth(q0[None])[0] > 0:
-        raise ParameterError(f"slice_escape: the start pose {q0.tolist()} is in collision")
-    grad = scene.gradient()
-    p0 = grad[0] * q0[0] + grad[1] * q0[1]
-    search = LatticeEscapeSearch(scene, q0, delta, delta / scene.rho, 0.0, cert)
-    if bool(search.beyond(np.array(q0[0]), np.array(q0[1]))):
-        return PlannedEscape(True, 0.0, q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
-                             search.exit_direction(q0[0], q0[1]))
+    st = SearchStart(scene, q0, "slice_escape", delta, certifier or SegmentCertifier(scene, threads))
+    if st.beyond:
+        return st.beyond_result(t0)
+    cert, grad, p0, search = st.cert, st.grad, st.p0, st.search
     # the route keeps delta from the gripper: a start nearer leaves by a certified translation first
     start = q0 if cert.clearance(q0[None])[0] >= 2.0 * delta else \
         cert.lift_off(q0, grad, 2.0 * delta, farthest=scene.gripper_diameter)
