@@ -330,8 +330,9 @@ class SliceGraph:
 
     def _triangulated(self, free: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """GEOS's constrained Delaunay triangles of each free slice (t, 3, 2) and their slice.
-        A slice whose triangles do not cover it (their area differs) is replaced by the whole
-        box: the graph must hold every free point, and the box holds them all.
+        A slice whose triangles do not cover it (their area differs) is replaced by
+        :meth:`_fallback`: here the whole box (the graph must hold every free point, and the box
+        holds them all); the free slices' routes use none.
         """
         import shapely
         tris, index = shapely.get_parts(shapely.constrained_delaunay_triangles(free), return_index=True)
