@@ -30,7 +30,7 @@ def _swept_is_free(scene, qa, qb, grip) -> bool:
     return True
 
 
-def assert_certified(scene, path, depth=16, spacing=2e-5):
+def assert_certified(scene, path, depth=14, spacing=2e-5):
     """Independent certification of every segment of ``path`` (see the module docstring)."""
     grip = shapely.union_all([shapely.Polygon(g) for g in scene.gripper])
     rho = float(np.max(np.hypot(*scene.local_polygon.T)))

@@ -247,7 +247,6 @@ class SegmentCertifier:
         """Exact test of a pure translation, which may start or end in contact."""
         return translation_is_free(self.scene, qa, qb[:2] - qa[:2], self.threads)
 
-
     def lift_off(self, q0: np.ndarray, grad: Tuple[float, float], margin: float,
                  farthest: Optional[float] = None) -> Optional[np.ndarray]:
         """A pose of clearance >= margin reached from q0 by a pure translation that the exact
