@@ -25,9 +25,13 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
 
-#: Slabs over the full turn (the synthesis's default) and rotated copies of a convex part per slab.
+#: Slabs over the full turn (the synthesis's default) and rotated copies per slab of a convex part
+#: and of any other (the copies' intersection of a non-convex part has many reflex vertices, so
+#: many convex pieces; with one copy its erosion, rho (b - a) / 2, opened false gaps: on the random
+#: L part of tests/test_slices.py seed 30, 0.78 of the escape route's level with one, 0.999 with two).
 DEFAULT_SLABS = ComplexOptions.slices
 DEFAULT_SUB = 8
+NONCONVEX_SUB = 2
 #: Beyond these the synthesis skips the slices (and says so in ``stats``).
 MAX_PART_VERTICES = 400
 MAX_PIECE_PAIRS = 1000
@@ -166,9 +170,8 @@ class SliceGraph:
         The number of equal slabs over [0, 2 pi), or the increasing slab edges (first 0,
         last 2 pi).
     sub : int
-        Rotated copies per slab (the erosion is rho (b - a) / (2 sub)); default 8 for a convex
-        part, 1 otherwise (the copies' intersection of a non-convex part has many reflex vertices,
-        so many convex pieces).
+        Rotated copies per slab (the erosion is rho (b - a) / (2 sub)); default
+        :data:`DEFAULT_SUB` (8) for a convex part, :data:`NONCONVEX_SUB` (2) otherwise.
     margin : float, optional
         Absolute safety added to the erosion and taken from every value (default 1e-9 of
         the box size).
@@ -181,7 +184,7 @@ class SliceGraph:
         convex_part = not len(scene.holes) and len(scene._own_object_pieces) == 1
         # a convex part's cores are half-plane intersections (exact erosion, no GEOS overlay)
         self._convex = scene._own_object_pieces[0] if convex_part else None
-        self.sub = (DEFAULT_SUB if convex_part else 1) if sub is None else check_int(sub, "sub", 1, 64)
+        self.sub = (DEFAULT_SUB if convex_part else NONCONVEX_SUB) if sub is None else check_int(sub, "sub", 1, 64)
         if np.ndim(slabs) == 0:
             k = check_int(slabs, "slabs", 1, MAX_SLABS)
             edges = np.linspace(0.0, 2.0 * math.pi, k + 1)
