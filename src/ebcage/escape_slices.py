@@ -116,9 +116,8 @@ def slice_escape(scene: Scene, pose: Sequence[float], time_limit: float = 10.0, 
     # the route keeps delta from the gripper: a start nearer leaves by a certified translation first
     start = q0 if cert.clearance(q0[None])[0] >= 2.0 * delta else \
         cert.lift_off(q0, grad, 2.0 * delta, farthest=scene.gripper_diameter)
-    none = PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
     if start is None:
-        return none
+        return PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
     zero = np.concatenate([[start[2]], alignment_angles(scene, ALIGNMENTS)])
     graph = FreeSliceGraph(scene, slab_edges(slabs, zero), delta)
     best: Optional[np.ndarray] = None
