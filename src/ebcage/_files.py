@@ -21,22 +21,140 @@ ebcage.errors.ParameterError: --out: ... is a directory, not a file
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
 import stat
 import tempfile
 from pathlib import Path
-from typing import Any, Iterable, Optional, Sequence, Union
+from typing import Any, Iterable, Iterator, List, Optional, Sequence, Set, Tuple, Union
 
 from .errors import ParameterError, SceneError
 
 __all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "json_text", "check_output_path", "check_input_file",
-           "MAX_INPUT_BYTES"]
+           "MAX_INPUT_BYTES", "tracking_inputs", "note_input", "inputs_read", "safe_name", "confined"]
 
 PathLike = Union[str, Path]
 _TEMP_MARK = ".ebcage-tmp-"
 #: Input files larger than this are refused (a scene or result file is a few MB at most).
 MAX_INPUT_BYTES = 1 << 30
+
+
+# The files read by this run, when a command tracks them (see tracking_inputs): resolved paths
+# and (device, inode) pairs.  None when nothing tracks (plain library use).
+_READ: Optional[Tuple[Set[str], Set[Tuple[int, int]]]] = None
+#: A name taken from data (a job id, a file name in a table) that may become a file name.
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=,@-]{0,199}$")
+
+
+@contextlib.contextmanager
+def tracking_inputs() -> Iterator[None]:
+    """Record every file the importers read (:func:`note_input`) while the block runs; the writers
+    of this module refuse to write over any of them.  The command-line tool runs in one.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "part.stl"
+    >>> _ = f.write_text("solid")
+    >>> with tracking_inputs():
+    ...     note_input(f)
+    ...     write_text_atomic(f, "x")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: ... is an input of this run; refusing to overwrite it
+    """
+    global _READ
+    previous, _READ = _READ, (set(), set())
+    try:
+        yield
+    finally:
+        _READ = previous
+
+
+def note_input(path: PathLike) -> None:
+    """Record ``path`` as read by this run (a no-op outside :func:`tracking_inputs`)."""
+    if _READ is None:
+        return
+    _READ[0].add(os.path.realpath(os.fspath(path)))
+    try:
+        st = os.stat(path)
+        _READ[1].add((st.st_dev, st.st_ino))
+    except OSError:
+        pass
+
+
+def inputs_read() -> List[str]:
+    """The resolved paths recorded by :func:`note_input` in the current tracking block."""
+    return sorted(_READ[0]) if _READ is not None else []
+
+
+def _is_input(target: Path, inputs: Iterable[PathLike]) -> bool:
+    """``target`` is one of ``inputs`` or of the recorded inputs (same resolved path or inode)."""
+    real = os.path.realpath(target)
+    try:
+        st = os.stat(target)
+        key: Optional[Tuple[int, int]] = (st.st_dev, st.st_ino)
+    except OSError:
+        key = None
+    if _READ is not None and (real in _READ[0] or key in _READ[1]):
+        return True
+    for src in inputs:
+        if os.path.realpath(os.fspath(src)) == real:
+            return True
+        try:
+            if key is not None and os.path.samefile(target, src):
+                return True
+        except OSError:
+            continue
+    return False
+
+
+def safe_name(name: Any, what: str = "name") -> str:
+    """``name`` if it is safe as one file name (letters, digits, ``_.+=,@-``, not starting with a dot,
+    no separator); otherwise a one-line :class:`ParameterError`.  For names taken from data.
+
+    Examples
+    --------
+    >>> safe_name("job-0001")
+    'job-0001'
+    >>> safe_name("../../x", "job id")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: job id '../../x' is not a safe file name (letters, digits and _.+=,@- only)
+    """
+    if not isinstance(name, str) or not _SAFE_NAME.match(name) or name.endswith("."):
+        raise ParameterError(f"{what} {name!r} is not a safe file name (letters, digits and _.+=,@- only)")
+    return name
+
+
+def confined(folder: PathLike, relative: Any, what: str = "path") -> Path:
+    """``folder / relative`` when ``relative`` is a relative path of safe names that stays inside
+    ``folder`` (no ``..``, no absolute path, no symbolic link on the way); else a :class:`ParameterError`.
+
+    Examples
+    --------
+    >>> confined("results", "jobs/j1.json").as_posix()
+    'results/jobs/j1.json'
+    >>> confined("results", "/etc/passwd", "result_path")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: result_path '/etc/passwd' is not a relative path inside the folder
+    """
+    if not isinstance(relative, (str, os.PathLike)) or not str(relative) or os.path.isabs(relative):
+        raise ParameterError(f"{what} {str(relative)!r} is not a relative path inside the folder")
+    parts = Path(relative).parts
+    for part in parts:
+        if part in ("..", ".") or not _SAFE_NAME.match(part):
+            raise ParameterError(f"{what} {str(relative)!r} is not a relative path inside the folder")
+    root = Path(folder)
+    step = root
+    for part in parts:
+        step = step / part
+        if step.is_symlink():
+            raise ParameterError(f"{what} {str(relative)!r} goes through a symbolic link; refusing it")
+    return root.joinpath(*parts)
 
 
 def _umask() -> int:
@@ -120,12 +238,8 @@ def check_output_path(path: PathLike, what: str = "output", inputs: Iterable[Pat
             raise ParameterError(f"{what}: {str(p)!r} is a directory, not a file")
         if not stat.S_ISREG(st.st_mode):
             raise ParameterError(f"{what}: {str(p)!r} exists and is not a regular file; refusing to replace it")
-        for src in inputs:
-            try:
-                if os.path.samefile(target, src):
-                    raise ParameterError(f"{what}: {str(p)!r} is an input of this run; refusing to overwrite it")
-            except OSError:
-                continue
+        if _is_input(target, inputs):
+            raise ParameterError(f"{what}: {str(p)!r} is an input of this run; refusing to overwrite it")
     ancestor = target.parent
     while not ancestor.exists():
         ancestor = ancestor.parent
@@ -156,14 +270,19 @@ def _remove_stale_temps(folder: Path, name: str) -> None:
             pass  # alive (another user's process): leave it
 
 
-def write_bytes_atomic(path: PathLike, data: bytes) -> None:
+def write_bytes_atomic(path: PathLike, data: bytes, follow_links: bool = True) -> None:
     """Write ``data`` to ``path`` atomically (see the module docstring).
+
+    With ``follow_links=False`` (files of a folder the run owns: a batch's results, a report's
+    job pages) a symbolic link at ``path`` is refused instead of followed.
 
     Raises
     ------
     ParameterError
         If the path cannot be written (see :func:`check_output_path`).
     """
+    if not follow_links and os.path.islink(path):
+        raise ParameterError(f"{str(path)!r} is a symbolic link; refusing to write through it")
     target = check_output_path(path)
     folder = target.parent
     try:
@@ -199,9 +318,9 @@ def write_bytes_atomic(path: PathLike, data: bytes) -> None:
         pass
 
 
-def write_text_atomic(path: PathLike, text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
-    write_bytes_atomic(path, text.encode("utf-8"))
+def write_text_atomic(path: PathLike, text: str, follow_links: bool = True) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    write_bytes_atomic(path, text.encode("utf-8"), follow_links)
 
 
 def json_text(data: Any, path: Optional[PathLike] = None, indent: int = 1) -> str:

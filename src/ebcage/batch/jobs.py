@@ -34,7 +34,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
-from .._files import read_json, write_text_atomic
+from .._files import confined, read_json, safe_name, write_text_atomic
 from ..errors import EbcageError, SceneError, SoundnessError
 from ..options import ComplexOptions
 from ..scene import Scene
@@ -126,8 +126,8 @@ def _finite(v: Optional[float]) -> Optional[float]:
 
 
 def result_path(job_id: str) -> str:
-    """Where the full result of a job goes, relative to the results folder."""
-    return f"jobs/{job_id}.json"
+    """Where the full result of a job goes, relative to the results folder (a job id is a safe name)."""
+    return f"jobs/{safe_name(job_id, 'job id')}.json"
 
 
 def _base_row(job: Job) -> Dict[str, Any]:
@@ -489,9 +489,9 @@ def _preload(job: Job) -> None:
 def write_job_result(results_dir: Union[str, Path], outcome: Dict[str, Any]) -> Path:
     """Write a job's full result document atomically to ``results_dir/jobs/<id>.json``."""
     import json
-    path = Path(results_dir) / outcome["row"]["result_path"]
+    path = confined(results_dir, outcome["row"]["result_path"], "result_path")
     doc = dict(outcome["result"], attempt_id=outcome["row"].get("attempt_id"))
-    write_text_atomic(path, json.dumps(doc, indent=1, default=_json_default) + "\n")
+    write_text_atomic(path, json.dumps(doc, indent=1, default=_json_default) + "\n", follow_links=False)
     return path
 
 
@@ -509,4 +509,4 @@ def _json_default(v: Any) -> Any:
 
 def read_job_result(results_dir: Union[str, Path], job_id: str) -> Dict[str, Any]:
     """The full result document of a job."""
-    return read_json(Path(results_dir) / result_path(job_id), "job result")
+    return read_json(confined(results_dir, result_path(job_id), "result_path"), "job result")

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .._checks import check_choice, check_int, check_keys, check_number
-from .._files import read_json
+from .._files import check_input_file, note_input, read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..options import ComplexOptions
 
@@ -89,7 +89,15 @@ def is_file_ref(spec: str) -> bool:
     return any(c in name for c in "/\\." + _GLOB_CHARS)
 
 
-def _digest(path: Path) -> Optional[str]:
+def _digest(path: Path, what: str) -> Optional[str]:
+    """The content hash of an entry's file (a FIFO, device or huge file is refused, not read);
+    the file is recorded as an input of the run.
+    """
+    try:
+        check_input_file(path, what)
+    except SceneError as e:
+        raise ParameterError(str(e)) from None
+    note_input(path)
     try:
         return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
     except OSError:
@@ -364,7 +372,9 @@ class BatchSpec:
         for e in entries:
             if e is not None and is_file_ref(e):
                 path = e if (self.base_dir / e).exists() else e.split(":", 1)[0]
-                out[path] = _digest(self.base_dir / path)
+                if path not in self._digests:  # each file read once per expansion
+                    self._digests[path] = _digest(self.base_dir / path, "batch entry")
+                out[path] = self._digests[path]
         return out
 
     @property
@@ -375,6 +385,7 @@ class BatchSpec:
     def jobs(self) -> List[Job]:
         """The jobs of the batch, in a stable order (duplicates removed)."""
         d = self.data
+        self._digests: Dict[str, Optional[str]] = {}
         grid = d["grid"]
         keys = list(grid)
         combos = list(itertools.product(*(grid[k] for k in keys))) if keys else [()]

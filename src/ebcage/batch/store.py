@@ -34,6 +34,7 @@ during the job, all its threads), ``worker``, ``attempt_id``, ``finished_at`` (U
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import json
 import os
@@ -131,9 +132,21 @@ class Store:
         if self.root.is_dir() and any(self.root.iterdir()) and not (self.root / "batch.json").exists():
             raise ParameterError(f"--out {str(self.root)!r} is not empty and holds no batch results "
                                  "(batch.json); give a new or empty folder")
-        (self.root / "parts").mkdir(parents=True, exist_ok=True)
-        (self.root / "jobs").mkdir(exist_ok=True)
-        self._lock = open(self.root / ".lock", "w")
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            for sub in ("parts", "jobs"):  # the folder's own: no link may lead the writes elsewhere
+                if (self.root / sub).is_symlink():
+                    raise ParameterError(f"--out: {str(self.root / sub)!r} is a symbolic link; refusing to write "
+                                         "through it")
+                (self.root / sub).mkdir(exist_ok=True)
+            # O_NOFOLLOW: a .lock that is a link is refused, never written through
+            fd = os.open(self.root / ".lock", os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError as e:
+            if e.errno == errno.ELOOP:
+                raise ParameterError(f"--out: {str(self.root / '.lock')!r} is a symbolic link; refusing to write "
+                                     "through it") from None
+            raise ParameterError(f"--out: cannot write the results folder {str(self.root)!r}: {e.strerror}") from None
+        self._lock = os.fdopen(fd, "w")
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -158,7 +171,7 @@ class Store:
     def write_manifest(self, spec_data: Dict[str, Any], base_dir: str, jobs: List[Dict[str, Any]]) -> None:
         doc = {"ebcage": __version__, "name": spec_data.get("name"), "spec": spec_data, "base_dir": base_dir,
                "jobs": jobs}
-        write_text_atomic(self.root / "batch.json", json.dumps(doc, indent=1) + "\n")
+        write_text_atomic(self.root / "batch.json", json.dumps(doc, indent=1) + "\n", follow_links=False)
 
     def append(self, outcomes: List[Dict[str, Any]]) -> None:
         """Commit finished jobs: their cages part, then their jobs part (the commit point)."""
@@ -168,10 +181,10 @@ class Store:
         cages = [dict(c, attempt_id=o["row"]["attempt_id"]) for o in outcomes for c in o["cages"]]
         if cages:
             write_bytes_atomic(self.root / "parts" / f"cages-{stem}.parquet",
-                               _to_bytes(self.pa, self.pq, _table(self.pa, cages, CAGE_COLUMNS)))
+                               _to_bytes(self.pa, self.pq, _table(self.pa, cages, CAGE_COLUMNS)), follow_links=False)
         rows = [o["row"] for o in outcomes]
         write_bytes_atomic(self.root / "parts" / f"jobs-{stem}.parquet",
-                           _to_bytes(self.pa, self.pq, _table(self.pa, rows, self.columns)))
+                           _to_bytes(self.pa, self.pq, _table(self.pa, rows, self.columns)), follow_links=False)
 
     def compact(self) -> None:
         """Merge the part files into jobs.parquet and cages.parquet (atomically), then drop them."""
@@ -179,8 +192,8 @@ class Store:
         if not parts:
             return
         jobs, cages = _read(self.root, self.pa, self.pq, self.pd)
-        write_bytes_atomic(self.root / "jobs.parquet", _to_bytes(self.pa, self.pq, jobs))
-        write_bytes_atomic(self.root / "cages.parquet", _to_bytes(self.pa, self.pq, cages))
+        write_bytes_atomic(self.root / "jobs.parquet", _to_bytes(self.pa, self.pq, jobs), follow_links=False)
+        write_bytes_atomic(self.root / "cages.parquet", _to_bytes(self.pa, self.pq, cages), follow_links=False)
         for p in parts:
             p.unlink(missing_ok=True)
 

@@ -39,14 +39,16 @@ def main(argv: Optional[List[str]] = None) -> int:
     # everything, the imports of the commands included, runs inside the handlers below
     WRITTEN: List[str] = []
     try:
+        from .._files import tracking_inputs
         from ._common import WRITTEN, check_outputs
         ap = build_parser()
         args = ap.parse_args(argv)
         if not getattr(args, "func", None):
             ap.print_help()
             return EXIT_USAGE
-        check_outputs(args, sys.modules[args.func.__module__])
-        return args.func(args)
+        with tracking_inputs():  # no file the run reads, references included, is ever written over
+            check_outputs(args, sys.modules[args.func.__module__])
+            return args.func(args)
     except EbcageError as e:
         print(f"ebcage: error: {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -12,7 +12,7 @@ import types
 from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple
 
-from .._files import check_output_path, write_text_atomic
+from .._files import check_output_path, note_input, write_text_atomic
 from ..errors import ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
@@ -190,6 +190,7 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         scene = load_scene(args.scene)
     else:
         raise SceneError("no scene: give a scene file or built-in name, or --object and --gripper")
+    recheck_outputs()  # the files the scene references are known now
     if getattr(args, "save_scene", None):
         write_text_atomic(args.save_scene, json.dumps(scene.to_dict(), indent=1) + "\n")
         note_written(args.save_scene)
@@ -203,14 +204,33 @@ def note_written(path: Any) -> None:
 
 
 def input_files(args: argparse.Namespace) -> List[str]:
-    """The files a command reads (scene, result, part and gripper files), for the clobber check."""
+    """The files a command reads (scene, result, part, gripper, poses and simulation files), for the
+    clobber check; each is also recorded as an input of the run (see :func:`ebcage._files.note_input`).
+    """
     out = []
-    for key in ("scene", "result", "object", "gripper", "batch", "file", "files"):
+    for key in ("scene", "result", "object", "gripper", "batch", "file", "files", "poses_file", "simulation",
+                "register"):
         for v in (getattr(args, key, None) or []) if isinstance(getattr(args, key, None), list) \
                 else [getattr(args, key, None)]:
-            if isinstance(v, str) and Path(v.split(":", 1)[0]).is_file():
-                out.append(v.split(":", 1)[0])
+            if not isinstance(v, str):
+                continue
+            for name in dict.fromkeys([v, v.split(":", 1)[0]] + v.split("+")):  # a whole name first
+                if name and Path(name).is_file():
+                    out.append(name)
+                    note_input(name)
     return out
+
+
+#: The check of the current command's outputs, re-run once its inputs are all known.
+_OUTPUT_CHECK: List[Callable[[], None]] = []
+
+
+def recheck_outputs() -> None:
+    """Check the outputs again against every input recorded so far (a scene's references, a URDF's
+    meshes): called once a command has read its inputs, before it computes anything.
+    """
+    for check in _OUTPUT_CHECK[-1:]:
+        check()
 
 
 def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
@@ -226,11 +246,15 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
     rules = {"out": None, "save_scene": (".json",), "plot": PLOT_SUFFIXES, "animate": ANIMATION_SUFFIXES}
     for key, suffixes in rules.items():
         value = getattr(args, key, None)
-        if not value or key in folders:
+        if value is None or key in folders:
             continue
         check_output_path(value, "--" + key.replace("_", "-"), inputs=inputs, suffixes=suffixes)
+    if not _OUTPUT_CHECK:
+        _OUTPUT_CHECK.append(lambda: check_outputs(args, command))
     for key in folders:
         value = getattr(args, key, None)
+        if value == "":
+            raise ParameterError(f"--{key.replace('_', '-')}: empty folder name")
         if value and Path(value).exists() and not Path(value).is_dir():
             raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union
 
 from .._checks import check_choice, check_int, check_keys, check_number_text, split_key_values
+from .._files import check_input_file, note_input
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
@@ -50,12 +51,17 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
 
 
 def resolve_path(path: Union[str, Path], base_dir: Optional[Union[str, Path]], what: str) -> Path:
-    """The file ``path`` (relative to ``base_dir`` if given), which must exist."""
+    """The file ``path`` (relative to ``base_dir`` if given), which must be an existing regular
+    file of reasonable size (a FIFO or device is refused, not opened); it is recorded as an input
+    of the run (:func:`ebcage._files.note_input`).
+    """
     p = Path(path).expanduser()
     if not p.is_absolute() and base_dir is not None:
         p = Path(base_dir) / p
-    if not p.is_file():
+    if not p.exists():
         raise SceneError(f"{what}: no such file {str(p)!r}")
+    check_input_file(p, f"{what} file")
+    note_input(p)
     return p
 
 

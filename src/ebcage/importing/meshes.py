@@ -26,6 +26,7 @@ from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
+from .._files import check_input_file, note_input
 from ..errors import EbcageError, GeometryError, SceneError
 from ..geometry import area_centroid_with_holes, area_with_holes
 from ._options import Options, resolve_path
@@ -51,6 +52,8 @@ def _trimesh():
 def load_mesh(path: Path, scale: float = 1.0, what: str = "mesh") -> Any:
     """A trimesh.Trimesh from a file (scenes are concatenated), scaled to metres."""
     trimesh = _trimesh()
+    check_input_file(path, f"{what} file")
+    note_input(path)
     try:
         mesh = trimesh.load(str(path), force="mesh")
     except Exception as e:  # trimesh raises many kinds on corrupt files

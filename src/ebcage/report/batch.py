@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Union
 
-from .._files import read_json, write_text_atomic
+from .._files import confined, read_json, safe_name, write_text_atomic
 from .._version import __version__
 from ..errors import EbcageError, ParameterError
 from .data import provenance
@@ -96,7 +96,10 @@ def batch_data(results_dir: Union[str, Path], job_links: Optional[Dict[str, str]
         row["gripper"] = _value(r.get("gripper_spec")) or row.get("gripper")
         row["_id"] = i
         if r.get("result_path"):
-            row["_result"] = os.path.relpath(root / str(r["result_path"]), rel_base)
+            try:  # a path from the table: a link only when it stays inside the folder
+                row["_result"] = os.path.relpath(confined(root, str(r["result_path"]), "result_path"), rel_base)
+            except ParameterError:
+                pass
         if job_links and r.get("job_id") in job_links:
             row["_report"] = job_links[r["job_id"]]
         rows.append(row)
@@ -128,21 +131,24 @@ def _job_reports(root: Path, df: Any, folder: Path) -> Dict[str, str]:
     from . import run_html
     from .reading import result_from_doc
     links: Dict[str, str] = {}
+    if folder.is_symlink():
+        raise ParameterError(f"{str(folder)!r} is a symbolic link; refusing to write the job reports through it")
     for r in df.to_dict("records"):
         if r.get("status") != "done" or not r.get("result_path"):
             continue
         try:
-            doc = read_json(root / str(r["result_path"]), "job result")
+            name = safe_name(str(r.get("job_id")), "job id")
+            doc = read_json(confined(root, str(r["result_path"]), "result_path"), "job result")
             res_doc = doc.get("result", doc) if isinstance(doc, dict) else None
             back = result_from_doc(res_doc, f"job {r['job_id']}", rerun=False)
         except EbcageError:
             continue  # the batch table still lists the job; its link is left out
         sim = doc.get("simulation") if isinstance(doc.get("simulation"), list) else None
-        target = folder / f"{r['job_id']}.html"
+        target = folder / f"{name}.html"
         prov = provenance(None, {}, {"job": r["job_id"], "ebcage": res_doc.get("ebcage"),
                                      "rerun": "not rerun: the diagram shows the reported pairs only"})
         write_text_atomic(target, run_html(back.result, doc=back.doc, problems=back.problems, prov=prov,
-                                           simulation=sim))
+                                           simulation=sim), follow_links=False)
         links[r["job_id"]] = f"{folder.name}/{target.name}"
     return links
 
