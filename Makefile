@@ -2,7 +2,7 @@
 .PHONY: demo test bench clean
 
 demo:
-	@scripts/bootstrap.sh
+	@scripts/bootstrap.sh all
 	@.venv/bin/ebcage demo --out demo-output
 
 test:

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what ebcage needs, idempotently and quietly when everything is present:
 # Debian packages (CGAL, GMP, MPFR, Boost, TBB, a C++ compiler), a virtual environment in
-# .venv, and the package itself built from this checkout.  Usage: scripts/bootstrap.sh [test|bench]
+# .venv, and the package itself built from this checkout.  Usage: scripts/bootstrap.sh [EXTRA]
+# (an extra of pyproject.toml: `all` for every optional feature, `test`, `bench`)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extras="${1:-}"
@@ -36,17 +37,44 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 pip_q() { "$VENV/bin/python" -m pip install -q --disable-pip-version-check "$@"; }
-reqs="scikit-build-core>=0.10 nanobind>=2.0 numpy>=1.22 shapely>=2.0 matplotlib>=3.5 pymunk>=7 cmake>=3.18 ninja"
-# the optional features (pyproject's extras): import, batch, optimize, report, planning
-optional="trimesh>=4 rtree scipy networkx manifold3d ezdxf>=1.1 svgelements>=1.9 yourdfpy>=0.0.56 distributed>=2024.1 dask-jobqueue>=0.8 pyyaml>=6 pyarrow>=14 pandas>=2 optuna>=3.5 plotly>=5.18 jinja2>=3.1 ompl>=1.7 imageio-ffmpeg>=0.4"
-case "$extras" in
-  test) reqs="$reqs $optional pytest>=7 pytest-timeout gudhi>=3.8 hypothesis>=6 selenium>=4.10 jsonschema>=4 ruff>=0.5 import-linter>=2" ;;
-  bench) reqs="$reqs $optional gudhi>=3.8" ;;
-esac
-stamp_deps="$VENV/.ebcage-deps-$(echo "$reqs" | cksum | cut -d' ' -f1)"
+# pyproject.toml is the one list of dependencies: its build requirements, its dependencies and
+# the extra asked for (extras naming ebcage[...] expanded), read here, restated nowhere.
+stamp_deps="$VENV/.ebcage-deps-${extras:-core}-$(cksum < pyproject.toml | cut -d' ' -f1)"
 if [ ! -f "$stamp_deps" ]; then
-  say "installing Python packages"
-  pip_q $reqs
+  say "installing Python packages${extras:+ (with the extra $extras)}"
+  "$VENV/bin/python" -c 'import tomllib' 2>/dev/null || pip_q tomli
+  reqs=$("$VENV/bin/python" - "$extras" <<'PY'
+import re, sys
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
+with open("pyproject.toml", "rb") as f:
+    meta = tomllib.load(f)
+project, extras = meta["project"], meta["project"].get("optional-dependencies", {})
+reqs, seen = list(meta["build-system"]["requires"]) + list(project.get("dependencies", [])), set()
+todo = [sys.argv[1]] if sys.argv[1] else []
+while todo:
+    extra = todo.pop()
+    if extra in seen:
+        continue
+    if extra not in extras:
+        sys.exit(f"bootstrap: pyproject.toml has no extra {extra!r} (it has {', '.join(extras)})")
+    seen.add(extra)
+    for req in extras[extra]:
+        own = re.fullmatch(re.escape(project["name"]) + r"\s*\[([^\]]*)\]", req.strip())
+        todo += [e.strip() for e in own.group(1).split(",")] if own else []
+        reqs += [] if own else [req]
+print("\n".join(dict.fromkeys(reqs)))
+PY
+  )
+  mapfile -t reqs <<< "$reqs"
+  pip_q "${reqs[@]}"
+  # and what the build backend itself asks for (cmake and ninja, unless the system has them)
+  build_reqs=$("$VENV/bin/python" -c \
+    'from scikit_build_core.build import get_requires_for_build_editable as r; print(" ".join(r()))')
+  [ -z "$build_reqs" ] || pip_q $build_reqs
+  rm -f "$VENV/.ebcage-deps-${extras:-core}-"*
   touch "$stamp_deps"
 fi
 
