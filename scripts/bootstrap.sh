@@ -78,11 +78,12 @@ PY
   touch "$stamp_deps"
 fi
 
-# --- build and install the package (again only when the C++ core, the build or the file set changed)
+# --- build and install the package (again only when the C++ core, the build, the version or the file set
+# changed)
 # An editable install: Python files are used from src/ as they are, the extension is rebuilt
 # (incrementally, in build/) only when a C++ or build file changes.  The install maps the
 # package's files by name, so adding or removing a module also reinstalls (in seconds).
-hash=$( (cat pyproject.toml CMakeLists.txt; find src/core -type f -print0 | sort -z | xargs -0 cat;
+hash=$( (cat pyproject.toml CMakeLists.txt src/ebcage/_version.py; find src/core -type f -print0 | sort -z | xargs -0 cat;
          find src/ebcage -type f ! -name '*.pyc' ! -name '*.so' | sort) | cksum | cut -d' ' -f1)
 stamp="$VENV/.ebcage-build"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$hash" ] || ! "$VENV/bin/python" -c 'import ebcage._core' >/dev/null 2>&1; then
