@@ -59,7 +59,7 @@ class ComplexOptions:
         Radius safety: r = nu (depth - eps) / sqrt(1 + 1/lambda^2); ``eps=None`` picks
         1e-9 of the workspace size (plus 1e-12 of the largest coordinate).
     filtration : {"sharp", "cone", "vertex"}
-        Triangle values (all sound); see :func:`~ebcage.synthesize`.
+        Triangle values (all sound, default ``"cone"``); see :func:`~ebcage.synthesize`.
     periodic : bool
         Identify the theta copies periodically (default).
     threads : int
@@ -67,8 +67,8 @@ class ComplexOptions:
     max_memory : float, optional
         Refuse a run whose estimated memory exceeds this many bytes (default 75 % of RAM).
     region : {"reach", "workspace"}
-        Draw (x, y) where the part can touch the gripper (within rho of it, default) or in
-        the whole workspace (the papers); see :mod:`ebcage.sampling`.
+        Draw (x, y) where the part can touch the gripper (``"reach"``: within rho of it,
+        the default) or in the whole workspace (the papers); see :mod:`ebcage.sampling`.
     refine : int
         Adaptive refinement rounds (0 to 20, default 0): the first pass draws part of
         ``samples``, each round draws more around the bottlenecks of the cages found and

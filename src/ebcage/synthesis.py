@@ -503,11 +503,12 @@ def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, thresh
     options : ComplexOptions, optional
         How the complex is built (samples, seed, copies, lam, eps, nu, filtration,
         periodic, threads, max_memory); keyword arguments of those names override single
-        fields, e.g. ``synthesize(scene, samples=50_000, seed=1)``.  ``filtration`` picks the
-        triangle values: ``"sharp"`` (default) the minimum of P over the triangle minus its
-        vertex balls; ``"cone"`` that value raised by the larger, still certified
-        double-cone collision regions of the tetrahedron's vertices; ``"vertex"`` the
-        papers' vertex minimum.  All are sound.
+        fields, e.g. ``synthesize(scene, samples=50_000, seed=1)``; the defaults are
+        :class:`~ebcage.options.ComplexOptions`'.  ``filtration`` picks the triangle values:
+        ``"cone"`` (default) the minimum of P over the triangle minus its vertex balls, raised
+        by the larger, still certified double-cone collision regions of the tetrahedron's
+        vertices; ``"sharp"`` that minimum alone (faster); ``"vertex"`` the papers' vertex
+        minimum.  All are sound.
     threshold : float
         Report only cages with energy above this value (u_t).
     top : int, optional

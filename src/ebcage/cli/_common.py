@@ -78,34 +78,37 @@ def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool
     """
     p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
                    help=f"poses drawn in total, refinement included (default {samples})")
-    p.add_argument("--copies", type=nonneg_int, default=2, metavar="R",
-                   help="copies of the samples above and below along theta (default 2)")
-    p.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="random seed (default 0)")
+    # the defaults are ComplexOptions' own (one source), and so is every "(default ...)" in the help
+    o = ComplexOptions
+    p.add_argument("--copies", type=nonneg_int, default=o.copies, metavar="R",
+                   help=f"copies of the samples above and below along theta (default {o.copies})")
+    p.add_argument("--seed", type=nonneg_int, default=o.seed, metavar="S", help=f"random seed (default {o.seed})")
     if cage_options:
         p.add_argument("--threshold", type=finite_float, default=0.0, metavar="U",
                        help="report cages with energy above U (default 0)")
         p.add_argument("--top", type=positive_int, default=None, metavar="K", help="keep the K best cages")
-    p.add_argument("--lambda", dest="lam", type=finite_float, default=1.0, metavar="L",
-                   help="theta scale of the lift, z = L rho theta (default 1)")
+    p.add_argument("--lambda", dest="lam", type=finite_float, default=o.lam, metavar="L",
+                   help=f"theta scale of the lift, z = L rho theta (default {o.lam:g})")
     p.add_argument("--eps", type=finite_float, default=None, help="depth margin (default 1e-9 of the workspace)")
-    p.add_argument("--nu", type=finite_float, default=0.99, help="radius factor in (0, 1] (default 0.99)")
-    p.add_argument("--filtration", choices=FILTRATIONS, default="cone",
-                   help="triangle values: cone (default, tightest), sharp (faster) or vertex (papers)")
-    p.add_argument("--region", choices=REGIONS, default="reach",
-                   help="draw poses where the part can touch the gripper (reach, default) or in the "
-                        "whole workspace")
-    p.add_argument("--refine", type=nonneg_int, default=ComplexOptions.refine, metavar="R",
-                   help=f"adaptive refinement rounds within the --samples budget (default {ComplexOptions.refine})")
-    p.add_argument("--refine-share", type=finite_float, default=ComplexOptions.refine_share, metavar="F",
-                   help=f"share of --samples drawn by the refinement rounds (default {ComplexOptions.refine_share})")
-    p.add_argument("--slices", type=nonneg_int, default=ComplexOptions.slices, metavar="K",
-                   help=f"slabs of the exact slice certificate, 0: off (default {ComplexOptions.slices})")
-    p.add_argument("--slice-rounds", type=nonneg_int, default=ComplexOptions.slice_rounds, metavar="R",
+    p.add_argument("--nu", type=finite_float, default=o.nu, help=f"radius factor in (0, 1] (default {o.nu})")
+    p.add_argument("--filtration", choices=FILTRATIONS, default=o.filtration,
+                   help="triangle values: cone (tightest), sharp (faster) or vertex (papers); "
+                        f"default {o.filtration}")
+    p.add_argument("--region", choices=REGIONS, default=o.region,
+                   help="draw poses where the part can touch the gripper (reach) or in the whole "
+                        f"workspace (default {o.region})")
+    p.add_argument("--refine", type=nonneg_int, default=o.refine, metavar="R",
+                   help=f"adaptive refinement rounds within the --samples budget (default {o.refine})")
+    p.add_argument("--refine-share", type=finite_float, default=o.refine_share, metavar="F",
+                   help=f"share of --samples drawn by the refinement rounds (default {o.refine_share})")
+    p.add_argument("--slices", type=nonneg_int, default=o.slices, metavar="K",
+                   help=f"slabs of the exact slice certificate, 0: off (default {o.slices})")
+    p.add_argument("--slice-rounds", type=nonneg_int, default=o.slice_rounds, metavar="R",
                    help="rounds splitting the slabs where the best cages' escapes are decided "
-                        f"(default {ComplexOptions.slice_rounds})")
+                        f"(default {o.slice_rounds})")
     p.add_argument("--no-periodic", dest="periodic", action="store_false",
                    help="do not identify the theta copies (the papers' finite stack)")
-    p.add_argument("--threads", type=nonneg_int, default=0, help="threads (default: all cores)")
+    p.add_argument("--threads", type=nonneg_int, default=o.threads, help="threads (default: all cores)")
     p.add_argument("--max-memory", type=finite_float, default=None, metavar="GB",
                    help="refuse runs estimated above this memory (default 75%% of RAM)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
@@ -127,7 +130,8 @@ def complex_options(args: argparse.Namespace) -> ComplexOptions:
     return ComplexOptions(samples=args.samples, seed=args.seed, copies=args.copies, lam=args.lam, eps=args.eps,
                           nu=args.nu, filtration=args.filtration, periodic=args.periodic, threads=args.threads,
                           max_memory=None if args.max_memory is None else args.max_memory * 1e9,
-                          region=getattr(args, "region", "reach"), refine=getattr(args, "refine", 0),
+                          region=getattr(args, "region", ComplexOptions.region),
+                          refine=getattr(args, "refine", ComplexOptions.refine),
                           refine_share=getattr(args, "refine_share", ComplexOptions.refine_share),
                           slices=getattr(args, "slices", ComplexOptions.slices),
                           slice_rounds=getattr(args, "slice_rounds", ComplexOptions.slice_rounds))
@@ -272,7 +276,9 @@ def size_pair(text: str) -> Tuple[float, float]:
 
 def add_figure_options(p: argparse.ArgumentParser, panels: Sequence[str] = ()) -> None:
     """--dpi, --size and (for figures with several panels) --panel."""
-    p.add_argument("--dpi", type=finite_float, default=None, help="resolution of raster figures (default 150)")
+    from ..plotting._common import DEFAULT_DPI
+    p.add_argument("--dpi", type=finite_float, default=DEFAULT_DPI,
+                   help=f"resolution of raster figures (default {DEFAULT_DPI})")
     p.add_argument("--size", type=size_pair, default=None, metavar="W,H", help="figure size in inches")
     if panels:
         p.add_argument("--panel", choices=panels, default=None,

@@ -79,7 +79,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--aggregate", choices=AGGREGATES, default="worst", help="over parts x directions (worst)")
     p.add_argument("--threshold", type=finite_float, default=0.0, metavar="U", help="u_t (0)")
     p.add_argument("--sigma", default=",".join(f"{v:g}" for v in DEFAULT_SIGMA), metavar="SX,SY,STH",
-                   help="success: pose noise (0.005,0.005,0.04)")
+                   help="success: pose noise (%(default)s)")
     p.add_argument("--poses", type=positive_int, default=2000, metavar="N", help="success: noisy poses (2000)")
     p.add_argument("--nominal", default="0,0,0", metavar="X,Y,TH", help="success: nominal pose (0,0,0)")
     p.add_argument("--min-gap", type=finite_float, default=None, metavar="G", help="narrowest gripper gap >= G")

@@ -57,7 +57,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
                                    "and (push potential) reachable by pushing; all from one complex.")
     add_scene_options(p)
     p.add_argument("--sigma", default=",".join(f"{v:g}" for v in DEFAULT_SIGMA), metavar="SX,SY,STH",
-                   help="standard deviations of the pose noise, m, m, rad (default 0.005,0.005,0.04)")
+                   help="standard deviations of the pose noise, m, m, rad (default %(default)s)")
     p.add_argument("--pose", default=None, metavar="X,Y,TH|best",
                    help="nominal pose (default: the scene's placement, theta 0; 'best': the best cage's pose)")
     p.add_argument("--poses", type=positive_int, default=10_000, metavar="N", help="noisy poses drawn (10000)")
