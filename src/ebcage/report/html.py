@@ -71,10 +71,24 @@ def _finite(obj: Any) -> Any:
 COMPRESS_ABOVE = 120_000
 
 
+#: Characters that could change the HTML parser's state inside a ``<script>`` (``</script>``,
+#: ``<!--``, ``<script``) or end a JavaScript string (U+2028/2029), as JSON escapes.
+_SCRIPT_SAFE = str.maketrans({"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028",
+                              "\u2029": "\\u2029"})
+
+
 def data_json(data: Dict[str, Any]) -> str:
-    """The page's data as compact JSON that is safe inside a ``<script>`` element."""
+    r"""The page's data as compact JSON that is safe inside a ``<script>`` element: every ``<``,
+    ``>``, ``&``, U+2028 and U+2029 is a ``\uXXXX`` escape, so no text from a result or a table
+    can close the element or open a comment in it.
+
+    Examples
+    --------
+    >>> data_json({"name": "<!--</script>"})
+    '{"name":"\\u003c!--\\u003c/script\\u003e"}'
+    """
     text = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False, default=_default)
-    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+    return text.translate(_SCRIPT_SAFE)
 
 
 def data_element(data: Dict[str, Any], compress_above: int = COMPRESS_ABOVE) -> str:
@@ -102,7 +116,7 @@ def read_data(page: str) -> Dict[str, Any]:
     body = m.group(2)
     if m.group(1) != "application/json":
         body = gzip.decompress(base64.b64decode(body)).decode("utf-8")
-    return json.loads(body.replace("<\\/", "</").replace("<\\!--", "<!--"))
+    return json.loads(body.replace("<\\!--", "<!--"))  # (pages of 0.x wrote an invalid escape)
 
 
 def _default(obj: Any) -> Any:

@@ -20,7 +20,8 @@ EB.loadData().then(function (data) {
     const z = H.values.map(function (r) { return r.map(function (v) { return v === 'complete' ? hi * 1.1 || 1 : v; }); });
     const text = H.values.map(function (r) { return r.map(function (v) {
       return v === 'complete' ? 'complete' : (v === null ? 'no cage / failed' : EB.fmt(v, 4)); }); });
-    return Plotly.newPlot('heatmap', [{type: 'heatmap', x: H.grippers, y: H.parts, z: z, text: text,
+    return Plotly.newPlot('heatmap', [{type: 'heatmap', x: H.grippers.map(EB.plotText), y: H.parts.map(EB.plotText),
+      z: z, text: text,
       texttemplate: '%{text}', colorscale: 'Viridis', hoverongaps: false,
       hovertemplate: 'part %{y}<br>gripper %{x}<br>best energy %{text}<extra></extra>',
       colorbar: {title: {text: 'best energy'}}}],
@@ -64,9 +65,10 @@ EB.loadData().then(function (data) {
   const cols = D.columns.map(function (k) {
     const c = {key: k, label: k, text: ['error', 'part', 'gripper', 'potential', 'job_id'].includes(k)};
     if (k === 'job_id') c.render = function (td, r) {
-      if (r._report) td.appendChild(EB.el('a', {href: r._report}, r.job_id));
+      const report = EB.href(r._report), result = EB.href(r._result);
+      if (report) td.appendChild(EB.el('a', {href: report}, r.job_id));
       else td.textContent = r.job_id;
-      if (r._result) { td.appendChild(document.createTextNode(' ')); td.appendChild(EB.el('a', {href: r._result}, '[json]')); }
+      if (result) { td.appendChild(document.createTextNode(' ')); td.appendChild(EB.el('a', {href: result}, '[json]')); }
     };
     return c;
   });

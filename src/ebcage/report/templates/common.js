@@ -41,6 +41,20 @@ EB.el = function (tag, attrs, text) {
   return e;
 };
 
+/* A link from the data: a relative file path or a #anchor only; anything with a scheme
+   (javascript:, data:, http:) or starting with // is no link (null). */
+EB.href = function (url) {
+  if (typeof url !== 'string' || !url || url !== url.trim()) return null;  // browsers strip what is around
+  if (url.charAt(0) === '#') return url;
+  if (/^[a-zA-Z][a-zA-Z0-9+.-]*:/.test(url) || /^[\/\\]{2}/.test(url) || /[\u0000-\u001f]/.test(url)) return null;
+  return url;
+};
+
+/* Text from the data shown by plotly, which reads a little HTML in labels: escaped to show as written. */
+EB.plotText = function (s) {
+  return String(s).replace(/&/g, '&amp;').replace(/</g, '&lt;').replace(/>/g, '&gt;');
+};
+
 EB.showProblems = function (problems) {
   const box = document.getElementById('problems');
   for (const p of problems || []) box.appendChild(EB.el('div', {'class': 'problem'}, p));
