@@ -1,5 +1,5 @@
 # The README's two commands: `make demo` and `make test`.  Each installs what is missing.
-.PHONY: demo test bench clean
+.PHONY: demo test bench docs clean
 
 demo:
 	@scripts/bootstrap.sh all
@@ -9,6 +9,7 @@ test:
 	@scripts/bootstrap.sh test
 	@.venv/bin/ruff check src tests benchmarks
 	@.venv/bin/lint-imports --no-cache >/dev/null || .venv/bin/lint-imports --no-cache
+	@$(MAKE) --no-print-directory docs
 	@.venv/bin/python -m pytest tests
 
 bench:
@@ -16,5 +17,10 @@ bench:
 	@.venv/bin/python -m benchmarks.run $(ARGS)
 	@.venv/bin/python -m benchmarks.quality $(QUALITY_ARGS)
 
+# the documentation site, in strict mode (a warning, a broken link or reference fails it), into site/
+docs:
+	@scripts/bootstrap.sh docs
+	@NO_MKDOCS_2_WARNING=1 .venv/bin/python -m mkdocs build --strict --quiet
+
 clean:
-	rm -rf build demo-output .pytest_cache
+	rm -rf build demo-output .pytest_cache site

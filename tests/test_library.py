@@ -364,9 +364,9 @@ def test_parameters_docstring_is_written_from_the_checks(name, fn):
             assert p.also in entry
 
 
-def test_readme_table_is_the_registry_table():
+def test_docs_table_is_the_registry_table():
     from pathlib import Path
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "how-to" / "library.md").read_text()
     begin = "<!-- library table: written by ebcage.library.markdown_table(); tests/test_library.py checks it -->\n"
     end = "<!-- end of library table -->"
     assert readme.count(begin) == 1 and readme.count(end) == 1

@@ -1,11 +1,13 @@
-"""The README's contract: every shell command and Python snippet in it runs, every internal link
-resolves, and the command-line section names every command of the parser.
+"""The contract of the README and of every page of the docs site (docs/**/*.md): every shell
+command and Python snippet in them runs, every link between them resolves (pages, headings,
+images), and the command-line page names every command of the parser.
 
-The blocks run in README order in one shared temporary directory (a snippet may read a file an
-earlier command wrote), with the virtual environment's ``bin`` first on ``PATH``, as a user who
-ran ``source .venv/bin/activate`` would.  A shell line ending in ``# exits N`` must exit with
-status N; any other line must exit 0.  A fenced block whose first line is ``# NAME.EXT: ...``
-(the batch file) is written to NAME.EXT before the blocks after it run.
+The blocks of one file run in its order in one shared temporary directory (a snippet may read a
+file an earlier command of the same page wrote; each page starts afresh), with the virtual
+environment's ``bin`` first on ``PATH``, as a user who ran ``source .venv/bin/activate`` would.
+A shell line ending in ``# exits N`` must exit with status N; any other line must exit 0.  A
+fenced block whose first line is ``# NAME.EXT: ...`` (the batch file) is written to NAME.EXT
+before the blocks after it run.
 """
 
 from __future__ import annotations
@@ -24,6 +26,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+DOCS = ROOT / "docs"
+#: The files whose blocks run: the README and the site's pages (those the site build writes from the
+#: code, the command-line and API references, hold no runnable blocks).
+PAGES = [README] + sorted(DOCS.rglob("*.md"))
+COMMAND_LINE_PAGE = DOCS / "getting-started.md"
 BIN = Path(sys.executable).parent
 
 #: Shell lines that are not run, by the start of the command, with the reason.  Keep it short.
@@ -34,7 +41,7 @@ EXEMPT: Dict[str, str] = {
     ".venv/bin/python -m benchmarks.": "benchmarks take minutes; tests/test_bench_compare.py covers the checks",
     "dask scheduler": "starts a cluster on another machine's address (10.0.0.1)",
     "dask worker": "needs the scheduler above",
-    "ebcage batch": "the README's batch.yaml has 24 jobs of 50k-200k samples (minutes); "
+    "ebcage batch": "the batch tutorial's batch.yaml has 24 jobs of 50k-200k samples (minutes); "
                     "test_batch_file_in_readme_is_valid checks it, tests/test_batch_*.py run batches",
 }
 
@@ -54,9 +61,13 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def blocks() -> List[Tuple[str, str, int]]:
-    """The fenced blocks of the README: (language, text, line number of the fence)."""
-    text = README.read_text(encoding="utf-8")
+def name(page: Path) -> str:
+    return page.relative_to(ROOT).as_posix()
+
+
+def blocks(page: Path = README) -> List[Tuple[str, str, int]]:
+    """The fenced blocks of a page: (language, text, line number of the fence)."""
+    text = page.read_text(encoding="utf-8")
     return [(m.group(1), m.group(2), text.count("\n", 0, m.start()) + 1) for m in FENCE.finditer(text)]
 
 
@@ -94,16 +105,30 @@ def github_slug(heading: str) -> str:
     return s.replace(" ", "-")
 
 
-def headings() -> List[str]:
-    text = FENCE.sub("", README.read_text(encoding="utf-8"))
+def site_slug(heading: str) -> str:
+    """The site's anchor of a heading (Python-Markdown's toc ``slugify``): markup dropped, accents
+    folded, punctuation but hyphens and underscores dropped, lower case, spaces to hyphens."""
+    s = re.sub(r"`|\*\*|\*|\[|\]\([^)]*\)", "", heading.strip())
+    s = unicodedata.normalize("NFKD", s).encode("ascii", "ignore").decode("ascii")
+    s = re.sub(r"[^\w\s-]", "", s).strip().lower()
+    return re.sub(r"[-\s]+", "-", s)
+
+
+def headings(page: Path = README) -> List[str]:
+    text = FENCE.sub("", page.read_text(encoding="utf-8"))
     return [m.group(1) for m in re.finditer(r"^#{1,6}\s+(.+?)\s*#*\s*$", text, re.M)]
 
 
-def section(title: str) -> str:
+def anchors(page: Path) -> set:
+    slug = github_slug if page == README else site_slug
+    return {slug(h) for h in headings(page)}
+
+
+def section(title: str, page: Path = COMMAND_LINE_PAGE) -> str:
     """The text of a ``## title`` section, its subsections included."""
-    text = README.read_text(encoding="utf-8")
+    text = page.read_text(encoding="utf-8")
     m = re.search(rf"^## {re.escape(title)}\s*$(.*?)(?=^## |\Z)", text, re.S | re.M)
-    assert m, f"README has no section '## {title}'"
+    assert m, f"{name(page)} has no section '## {title}'"
     return m.group(1)
 
 
@@ -124,12 +149,13 @@ def command_table() -> str:
 
 
 def test_command_table_is_the_parsers() -> None:
-    """The README's table of commands is generated from the parser; EBCAGE_UPDATE_DOCS=1 rewrites it."""
-    text = README.read_text(encoding="utf-8")
+    """The getting-started page's table of commands is generated from the parser;
+    EBCAGE_UPDATE_DOCS=1 rewrites it."""
+    text = COMMAND_LINE_PAGE.read_text(encoding="utf-8")
     i, j = text.index(TABLE_START) + len(TABLE_START), text.index(TABLE_END)
     if os.environ.get("EBCAGE_UPDATE_DOCS") == "1" and text[i:j] != command_table():
-        README.write_text(text[:i] + command_table() + text[j:], encoding="utf-8")
-        text = README.read_text(encoding="utf-8")
+        COMMAND_LINE_PAGE.write_text(text[:i] + command_table() + text[j:], encoding="utf-8")
+        text = COMMAND_LINE_PAGE.read_text(encoding="utf-8")
         j = text.index(TABLE_END)
     assert text[i:j] == command_table(), "run EBCAGE_UPDATE_DOCS=1 pytest tests/test_readme.py -k table"
 
@@ -146,21 +172,63 @@ def test_shell_lines_are_parsed_as_a_user_types_them() -> None:
     assert cmds == [("ebcage a --b 1  # note", 0), ("ebcage c  # exits 2", 2)]
 
 
-def test_internal_links_resolve_to_headings() -> None:
-    text = README.read_text(encoding="utf-8")
-    anchors = {github_slug(h) for h in headings()}
-    links = re.findall(r"\]\(#([^)\s]+)\)", text)
-    assert links, "the README has internal links; the pattern must find them"
-    dead = sorted(set(link for link in links if link not in anchors))
-    assert not dead, f"links to no heading: {dead}; headings give {sorted(anchors)}"
+def test_slugs_follow_the_sites_rules() -> None:
+    assert site_slug("9. Exact slices") == "9-exact-slices"
+    assert site_slug("`ebcage synth`'s options!") == "ebcage-synths-options"
+    assert site_slug("Errors, limits & exit codes") == "errors-limits-exit-codes"
+
+
+def generated() -> set:
+    """Paths (inside docs/) that the site build writes from the code (scripts/docs_hooks.py)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "scripts" / "docs_hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)  # type: ignore[union-attr]
+    return set(hooks.GENERATED_PAGES) | set(hooks.GENERATED_IMAGES) | \
+        {"reference/api.md", *(f"reference/schemas/{f.name}" for f in (ROOT / "src/ebcage/data/schemas").glob("*"))}
+
+
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
+
+
+def dead_links(page: Path) -> List[str]:
+    """The relative links of a page that reach no file (the README: the repository's; a docs page:
+    the site's, those the build writes included) or no heading of their page; images included."""
+    made = generated()
+    dead = []
+    for link in LINK.findall(FENCE.sub("", page.read_text(encoding="utf-8"))):
+        if re.match(r"[a-z]+:", link):
+            continue
+        path, _, anchor = link.partition("#")
+        target = (page.parent / path).resolve() if path else page
+        inside_docs = target.is_relative_to(DOCS)
+        if not target.exists() and not (inside_docs and target.relative_to(DOCS).as_posix() in made):
+            dead.append(link)
+        elif anchor and target.exists() and target.suffix == ".md" and anchor not in anchors(target):
+            dead.append(link)
+    return dead
+
+
+@pytest.mark.parametrize("page", PAGES, ids=name)
+def test_links_resolve(page: Path) -> None:
+    dead = dead_links(page)
+    assert not dead, f"{name(page)}: links that reach nothing: {dead}"
+
+
+def test_link_check_finds_dead_links(tmp_path: Path) -> None:
+    page = tmp_path / "page.md"
+    page.write_text("# Title\n[a](#title) [b](#nothing) [c](missing.md) ![d](gone.png) [e](https://x.org)\n")
+    assert dead_links(page) == ["#nothing", "missing.md", "gone.png"]
+    links = [link for p in PAGES for link in LINK.findall(p.read_text(encoding="utf-8"))]
+    assert sum("#" in link for link in links) > 5, "the pages link to headings; the pattern must find them"
 
 
 def test_command_line_section_names_every_command() -> None:
     names = list(subcommands())
     assert len(names) >= 10
-    tour = section("Command line")
+    tour = section("The command line")
     missing = [n for n in names if not re.search(rf"ebcage {re.escape(n)}\b", tour)]
-    assert not missing, f"the README's command-line section does not show: {missing}"
+    assert not missing, f"{name(COMMAND_LINE_PAGE)}'s command-line section does not show: {missing}"
 
 
 def test_readme_says_how_to_run_the_tool() -> None:
@@ -168,19 +236,27 @@ def test_readme_says_how_to_run_the_tool() -> None:
     assert "source .venv/bin/activate" in text and ".venv/bin/ebcage" in text
 
 
-def test_exemptions_are_still_in_the_readme() -> None:
-    """An exemption whose command left the README is dead weight: drop it."""
-    cmds = [c for lang, b, _ in blocks() if lang == "sh" for c, _ in shell_commands(b)]
+def test_readme_stays_short() -> None:
+    """The README is what a visitor needs; the rest lives in the docs site."""
+    assert len(README.read_text(encoding="utf-8").splitlines()) <= 200
+
+
+def test_exemptions_are_still_in_the_pages() -> None:
+    """An exemption whose command left every page is dead weight: drop it."""
+    cmds = [c for p in PAGES for lang, b, _ in blocks(p) if lang == "sh" for c, _ in shell_commands(b)]
     unused = [start for start in EXEMPT if not any(c.startswith(start) for c in cmds)]
-    assert not unused, f"exemptions that match no README command: {unused}"
+    assert not unused, f"exemptions that match no command of the pages: {unused}"
+    pythons = [b for p in PAGES for lang, b, _ in blocks(p) if lang == "python"]
+    unused = [s for s in EXEMPT_PYTHON if not any(s in b for b in pythons)]
+    assert not unused, f"python exemptions that match no block of the pages: {unused}"
 
 
 def test_batch_file_in_readme_is_valid(tmp_path: Path) -> None:
     """The batch file is not run (see EXEMPT) but must load, and give the jobs its comment counts."""
     from ebcage.batch.spec import load_spec
-    files = [(FILE_HEADER.match(b), b) for lang, b, _ in blocks() if lang in ("yaml", "yml")]
+    files = [(FILE_HEADER.match(b), b) for p in PAGES for lang, b, _ in blocks(p) if lang in ("yaml", "yml")]
     files = [(m.group(1), b) for m, b in files if m]
-    assert files, "the README shows a batch file"
+    assert files, "the pages show a batch file"
     for name, text in files:
         (tmp_path / name).write_text(text, encoding="utf-8")
         jobs = load_spec(tmp_path / name).jobs()
@@ -199,7 +275,8 @@ def test_help_texts_cite_no_private_notes() -> None:
 
 @pytest.mark.slow
 @pytest.mark.timeout(900)
-def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("page", PAGES, ids=name)
+def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
     env.pop("PYTHONPATH", None)
     monkeypatch.chdir(tmp_path)
@@ -207,7 +284,8 @@ def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.Monk
     failures: List[str] = []
     timings: List[Tuple[float, float, str]] = []
     ran = 0
-    for lang, text, line in blocks():
+    where = name(page)
+    for lang, text, line in blocks(page):
         header = FILE_HEADER.match(text)
         if header and lang in ("yaml", "yml", "json"):
             (tmp_path / header.group(1)).write_text(text, encoding="utf-8")
@@ -221,35 +299,38 @@ def test_every_command_and_snippet_runs(tmp_path: Path, monkeypatch: pytest.Monk
                 timings.append((time.perf_counter() - t0, cpu_seconds() - c0, cmd))
                 ran += 1
                 if p.returncode != status:
-                    failures.append(f"README line {line}: `{cmd}` exited {p.returncode}, not {status}:\n"
+                    failures.append(f"{where} line {line}: `{cmd}` exited {p.returncode}, not {status}:\n"
                                     f"{p.stderr[-1500:]}")
         elif lang == "python":
             if any(s in text for s in EXEMPT_PYTHON):
                 continue
             t0, c0 = time.perf_counter(), cpu_seconds()
             try:
-                exec(compile(text, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
+                exec(compile(text, f"{where}:{line}", "exec"), {"__name__": "__readme__"})
             except Exception as e:  # noqa: BLE001 - every failure is reported with its block
-                failures.append(f"README line {line}: python block raised {type(e).__name__}: {e}")
+                failures.append(f"{where} line {line}: python block raised {type(e).__name__}: {e}")
             timings.append((time.perf_counter() - t0, cpu_seconds() - c0, f"python block at line {line}"))
             ran += 1
-    print(f"README: {len(timings)} commands and blocks, {sum(w for w, _, _ in timings):.1f} s wall, "
+    print(f"{where}: {len(timings)} commands and blocks, {sum(w for w, _, _ in timings):.1f} s wall, "
           f"{sum(c for _, c, _ in timings):.1f} s CPU; the longest (wall, CPU):")
     for wall, cpu, what in sorted(timings, key=lambda r: -r[1])[:10]:
         print(f"{wall:7.2f} s {cpu:7.2f} s  {what[:110]}")
-    assert ran >= 20, "the README's blocks were not found"
+    runnable = [b for lang, b, _ in blocks(page) if lang in ("sh", "python")]
+    assert ran or not runnable or all(exemption(c) for b in runnable for c, _ in shell_commands(b)), \
+        f"{where}'s blocks were not found"
     assert not failures, "\n\n".join(failures)
 
 
 @pytest.mark.slow
-def test_bounds_quoted_in_readme_are_the_examples() -> None:
-    """The README's numbers for the cup's resting pose (and docs/bounds.png, written by
+def test_bounds_quoted_in_the_docs_are_the_examples() -> None:
+    """The numbers of the bounds page for the cup's resting pose (and docs/bounds.png, written by
     ``python -m ebcage.examples.bounds``) are what that example computes."""
     import numpy as np
 
     import ebcage
-    m = re.search(r"resting pose \(exact u\* = [\d.]+ J\): lower ([\d.]+) J, upper ([\d.]+) J", README.read_text())
-    assert m, "the README quotes the bounds of the cup's resting pose"
+    m = re.search(r"resting pose \(exact u\* = [\d.]+ J\): lower ([\d.]+) J, upper ([\d.]+) J",
+                  (DOCS / "how-to" / "bounds-of-one-pose.md").read_text())
+    assert m, "the bounds page quotes the bounds of the cup's resting pose"
     a = ebcage.analyze(ebcage.library.scenes.load("cup"), (0.0, 0.05 * np.cos(np.pi / 32), 0.0),
                        samples=200_000, seed=0)
     assert f"{a.lower:.4f}" == m.group(1)

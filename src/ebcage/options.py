@@ -29,7 +29,7 @@ from .errors import ParameterError
 __all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "MemoryEstimate",
            "memory_estimate", "estimate_memory", "polygon_vertices", "default_memory_limit", "check_memory"]
 
-#: Triangle-value rules of the filtration (see the README's "What the numbers mean").
+#: Triangle-value rules of the filtration (see "What the numbers mean" in the docs).
 FILTRATIONS = ("sharp", "cone", "vertex")
 #: Where poses are drawn (see :mod:`ebcage.sampling`).
 REGIONS = ("reach", "workspace")

@@ -134,7 +134,7 @@ class Potential:
 
     @staticmethod
     def friction_force(friction: float, object_mass: float, gripper_mass: float, g: float = _G) -> float:
-        """Bound on the quasi-static pushing force, F = mu (m_O + m_G) g (see the README)."""
+        """Bound on the quasi-static pushing force, F = mu (m_O + m_G) g (see the push-grasps tutorial of the docs)."""
         return friction * (object_mass + gripper_mass) * g
 
     @classmethod

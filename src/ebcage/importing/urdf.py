@@ -1,7 +1,7 @@
 """Grippers from URDF (yourdfpy): link geometry at a joint configuration, sliced or projected.
 
 The URDF's root link frame is the table frame: x, y on the table, z up; author the gripper in
-the README's gripper frame (palm on the -y side, fingers towards +y, the origin at the nominal
+the docs' gripper frame (docs/how-to/library.md) (palm on the -y side, fingers towards +y, the origin at the nominal
 grasp point) or accept its own.  Each link's collision geometry (its visual geometry when it
 has none: boxes, cylinders, spheres and meshes, with their origins and scales) is placed by
 forward kinematics at the configuration, then cut by the plane z = ``height`` (option

@@ -306,7 +306,7 @@ def _markdown_params(params: Tuple[Param, ...]) -> str:
 
 
 def markdown_table() -> str:
-    """The README's tables of the built-in grippers and parts, written from the registry.
+    """The docs' tables (docs/how-to/library.md) of the built-in grippers and parts, written from the registry.
 
     Examples
     --------

@@ -73,6 +73,11 @@ def run_report(result: Result, path: Union[str, Path], **kwargs: Any) -> Path:
     ----------
     result : Result
     path : path
+    **kwargs
+        Passed to :func:`run_html`; those below.
+
+    Other Parameters
+    ----------------
     slices : int
         Configuration-space slices of the theta slider (72).
     escape_paths : int or dict
