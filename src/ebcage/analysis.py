@@ -55,9 +55,11 @@ class Analysis:
 
     @property
     def complete(self) -> bool:
+        """Whether the pose is in a complete cage (no escape at any energy: ``lower`` is infinite)."""
         return self.lower is not None and math.isinf(self.lower)
 
     def to_dict(self) -> dict:
+        """The analysis as plain JSON types (what ``ebcage analyze --out`` writes)."""
         lower = None if self.lower is None or math.isinf(self.lower) else float(self.lower)
         return {"scene": self.scene.to_dict(), "pose": [float(v) for v in self.pose],
                 "collision_free": self.collision_free, "lower": lower,
@@ -67,9 +69,11 @@ class Analysis:
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
     def to_json(self, path=None) -> str:
+        """The analysis as JSON text, also written to ``path`` (atomically) when one is given."""
         return json_text(self.to_dict(), path)
 
     def summary(self) -> str:
+        """One line: the pose, its bracket [lower, upper] and what found the upper bound."""
         x, y, th = self.pose
         head = f"pose ({x:.4g}, {y:.4g}, {th:.4f} rad): "
         if not self.collision_free:
@@ -100,7 +104,7 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     """Certified lower bound and explicit upper bound on the escape energy of ``pose``.
 
     The lower bound is the level at which the pose's tetrahedron first joins the outside
-    in the dual union-find (notes section 4), minus P(pose): no bisection.  The upper
+    in the dual union-find, minus P(pose): no bisection.  The upper
     bound is the highest potential along a certified escape path (:func:`escape_path`)
     minus P(pose).
 

@@ -1,5 +1,5 @@
 """Stage 3: the weighted Delaunay (regular) triangulation, its alpha = 0 complex, and
-the dual graph of the complement on which persistence runs (notes sections 4 and 5).
+the dual graph of the complement on which persistence runs ("What the numbers mean", sections 3 and 5, in the docs).
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ class WeightedComplex:
 
     @property
     def hidden_points(self) -> int:
+        """Lifted points that are no vertex of the regular triangulation (covered by their neighbours' balls)."""
         return int(self.core.n_points - self.core.n_vertices)
 
 

@@ -38,6 +38,19 @@ MAX_REFINED_LATTICE = 16_000_000
 
 
 def lattice_resolution(scene: Scene, resolution: Union[None, float, Sequence[float]]) -> Tuple[float, float]:
+    """The lattice's spacing: (h, dtheta) with rho dtheta = h.
+
+    Parameters
+    ----------
+    scene : Scene
+    resolution : float or (float, float), optional
+        ``h`` (then dtheta = h / rho) or ``(h, dtheta)``; by default diam(O)/32, coarser only where
+        the lattice over the gripper's reach box would be too large to search.
+
+    Returns
+    -------
+    (float, float)
+    """
     if resolution is None:
         # diameter/32, coarser only if the lattice over the reach box would pass _DEFAULT_LATTICE
         # nodes (a small part in a large gripper): nodes ~ area * 2 pi rho / h^3
@@ -118,10 +131,12 @@ class Lattice:
 
     @property
     def size(self) -> int:
+        """Nodes of the lattice."""
         return self.NI * self.NJ * self.K
 
     @property
     def origin_id(self) -> int:
+        """The id of the lattice's node at the start pose."""
         return int((0 - self.imin) * self.NJ * self.K + (0 - self.jmin) * self.K)
 
     def decompose(self, ids: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -325,13 +340,16 @@ class LevelQueue:
 
     @property
     def head(self) -> float:
+        """The lowest level queued."""
         return self._heap[0][0]
 
     def push(self, keys: np.ndarray, ids: np.ndarray) -> None:
+        """Queue the nodes ``ids`` at the levels ``keys`` (one sorted run per call)."""
         o = np.argsort(keys, kind="stable")
         heapq.heappush(self._heap, (float(keys[o[0]]), next(self._seq), keys[o], ids[o], 0))
 
     def pop_level(self, tau: float) -> np.ndarray:
+        """Remove and return every queued node whose level is at most ``tau`` (within the queue's tolerance)."""
         parts = []
         while self._heap and self._heap[0][0] <= tau + self.tol:
             _, sq, keys, ids, st = heapq.heappop(self._heap)

@@ -1,4 +1,4 @@
-"""Stage 2: lift SE(2) samples to R^3 as weighted points (notes sections 2.4 and 3).
+"""Stage 2: lift SE(2) samples to R^3 as weighted points ("What the numbers mean", section 2, in the docs).
 
 A pose (x, y, theta) maps to (x, y, lambda rho theta); 2R + 1 copies are stacked at
 z offsets 2 pi lambda rho n, n = -R..R.  The ball of radius r around a lifted sample
@@ -48,6 +48,7 @@ class LiftedSamples:
 
     @property
     def weights(self) -> np.ndarray:
+        """The weights of the lifted points, their radii squared (the regular triangulation's weights)."""
         return self.radii ** 2
 
     @property

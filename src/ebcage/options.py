@@ -134,6 +134,7 @@ class ComplexOptions:
         return dataclasses.replace(options or cls(), **overrides)
 
     def to_dict(self) -> Dict[str, Any]:
+        """The options as a dictionary of their fields (as recorded in result files)."""
         return dataclasses.asdict(self)
 
     @property
@@ -190,6 +191,7 @@ class MemoryEstimate:
 
     @property
     def total(self) -> float:
+        """Bytes in all: the base, the polygons' share and the samples'."""
         return self.base + self.polygons + self.samples
 
     @property

@@ -2,10 +2,12 @@
 
 The filtration runs in decreasing potential: f(sigma) = +inf on the alpha shape A,
 otherwise the minimum of P over the tetrahedron's vertices, and for triangles either
-the papers' vertex minimum (``rule="vertex"``) or the sharper, still sound value of
-notes section 5b (``rule="sharp"``, default): the infimum of P over the closed
-triangle minus its three vertex balls.  H2 pairs are read off by union-find on the
-dual graph (notes section 4), in the compiled core.
+the papers' vertex minimum (``rule="vertex"``), the sharper, still sound infimum of P over
+the closed triangle minus its three vertex balls (``rule="sharp"``, the default of these
+functions), or that value raised by the vertices' double-cone collision regions
+(``rule="cone"``, the default of :class:`~ebcage.options.ComplexOptions` and so of
+``synthesize``).  H2 pairs are read off by union-find on the dual graph, in the compiled
+core.  "What the numbers mean" (sections 4 and 5, in the docs) says why each is sound.
 """
 
 from __future__ import annotations
@@ -106,10 +108,12 @@ class VoidPairs:
 
     @property
     def persistence(self) -> np.ndarray:
+        """Birth minus death of each pair."""
         return self.birth - self.death
 
     @property
     def complete(self) -> np.ndarray:
+        """Which pairs never close: voids born inside the alpha shape (complete cages)."""
         return np.isinf(self.birth)
 
     def __len__(self) -> int:

@@ -1,4 +1,4 @@
-"""Push-grasp synthesis (notes section 6): a sweep of push directions over one complex.
+"""Push-grasp synthesis (the push-grasps tutorial of the docs): a sweep of push directions over one complex.
 
 A gripper pushing the part at constant velocity along v (quasi-static, Coulomb
 friction with the table) presses the part back with a force of at most

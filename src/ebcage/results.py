@@ -46,13 +46,16 @@ class Cage:
 
     @property
     def complete(self) -> bool:
+        """Whether the cage is complete: no escape at any energy (``energy`` is infinite)."""
         return math.isinf(self.energy)
 
     @property
     def persistence(self) -> float:
+        """Birth minus death of the cage's void in the diagram."""
         return self.birth - self.death
 
     def to_dict(self) -> Dict[str, Any]:
+        """The cage as plain JSON types (one entry of a result file's ``cages``)."""
         fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
         d = {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
              "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
@@ -82,9 +85,11 @@ class Result:
 
     @property
     def best(self) -> Optional[Cage]:
+        """The cage of highest certified energy (``None`` without cages)."""
         return self.cages[0] if self.cages else None
 
     def to_dict(self) -> Dict[str, Any]:
+        """The result as plain JSON types: the result file (see "File formats" in the docs)."""
         p = self.parameters
         d: Dict[str, Any] = {
             "ebcage": __version__,
@@ -197,6 +202,7 @@ class Result:
             return None
 
     def summary(self, top: int = 5) -> str:
+        """The summary ``ebcage synth`` prints: the run in one line, then the ``top`` best cages."""
         top = check_int(top, "top", 0)
         lines = [f"{self.scene.name}: {len(self.cages)} cage(s) from {self.parameters['samples']} samples "
                  f"({self.stats['colliding']} in collision) in {self.timings['total']:.2f} s"]
@@ -233,6 +239,7 @@ class PushCage(Cage):
         return self.energy / self.force
 
     def to_dict(self) -> Dict[str, Any]:
+        """The cage as plain JSON types, with its push direction, angle and normalised energy."""
         d = super().to_dict()
         d.update(direction=[float(v) for v in self.direction], angle=float(self.angle),
                  normalized_energy=None if self.complete else float(self.normalized_energy),

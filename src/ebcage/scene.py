@@ -164,6 +164,7 @@ class Potential:
         return cls("push", direction=d["direction"], force=d.get("force", 1.0))
 
     def to_dict(self) -> Dict[str, Any]:
+        """The potential as the ``potential`` object of a scene file."""
         if self.kind == "gravity":
             return {"kind": "gravity", "g": self.g}
         if self.kind == "push":
@@ -369,6 +370,7 @@ class Scene:
         return {"object": obj, "gripper": {"polygons": polys}}
 
     def to_dict(self) -> Dict[str, Any]:
+        """The scene as plain JSON types: a scene file (its original and source too, when it has them)."""
         geom = self._geometry_dict()
         geom["object"]["mass"] = self.mass
         if self.reference is not None:
@@ -381,6 +383,7 @@ class Scene:
         return d
 
     def with_potential(self, potential: Potential) -> "Scene":
+        """The same part and gripper under another potential (a new scene; this one is unchanged)."""
         original = None if self.original is None else self.original.with_potential(potential)
         return Scene(self.polygon, self.gripper, potential, self.mass, self.name, holes=self.holes,
                      gripper_holes=self.gripper_holes, reference=self.reference, original=original,
@@ -416,14 +419,17 @@ class Scene:
 
     @cached_property
     def object_diameter(self) -> float:
+        """The part's diameter (largest distance between two of its vertices)."""
         return diameter(self.polygon)
 
     @cached_property
     def gripper_diameter(self) -> float:
+        """The gripper's diameter (largest distance between two of its vertices)."""
         return diameter(np.concatenate(self.gripper))
 
     @cached_property
     def gripper_center(self) -> np.ndarray:
+        """The centre of the gripper's bounding box."""
         pts = np.concatenate(self.gripper)
         return (pts.min(0) + pts.max(0)) / 2.0
 

@@ -247,7 +247,7 @@ class CageComplex:
 
     def _find_witnesses(self, nodes: np.ndarray, node_tets: np.ndarray) -> int:
         """Collision-free points inside the certified node tetrahedra whose centroid collides
-        (notes: a void of thin free space can have all its centroids in collision).  Updates
+        (a void of thin free space can have all its centroids in collision).  Updates
         the node points; returns how many were found.
         """
         nodes = nodes[self.graph.node_certified[nodes]]
@@ -272,6 +272,9 @@ class CageComplex:
 
     @property
     def stats(self) -> Dict[str, Any]:
+        """Counts of the complex: samples, points, tetrahedra, dual nodes and edges, the periodic
+        identification's misses, witnesses, the sampling region and the refinement rounds.
+        """
         return {"colliding": self.colliding, "lifted_points": int(len(self.lifted.points)),
                 "hidden_points": self.complex.hidden_points,
                 "tetrahedra": int(len(self.complex.tets)), "nodes": int(len(self.graph.node_tet)),
@@ -361,8 +364,8 @@ class CageComplex:
     def escape_lower_bound(self, pose: Sequence[float], scene: Optional[Scene] = None,
                            rule: Optional[str] = None, slices: bool = True) -> float:
         """Certified lower bound on the minimum escape energy of a collision-free ``pose``:
-        the level at which its tetrahedron first joins the outside, minus P(pose) (notes
-        section 4), or, if higher and ``slices`` (and ``options.slices``), the slice
+        the level at which its tetrahedron first joins the outside, minus P(pose), or, if
+        higher and ``slices`` (and ``options.slices``), the slice
         certificate's with its slabs split where this pose's escape is decided; ``inf`` for a
         complete cage, 0 when nothing can be certified.
         """

@@ -457,6 +457,7 @@ def _die_with_parent(ppid: int) -> None:
 
 
 def stamp(out: Dict[str, Any]) -> Dict[str, Any]:
+    """Give a job's outcome its attempt id and finishing time (in place; returned for chaining)."""
     out["row"]["attempt_id"] = uuid.uuid4().hex[:12]
     out["row"]["finished_at"] = time.time()
     return out

@@ -63,9 +63,11 @@ class BatchRun:
     interrupted: bool = False
 
     def table(self):
+        """The jobs table of the results folder (a pandas DataFrame, :func:`load`)."""
         return load(self.out)
 
     def cages(self):
+        """The cages table of the results folder (a pandas DataFrame, :func:`load_cages`)."""
         return load_cages(self.out)
 
 

@@ -123,26 +123,32 @@ class Job:
 
     @property
     def part(self) -> Optional[str]:
+        """The job's part spec as resolved (``None`` for a whole-scene job)."""
         return self.content["part"]
 
     @property
     def gripper(self) -> Optional[str]:
+        """The job's gripper spec as resolved (``None`` for a whole-scene job)."""
         return self.content["gripper"]
 
     @property
     def potential(self) -> Optional[str]:
+        """The job's potential spec (``None`` for a whole-scene job)."""
         return self.content["potential"]
 
     @property
     def scene(self) -> Optional[str]:
+        """The job's scene file or built-in name, for a whole-scene job (else ``None``)."""
         return self.content["scene"]
 
     def to_dict(self) -> Dict[str, Any]:
+        """The job as plain JSON types (its entry in ``batch.json``)."""
         return {"id": self.id, "seed": self.seed, "content": self.content, "params": self.params,
                 "base_dir": self.base_dir, "entry": self.entry}
 
     @classmethod
     def from_dict(cls, d: Dict[str, Any]) -> "Job":
+        """The job of a :meth:`to_dict` dictionary."""
         return cls(id=d["id"], seed=d["seed"], content=d["content"], params=d.get("params", {}),
                    base_dir=d.get("base_dir", "."), entry=d.get("entry", {}))
 
@@ -379,6 +385,7 @@ class BatchSpec:
 
     @property
     def analysis_settings(self) -> Dict[str, Dict[str, Any]]:
+        """The settings of each analysis the batch runs (``upper``, ``simulate``, ``push``), defaults filled in."""
         return {a: dict(ANALYSIS_SETTINGS[a], **self.data.get(a, {})) for a in self.data["analyses"]
                 if a in ANALYSIS_SETTINGS}
 
@@ -432,6 +439,7 @@ class BatchSpec:
 
     @property
     def grid_keys(self) -> List[str]:
+        """The grid's keys, in the batch file's order (one column each in the jobs table)."""
         return list(self.data["grid"])
 
 

@@ -158,6 +158,7 @@ class Store:
                 self.columns[key] = _grid_type(values)
 
     def close(self) -> None:
+        """Release the results folder's lock (also on leaving a ``with`` block)."""
         if not self._lock.closed:
             fcntl.flock(self._lock, fcntl.LOCK_UN)
             self._lock.close()
@@ -169,6 +170,7 @@ class Store:
         self.close()
 
     def write_manifest(self, spec_data: Dict[str, Any], base_dir: str, jobs: List[Dict[str, Any]]) -> None:
+        """Write ``batch.json``: the batch as run (its spec, base folder and every job), atomically."""
         doc = {"ebcage": __version__, "name": spec_data.get("name"), "spec": spec_data, "base_dir": base_dir,
                "jobs": jobs}
         write_text_atomic(self.root / "batch.json", json.dumps(doc, indent=1) + "\n", follow_links=False)

@@ -108,6 +108,7 @@ class UrdfGripper:
         self.set({})
 
     def limits(self, joint: str) -> tuple:
+        """The joint's (lower, upper) limits; infinite where the URDF gives none or the joint is continuous."""
         lim = self.joints[joint].limit
         lo = -np.inf if lim is None or lim.lower is None else float(lim.lower)
         hi = np.inf if lim is None or lim.upper is None else float(lim.upper)
@@ -134,6 +135,7 @@ class UrdfGripper:
             pose(link)
 
     def joint_value(self, j: Any) -> float:
+        """The value of a joint as set: 0 for fixed joints, the leader's through its mimic rule."""
         if j.type == "fixed":
             return 0.0
         if j.mimic is not None:
@@ -144,6 +146,7 @@ class UrdfGripper:
         return self.values.get(j.name, 0.0)
 
     def link_shapes(self, link: str) -> List[Shape]:
+        """The link's footprint: its geometry placed by forward kinematics, projected or cut at ``height``."""
         from ._types import shapes_from_shapely
         from .meshes import section, silhouette
         T = self.poses[link]
@@ -186,6 +189,7 @@ class UrdfGripper:
         return groups
 
     def shapes(self) -> List[Shape]:
+        """The footprints of every link with geometry: the gripper's polygons at the joint values set."""
         out: List[Shape] = []
         for link in self.geometry:
             out += self.link_shapes(link)
@@ -195,6 +199,7 @@ class UrdfGripper:
         return out
 
     def gap(self, fingers: List[List[str]]) -> float:
+        """The narrowest distance between the fingers' footprints (each finger a group of links, :meth:`fingers`)."""
         import shapely
         polys = []
         for group in fingers:

@@ -206,18 +206,22 @@ class GraspSuccess:
 
     @property
     def trials(self) -> int:
+        """Poses drawn."""
         return int(len(self.success))
 
     @property
     def successes(self) -> int:
+        """Poses certified to succeed."""
         return int(np.count_nonzero(self.success))
 
     @property
     def probability(self) -> float:
+        """The share of certified successes (0 without trials)."""
         return self.successes / self.trials if self.trials else 0.0
 
     @property
     def interval(self) -> Tuple[float, float]:
+        """The 95 % Wilson interval of the probability."""
         return wilson_interval(self.successes, self.trials)
 
     @property
@@ -233,6 +237,7 @@ class GraspSuccess:
                 "success": self.successes}
 
     def to_dict(self) -> Dict[str, Any]:
+        """The estimate as plain JSON types (what ``ebcage robustness --out`` writes)."""
         lo, hi = self.interval
         return {"scene": self.scene.to_dict(), "nominal": [float(v) for v in self.nominal],
                 "sigma": None if self.sigma is None else [float(v) for v in self.sigma],
@@ -242,9 +247,11 @@ class GraspSuccess:
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
     def to_json(self, path=None) -> str:
+        """The estimate as JSON text, also written to ``path`` (atomically) when one is given."""
         return json_text(self.to_dict(), path)
 
     def summary(self) -> str:
+        """A few lines: the success probability with its 95 % interval and the failures by reason."""
         lo, hi = self.interval
         c = self.counts
         x, y, th = self.nominal

@@ -267,6 +267,7 @@ class StudyResult:
 
     @property
     def best_spec(self) -> Optional[str]:
+        """The best design as a gripper spec (``NAME:key=value,...``), ``None`` before any feasible trial."""
         p = self.problem
         return None if self.best_params is None else gripper_spec(p.gripper, {**p.fixed, **self.best_params})
 
@@ -304,6 +305,7 @@ class StudyResult:
             return {}
 
     def summary(self) -> str:
+        """A few lines: the trials run, the best design and its objective."""
         head = f"{self.problem.gripper}: {len(self.study.trials)} trial(s), {self.evaluated} evaluated now " \
                f"in {self.seconds:.1f} s"
         if self.best_params is None:

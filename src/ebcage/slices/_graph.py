@@ -544,8 +544,10 @@ class SliceGraph:
 
     @property
     def slabs(self) -> int:
+        """Slabs of angles the turn is cut into."""
         return len(self.edges) - 1
 
     @property
     def triangles(self) -> int:
+        """Triangles of the free slices over every slab."""
         return int(sum(len(sl.triangles) for sl in self._slabs))
