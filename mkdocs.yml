@@ -31,6 +31,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - scripts/griffe_sphinx_roles.py:SphinxRoles   # :func:`x` in docstrings -> links
             docstring_style: numpy
             show_source: false
             show_root_heading: true

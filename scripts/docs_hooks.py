@@ -30,11 +30,6 @@ NOT_IN_API = {"cli": "the command line has its own reference, written from the p
               "examples": "scripts that draw the figures of the docs (`python -m ebcage.examples.NAME`)",
               "__main__": "`python -m ebcage`, the command line"}
 
-#: Files written by these hooks (path inside docs/): the link checks treat them as present.
-GENERATED_PAGES = ("reference/cli.md",)
-GENERATED_IMAGES = ("images/architecture.svg",)
-
-
 # --- the command-line reference -------------------------------------------------------------
 
 def _subparsers(parser: argparse.ArgumentParser) -> Optional[argparse._SubParsersAction]:
@@ -135,10 +130,9 @@ def api_index_markdown() -> str:
 
 
 def api_room_markdown(room: str, modules: List[str]) -> str:
-    blocks = [f"# ebcage.{room}\n"]
-    for i, mod in enumerate(modules):
-        blocks.append(f"::: {mod}\n    options:\n      heading_level: 2\n")
-    return "\n".join(blocks)
+    """A room's page: its own module's heading is the page's title, its submodules' are sections."""
+    return "\n".join(f"::: {mod}\n    options:\n      heading_level: {1 if i == 0 else 2}\n"
+                     for i, mod in enumerate(modules))
 
 
 # --- the architecture drawing ---------------------------------------------------------------
@@ -240,14 +234,19 @@ def on_config(config: Any) -> Any:
     return config
 
 
-def on_files(files: Any, config: Any) -> Any:
-    from mkdocs.structure.files import File
+def generated_files() -> Dict[str, str]:
+    """Every file the build writes from the code: path inside docs/ -> its text."""
     generated = {"reference/cli.md": cli_markdown(), "reference/api.md": api_index_markdown(),
                  "images/architecture.svg": architecture_svg()}
     # the JSON Schemas that the file-formats page links to, copied from the package's data
     generated.update({f"reference/schemas/{f.name}": f.read_text(encoding="utf-8")
                       for f in sorted((PACKAGE / "data" / "schemas").glob("*.json"))})
     generated.update({f"reference/api/{room}.md": api_room_markdown(room, mods) for room, mods in api_rooms().items()})
-    for path, content in generated.items():
+    return generated
+
+
+def on_files(files: Any, config: Any) -> Any:
+    from mkdocs.structure.files import File
+    for path, content in generated_files().items():
         files.append(File.generated(config, path, content=content))
     return files

@@ -12,6 +12,7 @@ before the blocks after it run.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import resource
@@ -41,14 +42,11 @@ EXEMPT: Dict[str, str] = {
     ".venv/bin/python -m benchmarks.": "benchmarks take minutes; tests/test_bench_compare.py covers the checks",
     "dask scheduler": "starts a cluster on another machine's address (10.0.0.1)",
     "dask worker": "needs the scheduler above",
-    "ebcage batch": "the batch tutorial's batch.yaml has 24 jobs of 50k-200k samples (minutes); "
-                    "test_batch_file_in_readme_is_valid checks it, tests/test_batch_*.py run batches",
+    "ebcage batch batch.yaml --out results/ --scheduler": "needs the scheduler above",
 }
 
 #: Python blocks that are not run, by a string they contain, with the reason.
-EXEMPT_PYTHON: Dict[str, str] = {
-    "ebcage.batch.run(": "runs the batch file above twice (see the `ebcage batch` exemption)",
-}
+EXEMPT_PYTHON: Dict[str, str] = {}
 
 FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```\s*$", re.S | re.M)
 EXITS = re.compile(r"#\s*exits\s+(\d+)\s*$")
@@ -178,14 +176,14 @@ def test_slugs_follow_the_sites_rules() -> None:
     assert site_slug("Errors, limits & exit codes") == "errors-limits-exit-codes"
 
 
+@functools.lru_cache(maxsize=None)
 def generated() -> set:
     """Paths (inside docs/) that the site build writes from the code (scripts/docs_hooks.py)."""
     import importlib.util
     spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "scripts" / "docs_hooks.py")
     hooks = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(hooks)  # type: ignore[union-attr]
-    return set(hooks.GENERATED_PAGES) | set(hooks.GENERATED_IMAGES) | \
-        {"reference/api.md", *(f"reference/schemas/{f.name}" for f in (ROOT / "src/ebcage/data/schemas").glob("*"))}
+    return set(hooks.generated_files())
 
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
@@ -273,6 +271,23 @@ def test_help_texts_cite_no_private_notes() -> None:
         assert not re.search(r"\bnotes\b", p.format_help()), f"ebcage {name} --help cites the notes"
 
 
+def runnable(page: Path) -> List[str]:
+    """The shell commands and Python blocks of a page that are run (not exempt)."""
+    out = []
+    for lang, text, _ in blocks(page):
+        if lang == "sh":
+            out += [c for c, _ in shell_commands(text) if not exemption(c)]
+        elif lang == "python" and not any(s in text for s in EXEMPT_PYTHON):
+            out.append(text)
+    return out
+
+
+def test_the_pages_blocks_are_found() -> None:
+    counts = {name(p): len(runnable(p)) for p in PAGES}
+    assert sum(counts.values()) >= 40, counts
+    assert counts["README.md"] >= 3 and counts["docs/getting-started.md"] >= 10, counts
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize("page", PAGES, ids=name)
@@ -315,9 +330,7 @@ def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch:
           f"{sum(c for _, c, _ in timings):.1f} s CPU; the longest (wall, CPU):")
     for wall, cpu, what in sorted(timings, key=lambda r: -r[1])[:10]:
         print(f"{wall:7.2f} s {cpu:7.2f} s  {what[:110]}")
-    runnable = [b for lang, b, _ in blocks(page) if lang in ("sh", "python")]
-    assert ran or not runnable or all(exemption(c) for b in runnable for c, _ in shell_commands(b)), \
-        f"{where}'s blocks were not found"
+    assert ran == len(runnable(page)), f"{where}: {ran} blocks and commands ran, not {len(runnable(page))}"
     assert not failures, "\n\n".join(failures)
 
 
