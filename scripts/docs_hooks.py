@@ -30,6 +30,14 @@ NOT_IN_API = {"cli": "the command line has its own reference, written from the p
               "examples": "scripts that draw the figures of the docs (`python -m ebcage.examples.NAME`)",
               "__main__": "`python -m ebcage`, the command line"}
 
+def _importable() -> None:
+    """Make ``import ebcage`` work: the installed package, else this checkout's sources."""
+    try:
+        import ebcage  # noqa: F401
+    except ImportError:
+        sys.path.insert(0, str(ROOT / "src"))
+
+
 # --- the command-line reference -------------------------------------------------------------
 
 def _subparsers(parser: argparse.ArgumentParser) -> Optional[argparse._SubParsersAction]:
@@ -58,7 +66,7 @@ def _option_rows(parser: argparse.ArgumentParser) -> List[Tuple[str, str]]:
 
 def cli_markdown() -> str:
     """The command-line reference, from the parser itself."""
-    sys.path.insert(0, str(ROOT / "src"))
+    _importable()
     from ebcage.cli import build_parser
     parser = build_parser()
     sub = _subparsers(parser)
@@ -112,7 +120,7 @@ def api_rooms() -> Dict[str, List[str]]:
 
 
 def api_index_markdown() -> str:
-    sys.path.insert(0, str(ROOT / "src"))
+    _importable()
     import ebcage
     lazy = dict(ebcage._LAZY, library="library")
     rows = "".join(f"| [`ebcage.{n}`][ebcage.{m}.{n}] | [`ebcage.{m}`](api/{m.split('.')[0]}.md) |\n"
