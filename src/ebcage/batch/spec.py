@@ -62,7 +62,13 @@ ANALYSIS_SETTINGS = {
 CLUSTER_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster", "lsf": "LSFCluster",
                  "htcondor": "HTCondorCluster", "oar": "OARCluster", "moab": "MoabCluster"}
 TOP_KEYS = ("name", "seed", "replicates", "parts", "grippers", "potentials", "scenes", "grid", "options",
-            "analyses", "push", "upper", "simulate", "cluster", "out", "job_timeout")
+            "analyses", "push", "upper", "simulate", "cluster", "out", "job_timeout", "max_jobs")
+#: Jobs a batch may expand to unless its ``max_jobs`` allows more (counted before any is built).
+DEFAULT_MAX_JOBS = 100_000
+#: A batch file larger than this is refused before it is read.
+MAX_BATCH_BYTES = 8 << 20
+#: Nodes a YAML batch file may expand to, its aliases followed (an alias bomb is refused unbuilt).
+MAX_YAML_NODES = 1_000_000
 
 
 def _default_options() -> Dict[str, Any]:
@@ -102,6 +108,38 @@ def _digest(path: Path, what: str) -> Optional[str]:
         return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
     except OSError:
         return None
+
+
+def _safe_yaml(yaml: Any, text: str, name: str) -> Any:
+    """``yaml.safe_load(text)``, refused when its aliases would expand it beyond
+    :data:`MAX_YAML_NODES` nodes (counted on the node graph, each shared node once per use,
+    before any Python object is built).
+    """
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        sizes: Dict[int, int] = {}
+
+        def size(node: Any) -> int:
+            known = sizes.get(id(node))
+            if known is not None:
+                return known
+            sizes[id(node)] = 1  # a recursive alias counts once (safe_load builds it as a cycle)
+            total = 1
+            if isinstance(node, yaml.SequenceNode):
+                total += sum(size(v) for v in node.value)
+            elif isinstance(node, yaml.MappingNode):
+                total += sum(size(k) + size(v) for k, v in node.value)
+            sizes[id(node)] = min(total, MAX_YAML_NODES + 1)
+            return sizes[id(node)]
+        if size(root) > MAX_YAML_NODES:
+            raise ParameterError(f"{name}: the YAML expands to more than {MAX_YAML_NODES:,} values through its "
+                                 "anchors and aliases; refusing it")
+        return loader.construct_document(root)
+    finally:
+        loader.dispose()
 
 
 def _canonical(obj: Any) -> str:
@@ -235,7 +273,10 @@ class BatchSpec:
     @classmethod
     def from_file(cls, path: Union[str, Path]) -> "BatchSpec":
         """Read a YAML (``.yaml``/``.yml``) or JSON batch file; errors are one line."""
-        p = Path(path)
+        p = check_input_file(path, "batch file")
+        if p.stat().st_size > MAX_BATCH_BYTES:
+            raise ParameterError(f"batch file {str(p)!r} is {p.stat().st_size / 1e6:.0f} MB, above the "
+                                 f"{MAX_BATCH_BYTES >> 20} MB a batch file may have")
         if p.suffix.lower() in (".yaml", ".yml"):
             try:
                 import yaml
@@ -245,8 +286,12 @@ class BatchSpec:
                 text = p.read_text(encoding="utf-8")
             except OSError as e:
                 raise SceneError(f"cannot read batch file {str(p)!r}: {e.strerror}") from None
+            except UnicodeDecodeError as e:
+                raise SceneError(f"{p.name}: not a UTF-8 text file (byte {e.start})") from None
             try:
-                data = yaml.safe_load(text)
+                data = _safe_yaml(yaml, text, p.name)
+            except RecursionError:
+                raise SceneError(f"{p.name}: YAML nested too deeply") from None
             except yaml.YAMLError as e:
                 mark = getattr(e, "problem_mark", None)
                 where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
@@ -341,6 +386,8 @@ class BatchSpec:
             out["out"] = d["out"]
         if d.get("job_timeout") is not None:
             out["job_timeout"] = check_number(d["job_timeout"], "job_timeout", positive=True)
+        if "max_jobs" in d:
+            out["max_jobs"] = check_int(d["max_jobs"], "max_jobs", 1)
         spec = cls(out, base_dir)
         spec.jobs()  # file references and grid parameters are checked here, once
         return spec
@@ -395,13 +442,22 @@ class BatchSpec:
         self._digests: Dict[str, Optional[str]] = {}
         grid = d["grid"]
         keys = list(grid)
+        parts = self._files(d["parts"], "parts") if "parts" in d else []
+        grippers = self._files(d["grippers"], "grippers") if "parts" in d else []
+        scene_files = self._files(d["scenes"], "scenes") if "scenes" in d else []
+        # counted before anything is built: replicates x grid x (parts x grippers x potentials + scenes)
+        n_combos = math.prod(len(v) for v in grid.values())
+        n_scenes = len(parts) * len(grippers) * len(d["potentials"]) + len(scene_files)
+        n_jobs = d["replicates"] * n_combos * n_scenes
+        limit = d.get("max_jobs", DEFAULT_MAX_JOBS)
+        if n_jobs > limit:
+            raise ParameterError(f"batch: {n_jobs:,} jobs ({d['replicates']} replicate(s) x {n_combos:,} grid "
+                                 f"combination(s) x {n_scenes} scene(s)) exceed max_jobs={limit:,}; set max_jobs in "
+                                 "the batch file to allow them")
         combos = list(itertools.product(*(grid[k] for k in keys))) if keys else [()]
         scenes: List[Tuple[Optional[str], Optional[str], Optional[str], Optional[str]]] = []
-        if "parts" in d:
-            parts, grippers = self._files(d["parts"], "parts"), self._files(d["grippers"], "grippers")
-            scenes += [(p, g, pot, None) for p in parts for g in grippers for pot in d["potentials"]]
-        if "scenes" in d:
-            scenes += [(None, None, None, s) for s in self._files(d["scenes"], "scenes")]
+        scenes += [(p, g, pot, None) for p in parts for g in grippers for pot in d["potentials"]]
+        scenes += [(None, None, None, s) for s in scene_files]
         base_options = dict(_default_options(), **d["options"])
         jobs: Dict[str, Job] = {}
         for (part, gripper, potential, scene), combo, rep in itertools.product(

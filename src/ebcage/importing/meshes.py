@@ -12,17 +12,22 @@ Options (lengths in metres; ``units`` is what the file's numbers are: ``m``, ``m
 ``in``; a warning flags sizes that look implausible for the units given):
 
 - part: ``stable_pose`` (index, most probable first; default 0), ``section_height``,
-  ``units``, ``density`` (kg/m^3, default 1000) or ``mass`` (kg), ``max_vertices``;
-- gripper: ``height`` (section; default: projection), ``units``, ``max_vertices``.
+  ``units``, ``density`` (kg/m^3, default 1000) or ``mass`` (kg), ``max_vertices``, ``max_faces``;
+- gripper: ``height`` (section; default: projection), ``units``, ``max_vertices``, ``max_faces``.
+
+``max_faces`` (default :data:`DEFAULT_MAX_FACES`; 0: no limit) bounds the work: a mesh with more
+faces is refused before it is parsed (see :func:`load_mesh`).
 
 The part is centred at its area centroid (the pose reference point), like the library parts.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import warnings
 from pathlib import Path
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -49,20 +54,128 @@ def _trimesh():
     return trimesh
 
 
-def load_mesh(path: Path, scale: float = 1.0, what: str = "mesh") -> Any:
-    """A trimesh.Trimesh from a file (scenes are concatenated), scaled to metres."""
+#: Mesh files larger than this are refused before parsing (a 100,000-face binary STL is 5 MB).
+MAX_MESH_BYTES = 128 << 20
+#: Faces a mesh may have unless the file's ``max_faces`` option allows more (the footprint's
+#: union grows with them; 100,000 faces take seconds).
+DEFAULT_MAX_FACES = 100_000
+#: Coordinates beyond this (metres, after ``units``) are no part or gripper.
+MAX_COORDINATE = 1e4
+
+
+def _stream_count(path: Path, needle: bytes) -> int:
+    """Occurrences of ``needle`` in a file, read in chunks (a count, no parse)."""
+    n, tail = 0, b""
+    with open(path, "rb") as f:
+        while True:
+            chunk = f.read(1 << 22)
+            if not chunk:
+                return n
+            block = tail + chunk
+            n += block.count(needle)
+            tail = block[-(len(needle) - 1):] if len(needle) > 1 else b""
+
+
+def _declared_faces(path: Path) -> Optional[int]:
+    """The face count a mesh file declares or holds, read without parsing it (None: unknown)."""
+    suffix = path.suffix.lower()
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(4096)
+    if suffix == ".stl":
+        if len(head) >= 84:
+            n = int.from_bytes(head[80:84], "little")
+            if size == 84 + 50 * n:
+                return n  # binary
+        if not head.lstrip().lower().startswith(b"solid"):
+            raise SceneError("a truncated or corrupt binary STL (its size does not match its face count)")
+        return _stream_count(path, b"endfacet")
+    if suffix == ".ply":
+        m = re.search(rb"element\s+face\s+(\d+)", head)
+        return int(m.group(1)) if m else None
+    if suffix == ".off":
+        lines = [ln.strip() for ln in head.splitlines() if ln.strip() and not ln.strip().startswith(b"#")]
+        if lines and lines[0].upper().endswith(b"OFF"):
+            counts = (lines[0][3:].split() or (lines[1].split() if len(lines) > 1 else []))
+            try:
+                return int(counts[1])
+            except (IndexError, ValueError):
+                return None
+        return None
+    if suffix == ".obj":
+        return _stream_count(path, b"\nf ") + _stream_count(path, b"\nf\t")  # (a face on line 1 is not counted)
+    return None
+
+
+def _resolver(path: Path, geometry_only: bool) -> Any:
+    """What trimesh may read beside a mesh: for glTF the buffers (regular files of reasonable
+    size beside it, recorded as inputs); for the others nothing (materials and textures are not
+    geometry).
+    """
+    from trimesh.resolvers import FilePathResolver
+
+    class Checked(FilePathResolver):
+        def get(self, name: str) -> bytes:
+            if geometry_only:
+                raise FileNotFoundError(name)  # trimesh then goes on without the material
+            target = self.absolute(name.strip())
+            check_input_file(target, f"file referenced by {path.name!r}:")
+            if target.stat().st_size > MAX_MESH_BYTES:
+                raise SceneError(f"file {name!r} referenced by {path.name!r} is too large")
+            note_input(target)
+            return target.read_bytes()
+
+        def namespaced(self, namespace: str) -> "Checked":
+            return Checked(os.path.join(self.parent, namespace))
+    return Checked(str(path))
+
+
+def load_mesh(path: Path, scale: float = 1.0, what: str = "mesh", max_faces: Optional[int] = None) -> Any:
+    """A trimesh.Trimesh from a file (scenes are concatenated), scaled to metres.
+
+    The budgets are checked before the file is parsed: a regular file (never a FIFO or device) of
+    at most :data:`MAX_MESH_BYTES`, with at most ``max_faces`` faces (default
+    :data:`DEFAULT_MAX_FACES`; the count the file declares, then the one read); an OBJ's
+    materials and textures are not opened, a glTF's buffers only if they are regular files.
+    Coordinates beyond :data:`MAX_COORDINATE` metres are refused.
+    """
     trimesh = _trimesh()
     check_input_file(path, f"{what} file")
     note_input(path)
+    budget = DEFAULT_MAX_FACES if max_faces is None else max_faces
+    size = path.stat().st_size
+    if size > MAX_MESH_BYTES:
+        raise SceneError(f"{what}: {path.name!r} is {size / 1e6:.0f} MB, above the {MAX_MESH_BYTES >> 20} MB "
+                         "a mesh may have; simplify it")
     try:
-        mesh = trimesh.load(str(path), force="mesh")
+        declared = _declared_faces(path)
+    except SceneError as e:
+        raise SceneError(f"{what}: {path.name!r}: {e}") from None
+    except OSError as e:
+        raise SceneError(f"{what}: cannot read mesh {path.name!r}: {e.strerror}") from None
+    over = f"faces, more than max_faces={budget}; simplify the mesh or raise max_faces"
+    if budget and declared is not None and declared > budget:
+        raise SceneError(f"{what}: {path.name!r} has {declared} {over}")
+    resolver = _resolver(path, geometry_only=path.suffix.lower() not in (".gltf", ".glb"))
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            mesh = trimesh.load(str(path), force="mesh", resolver=resolver)
+    except EbcageError as e:
+        raise SceneError(f"{what}: {e}") from None
     except Exception as e:  # trimesh raises many kinds on corrupt files
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise SceneError(f"{what}: cannot read mesh {path.name!r}: {msg}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise SceneError(f"{what}: {path.name!r} holds no triangles (corrupt or empty mesh)")
+    if budget and len(mesh.faces) > budget:
+        raise SceneError(f"{what}: {path.name!r} has {len(mesh.faces)} {over}")
     if not np.all(np.isfinite(mesh.vertices)):
         raise SceneError(f"{what}: {path.name!r} has non-finite vertex coordinates")
+    reach = float(np.abs(mesh.vertices).max()) * scale
+    if not reach <= MAX_COORDINATE:
+        raise GeometryError(f"{what}: {path.name!r} has coordinates up to {reach:.3g} m (with the units given); "
+                            f"a part or gripper lies within {MAX_COORDINATE:g} m")
     if scale != 1.0:
         mesh.apply_scale(scale)
     return mesh
@@ -159,12 +272,17 @@ def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPar
     density = opts.number("density", positive=True)
     mass = opts.number("mass", positive=True)
     budget = opts.integer("max_vertices")
+    max_faces = opts.integer("max_faces")
     opts.finish()
     if density is not None and mass is not None:
         raise SceneError(f"{opts.label}: give density or mass, not both")
     what = f"object {p.name}"
-    mesh = load_mesh(p, units, what)
-    _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
+    mesh = load_mesh(p, units, what, max_faces)
+    extent = float(np.ptp(mesh.vertices, axis=0).max())
+    _check_size(extent, unit_name, what)
+    if mesh.is_watertight and not abs(float(mesh.volume)) > 1e-9 * extent ** 3:
+        raise GeometryError(f"{what}: the mesh encloses no volume (it is flat), so it has no stable pose; "
+                            "give the part as an outline")
     T, prob = stable_poses(mesh, what)
     if index >= len(T):
         raise SceneError(f"{what}: stable_pose {index} does not exist; the mesh has {len(T)} stable pose(s) "
@@ -220,9 +338,10 @@ def gripper_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> Planar
     units = opts.units()
     height = opts.number("height", positive=True)
     budget = opts.integer("max_vertices")
+    max_faces = opts.integer("max_faces")
     opts.finish()
     what = f"gripper {p.name}"
-    mesh = load_mesh(p, units, what)
+    mesh = load_mesh(p, units, what, max_faces)
     _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
     shapes = silhouette(mesh, what) if height is None else section(mesh, height, what)
     source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name,

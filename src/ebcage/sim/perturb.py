@@ -63,7 +63,7 @@ from ..errors import ParameterError
 from ..scene import Scene
 from .chipmunk import load_pymunk, stepper
 from .model import Model, model_from_json, physics_settings, scene_json, scene_model, trial_rng
-from .pool import Progress, run_chunks
+from .pool import MAX_TRIALS, Progress, run_chunks
 from .statistics import wilson_interval
 from .trajectory import Recorder, Trajectory
 
@@ -326,10 +326,13 @@ def perturb_trials(scene: Scene, pose: Sequence[float], energy: Optional[float],
     """
     scene_model(scene)  # checks the scene (and builds the model once)
     q = _pose(pose)
-    trials = check_int(trials, "trials", 1)
+    trials = check_int(trials, "trials", 1, MAX_TRIALS)
     seed = check_int(seed, "seed", 0)
     jobs = check_int(jobs, "jobs", 1)
     rs, kinetic, absolute = kinetic_energies(energy, ratios)
+    if trials * len(kinetic) > MAX_TRIALS:
+        raise ParameterError(f"trials: {trials} x {len(kinetic)} ratios = {trials * len(kinetic):,} trials, above "
+                             f"the {MAX_TRIALS:,} one run may take")
     s = physics_settings(scene, "perturb", **options)
     check_free(scene, q, s["slop"])
     tasks = [(q, ke, seed, i) for ke in kinetic for i in range(trials)]

@@ -16,7 +16,11 @@ from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tupl
 
 from ..errors import ParameterError
 
-__all__ = ["run_chunks", "Worker", "Progress"]
+__all__ = ["run_chunks", "Worker", "Progress", "MAX_TRIALS"]
+
+#: Trials one call may run (over all its ratios), like the samples' cap: a count checked before
+#: the tasks are built.
+MAX_TRIALS = 10_000_000
 
 #: ``worker(scene_json, tasks, settings) -> results``: a module-level function (picklable).
 Worker = Callable[[str, List[Tuple[Any, ...]], Dict[str, Any]], List[Any]]

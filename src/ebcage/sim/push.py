@@ -34,7 +34,7 @@ from ..scene import Scene
 from .chipmunk import load_pymunk, stepper
 from .model import Model, model_from_json, physics_settings, scene_json, scene_model, trial_rng
 from .perturb import check_free
-from .pool import Progress, run_chunks
+from .pool import MAX_TRIALS, Progress, run_chunks
 from .statistics import wilson_interval
 from .trajectory import Recorder, Trajectory
 
@@ -259,7 +259,7 @@ def push_trials(scene: Scene, pose: Optional[Sequence[float]], direction: Sequen
         cq = check_pose(pose)
         q = (float(cq[0]), float(cq[1]), float(cq[2]))
     v = unit_direction(direction)
-    trials = check_int(trials, "trials", 1)
+    trials = check_int(trials, "trials", 1, MAX_TRIALS)
     seed = check_int(seed, "seed", 0)
     jobs = check_int(jobs, "jobs", 1)
     distance = check_number(distance, "distance", positive=True)
