@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
+import threading
 from typing import TYPE_CHECKING, List, Optional
 
 from .._version import __version__
@@ -35,9 +37,17 @@ def build_parser() -> "Parser":
     return ap
 
 
+def _terminate(signum: int, frame: object) -> None:
+    from .._workers import Terminated
+    raise Terminated()
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     # everything, the imports of the commands included, runs inside the handlers below
     WRITTEN: List[str] = []
+    # SIGTERM ends the run as a Ctrl-C does: workers ended and waited for, outputs complete or absent
+    previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() \
+        else None
     try:
         from .._files import tracking_inputs
         from ._common import WRITTEN, check_outputs
@@ -58,10 +68,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     except BrokenPipeError:  # output piped into e.g. head
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         kept = f"kept {', '.join(WRITTEN)} (complete); nothing else written" if WRITTEN else "no result written"
-        print(f"ebcage: interrupted; {kept}", file=sys.stderr)
-        return 130
+        terminated = type(e).__name__ == "Terminated"
+        print(f"ebcage: {'terminated' if terminated else 'interrupted'}; {kept}", file=sys.stderr)
+        return 143 if terminated else 130
     except MemoryError:
         print("ebcage: error: out of memory; take fewer samples", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

@@ -414,8 +414,8 @@ def simulate_pushes(grasp: GraspSuccess, trials: int = 200, distance: float = 0.
     if jobs == 1:
         kept = [_push_one_pose(t) for t in tasks]
     else:
-        from concurrent.futures import ProcessPoolExecutor
-        with ProcessPoolExecutor(jobs) as ex:
+        from .._workers import process_pool
+        with process_pool(jobs) as ex:
             kept = list(ex.map(_push_one_pose, tasks, chunksize=max(1, len(tasks) // (4 * jobs))))
     sim = np.zeros(n, dtype=bool)
     sim[free_idx] = kept

@@ -25,17 +25,19 @@ and resumes a study kept in an Optuna storage (``sqlite:///study.db``) under its
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
 import warnings
-from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .._checks import check_choice, check_int, check_number, did_you_mean
+from .._workers import process_pool
 from ..errors import ParameterError
 from ..scene import Scene
 from ..synthesis import CageComplex
@@ -383,9 +385,9 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
         for q in left[:todo]:
             study.enqueue_trial(q, skip_if_exists=True)
     dists = _distributions(problem)
-    own = None
+    workers = contextlib.ExitStack()  # a pool of our own ends with the trials (at once if they raise)
     if executor is None and jobs > 1:
-        executor = own = ProcessPoolExecutor(jobs)
+        executor = workers.enter_context(process_pool(jobs))
     parallel = jobs if executor is not None else 1
     evaluated = 0
 
@@ -405,7 +407,7 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
         if progress:
             progress(finished, trials, _best(study)[1])
 
-    try:
+    with workers:
         if executor is None:
             for _ in range(max(0, todo)):
                 t = study.ask(dists)
@@ -427,9 +429,6 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
                     t = pending.pop(f)
                     err = f.exception()
                     tell(t, None if err else f.result(), err)
-    finally:
-        if own is not None:
-            own.shutdown(cancel_futures=True)
     params, value, best = _best(study)
     return StudyResult(problem=problem, study=study, best_params=params, best_value=value, best=best,
                        evaluated=evaluated, seconds=time.perf_counter() - t0)

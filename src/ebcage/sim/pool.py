@@ -2,18 +2,18 @@
 
 The results come back in task order whatever the number of jobs, so a batch does not depend
 on it.  Workers ignore SIGINT (Ctrl-C reaches the whole process group of a terminal): the
-parent alone receives the :class:`KeyboardInterrupt`, terminates the workers at once and
-re-raises it, so nothing is left running and no worker prints a traceback.
+parent alone receives the :class:`KeyboardInterrupt` (or the SIGTERM the command line turns
+into one), terminates the workers at once, waits for them and re-raises it, so nothing is left
+running and no worker prints a traceback (see :mod:`ebcage._workers`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
 import multiprocessing
-import signal
-from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+from .._workers import signals_blocked, worker_init
 from ..errors import ParameterError
 
 __all__ = ["run_chunks", "Worker", "Progress", "MAX_TRIALS"]
@@ -26,19 +26,6 @@ MAX_TRIALS = 10_000_000
 Worker = Callable[[str, List[Tuple[Any, ...]], Dict[str, Any]], List[Any]]
 #: ``progress(done, total)``: called with the number of finished trials.
 Progress = Callable[[int, int], None]
-
-_SIGMASK = hasattr(signal, "pthread_sigmask")
-
-
-def _ignore_interrupts() -> None:
-    """Pool initializer: SIGINT is the parent's to handle.  It was blocked while the worker
-    started (so that a Ctrl-C in that window cannot raise in it); ignoring it discards a
-    pending one, then it is unblocked.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if _SIGMASK:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-
 
 def _call(job: Tuple[int, Worker, str, List[Tuple[Any, ...]], Dict[str, Any]]) -> Tuple[int, List[Any]]:
     index, worker, scene_json, tasks, settings = job
@@ -91,8 +78,8 @@ def run_chunks(worker: Worker, scene_json: str, tasks: Sequence[Tuple[Any, ...]]
     results: List[List[Any]] = [[] for _ in pieces]
     pool = None
     try:
-        with _interrupts_blocked():   # a Ctrl-C meanwhile is raised once the pool exists
-            pool = multiprocessing.get_context().Pool(min(jobs, len(pieces)), initializer=_ignore_interrupts)
+        with signals_blocked():   # a Ctrl-C or SIGTERM meanwhile is raised once the pool exists
+            pool = multiprocessing.get_context().Pool(min(jobs, len(pieces)), initializer=worker_init)
         report(0, total)
         done = 0
         jobs_in = [(i, worker, scene_json, p, settings) for i, p in enumerate(pieces)]
@@ -109,16 +96,3 @@ def run_chunks(worker: Worker, scene_json: str, tasks: Sequence[Tuple[Any, ...]]
         if pool is not None:
             pool.join()
     return [r for part in results for r in part]
-
-
-@contextlib.contextmanager
-def _interrupts_blocked() -> Iterator[None]:
-    """Block SIGINT in this thread (and so in the processes forked or spawned meanwhile)."""
-    if not _SIGMASK:  # pragma: no cover - not POSIX
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)

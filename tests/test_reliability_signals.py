@@ -1,0 +1,66 @@
+"""Issue 25, workers end with their parent: SIGTERM (and SIGINT) to a command running worker
+processes ends every one of them, waited for, before the command exits."""
+
+import sys
+
+import pytest
+
+import ebcage
+from _processes import alive, descendants, signal_when_workers
+from ebcage.library import scenes
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+
+
+@pytest.fixture(scope="module")
+def cup_result(tmp_path_factory):
+    path = tmp_path_factory.mktemp("res") / "cup.json"
+    ebcage.synthesize(scenes.load("cup"), samples=20_000, seed=0).to_json(path)
+    return path
+
+
+def _check(rc, err, workers, word="terminated"):
+    assert rc == (143 if word == "terminated" else 130), err
+    assert f"ebcage: {word}; no result written" in err.strip().splitlines()[-1], err  # after a progress line
+    assert "Traceback" not in err
+    assert [p for p in workers if alive(p)] == []
+
+
+def test_sigterm_to_simulate_ends_its_workers(cup_result, tmp_path):
+    pytest.importorskip("pymunk")
+    rc, err, workers = signal_when_workers(
+        [sys.executable, "-m", "ebcage", "simulate", str(cup_result), "--jobs", "2", "--trials", "100000",
+         "--out", str(tmp_path / "s.json")], workers=2)
+    _check(rc, err, workers)
+    assert not (tmp_path / "s.json").exists()
+
+
+def test_sigint_to_simulate_ends_its_workers(cup_result):
+    pytest.importorskip("pymunk")
+    import signal
+    rc, err, workers = signal_when_workers(
+        [sys.executable, "-m", "ebcage", "simulate", str(cup_result), "--jobs", "2", "--trials", "100000"],
+        workers=2, sig=signal.SIGINT)
+    _check(rc, err, workers, "interrupted")
+
+
+def test_sigterm_to_optimize_ends_its_workers(tmp_path):
+    pytest.importorskip("optuna")
+    rc, err, workers = signal_when_workers(
+        [sys.executable, "-m", "ebcage", "optimize", "--gripper", "parallel-jaw", "--param",
+         "opening=0.11:0.16,finger_length=0.05:0.1", "--part", "hex", "--trials", "50", "--samples", "2000000",
+         "--threads", "1", "--jobs", "2", "--no-bracket", "--out", str(tmp_path / "o")], workers=2)
+    _check(rc, err, workers)
+
+
+def test_the_pool_helper_ends_its_workers_when_the_block_raises():
+    import os
+
+    from ebcage._workers import process_pool
+    with pytest.raises(KeyboardInterrupt):
+        with process_pool(2) as ex:
+            ex.submit(int).result()
+            workers = descendants(os.getpid())
+            assert len(workers) >= 2
+            raise KeyboardInterrupt
+    assert [p for p in workers if alive(p)] == []
