@@ -22,7 +22,7 @@ __all__ = ["main", "build_parser"]
 
 #: The commands' modules, in the order ``ebcage --help`` lists them.
 COMMANDS = ("synth", "demo", "push", "analyze", "sweep", "simulate", "robustness", "batch", "optimize", "report",
-            "import_", "show", "scenes")
+            "studio", "import_", "show", "scenes")
 EXIT_USAGE = 2
 EXIT_SOUNDNESS = 3
 
