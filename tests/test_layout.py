@@ -12,7 +12,7 @@ import pytest
 
 PKG = pathlib.Path(__file__).resolve().parents[1] / "src" / "ebcage"
 MODULES = sorted(p for p in PKG.rglob("*.py"))
-PRESENTATION = ("ebcage.plotting", "ebcage.report")
+PRESENTATION = ("ebcage.plotting", "ebcage.report", "ebcage.studio")
 
 
 def _name(path: pathlib.Path) -> str:
@@ -98,7 +98,8 @@ def test_import_linter_contract_holds():
 def test_import_ebcage_stays_light():
     """Heavy optional dependencies are imported only when used."""
     code = ("import sys, ebcage; heavy = {'trimesh', 'ezdxf', 'svgelements', 'yourdfpy', 'distributed', "
-            "'dask', 'optuna', 'plotly', 'jinja2', 'pyarrow', 'pandas', 'ompl', 'pymunk', 'matplotlib'}; "
+            "'dask', 'optuna', 'plotly', 'jinja2', 'pyarrow', 'pandas', 'ompl', 'pymunk', 'matplotlib', "
+            "'starlette', 'uvicorn'}; "
             "print(sorted(heavy & set(sys.modules)))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip() == "[]"

@@ -17,7 +17,7 @@ Examples
 >>> from ebcage.studio import Engine
 >>> msgs = []
 >>> Engine().run({"object": "hex", "gripper": "four-disc", "potential": "gravity",
-...               "options": {"samples": 5000}}, msgs.append)
+...               "options": {"samples": 5000, "escape_time": 1, "trials": 200}}, msgs.append)
 >>> slices = next(m for m in msgs if m["type"] == "slices")
 >>> slices["cages"][0]["found_by"]
 'slices'

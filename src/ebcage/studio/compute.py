@@ -21,7 +21,7 @@ another cage recomputes only what depends on them.
 Examples
 --------
 >>> msgs = []
->>> Engine().run({"scene": "v-push", "options": {"samples": 4000}}, msgs.append)
+>>> Engine().run({"scene": "v-push", "options": {"samples": 4000, "escape_time": 1, "trials": 200}}, msgs.append)
 >>> [m["type"] for m in msgs]
 ['fields', 'scene', 'slices', 'complex', 'escape', 'robustness', 'done']
 """
@@ -194,11 +194,15 @@ class Engine:
         run.slice_cages = [cages[k] for k in symmetric_duplicates_dropped(cages, run.scene)]
 
     def _pose_slices(self, run: _Run, pose: np.ndarray) -> Optional[float]:
-        """The slices' bound at the pose, the slabs split where its escape is decided."""
+        """The slices' bound at the pose, the slabs split where its escape is decided: the
+        slices' part of ``analyze``'s bound (which is the higher of it and the complex's), so
+        the pose's readout only rises from this stage to the next.
+        """
         if run.slice_graph is None:
             return None
         q = pose[None, :]
-        return float(run.slice_graph.refined_for(q, run.options.complex.slice_rounds).lower_bound(q)[0])
+        graph = SliceGraph(run.scene, run.options.complex.slices)  # its slabs' geometry is cached
+        return float(graph.refined_for(q, run.options.complex.slice_rounds).lower_bound(q)[0])
 
     def _complex(self, run: _Run) -> None:
         if run.result is None:
