@@ -51,7 +51,7 @@ def studio(tmp_path_factory):
     """The studio process on a free port: (url, its working folder)."""
     folder = tmp_path_factory.mktemp("studio")
     cmd = [sys.executable, "-m", "ebcage", "studio", "--object", PART, "--gripper", GRIPPER, "--potential",
-           POTENTIAL, *RUN, "--port", "0", "--no-browser"]
+           POTENTIAL, *RUN, "--pose", "0", "0.02", "0.5235988", "--port", "0", "--no-browser"]
     proc = subprocess.Popen(cmd, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = proc.stdout.readline()
@@ -152,6 +152,15 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     shown = float(browser.find_element(By.ID, "best").text)
     assert shown == pytest.approx(want[0]["energy"], rel=1e-5)
     scene = compose_scene(PART, spec, POTENTIAL)
+    # every panel drawn: the screenshot of the docs
+    for div in ("scene-fig", "cspace", "diagram", "escape"):
+        assert browser.execute_script(f"return document.querySelectorAll('#{div} .main-svg .trace').length") > 0
+    shot = tmp_path / "studio.png"
+    browser.execute_script("window.scrollTo(0, 0)")
+    browser.save_screenshot(str(shot))
+    assert shot.stat().st_size > 10_000
+    if os.environ.get("EBCAGE_UPDATE_DOCS") == "1":
+        shutil.copyfile(shot, ROOT / "docs" / "studio.png")
 
     # the pose through the page's fields: the readout is analyze's bound there
     pose = [round(v, 6) + 0.0 for v in cages[0]["pose"]]
@@ -224,9 +233,3 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     browser.find_element(By.ID, "play").click()
     time.sleep(0.5)
     assert_clean(browser)
-    shot = tmp_path / "studio.png"
-    browser.execute_script("window.scrollTo(0, 0)")
-    browser.save_screenshot(str(shot))
-    assert shot.stat().st_size > 10_000
-    if os.environ.get("EBCAGE_UPDATE_DOCS") == "1":
-        shutil.copyfile(shot, ROOT / "docs" / "studio.png")

@@ -78,12 +78,14 @@ class Worker:
         self._thread.start()
 
     def submit(self, state: Dict[str, Any], emit: Callable[[Dict[str, Any]], None]) -> None:
+        """Run ``state`` next (the request waiting, if any, is dropped; the one running turns stale)."""
         with self._cond:
             self._generation += 1
             self._pending = {"state": state, "emit": emit, "generation": self._generation}
             self._cond.notify()
 
     def close(self) -> None:
+        """Stop the thread once the request running, if any, has stopped."""
         with self._cond:
             self._closed = True
             self._cond.notify()

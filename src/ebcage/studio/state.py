@@ -67,6 +67,7 @@ class RunOptions:
 
     @property
     def samples(self) -> int:
+        """Samples of the complex."""
         return self.complex.samples
 
     def key(self) -> str:
@@ -234,6 +235,7 @@ class StudioState:
 
     @classmethod
     def from_request(cls, d: Mapping[str, Any]) -> "StudioState":
+        """The state of the page's request ``d`` (blank texts read as absent; checked by :meth:`build`)."""
         def text(key: str) -> Optional[str]:
             v = d.get(key)
             return v.strip() if isinstance(v, str) and v.strip() else None
