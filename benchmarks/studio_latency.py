@@ -23,11 +23,13 @@ for label, extra in (("first", {}), ("pose", None)):
     t0 = time.perf_counter()
     seen = {}
     state = {"scene": name}
-    if extra is None:  # the pose moved a little from the best cage's
+    if extra is None:  # the pose moved a little from the best cage's (or the scene's placement)
         best = out["best_pose"]
         state["pose"] = [best[0] + 0.001, best[1] + 0.001, best[2]]
     def emit(m):
         seen.setdefault(m["type"], time.perf_counter() - t0)
+        if m["type"] == "scene":
+            out.setdefault("best_pose", m["pose"])
         if m["type"] == "complex" and m["cages"]:
             out["best_pose"] = m["cages"][0]["pose"]
     eng.run(state, emit)

@@ -173,7 +173,7 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     a = analyze(scene, pose, samples=4000, seed=3, upper=False)
     if a.collision_free:
         assert at["complex"]["pose"]["lower"] == pytest.approx(a.lower, rel=1e-9)
-        assert at["slices"]["pose"]["lower"] <= a.lower
+        assert at["pose"]["pose"]["lower"] <= a.lower
     else:
         assert at["complex"]["pose"]["free"] is False
         assert browser.find_element(By.ID, "pose-bound").text == "in collision"
@@ -230,6 +230,12 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     for div in ("scene-fig", "cspace", "diagram"):
         assert browser.execute_script(f"return document.querySelectorAll('#{div} .main-svg .trace').length") > 0
     assert "%" in browser.find_element(By.ID, "success").text
+    # the figure of what is on screen, as a PNG written by the server
+    set_field(browser, "save-path", "figure.png")
+    browser.find_element(By.CSS_SELECTOR, 'button[data-save="png"]').click()
+    WebDriverWait(browser, WAIT).until(lambda d: (d.execute_script("return document.body.dataset.saved") or "")
+                                       .endswith("figure.png"))
+    assert (folder / "figure.png").read_bytes()[:4] == b"\x89PNG"
     browser.find_element(By.ID, "play").click()
     time.sleep(0.5)
     assert_clean(browser)

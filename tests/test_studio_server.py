@@ -61,7 +61,7 @@ def test_stages_and_synth_equality(client):
         ws.send_text(json.dumps({"type": "run", "id": 1, "state": state}))
         msgs = answer(ws, 1)
     kinds = [m["type"] for m in msgs]
-    assert kinds == ["fields", "scene", "slices", "complex", "escape", "robustness", "done"]
+    assert kinds == ["fields", "scene", "slices", "pose", "complex", "escape", "robustness", "done"]
     by = {m["type"]: m for m in msgs}
     assert by["fields"]["errors"] == {}
     assert [p["name"] for p in by["fields"]["fields"]["gripper"]["params"]][0] == "opening"
@@ -139,6 +139,22 @@ def test_a_newer_request_makes_the_older_stale():
     assert [m["type"] for m in msgs] == ["fields", "scene", "slices"]
 
 
+def test_a_newer_request_over_the_socket_stops_the_older(client):
+    """Two runs in a row: the first is dropped or stops at its next stage; only the second is answered."""
+    with client.websocket_connect("/ws") as ws:
+        ws.send_text(json.dumps({"type": "run", "id": 1, "state": {"scene": "cup", "options": OPTS}}))
+        ws.send_text(json.dumps({"type": "run", "id": 2, "state": {"scene": "v-push", "options": OPTS}}))
+        seen = []
+        while True:
+            m = json.loads(ws.receive_text())
+            seen.append((m.get("id"), m["type"]))
+            if m == {**m, "id": 2, "type": "done"}:
+                break
+    old = [t for i, t in seen if i == 1]
+    assert "complex" not in old and "done" not in old
+    assert [t for i, t in seen if i == 2][-3:] == ["escape", "robustness", "done"]
+
+
 def test_pose_change_reuses_the_run_and_gives_analyze_bound():
     eng = Engine()
     state = {"scene": "v-gravity", "options": OPTS}
@@ -156,7 +172,7 @@ def test_pose_change_reuses_the_run_and_gives_analyze_bound():
     if by["scene"]["free"]:
         assert by["complex"]["pose"]["lower"] == pytest.approx(a.lower, rel=1e-9)
         # the first answer is the slices' part of that bound: the readout only rises
-        assert by["slices"]["pose"]["lower"] <= a.lower
+        assert by["pose"]["pose"]["lower"] <= a.lower
     else:
         assert by["complex"]["pose"]["lower"] is None and not a.collision_free
 

@@ -5,7 +5,7 @@ A request (:class:`~ebcage.studio.state.StudioState`) is answered progressively:
 1. ``fields`` and ``scene``: the field descriptions and their errors, the scene as the report
    draws it, the pose, and the exact configuration-space slice at the pose's angle;
 2. ``slices``: the exact slices' cages and certified energies (:class:`ebcage.slices.SliceGraph`,
-   the same slabs and rounds as the synthesis), and the slices' bound at the pose;
+   the same slabs and rounds as the synthesis), then ``pose``: the slices' bound at the pose;
 3. ``complex``: the synthesis's result (sampled complex and slices, exactly what ``ebcage
    synth`` reports for the same scene and options), its H2 diagram, and the pose's bound
    (what ``ebcage analyze`` reports there);
@@ -23,7 +23,7 @@ Examples
 >>> msgs = []
 >>> Engine().run({"scene": "v-push", "options": {"samples": 4000, "escape_time": 1, "trials": 200}}, msgs.append)
 >>> [m["type"] for m in msgs]
-['fields', 'scene', 'slices', 'complex', 'escape', 'robustness', 'done']
+['fields', 'scene', 'slices', 'pose', 'complex', 'escape', 'robustness', 'done']
 """
 
 from __future__ import annotations
@@ -128,9 +128,12 @@ class Engine:
         run = self._run_of(scene, st.run_options)
         try:
             self._slices(run)
-            pose_slices = self._pose_slices(run, pose) if free else None
             emit({"type": "slices", "cages": _cage_rows([c.to_dict() for c in run.slice_cages or []], scene),
-                  "note": run.slice_note, "pose": _pose_row(pose, free, pose_slices), "seconds": since()})
+                  "note": run.slice_note, "seconds": since()})
+            if stale():
+                return
+            pose_slices = self._pose_slices(run, pose) if free else None
+            emit({"type": "pose", "stage": "slices", "pose": _pose_row(pose, free, pose_slices), "seconds": since()})
             if stale():
                 return
             self._complex(run)

@@ -108,8 +108,12 @@ class Worker:
                 self.engine.run(job["state"], emit, stale)
             except Exception as e:  # never lose the worker: report, log, go on
                 traceback.print_exc(file=sys.stderr)
-                emit({"type": "failure", "message": f"internal error ({type(e).__name__}: {e}); please report it"})
-                emit({"type": "done", "complete": False})
+                try:
+                    emit({"type": "failure", "message": f"internal error ({type(e).__name__}: {e}); "
+                          "please report it"})
+                    emit({"type": "done", "complete": False})
+                except Exception:  # noqa: BLE001 - the page is gone
+                    pass
 
 
 @lru_cache(maxsize=None)
@@ -238,13 +242,18 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
         await websocket.accept()
         loop = asyncio.get_running_loop()
         queue: "asyncio.Queue[Dict[str, Any]]" = asyncio.Queue()
+        closed = threading.Event()
 
         async def sender() -> None:
             while True:
                 await websocket.send_text(data_json(await queue.get()))
 
         def post(msg: Dict[str, Any]) -> None:  # from the worker thread
-            loop.call_soon_threadsafe(queue.put_nowait, msg)
+            if not closed.is_set():
+                try:
+                    loop.call_soon_threadsafe(queue.put_nowait, msg)
+                except RuntimeError:  # the loop has stopped
+                    pass
 
         async def answer(fn: Callable[..., Dict[str, Any]], msg: Dict[str, Any], failed: str) -> None:
             try:
@@ -285,6 +294,7 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
         except WebSocketDisconnect:
             pass
         finally:
+            closed.set()
             send_task.cancel()
 
     @contextlib.asynccontextmanager

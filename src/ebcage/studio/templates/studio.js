@@ -414,11 +414,11 @@
     slices: function (m) {
       S.cages = m.cages; S.stage = 'slices';
       showBest('exact slices', m.seconds);
-      showPose(m.pose, 'exact slices');
       if (m.note) $('best-stage').textContent += ' ' + m.note;
       drawPanels();
       setStatus('computing: sampled complex...');
     },
+    pose: function (m) { showPose(m.pose, 'exact slices'); },
     complex: function (m) {
       S.cages = m.cages; S.stage = 'complex';
       showBest('slices and complex', m.seconds);
