@@ -96,3 +96,4 @@ nav:
       - File formats: reference/file-formats.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
+  - Changelog: changelog.md

@@ -6,6 +6,7 @@ from the code, so that they can never drift from it.
   found by walking ``src/ebcage`` (a new module is documented without anyone listing it);
 - ``images/architecture.svg``: the rooms and what may import what, drawn from the import-linter
   contract in pyproject.toml;
+- ``changelog.md``: the repository's CHANGELOG.md;
 - ``reference/schemas/*.json``: the package's JSON Schemas, for the file-formats page;
 - the nav's "Guides" section: every ``docs/guide/*.md`` page not already placed elsewhere.
 
@@ -246,6 +247,8 @@ def generated_files() -> Dict[str, str]:
     """Every file the build writes from the code: path inside docs/ -> its text."""
     generated = {"reference/cli.md": cli_markdown(), "reference/api.md": api_index_markdown(),
                  "images/architecture.svg": architecture_svg()}
+    if (ROOT / "CHANGELOG.md").exists():  # the repository's changelog, as a page
+        generated["changelog.md"] = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
     # the JSON Schemas that the file-formats page links to, copied from the package's data
     generated.update({f"reference/schemas/{f.name}": f.read_text(encoding="utf-8")
                       for f in sorted((PACKAGE / "data" / "schemas").glob("*.json"))})
