@@ -11,6 +11,7 @@ exclude_docs: |
 
 theme:
   name: material
+  custom_dir: scripts/docs_theme   # search hidden when the site is opened from disk (see main.html)
   font: false                  # no Google Fonts: the system's fonts
   features:
     - navigation.sections
@@ -24,7 +25,6 @@ theme:
 
 plugins:
   - search
-  - offline                    # search works from file:// too (its index is a script, not a fetch)
   - mkdocstrings:
       default_handler: python
       handlers:

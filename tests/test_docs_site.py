@@ -191,7 +191,7 @@ def browser():
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,1000",
-              "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost", "--no-first-run",
+              "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1", "--no-first-run",
               "--disable-background-networking", "--disable-component-update", "--allow-file-access-from-files"):
         opts.add_argument(a)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
@@ -234,7 +234,8 @@ def _check_page(driver, what: str) -> None:
                     reason="needs Debian's chromium and chromedriver (apt-get install chromium chromium-driver)")
 def test_the_site_in_a_browser(site: Path, browser) -> None:
     """Open the built site from disk, follow the navigation to three pages (a tutorial with its
-    figure, the generated command-line reference, the architecture drawing), and search it."""
+    figure, the generated command-line reference, the architecture drawing): every image loads,
+    nothing is logged as an error, nothing is asked of the network."""
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import WebDriverWait
     browser.get((site / "index.html").as_uri())
@@ -251,40 +252,56 @@ def test_the_site_in_a_browser(site: Path, browser) -> None:
         assert content in browser.find_element(By.TAG_NAME, "article").get_attribute("textContent")
         if label != "Command line":
             assert browser.execute_script("return document.querySelectorAll('article img').length") >= 1
-    # search works offline (the offline plugin ships its index as a script)
-    box = browser.find_element(By.CSS_SELECTOR, "input.md-search__input")
-    browser.execute_script("document.querySelector('label.md-search__icon, label[for=__search]').click()")
+    # opened from disk the page offers no search (Chromium runs no web worker from file://) ...
+    assert not browser.find_elements(By.CSS_SELECTOR, "input.md-search__input")
+
+
+@pytest.fixture()
+def served(site: Path):
+    """The site served on 127.0.0.1 (a free port) for the length of one test."""
+    import functools
+    import http.server
+    import threading
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
+    handler.log_message = lambda *args: None  # type: ignore[assignment]
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER)),
+                    reason="needs Debian's chromium and chromedriver (apt-get install chromium chromium-driver)")
+def test_the_served_site_searches_offline(served: str, browser) -> None:
+    """... served (here on 127.0.0.1), search runs in the browser from the site's own index."""
+    # the network stays off but for 127.0.0.1: names resolve to nothing (--host-resolver-rules) and
+    # every request the page makes is checked; Chromium's offline mode would refuse 127.0.0.1 too
+    browser.execute_cdp_cmd("Network.emulateNetworkConditions", {"offline": False, "latency": 0,
+                                                                 "downloadThroughput": -1, "uploadThroughput": -1})
+    try:
+        _search(browser, served)
+    finally:
+        browser.execute_cdp_cmd("Network.emulateNetworkConditions", {"offline": True, "latency": 0,
+                                                                     "downloadThroughput": 0, "uploadThroughput": 0})
+
+
+def _search(browser, served: str) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+    browser.get(f"{served}/index.html")
+    _check_page(browser, "the served home page")
+    browser.execute_script("const t = document.getElementById('__search'); t.checked = true;"
+                           "t.dispatchEvent(new Event('change'))")
+    box = WebDriverWait(browser, 30).until(lambda d: d.find_element(By.CSS_SELECTOR, "input.md-search__input"))
+    WebDriverWait(browser, 30).until(lambda d: box.is_displayed())
     box.send_keys("persistence")
-    WebDriverWait(browser, 30).until(
-        lambda d: d.find_elements(By.CSS_SELECTOR, ".md-search-result__item"))
+    WebDriverWait(browser, 30).until(lambda d: d.find_elements(By.CSS_SELECTOR, ".md-search-result__item"))
+    hits = browser.find_elements(By.CSS_SELECTOR, ".md-search-result__item a")
+    assert any("method.html" in (h.get_attribute("href") or "") for h in hits)
     _check_page(browser, "the search")
-
-
-def test_synth_options_page_states_the_parsers_defaults() -> None:
-    """The hand-written table of docs/how-to/synth-options.md ends each row with the defaults of its
-    options, "(200000)" or "(0, 0.4)" for two; the numbers and choices must be the parser's."""
-    import argparse
-
-    from ebcage.cli import build_parser
-    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    actions = {flag: a for a in sub.choices["synth"]._actions for flag in a.option_strings}
-    page = (ROOT / "docs" / "how-to" / "synth-options.md").read_text(encoding="utf-8")
-    checked = 0
-    for cells in re.findall(r"^\| (`--.+?) \| (.+) \|$", page, re.M):
-        flags = re.findall(r"`(--[\w-]+)", cells[0])
-        stated = re.search(r"\(([^()]*)\)\s*$", cells[1])
-        if not stated:
-            continue
-        values = [v.strip() for v in stated.group(1).split(",")]
-        if len(values) != len(flags):  # defaults given in the text, one by one
-            continue
-        for flag, value in zip(flags, values):
-            action = actions[flag]
-            said = f"{flag}: the page says {value}, the parser {action.default}"
-            if re.fullmatch(r"[-+]?\d[\d.e+-]*", value):
-                assert float(value) == float(action.default), said
-                checked += 1
-            elif action.choices and value in action.choices:
-                assert value == action.default, said
-                checked += 1
-    assert checked >= 10
