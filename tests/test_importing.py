@@ -231,7 +231,7 @@ def test_urdf_gripper_gives_the_library_cages(files):
     ("hand.urdf:opening=0.5", "out of reach"),
     ("hand.urdf:right_slide=0.01", "mimic"),
     ("hand.urdf:left_slide=0.2", "outside its limits"),
-    ("hand.urdf:height=0.5", "no link reaches height"),
+    ("hand.urdf:height=0.5", "no link reaches the plane x,y, section at offset 0.5"),
 ])
 def test_bad_urdf(files, spec, words):
     with pytest.raises(EbcageError, match=words):

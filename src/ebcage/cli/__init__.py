@@ -5,12 +5,13 @@ Nothing outside this package imports it; it is the top of the layering.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import signal
 import sys
 import threading
-from typing import TYPE_CHECKING, List, Optional
+from typing import TYPE_CHECKING, Iterator, List, Optional
 
 from .._version import __version__
 from ..errors import EbcageError, SoundnessError
@@ -34,12 +35,34 @@ def build_parser() -> "Parser":
     sub = ap.add_subparsers(dest="command", parser_class=Parser)
     for name in COMMANDS:
         importlib.import_module(f".{name}", __name__).register(sub)
+    for command in sub.choices.values():  # every command may read ROS description packages
+        command.add_argument("--package-path", metavar="DIR[:DIR]", default=None,
+                             help="folders searched for ROS packages (package://NAME, $(find NAME)) after a "
+                                  "file's package_path option and before ROS_PACKAGE_PATH")
     return ap
 
 
 def _terminate(signum: int, frame: object) -> None:
     from .._workers import Terminated
     raise Terminated()
+
+
+@contextlib.contextmanager
+def _package_path(dirs: Optional[str]) -> Iterator[None]:
+    """``--package-path`` for the run: the environment variable the importer reads (worker processes inherit it)."""
+    if dirs is None:
+        yield
+        return
+    from ..importing.ros import PACKAGE_PATH_ENV
+    before = os.environ.get(PACKAGE_PATH_ENV)
+    os.environ[PACKAGE_PATH_ENV] = dirs
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(PACKAGE_PATH_ENV, None)
+        else:
+            os.environ[PACKAGE_PATH_ENV] = before
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -56,7 +79,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         if not getattr(args, "func", None):
             ap.print_help()
             return EXIT_USAGE
-        with tracking_inputs():  # no file the run reads, references included, is ever written over
+        with _package_path(getattr(args, "package_path", None)), tracking_inputs():  # no file the run reads, references included, is ever written over
             check_outputs(args, sys.modules[args.func.__module__])
             return args.func(args)
     except EbcageError as e:

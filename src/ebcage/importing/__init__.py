@@ -8,7 +8,9 @@ Everything enters through :func:`compose_scene` (or :func:`load_scene` for scene
   ``part.stl:stable_pose=0,section_height=0.01,units=mm,density=1200``;
 - outlines (DXF, SVG; ``ebcage[cad]``; WKT, GeoJSON), :mod:`.outlines`:
   ``plate.dxf:units=mm,layer=PART,tolerance=0.0001``;
-- URDF grippers (yourdfpy, ``ebcage[urdf]``), :mod:`.urdf`: ``hand.urdf:opening=0.06,height=0.01``.
+- URDF and xacro grippers (yourdfpy, xacro, ``ebcage[urdf]``), :mod:`.urdf`:
+  ``hand.urdf:opening=0.06,height=0.01``, ``panda.urdf:root=panda_hand,plane=y,z,offset=0,opening=0.05``
+  (ROS packages: :mod:`.ros`; grasp planes, for meshes too: :mod:`.plane`).
 
 Lengths given as options are in metres (``units`` says what the file's numbers are).  Imported
 polygons over a vertex budget (``max_vertices``, default
@@ -31,12 +33,12 @@ from __future__ import annotations
 
 from ._options import FILE_SUFFIXES, split_file_spec
 from ._types import PlanarGripper, PlanarPart
-from .compose import compose_scene, load_gripper, load_part, load_scene, scene_from_parts
+from .compose import compose_scene, load_gripper, load_part, load_scene, referenced_files, scene_from_parts
 from .simplify import DEFAULT_MAX_VERTICES, simplify_inner
 
 __all__ = ["compose_scene", "load_scene", "load_part", "load_gripper", "scene_from_parts", "PlanarPart",
            "PlanarGripper", "simplify_inner", "DEFAULT_MAX_VERTICES", "split_file_spec", "FILE_SUFFIXES",
-           "is_file_spec"]
+           "is_file_spec", "referenced_files"]
 
 
 def is_file_spec(spec: str) -> bool:

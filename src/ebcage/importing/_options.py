@@ -15,7 +15,7 @@ __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES"
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
 OUTLINE_SUFFIXES = (".dxf", ".svg", ".wkt", ".geojson")
-URDF_SUFFIXES = (".urdf",)
+URDF_SUFFIXES = (".urdf", ".xacro")
 FILE_SUFFIXES = MESH_SUFFIXES + OUTLINE_SUFFIXES + URDF_SUFFIXES
 
 #: metres per file unit

@@ -31,10 +31,14 @@ class PlanarPart:
 
 @dataclass
 class PlanarGripper:
-    """A gripper's polygons, each with its holes, plus metadata for the scene's ``source``."""
+    """A gripper's polygons, each with its holes, plus metadata for the scene's ``source``.
+
+    ``files`` lists every file read to make it (the file itself, xacro includes, meshes).
+    """
 
     shapes: List[Shape]
     source: Dict[str, Any] = field(default_factory=dict)
+    files: List[Any] = field(default_factory=list)
 
 
 def shapes_from_shapely(geom: Any, what: str) -> List[Shape]:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Dict, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..scene import SCENE_KEYS, Potential, Scene
 from ._options import MESH_SUFFIXES, OUTLINE_SUFFIXES, URDF_SUFFIXES, split_file_spec
 from ._types import PlanarGripper, PlanarPart, shapes_from_shapely
 
-__all__ = ["compose_scene", "load_scene", "load_part", "load_gripper", "scene_from_parts"]
+__all__ = ["compose_scene", "load_scene", "load_part", "load_gripper", "scene_from_parts", "referenced_files"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -88,7 +88,8 @@ def load_gripper(item: Any, base_dir: Optional[PathLike] = None) -> PlanarGrippe
         parts = [load_gripper(x, base_dir) for x in item]
         if not parts:
             raise SceneError("gripper: an empty list")
-        return PlanarGripper([s for p in parts for s in p.shapes], source={"parts": [p.source for p in parts]})
+        return PlanarGripper([s for p in parts for s in p.shapes], source={"parts": [p.source for p in parts]},
+                             files=[f for p in parts for f in p.files])
     ref = _file_ref(item)
     if ref is not None:
         path, opts = ref
@@ -117,6 +118,39 @@ def load_gripper(item: Any, base_dir: Optional[PathLike] = None) -> PlanarGrippe
         return PlanarGripper([(np.asarray(p, float), ()) for p in library.parse_gripper_spec(item)],
                              source={"library": item.strip()})
     raise SceneError(f"gripper must be a library spec, a file or polygons, got {type(item).__name__}")
+
+
+def referenced_files(item: Any, base_dir: Optional[PathLike] = None) -> List[Path]:
+    """Every file a part or gripper spec reads, without building it: the file itself and, for a
+    URDF or xacro gripper, its xacro includes and meshes (found as the import finds them).  Library
+    specs and polygons read none.  A list (or ``a.urdf+b.stl``) gives the files of each.
+
+    Raises
+    ------
+    EbcageError
+        When the file, a package or a mesh it names cannot be found (as the import would).
+
+    Examples
+    --------
+    >>> referenced_files("hex"), referenced_files({"polygon": [[0, 0], [1, 0], [0, 1]]})
+    ([], [])
+    """
+    if isinstance(item, str) and "+" in item and split_file_spec(item.split("+")[0]) is not None:
+        item = item.split("+")
+    if isinstance(item, (list, tuple)) and not (item and isinstance(item[0], (int, float))):
+        out: List[Path] = []
+        for x in item:
+            out += [f for f in referenced_files(x, base_dir) if f not in out]
+        return out
+    ref = _file_ref(item) if isinstance(item, (str, os.PathLike, Mapping)) else None
+    if ref is None:
+        return []
+    path, opts = ref
+    if Path(path).suffix.lower() in URDF_SUFFIXES:
+        from .urdf import urdf_files
+        return urdf_files(path, base_dir=base_dir, **opts)
+    p = Path(path).expanduser()
+    return [Path(base_dir) / p if base_dir is not None and not p.is_absolute() else p]
 
 
 def _potential(potential: Any, mass: float) -> Potential:

@@ -13,7 +13,8 @@ Options (lengths in metres; ``units`` is what the file's numbers are: ``m``, ``m
 
 - part: ``stable_pose`` (index, most probable first; default 0), ``section_height``,
   ``units``, ``density`` (kg/m^3, default 1000) or ``mass`` (kg), ``max_vertices``, ``max_faces``;
-- gripper: ``height`` (section; default: projection), ``units``, ``max_vertices``, ``max_faces``.
+- gripper: ``plane``, ``cut``, ``offset`` (:mod:`.plane`; ``height``, its older name: a section
+  at that height; default: the projection onto xy), ``units``, ``max_vertices``, ``max_faces``.
 
 ``max_faces`` (default :data:`DEFAULT_MAX_FACES`; 0: no limit) bounds the work: a mesh with more
 faces is refused before it is parsed (see :func:`load_mesh`).
@@ -331,25 +332,27 @@ def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPar
 
 
 def gripper_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarGripper:
-    """The polygons of a gripper mesh in its own frame: its section at ``height`` or its projection."""
+    """The polygons of a gripper mesh in its own frame, in a grasp plane (:mod:`.plane`: options
+    ``plane``, ``cut``, ``offset`` along the normal, any sign, so a mesh whose origin is mid-body
+    can be cut below it; ``height`` is the older name of a positive offset): a section or the
+    silhouette.
+    """
+    from .plane import PLANE_OPTIONS, grasp_plane
     p = resolve_path(path, base_dir, "gripper")
     opts = Options(options, f"gripper {p.name}")
     unit_name = opts.choice("units", ("m", "mm", "cm", "in"), "m")
     units = opts.units()
-    height = opts.number("height", positive=True)
     budget = opts.integer("max_vertices")
     max_faces = opts.integer("max_faces")
-    opts.finish()
+    plane = grasp_plane(options, opts.label)
+    opts.finish(extra=PLANE_OPTIONS)
     what = f"gripper {p.name}"
     mesh = load_mesh(p, units, what, max_faces)
     _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
-    shapes = silhouette(mesh, what) if height is None else section(mesh, height, what)
-    source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name,
-                              "footprint": "projection" if height is None else "section"}
-    if height is not None:
-        source["height"] = height
+    shapes = plane.shapes(mesh, what)
+    source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name, **plane.record()}
+    if plane.cut == "section" and "height" in options:
+        source["height"] = plane.offset
     if budget is not None:
         source["max_vertices"] = budget
-    return PlanarGripper(shapes, source=source)
-
-
+    return PlanarGripper(shapes, source=source, files=[p])

@@ -1,75 +1,142 @@
-"""Grippers from URDF (yourdfpy): link geometry at a joint configuration, sliced or projected.
+"""Grippers from URDF and xacro (ROS description packages): link geometry at a joint
+configuration, cut by or projected onto a grasp plane.
 
-The URDF's root link frame is the table frame: x, y on the table, z up; author the gripper in
-the docs' gripper frame (docs/how-to/library.md) (palm on the -y side, fingers towards +y, the origin at the nominal
-grasp point) or accept its own.  Each link's collision geometry (its visual geometry when it
-has none: boxes, cylinders, spheres and meshes, with their origins and scales) is placed by
-forward kinematics at the configuration, then cut by the plane z = ``height`` (option
-``height``, metres) or, without it, projected onto the table; every link gives its own
-polygons.
+The gripper frame is the table frame of the docs (docs/how-to/library.md; the plane's first axis is x, the closing
+direction; its second is y, palm on -y and fingers towards +y; the origin is that of ``frame``).
+Each link's geometry (``geometry=collision``, the default, or ``visual``; a link without the
+chosen kind uses the other: boxes, cylinders, spheres and meshes, with their origins and scales)
+is placed by forward kinematics at the configuration and then cut by the plane or projected onto
+it (:mod:`.plane`); every link gives its own polygons.
 
-Options: a joint's name sets it (metres or radians, within its limits; mimic joints follow
-their leader); ``opening`` (metres) sets the gap between the fingers instead: the movable
-joints nearest the root each carry a *finger* (the links below them); with two fingers, the
-actuated joints not set explicitly are driven together, by bisection over their common range,
-until the distance between the two fingers' footprints is the opening.  ``max_vertices`` as
-for every file.
+Options (lengths in metres, angles in radians):
+
+- where the files are: ``package_path=DIR;DIR`` and ``xacro_args=k:v;k:v`` (:mod:`.ros`);
+- which geometry: ``plane`` (default ``xy``), ``frame=LINK`` (whose axes and origin; default the
+  root link), ``cut=section|silhouette``, ``offset`` (the section's height along the normal, any
+  sign; ``height`` is its older name), ``root=LINK`` (only that link and the links below it: a
+  hand on an arm), ``exclude=LINK;LINK`` (links left out; ``*`` and ``?`` match; default ``*_sc``,
+  the inflated self-collision links of Franka's description; ``exclude=none`` keeps all),
+  ``geometry=collision|visual``;
+- the configuration: ``joints=NAME:VALUE;NAME:VALUE`` or ``NAME=VALUE`` (within the joint's
+  limits; mimic joints follow their leader, through chains); ``opening=W``: the distance between
+  the two sides' fingers (or the two ``pads=LINK;LINK``), solved over the actuated joints not set,
+  driven together, by bisection within their limits: any two-sided hand, mimic joints and
+  linkages (Robotiq 2F-85) included; ``closure=C`` in [0, 1]: every actuated joint not set goes
+  linearly from its open limit (0) to its closed one (1), the open one being where its finger is
+  farther from the middle of the hand, for hands of three or more fingers;
+- ``max_vertices`` as for every file.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> _ = (d / "jaw.urdf").write_text('''<robot name="jaw">
+...   <link name="palm"><collision><origin xyz="0 -0.06 0"/>
+...     <geometry><box size="0.16 0.02 0.04"/></geometry></collision></link>
+...   <link name="left"><collision><origin xyz="-0.02 0 0"/>
+...     <geometry><box size="0.02 0.1 0.04"/></geometry></collision></link>
+...   <link name="right"><collision><origin xyz="0.02 0 0"/>
+...     <geometry><box size="0.02 0.1 0.04"/></geometry></collision></link>
+...   <joint name="l" type="prismatic"><parent link="palm"/><child link="left"/><axis xyz="-1 0 0"/>
+...     <limit lower="0" upper="0.05" effort="1" velocity="1"/></joint>
+...   <joint name="r" type="prismatic"><parent link="palm"/><child link="right"/><axis xyz="1 0 0"/>
+...     <limit lower="0" upper="0.05" effort="1" velocity="1"/><mimic joint="l"/></joint>
+... </robot>''')
+>>> g = gripper_from_urdf(d / "jaw.urdf", opening=0.06, offset=0.0)
+>>> round(g.source["joints"]["l"], 9), len(g.shapes), g.source["cut"]
+(0.02, 3, 'section')
 """
 
 from __future__ import annotations
 
-import warnings
+import fnmatch
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..errors import EbcageError, GeometryError, ParameterError, SceneError
+from .._checks import check_number_text, did_you_mean
+from ..errors import GeometryError, ParameterError
 from ._options import Options, resolve_path
 from ._types import PlanarGripper, Shape
+from .plane import PLANE_OPTIONS, GraspPlane, grasp_plane
+from .ros import PackageFinder, RobotGraph, parse_xacro_args, read_robot
 
-__all__ = ["gripper_from_urdf", "UrdfGripper"]
+__all__ = ["gripper_from_urdf", "UrdfGripper", "urdf_files", "DEFAULT_EXCLUDE"]
+
+#: links left out unless ``exclude`` says otherwise: Franka's inflated self-collision capsules
+DEFAULT_EXCLUDE = ("*_sc",)
+#: coarse samples of the opening over the joint range before bisection (the opening of a
+#: linkage need not be monotonic in the joint)
+_OPENING_SAMPLES = 9
+_BISECTIONS = 60
 
 
-def _yourdfpy():
-    try:
-        import yourdfpy
-    except ImportError:
-        raise EbcageError("reading URDF needs yourdfpy: pip install ebcage[urdf]") from None
-    return yourdfpy
+def _list(value: Any, label: str, key: str) -> List[str]:
+    """``"a;b"`` or a JSON list -> ``["a", "b"]``."""
+    if value is None:
+        return []
+    if isinstance(value, str):
+        return [v.strip() for v in value.split(";") if v.strip()]
+    if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+        return list(value)
+    raise ParameterError(f"{label}: {key} must be NAME;NAME or a list of names, got {value!r}")
 
 
 class UrdfGripper:
-    """A URDF gripper whose link footprints can be taken at any configuration.
+    """A URDF or xacro gripper whose link footprints can be taken at any configuration.
 
     Parameters
     ----------
     path : Path
-        The URDF file (meshes are found relative to it; ``package://`` prefixes are dropped).
-    height : float, optional
-        Section height above the table (m); None projects the links.
+        The URDF or xacro file.
+    what : str
+        The label errors start with.
+    plane : GraspPlane, optional
+        Where the links are cut or projected (default: the root frame's xy, silhouette).
+    package_path : sequence of path
+        Folders searched first for ROS packages.
+    xacro_args : dict, optional
+        Arguments of a xacro file.
+    geometry : {"collision", "visual"}
+        Which of a link's geometries is used (a link without it uses the other).
+    root, frame : str, optional
+        The links kept (``root`` and below) and the frame of the plane's axes.
+    exclude : sequence of str
+        Link names or patterns left out.
     """
 
-    def __init__(self, path: Path, height: Optional[float] = None, what: str = "gripper") -> None:
-        yourdfpy = _yourdfpy()
+    def __init__(self, path: Path, what: str = "gripper", plane: Optional[GraspPlane] = None, *,
+                 package_path: Sequence[Any] = (), xacro_args: Optional[Dict[str, str]] = None,
+                 geometry: str = "collision", root: Optional[str] = None, frame: Optional[str] = None,
+                 exclude: Sequence[str] = DEFAULT_EXCLUDE, load: bool = True) -> None:
+        import trimesh
+
         from .meshes import load_mesh
         self.what = what
-        self.height = height
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                self.urdf = yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=False,
-                                               build_collision_scene_graph=False, load_collision_meshes=False)
-        except Exception as e:
-            msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-            raise SceneError(f"{what}: cannot read URDF {path.name!r}: {msg}") from None
-        import trimesh
-        self.base = self.urdf.base_link
+        self.plane = plane if plane is not None else GraspPlane("x,y", np.eye(3), "silhouette", 0.0)
+        self.finder = PackageFinder(path, what, package_path)
+        robot, self.files = read_robot(path, what, self.finder, xacro_args)
+        self.graph = RobotGraph(robot, what)
+        links = {link.name: link for link in robot.links}
+        for key, name in (("root", root), ("frame", frame)):
+            if name is not None and name not in links:
+                raise ParameterError(f"{what}: {key} {name!r} is not a link{did_you_mean(name, links)}; links: "
+                                     f"{', '.join(list(links)[:12])}{' ...' if len(links) > 12 else ''}")
+        self.base = root or self.graph.root
+        self.frame = frame or self.base
+        kept = self.graph.below(self.base)
+        self.excluded = self._excluded(kept, exclude)
+        self.links = [n for n in kept if n not in self.excluded]
         self.geometry: Dict[str, List[Any]] = {}  # link -> meshes in the link frame
-        for name, link in self.urdf.link_map.items():
-            items = link.collisions or link.visuals
+        self.kind: Dict[str, str] = {}
+        for name in self.links:
+            link = links[name]
+            items, kind = (link.collisions, "collision") if geometry == "collision" else (link.visuals, "visual")
+            if not items:
+                items, kind = (link.visuals, "visual") if geometry == "collision" else (link.collisions, "collision")
             meshes = []
-            for item in items:
+            for item in items or []:
                 g = item.geometry
                 origin = np.eye(4) if item.origin is None else np.asarray(item.origin, float)
                 if g.box is not None:
@@ -80,18 +147,11 @@ class UrdfGripper:
                 elif g.sphere is not None:
                     m = trimesh.creation.icosphere(subdivisions=2, radius=float(g.sphere.radius))
                 elif g.mesh is not None:
-                    fname = g.mesh.filename
-                    for prefix in ("package://", "file://"):
-                        if fname.startswith(prefix):
-                            fname = fname[len(prefix):]
-                    mp = Path(fname)
-                    if not mp.is_absolute():
-                        mp = path.parent / mp
-                        if not mp.is_file():  # package://pkg/meshes/x.stl next to the URDF
-                            alt = path.parent / Path(*Path(fname).parts[1:]) if len(Path(fname).parts) > 1 else mp
-                            mp = alt if alt.is_file() else mp
-                    if not mp.is_file():
-                        raise SceneError(f"{what}: link {name!r} refers to a missing mesh {g.mesh.filename!r}")
+                    mp = self.finder.resolve_uri(g.mesh.filename, name)
+                    if mp not in self.files:
+                        self.files.append(mp)
+                    if not load:
+                        continue
                     m = load_mesh(mp, 1.0, f"{what} link {name!r}")
                     if g.mesh.scale is not None:
                         m.apply_scale(np.broadcast_to(np.asarray(g.mesh.scale, float), (3,)))
@@ -101,18 +161,33 @@ class UrdfGripper:
                 meshes.append(m)
             if meshes:
                 self.geometry[name] = meshes
-        if not self.geometry:
-            raise GeometryError(f"{what}: the URDF's links have no geometry")
-        self.joints = self.urdf.joint_map
-        self.actuated = list(self.urdf.actuated_joint_names)
+                self.kind[name] = kind
+        if load and not self.geometry:
+            raise GeometryError(f"{what}: the URDF's links have no geometry"
+                                + (f" (excluded: {', '.join(self.excluded)})" if self.excluded else ""))
+        self.joints = self.graph.joints
+        # the joints that move something kept
+        inside = set(kept)
+        self.actuated = [j for j in self.graph.actuated if self.joints[j].parent in inside]
         self.set({})
 
-    def limits(self, joint: str) -> tuple:
+    def _excluded(self, kept: List[str], patterns: Sequence[str]) -> List[str]:
+        out: List[str] = []
+        for pat in patterns:
+            hits = [n for n in kept if fnmatch.fnmatchcase(n, pat)]
+            if not hits and not any(c in pat for c in "*?["):
+                raise ParameterError(f"{self.what}: exclude names an unknown link {pat!r}"
+                                     f"{did_you_mean(pat, kept)}")
+            out += [h for h in hits if h not in out]
+        return out
+
+    def limits(self, joint: str) -> Tuple[float, float]:
         """The joint's (lower, upper) limits; infinite where the URDF gives none or the joint is continuous."""
-        lim = self.joints[joint].limit
+        j = self.joints[joint]
+        lim = j.limit
         lo = -np.inf if lim is None or lim.lower is None else float(lim.lower)
         hi = np.inf if lim is None or lim.upper is None else float(lim.upper)
-        if self.joints[joint].type == "continuous":
+        if j.type == "continuous":
             lo, hi = -np.inf, np.inf
         return lo, hi
 
@@ -120,46 +195,33 @@ class UrdfGripper:
         """Set the actuated joints (others 0) and place every link by forward kinematics, in
         float64 (mimic joints: multiplier q + offset of their leader).
         """
-        self.values = {j: float(values.get(j, 0.0)) for j in self.actuated}
-        by_child = {j.child: j for j in self.joints.values()}
-        self.poses: Dict[str, np.ndarray] = {self.base: np.eye(4)}
+        self.values = {j: float(values.get(j, 0.0)) for j in self.graph.actuated}
+        self.poses: Dict[str, np.ndarray] = {self.graph.root: np.eye(4)}
+        for link in self.graph.order[1:]:  # parents before children
+            j = self.graph.parent_joint[link]
+            origin = np.eye(4) if j.origin is None else np.asarray(j.origin, float)
+            self.poses[link] = self.poses[j.parent] @ origin @ _motion(j.type, j.axis, self.joint_value(j.name))
+        self.to_frame = np.linalg.inv(self.poses[self.frame])
 
-        def pose(link: str) -> np.ndarray:
-            if link not in self.poses:
-                j = by_child[link]
-                q = self.joint_value(j)
-                origin = np.eye(4) if j.origin is None else np.asarray(j.origin, float)
-                self.poses[link] = pose(j.parent) @ origin @ _motion(j.type, j.axis, q)
-            return self.poses[link]
-        for link in self.urdf.link_map:
-            pose(link)
-
-    def joint_value(self, j: Any) -> float:
+    def joint_value(self, name: str) -> float:
         """The value of a joint as set: 0 for fixed joints, the leader's through its mimic rule."""
+        j = self.joints[name]
         if j.type == "fixed":
             return 0.0
-        if j.mimic is not None:
-            lead = self.joints[j.mimic.joint]
-            mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
-            off = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
-            return mult * self.joint_value(lead) + off
-        return self.values.get(j.name, 0.0)
+        if name in self.graph.leader:
+            lead, mult, off = self.graph.leader[name]
+            return mult * self.values.get(lead, 0.0) + off
+        return self.values.get(name, 0.0)
 
     def link_shapes(self, link: str) -> List[Shape]:
-        """The link's footprint: its geometry placed by forward kinematics, projected or cut at ``height``."""
+        """The link's polygons in the plane at the current configuration (none if the section misses it)."""
         from ._types import shapes_from_shapely
-        from .meshes import section, silhouette
-        T = self.poses[link]
+        T = self.to_frame @ self.poses[link]
         out: List[Shape] = []
-        for m in self.geometry[link]:
+        for m in self.geometry.get(link, []):
             w = m.copy()
             w.apply_transform(T)
-            if self.height is None:
-                out += silhouette(w, f"{self.what} link {link!r}")
-            else:
-                lo, hi = float(w.bounds[0, 2]), float(w.bounds[1, 2])
-                if lo < self.height < hi:
-                    out += section(w, self.height, f"{self.what} link {link!r}")
+            out += self.plane.shapes(w, f"{self.what} link {link!r}", partial=True)
         if len(out) > 1:  # one link's pieces together
             import shapely
             u = shapely.union_all([shapely.Polygon(s, h) for s, h in out])
@@ -167,47 +229,35 @@ class UrdfGripper:
         return out
 
     def fingers(self) -> List[List[str]]:
-        """Links grouped under the movable joints nearest the root (one group per finger)."""
-        children: Dict[str, List[Any]] = {}
-        for j in self.joints.values():
-            children.setdefault(j.parent, []).append(j)
+        """Links with geometry grouped under the movable joints nearest the root (one group per finger)."""
         groups: List[List[str]] = []
 
-        def below(link: str) -> List[str]:
-            out = [link]
-            for j in children.get(link, []):
-                out += below(j.child)
-            return out
-
         def walk(link: str) -> None:
-            for j in children.get(link, []):
+            for j in self.graph.children.get(link, []):
                 if j.type == "fixed":
                     walk(j.child)
                 else:
-                    groups.append(below(j.child))
+                    group = [n for n in self.graph.below(j.child) if n in self.geometry]
+                    if group:
+                        groups.append(group)
         walk(self.base)
         return groups
 
     def shapes(self) -> List[Shape]:
-        """The footprints of every link with geometry: the gripper's polygons at the joint values set."""
+        """The polygons of every link kept, in the plane, at the joint values set."""
         out: List[Shape] = []
-        for link in self.geometry:
+        for link in self.links:
             out += self.link_shapes(link)
         if not out:
-            raise GeometryError(f"{self.what}: no link reaches height {self.height:g} m"
-                                if self.height is not None else f"{self.what}: no link geometry")
+            where = self.plane.describe()
+            raise GeometryError(f"{self.what}: no link reaches the {where} (frame {self.frame!r})")
         return out
 
-    def gap(self, fingers: List[List[str]]) -> float:
-        """The narrowest distance between the fingers' footprints (each finger a group of links, :meth:`fingers`)."""
+    def footprint(self, links: Sequence[str]) -> Any:
+        """The union (shapely) of the links' polygons, or None when none reaches the plane."""
         import shapely
-        polys = []
-        for group in fingers:
-            shapes = [s for link in group if link in self.geometry for s in self.link_shapes(link)]
-            if not shapes:
-                raise GeometryError(f"{self.what}: a finger has no geometry at height {self.height}")
-            polys.append(shapely.union_all([shapely.Polygon(s, h) for s, h in shapes]))
-        return float(polys[0].distance(polys[1]))
+        shapes = [s for link in links for s in self.link_shapes(link)]
+        return shapely.union_all([shapely.Polygon(s, h) for s, h in shapes]) if shapes else None
 
 
 def _motion(kind: str, axis: Any, q: float) -> np.ndarray:
@@ -227,73 +277,241 @@ def _motion(kind: str, axis: Any, q: float) -> np.ndarray:
     return M
 
 
+def _joint_values(hand: UrdfGripper, opts: Options, direct: Sequence[str]) -> Dict[str, float]:
+    """The joints set by ``joints=NAME:VALUE;...`` and by ``NAME=VALUE`` options, checked."""
+    label = opts.label
+    given: List[Tuple[str, Any]] = [(k, opts.values[k]) for k in direct]
+    raw = opts.values.get("joints")
+    if isinstance(raw, dict):
+        given += list(raw.items())
+    elif raw is not None:
+        for item in _list(raw, label, "joints"):
+            name, sep, value = item.rpartition(":")
+            if not sep or not name.strip():
+                raise ParameterError(f"{label}: joints must be NAME:VALUE;NAME:VALUE, got {item!r}")
+            given.append((name.strip(), value.strip()))
+    values: Dict[str, float] = {}
+    for name, text in given:
+        if name not in hand.joints:
+            raise ParameterError(f"{label}: unknown joint {name!r}{did_you_mean(name, hand.joints)}; actuated "
+                                 f"joints: {', '.join(hand.actuated) or 'none'}")
+        if name not in hand.graph.actuated:
+            kind = "a mimic joint; set the joint it follows" if name in hand.graph.leader else "fixed"
+            raise ParameterError(f"{label}: joint {name!r} is {kind}")
+        if name in values:
+            raise ParameterError(f"{label}: joint {name!r} given twice")
+        v = check_number_text(text, f"{label}: joint {name!r}")
+        lo, hi = hand.limits(name)
+        if not lo <= v <= hi:
+            raise ParameterError(f"{label}: joint {name!r} = {v:g} is outside its limits [{lo:g}, {hi:g}]")
+        values[name] = v
+    return values
+
+
+def _finite_range(hand: UrdfGripper, joints: Sequence[str], label: str, what: str) -> Tuple[float, float]:
+    lo = max(hand.limits(j)[0] for j in joints)
+    hi = min(hand.limits(j)[1] for j in joints)
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+        raise ParameterError(f"{label}: {what} needs finite common limits on {', '.join(joints)}; "
+                             "set them with joints=NAME:VALUE")
+    return lo, hi
+
+
+def _solve_opening(hand: UrdfGripper, values: Dict[str, float], opening: float, pads: List[str],
+                   label: str) -> Tuple[float, List[str], Dict[str, Any]]:
+    """The common value of the free actuated joints at which the two sides are ``opening`` apart."""
+    driven = [j for j in hand.actuated if j not in values]
+    if not driven:
+        raise ParameterError(f"{label}: opening needs a free actuated joint; all of "
+                             f"{', '.join(hand.actuated) or 'none'} are set")
+    lo, hi = _finite_range(hand, driven, label, "opening")
+    mid = 0.5 * (lo + hi)
+    hand.set({**values, **{j: mid for j in driven}})
+    if pads:
+        if len(pads) != 2 or any(p not in hand.geometry for p in pads):
+            raise ParameterError(f"{label}: pads must be two links with geometry, got {';'.join(pads)!r}; links: "
+                                 f"{', '.join(hand.geometry)}")
+        sides = [[pads[0]], [pads[1]]]
+    else:
+        groups = hand.fingers()
+        sides = [[], []]
+        for group in groups:
+            fp = hand.footprint(group)
+            if fp is None:
+                continue
+            x = fp.centroid.x
+            if abs(x) <= 1e-9 * max(1e-3, fp.length):
+                raise ParameterError(f"{label}: a finger ({group[0]!r}) lies on the closing axis x = 0; opening "
+                                     "needs fingers on the two sides of the plane's first axis (check plane and "
+                                     "frame), or use closure / joints")
+            sides[x > 0] += group
+        if not sides[0] or not sides[1]:
+            raise ParameterError(f"{label}: opening needs fingers on both sides of x = 0 in the plane; this URDF has "
+                                 f"{len(groups)} finger(s), all on one side (check plane and frame), or use "
+                                 "closure / joints")
+        # the contact pads: each side's most distal links (most joints above them): a linkage's
+        # knuckles come closer to each other than the pads do
+        sides = [[n for n in side if _depth(hand, n) == max(_depth(hand, m) for m in side)] for side in sides]
+
+    def gap(q: float) -> float:
+        hand.set({**values, **{j: q for j in driven}})
+        a, b = hand.footprint(sides[0]), hand.footprint(sides[1])
+        if a is None or b is None:
+            raise GeometryError(f"{label}: a side's fingers miss the {hand.plane.describe()} at "
+                                f"{driven[0]} = {q:g}; choose another offset")
+        return float(a.distance(b))
+    qs = np.linspace(lo, hi, _OPENING_SAMPLES)
+    gs = np.array([gap(q) for q in qs])
+    bracket = None
+    for k in range(len(qs) - 1):
+        if min(gs[k], gs[k + 1]) - 1e-12 <= opening <= max(gs[k], gs[k + 1]) + 1e-12:
+            bracket = k
+            break
+    if bracket is None:
+        raise ParameterError(f"{label}: opening {opening:g} m is out of reach; the fingers open from "
+                             f"{gs.min():.6g} to {gs.max():.6g} m over {driven[0]} in [{lo:g}, {hi:g}]")
+    a, b, fa = qs[bracket], qs[bracket + 1], gs[bracket] - opening
+    span = gs[bracket + 1] - gs[bracket]
+    q = a if span == 0 else a + (opening - gs[bracket]) * (b - a) / span
+    # the opening is affine in q for parallel prismatic fingers: try that first, else bisect
+    affine = abs(gap(q) - opening) <= 1e-12 * opening
+    for _ in range(0 if affine else _BISECTIONS):
+        q = 0.5 * (a + b)
+        fq = gap(q) - opening
+        if abs(fq) <= 1e-13 or b - a <= 1e-15:
+            break
+        if (fq < 0) == (fa < 0):
+            a, fa = q, fq
+        else:
+            b = q
+    return q, driven, {"sides": sides, "range": [float(gs.min()), float(gs.max())]}
+
+
+def _closure_values(hand: UrdfGripper, values: Dict[str, float], closure: float, label: str) -> Dict[str, Any]:
+    """Each free actuated joint from its open limit (closure 0) to its closed one (1)."""
+    free = [j for j in hand.actuated if j not in values]
+    if not free:
+        raise ParameterError(f"{label}: closure needs a free actuated joint; all of "
+                             f"{', '.join(hand.actuated) or 'none'} are set")
+    ranges = {j: _finite_range(hand, [j], label, "closure") for j in free}
+    hand.set({**values, **{j: 0.5 * (lo + hi) for j, (lo, hi) in ranges.items()}})
+    everything = hand.footprint(hand.links)
+    if everything is None:
+        raise GeometryError(f"{label}: no link reaches the {hand.plane.describe()}")
+    middle = everything.centroid
+    limits: Dict[str, List[float]] = {}
+    for j, (lo, hi) in ranges.items():
+        moved = [n for n in hand.links if n in hand.geometry and _moves(hand, j, n)]
+        far = []
+        for q in (lo, hi):
+            hand.set({**values, **{k: 0.5 * (a + b) for k, (a, b) in ranges.items()}, j: q})
+            fp = hand.footprint(moved)
+            far.append(-np.inf if fp is None or fp.is_empty else fp.centroid.distance(middle))
+        open_q, closed_q = (lo, hi) if far[0] >= far[1] else (hi, lo)
+        limits[j] = [open_q, closed_q]
+    for j, (open_q, closed_q) in limits.items():
+        values[j] = open_q + closure * (closed_q - open_q)
+    return {"closure": closure, "closure_limits": limits}
+
+
+def _depth(hand: UrdfGripper, link: str) -> int:
+    """How many joints are above ``link``."""
+    k = 0
+    while link in hand.graph.parent_joint:
+        link, k = hand.graph.parent_joint[link].parent, k + 1
+    return k
+
+
+def _moves(hand: UrdfGripper, joint: str, link: str) -> bool:
+    """True when ``joint`` (or a joint mimicking it) is on the path from the root to ``link``."""
+    while link in hand.graph.parent_joint:
+        j = hand.graph.parent_joint[link]
+        if j.name == joint or hand.graph.leader.get(j.name, ("",))[0] == joint:
+            return True
+        link = j.parent
+    return False
+
+
+_OPTIONS = ("package_path", "xacro_args", "frame", "root", "exclude", "geometry", "opening", "closure", "joints",
+            "pads", "max_vertices") + PLANE_OPTIONS
+
+
+def _open(p: Path, opts: Options, load: bool = True) -> UrdfGripper:
+    label = opts.label
+    v = opts.values
+    exclude = DEFAULT_EXCLUDE if v.get("exclude") is None else _list(v.get("exclude"), label, "exclude")
+    if exclude == ["none"]:
+        exclude = []
+    geometry = opts.choice("geometry", ("collision", "visual"), "collision")
+    plane = grasp_plane(v, label)
+    opts.known += list(_OPTIONS)
+    return UrdfGripper(p, label, plane, package_path=_list(v.get("package_path"), label, "package_path"),
+                       xacro_args=parse_xacro_args(v.get("xacro_args"), label), geometry=geometry,
+                       root=opts.text("root"), frame=opts.text("frame"), exclude=exclude, load=load)
+
+
+def urdf_files(path: Any, base_dir: Any = None, **options: Any) -> List[Path]:
+    """Every file a URDF or xacro gripper reads: the file, the xacro includes and the meshes.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "m.stl").write_text("solid m")
+    >>> _ = (d / "g.urdf").write_text('<robot name="g"><link name="a"><visual><geometry>'
+    ...                               '<mesh filename="m.stl"/></geometry></visual></link></robot>')
+    >>> [f.name for f in urdf_files(d / "g.urdf")]
+    ['g.urdf', 'm.stl']
+    """
+    p = resolve_path(path, base_dir, "gripper")
+    opts = Options(options, f"gripper {p.name}")
+    return list(_open(p, opts, load=False).files)
+
+
 def gripper_from_urdf(path: Any, base_dir: Any = None, **options: Any) -> PlanarGripper:
-    """A gripper from a URDF file at a configuration (see the module docstring).
+    """A gripper from a URDF or xacro file at a configuration (see the module docstring).
 
     Raises
     ------
     EbcageError
-        For a missing or malformed file, an unknown joint, a value outside a joint's limits,
-        an opening the fingers cannot reach, or no geometry at the height.
+        For a missing or malformed file, a missing package or mesh, a bad plane, an unknown
+        link or joint, a value outside a joint's limits, an opening the fingers cannot reach, or
+        no geometry in the plane.
     """
     p = resolve_path(path, base_dir, "gripper")
     opts = Options(options, f"gripper {p.name}")
-    height = opts.number("height", positive=True)
     opening = opts.number("opening", positive=True)
+    closure = opts.number("closure", nonnegative=True)
     budget = opts.integer("max_vertices")
-    hand = UrdfGripper(p, height, f"gripper {p.name}")
-    values: Dict[str, float] = {}
-    for key in list(options):
-        if key in hand.joints:
-            if key not in hand.actuated:
-                kind = "a mimic joint; set the joint it follows" if hand.joints[key].mimic else "fixed"
-                raise ParameterError(f"{opts.label}: joint {key!r} is {kind}")
-            v = opts.number(key)
-            lo, hi = hand.limits(key)
-            if not lo <= v <= hi:
-                raise ParameterError(f"{opts.label}: joint {key!r} = {v:g} is outside its limits [{lo:g}, {hi:g}]")
-            values[key] = v
-    opts.finish(extra=hand.actuated)
-    record: Dict[str, Any] = {"file": str(path), "kind": "urdf", "footprint": "projection" if height is None
-                              else "section"}
-    if height is not None:
-        record["height"] = height
+    pads = _list(options.get("pads"), opts.label, "pads")
+    if closure is not None and closure > 1:
+        raise ParameterError(f"{opts.label}: closure must be in [0, 1], got {closure:g}")
+    if opening is not None and closure is not None:
+        raise ParameterError(f"{opts.label}: give opening or closure, not both")
+    if pads and opening is None:
+        raise ParameterError(f"{opts.label}: pads is for opening=W")
+    hand = _open(p, opts)
+    direct = [k for k in options if k in hand.joints and k not in _OPTIONS]
+    opts.finish(extra=direct)
+    values = _joint_values(hand, opts, direct)
+    record: Dict[str, Any] = {"file": str(path), "kind": "xacro" if p.suffix.lower() == ".xacro" else "urdf"}
+    record.update(hand.plane.record())
+    if hand.plane.cut == "section" and "height" in options and hand.plane.axes == "x,y":
+        record["height"] = hand.plane.offset
+    record.update({"frame": hand.frame, "root": hand.base, "geometry": options.get("geometry", "collision")})
+    if hand.excluded:
+        record["excluded"] = list(hand.excluded)
     if opening is not None:
-        fingers = hand.fingers()
-        driven = [j for j in hand.actuated if j not in values]
-        if len(fingers) != 2 or not driven:
-            raise ParameterError(f"{opts.label}: opening needs two fingers on movable joints; this URDF has "
-                                 f"{len(fingers)} finger(s) and {len(driven)} free actuated joint(s) "
-                                 f"({', '.join(hand.actuated) or 'none'}); set the joints by name instead")
-        lo = max(hand.limits(j)[0] for j in driven)
-        hi = min(hand.limits(j)[1] for j in driven)
-        if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
-            raise ParameterError(f"{opts.label}: opening needs finite common limits on {', '.join(driven)}")
-
-        def gap_at(q: float) -> float:
-            hand.set({**values, **{j: q for j in driven}})
-            return hand.gap(fingers)
-        g_lo, g_hi = gap_at(lo), gap_at(hi)
-        if not min(g_lo, g_hi) - 1e-12 <= opening <= max(g_lo, g_hi) + 1e-12:
-            raise ParameterError(f"{opts.label}: opening {opening:g} m is out of reach; the fingers open "
-                                 f"from {min(g_lo, g_hi):.6g} to {max(g_lo, g_hi):.6g} m")
-        a, b, fa = lo, hi, g_lo - opening
-        q = lo + (opening - g_lo) * (hi - lo) / (g_hi - g_lo) if g_hi != g_lo else lo
-        # the gap is affine in q for parallel prismatic fingers: try that first, else bisect
-        affine = abs(gap_at(q) - opening) <= 1e-12 * opening
-        for _ in range(0 if affine else 60):
-            q = 0.5 * (a + b)
-            fq = gap_at(q) - opening
-            if abs(fq) <= 1e-13 or b - a <= 1e-15:
-                break
-            if (fq < 0) == (fa < 0):
-                a, fa = q, fq
-            else:
-                b = q
+        q, driven, info = _solve_opening(hand, values, opening, pads, opts.label)
         values.update({j: q for j in driven})
         record["opening"] = opening
+        record["sides"] = info["sides"]
+    elif closure is not None:
+        record.update(_closure_values(hand, values, closure, opts.label))
     hand.set(values)
-    record["joints"] = dict(hand.values)
+    record["joints"] = {j: hand.values[j] for j in hand.actuated}
+    record["files"] = [str(f) for f in hand.files]
     if budget is not None:
         record["max_vertices"] = budget
-    return PlanarGripper(hand.shapes(), source=record)
+    return PlanarGripper(hand.shapes(), source=record, files=list(hand.files))
+
