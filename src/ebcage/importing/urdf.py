@@ -345,6 +345,8 @@ def _solve_opening(hand: UrdfGripper, values: Dict[str, float], opening: float, 
                                      "needs fingers on the two sides of the plane's first axis (check plane and "
                                      "frame), or use closure / joints")
             sides[x > 0] += group
+        if not sides[0] and not sides[1]:
+            raise GeometryError(f"{label}: no finger reaches the {hand.plane.describe()}")
         if not sides[0] or not sides[1]:
             raise ParameterError(f"{label}: opening needs fingers on both sides of x = 0 in the plane; this URDF has "
                                  f"{len(groups)} finger(s), all on one side (check plane and frame), or use "
