@@ -79,7 +79,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         if not getattr(args, "func", None):
             ap.print_help()
             return EXIT_USAGE
-        with _package_path(getattr(args, "package_path", None)), tracking_inputs():  # no file the run reads, references included, is ever written over
+        # no file the run reads, references included, is ever written over
+        with _package_path(getattr(args, "package_path", None)), tracking_inputs():
             check_outputs(args, sys.modules[args.func.__module__])
             return args.func(args)
     except EbcageError as e:

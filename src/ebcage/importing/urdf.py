@@ -1,8 +1,9 @@
 """Grippers from URDF and xacro (ROS description packages): link geometry at a joint
 configuration, cut by or projected onto a grasp plane.
 
-The gripper frame is the table frame of the docs (docs/how-to/library.md; the plane's first axis is x, the closing
-direction; its second is y, palm on -y and fingers towards +y; the origin is that of ``frame``).
+The gripper frame is the table frame of the docs (docs/how-to/library.md): the plane's first
+axis is x, the closing direction; its second is y, palm on -y and fingers towards +y; the origin
+is that of ``frame``.
 Each link's geometry (``geometry=collision``, the default, or ``visual``; a link without the
 chosen kind uses the other: boxes, cylinders, spheres and meshes, with their origins and scales)
 is placed by forward kinematics at the configuration and then cut by the plane or projected onto
