@@ -8,6 +8,7 @@ bound there; a scene saved from the page loads back; a bad value shows the CLI's
 its field; no console error, and every request the browser makes goes to 127.0.0.1.  The
 screenshot is copied to docs/studio.png when EBCAGE_UPDATE_DOCS=1."""
 
+import importlib.util
 import json
 import os
 import re
@@ -225,6 +226,19 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     set_field(browser, "f-gripper-opening", "0.12")
     wait_done(browser)
     assert browser.find_element(By.CSS_SELECTOR, '.err[data-for="gripper.opening"]').text == ""
+
+    # a URDF gripper: a field per option its spec gives, a menu of the ones its loader takes
+    if importlib.util.find_spec("yourdfpy") is not None:
+        from test_studio_server import HAND
+        (folder / "hand.urdf").write_text(HAND)
+        set_field(browser, "gripper", "hand.urdf:opening=0.12,height=0.01")
+        urdf = wait_done(browser)
+        assert urdf["fields"]["errors"] == {} and urdf["complex"]["cages"]
+        assert browser.find_element(By.ID, "f-gripper-opening").get_attribute("value") == "0.12"
+        menu = [o.get_attribute("value") for o in browser.find_elements(By.CSS_SELECTOR, "#gripper-add-option option")]
+        assert "left_slide" in menu
+        set_field(browser, "gripper", spec)
+        wait_done(browser)
 
     # the panels are drawn, the readouts filled
     for div in ("scene-fig", "cspace", "diagram"):

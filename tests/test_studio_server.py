@@ -239,3 +239,35 @@ def test_file_spec_fields_come_from_the_spec(tmp_path):
     st = StudioState.from_request({"object": f"{poly}:units=cm", "gripper": "parallel-jaw"})
     scene, errors = st.build()
     assert errors == {} and np.ptp(scene.polygon[:, 0]) == pytest.approx(0.03)
+
+
+HAND = """<?xml version="1.0"?>
+<robot name="two-finger">
+  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
+  </collision></link>
+  <link name="left"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.02 0.10 0.04"/></geometry>
+  </collision></link>
+  <link name="right"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.02 0.10 0.04"/></geometry>
+  </collision></link>
+  <joint name="left_slide" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="-0.01 0 0"/>
+    <axis xyz="-1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/></joint>
+  <joint name="right_slide" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0.01 0 0"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/><mimic joint="left_slide"/></joint>
+</robot>
+"""
+
+
+def test_a_file_grippers_options_come_from_its_loader(tmp_path):
+    """The fields of a URDF gripper: the options its spec gives, and the ones its loader lists
+    (its actuated joint included), so a new loader option appears without a studio change."""
+    pytest.importorskip("yourdfpy")
+    from ebcage.studio.state import StudioState, describe_spec
+    hand = tmp_path / "hand.urdf"
+    hand.write_text(HAND)
+    d = describe_spec(f"{hand}:opening=0.12,height=0.01", "gripper")
+    assert [o["name"] for o in d["options"]] == ["opening", "height"]
+    assert {"opening", "height", "left_slide"} <= set(d["known"])
+    scene, errors = StudioState.from_request({"object": "hex", "gripper": f"{hand}:opening=0.12,height=0.01"}).build()
+    assert errors == {} and len(scene.gripper) == 3
+    _, errors = StudioState.from_request({"object": "hex", "gripper": f"{hand}:opening=0.12,heigth=0.01"}).build()
+    assert list(errors) == ["gripper.heigth"] and "did you mean 'height'?" in errors["gripper.heigth"]

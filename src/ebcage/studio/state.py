@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -45,7 +46,7 @@ from ..options import ComplexOptions, check_memory, memory_estimate
 from ..results import Result
 from ..scene import Scene
 
-__all__ = ["StudioState", "RunOptions", "describe_spec", "load_any_scene", "library_specs"]
+__all__ = ["StudioState", "RunOptions", "describe_spec", "file_options", "load_any_scene", "library_specs"]
 
 #: The options a studio run starts with: small and seeded, so an answer comes quickly and repeats.
 DEFAULT_OPTIONS = {"samples": 20_000, "seed": 0, "slices": ComplexOptions.slices, "threshold": 0.0,
@@ -154,7 +155,8 @@ def describe_spec(spec: Optional[str], kind: str) -> Dict[str, Any]:
     ref = split_file_spec(spec)
     if ref is not None:
         return {"kind": "file", "spec": spec, "path": ref[0],
-                "options": [{"name": k, "value": v} for k, v in ref[1].items()]}
+                "options": [{"name": k, "value": v} for k, v in ref[1].items()],
+                "known": file_options(ref[0], kind)}
     name, params = spec_params(spec, kind)
     _, sep, rest = spec.strip().partition(":")
     given = dict(split_key_values(rest, f"{kind} {name!r}", spec)) if sep else {}
@@ -167,8 +169,37 @@ def describe_spec(spec: Optional[str], kind: str) -> Dict[str, Any]:
             "summary": SUMMARIES[f"{kind}:{name}"]}
 
 
+_PROBE = "studio_probe_"
+_ALLOWED = re.compile(r"unknown (?:key|option) '" + _PROBE + r"'.*?; (?:allowed|options): (?P<names>.+)$")
+
+
+@functools.lru_cache(maxsize=64)
+def _file_options(path: str, kind: str, mtime: float) -> Tuple[str, ...]:
+    load = load_part if kind == "part" else load_gripper
+    try:
+        load(f"{path}:{_PROBE}=1")
+    except EbcageError as e:
+        m = _ALLOWED.search(str(e))
+        if m:
+            return tuple(n.strip() for n in m.group("names").split(",") if n.strip())
+    return ()
+
+
+def file_options(path: str, kind: str) -> List[str]:
+    """The options a part or gripper file takes (a URDF's joints included), as its loader
+    lists them when refusing an unknown one: the file type's own description, so options added
+    to a loader appear on the page without a change here.  Empty when the file cannot be read
+    (its error is shown when it is loaded).
+    """
+    try:
+        mtime = Path(path).stat().st_mtime
+    except OSError:
+        return []
+    return list(_file_options(str(path), kind, mtime))
+
+
 _LABELLED = re.compile(r"^(?:gripper|part|object) '[^']*': (?P<key>[A-Za-z_][A-Za-z0-9_]*)\b")
-_FILE_OPTION = re.compile(r"^[^:]+: (?:unknown option '(?P<unknown>[^']+)'|(?P<key>[A-Za-z_][A-Za-z0-9_]*)\b)")
+_FILE_OPTION = re.compile(r"^[^:]+: (?:unknown (?:option|key) '(?P<unknown>[^']+)'|(?P<key>[A-Za-z_][A-Za-z0-9_]*)\b)")
 
 
 def _field_of(message: str, kind: str, desc: Dict[str, Any]) -> str:

@@ -128,16 +128,33 @@
       });
     } else if (d.kind === 'file') {
       box.appendChild(EB.el('div', {'class': 'hint'}, 'file ' + d.path + (d.options.length ? ': its options' :
-        ': no options given; add key=value to the spec (the message lists the file type\'s options)')));
+        ': no options given') + (d.known.length ? '; add one below' : '')));
       const values = {};
       d.options.forEach(function (o) { values[o.name] = o.value; });
+      const given = d.options.map(function (o) { return o.name; });
+      const more = d.known.filter(function (n) { return given.indexOf(n) < 0; });
+      if (more.length) {  // the options the file's loader lists for this file (a URDF's joints included)
+        const pick = EB.el('select', {id: key + '-add-option'});
+        pick.appendChild(EB.el('option', {value: ''}, 'add an option...'));
+        more.forEach(function (n) { pick.appendChild(EB.el('option', {value: n}, n)); });
+        pick.addEventListener('change', function () {
+          if (!pick.value) return;
+          d.options.push({name: pick.value, value: ''});
+          S.rendered[key] = null;
+          renderSpecFields(key, d);
+          const f = $('f-' + key + '-' + pick.value);
+          if (f) f.focus();
+        });
+        box.appendChild(pick);
+      }
       d.options.forEach(function (o) {
         const num = isFinite(Number(o.value)) && String(o.value).trim() !== '';
         const range = num ? sliderRange({low: null, high: null, integer: Number.isInteger(Number(o.value)) && !String(o.value).includes('.'),
                                          default: Number(o.value), low_open: false, high_open: false}, o.value) : null;
         box.appendChild(paramRow(key + '.' + o.name, o.name, o.name + ' (a file option)', o.value, range, function (v) {
           values[o.name] = v;
-          const items = d.options.map(function (x) { return x.name + '=' + values[x.name]; });
+          const items = d.options.filter(function (x) { return String(values[x.name]).trim() !== ''; })
+            .map(function (x) { return x.name + '=' + values[x.name]; });
           S.state[key] = d.path + (items.length ? ':' + items.join(',') : '');
           $(key).value = S.state[key];
           send();
