@@ -236,7 +236,7 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
         assert urdf["fields"]["errors"] == {} and urdf["complex"]["cages"]
         assert browser.find_element(By.ID, "f-gripper-opening").get_attribute("value") == "0.12"
         menu = [o.get_attribute("value") for o in browser.find_elements(By.CSS_SELECTOR, "#gripper-add-option option")]
-        assert "left_slide" in menu
+        assert {"closure", "joints", "plane"} <= set(menu)
         set_field(browser, "gripper", spec)
         wait_done(browser)
 

@@ -259,14 +259,15 @@ HAND = """<?xml version="1.0"?>
 
 def test_a_file_grippers_options_come_from_its_loader(tmp_path):
     """The fields of a URDF gripper: the options its spec gives, and the ones its loader lists
-    (its actuated joint included), so a new loader option appears without a studio change."""
+    (closure, joints, plane, ... as the loader names them), so a new loader option appears without a
+    studio change."""
     pytest.importorskip("yourdfpy")
     from ebcage.studio.state import StudioState, describe_spec
     hand = tmp_path / "hand.urdf"
     hand.write_text(HAND)
     d = describe_spec(f"{hand}:opening=0.12,height=0.01", "gripper")
     assert [o["name"] for o in d["options"]] == ["opening", "height"]
-    assert {"opening", "height", "left_slide"} <= set(d["known"])
+    assert {"opening", "closure", "joints", "plane", "height"} <= set(d["known"])
     scene, errors = StudioState.from_request({"object": "hex", "gripper": f"{hand}:opening=0.12,height=0.01"}).build()
     assert errors == {} and len(scene.gripper) == 3
     _, errors = StudioState.from_request({"object": "hex", "gripper": f"{hand}:opening=0.12,heigth=0.01"}).build()

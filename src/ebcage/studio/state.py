@@ -186,7 +186,7 @@ def _file_options(path: str, kind: str, mtime: float) -> Tuple[str, ...]:
 
 
 def file_options(path: str, kind: str) -> List[str]:
-    """The options a part or gripper file takes (a URDF's joints included), as its loader
+    """The options a part or gripper file takes, as its loader
     lists them when refusing an unknown one: the file type's own description, so options added
     to a loader appear on the page without a change here.  Empty when the file cannot be read
     (its error is shown when it is loaded).

@@ -133,7 +133,7 @@
       d.options.forEach(function (o) { values[o.name] = o.value; });
       const given = d.options.map(function (o) { return o.name; });
       const more = d.known.filter(function (n) { return given.indexOf(n) < 0; });
-      if (more.length) {  // the options the file's loader lists for this file (a URDF's joints included)
+      if (more.length) {  // the options the file's loader lists for this file
         const pick = EB.el('select', {id: key + '-add-option'});
         pick.appendChild(EB.el('option', {value: ''}, 'add an option...'));
         more.forEach(function (n) { pick.appendChild(EB.el('option', {value: n}, n)); });
