@@ -124,6 +124,16 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
                  f"{obj.get('footprint', '')}"
         if "section_height" in obj:
             title += f" at {obj['section_height']:g} m"
+    grip = src.get("gripper") or {}
+    if "plane" in grip:  # a 3-D gripper: the grasp plane chosen, its frame and configuration
+        title += f"\ngripper: plane {grip['plane']}" + (f" of {grip['frame']}" if grip.get("frame") else "") + \
+            (f", section at offset {grip['offset']:g} m" if grip.get("cut") == "section" else ", silhouette")
+        if "opening" in grip:
+            title += f", opening {grip['opening']:g} m"
+        elif "closure" in grip:
+            title += f", closure {grip['closure']:g}"
+        if grip.get("excluded"):
+            title += f", without {', '.join(grip['excluded'])}"
     if scene.original is not None:
         rec = src.get("simplification", {})
         title += f"\nsimplified inside the original (dashed), tolerance {rec.get('tolerance', float('nan')):.2g} m"
