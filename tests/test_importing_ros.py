@@ -346,3 +346,27 @@ def test_missing_mesh_names_the_package_folder(ws, tmp_path):
     with pytest.raises(EbcageError, match=r"missing mesh 'package://my_gripper/meshes/finger.stl': package "
                                           r"'my_gripper' is .*my_gripper \(from folders above the URDF\)"):
         load_gripper(f"{tmp_path}/my_gripper/hand.urdf")
+
+
+# ------------------------------------------------------- sweeps, optimize
+def test_sweep_and_optimize_take_a_urdf_gripper(ws):
+    import pickle
+
+    from ebcage.importing import FileSpecs
+    from ebcage.library.sweep import parameter_sweep, parse_sweep_param
+    from ebcage.optimize import Problem
+    from ebcage.optimize.study import evaluate
+    spec = f"{ws}/src/my_gripper/urdf/hand.urdf:plane=x,z,offset=0.01"
+    r = parameter_sweep(parse_sweep_param("opening=0.05:0.07:2"), "L:size=0.04,thickness=0.015", spec, "gravity",
+                        samples=1_500, specs=FileSpecs())
+    assert [row["value"] for row in r.rows] == [0.05, 0.07]
+    for row in r.rows:  # each run's gripper is the file at that opening, measured by shapely
+        polys, holes = FileSpecs().gripper(row["gripper"])
+        assert _fingers_gap(type("G", (), {"shapes": list(zip(polys, holes))})) == pytest.approx(row["value"], abs=1e-8)
+    with pytest.raises(EbcageError, match="has no parameter 'finger_length'"):
+        parameter_sweep(parse_sweep_param("finger_length=0.05:0.07:2"), "hex", spec, samples=1_000, specs=FileSpecs())
+    problem = Problem(spec, {"opening": (0.05, 0.07)}, parts=["L:size=0.04,thickness=0.015"], potential="gravity",
+                      samples=1_500)
+    pickle.loads(pickle.dumps(problem))  # designs are built in worker processes
+    out = evaluate(problem, {"opening": 0.06})
+    assert out["spec"].endswith("opening=0.06") and out["gap"] == pytest.approx(0.06, abs=1e-8)

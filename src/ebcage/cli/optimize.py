@@ -64,7 +64,8 @@ def register(sub: "argparse._SubParsersAction") -> None:
                                    "parts and push directions) or the grasp success probability over the "
                                    "parameters of a parametric gripper, with Optuna; evaluations run on local "
                                    "processes or a Dask cluster; the study resumes from its storage.")
-    p.add_argument("--gripper", default="parallel-jaw", help="library or registered gripper (parallel-jaw)")
+    p.add_argument("--gripper", default="parallel-jaw",
+                   help="library or registered gripper, or a URDF, xacro or mesh file with options (parallel-jaw)")
     p.add_argument("--param", default=None, metavar="NAME=LO:HI[:STEP],...",
                    help="parameters searched and their ranges (default: every parameter, library ranges)")
     p.add_argument("--fixed", default="", metavar="NAME=V,...", help="gripper parameters held fixed")

@@ -130,9 +130,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"ebcage: sweep of {param.label} over {len(param.values)} value(s) x {args.seeds} seed(s), "
               f"{args.samples} samples each", file=sys.stderr)
+    from ..importing import FileSpecs  # part and gripper files as well as library specs
     result = parameter_sweep(param, args.object, args.gripper, args.potential, base=base,
                              options=complex_options(args), seeds=args.seeds, threshold=args.threshold,
-                             progress=count_printer("runs", args.quiet))
+                             progress=count_printer("runs", args.quiet), specs=FileSpecs())
     print_table(result)
     if args.out:
         write_text_atomic(args.out, json.dumps(result.to_dict(), indent=1) + "\n")

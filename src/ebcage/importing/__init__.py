@@ -34,11 +34,12 @@ from __future__ import annotations
 from ._options import FILE_SUFFIXES, split_file_spec
 from ._types import PlanarGripper, PlanarPart
 from .compose import compose_scene, load_gripper, load_part, load_scene, referenced_files, scene_from_parts
+from .file_params import FileSpecs
 from .simplify import DEFAULT_MAX_VERTICES, simplify_inner
 
 __all__ = ["compose_scene", "load_scene", "load_part", "load_gripper", "scene_from_parts", "PlanarPart",
            "PlanarGripper", "simplify_inner", "DEFAULT_MAX_VERTICES", "split_file_spec", "FILE_SUFFIXES",
-           "is_file_spec", "referenced_files"]
+           "is_file_spec", "referenced_files", "FileSpecs"]
 
 
 def is_file_spec(spec: str) -> bool:

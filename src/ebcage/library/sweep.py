@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Dict, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -38,7 +38,7 @@ from ..scene import Potential, Scene
 from ..synthesis import synthesize
 from .specs import parse_gripper_spec, parse_part_spec, parse_potential_spec, spec_params, with_param
 
-__all__ = ["MAX_SWEEP_VALUES", "MAX_SWEEP_SEEDS", "MAX_SWEEP_RUNS", "SweepParam", "SweepResult",
+__all__ = ["LibrarySpecs", "MAX_SWEEP_VALUES", "MAX_SWEEP_SEEDS", "MAX_SWEEP_RUNS", "SweepParam", "SweepResult",
            "parse_sweep_param", "parameter_sweep"]
 
 #: Most values one sweep may take (each is a full synthesis per seed).
@@ -154,13 +154,39 @@ def _summary(energies: Sequence[float]) -> Dict[str, Any]:
                 finite_seeds=int(len(finite)))
 
 
+class LibrarySpecs:
+    """How a sweep reads its specs: library specs (:mod:`ebcage.library.specs`).  A room above may
+    pass another reader with the same four methods (``ebcage.importing.FileSpecs`` reads file specs
+    too) as ``parameter_sweep(..., specs=...)``.
+    """
+
+    def params(self, spec: str, kind: str) -> Tuple[str, Dict[str, Any]]:
+        """The name of a spec and its parameters (:class:`~ebcage.library._params.Param` by name)."""
+        return spec_params(spec, kind)
+
+    def with_param(self, spec: str, key: str, value: float, kind: str) -> str:
+        """``spec`` with parameter ``key`` set to ``value``."""
+        return with_param(spec, key, value, kind)
+
+    def part(self, spec: str) -> Tuple[Any, Tuple[Any, ...], float]:
+        """``(polygon, holes, mass)`` of a part spec."""
+        polygon, mass = parse_part_spec(spec)
+        return polygon, (), mass
+
+    def gripper(self, spec: str) -> Tuple[Any, Optional[Tuple[Any, ...]]]:
+        """``(polygons, holes or None)`` of a gripper spec."""
+        return parse_gripper_spec(spec), None
+
+
 def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Optional[str] = None,
                     potential: Union[str, Potential, None] = None, *, base: Optional[Scene] = None,
                     options: Optional[ComplexOptions] = None, seeds: int = 1, threshold: float = 0.0,
-                    progress: Optional[Callable[[int, int], None]] = None, **overrides: Any) -> SweepResult:
+                    progress: Optional[Callable[[int, int], None]] = None, specs: Optional[Any] = None,
+                    **overrides: Any) -> SweepResult:
     """The best certified energy at each value of ``param``, over ``seeds`` seeds.
 
-    The part and the gripper are library specs; either may instead come from ``base``, a scene
+    The part and the gripper are library specs (or what ``specs`` reads: :class:`LibrarySpecs` by
+    default); either may instead come from ``base``, a scene
     (file or built-in), but the swept one must be a spec.  The potential is a spec, a
     :class:`~ebcage.scene.Potential`, or (``None``) ``base``'s potential or ``none``; a push
     given by friction keeps F = mu (m_O + m_G) g with each part's own mass.
@@ -196,11 +222,12 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
     if swept is None:
         raise ParameterError(f"{param.label}: the {param.target} comes from the scene ({base.name!r}); "
                              f"give the {param.target} as a library spec to sweep its parameters")
-    name, params = spec_params(swept, param.target)
+    reader = LibrarySpecs() if specs is None else specs
+    name, params = reader.params(swept, param.target)
     if param.name not in params:
         other = "part" if param.target == "gripper" else "gripper"
         hint = ""
-        if spec[other] is not None and param.name in spec_params(spec[other], other)[1]:
+        if spec[other] is not None and param.name in reader.params(spec[other], other)[1]:
             hint = f" (the {other}'s parameter: write {other}.{param.name})"
         known = ", ".join(params) or "none"
         raise ParameterError(f"{param.target} {name!r} has no parameter {param.name!r}"
@@ -212,20 +239,20 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
     scenes: List[Scene] = []
     labels: List[Dict[str, str]] = []
     for v in param.values:
-        specs = dict(spec)
-        specs[param.target] = with_param(swept, param.name, v, param.target)
-        polygon, mass = parse_part_spec(specs["part"]) if specs["part"] else (base.polygon, base.mass)
-        grip = parse_gripper_spec(specs["gripper"]) if specs["gripper"] else base.gripper
-        # the side taken from the scene keeps its holes (library parts and grippers have none)
-        holes = () if specs["part"] else base.holes
-        grip_holes = None if specs["gripper"] else base.gripper_holes
+        chosen = dict(spec)
+        chosen[param.target] = reader.with_param(swept, param.name, v, param.target)
+        # the side taken from the scene keeps its holes
+        polygon, holes, mass = reader.part(chosen["part"]) if chosen["part"] else (base.polygon, base.holes,
+                                                                                 base.mass)
+        grip, grip_holes = reader.gripper(chosen["gripper"]) if chosen["gripper"] else (base.gripper,
+                                                                                      base.gripper_holes)
         if isinstance(potential, Potential):
             pot = _for_mass(potential, mass)
         elif potential is not None:
             pot = parse_potential_spec(potential, object_mass=mass)
         else:
             pot = _for_mass(base.potential, mass) if base is not None else Potential("none")
-        shown = {k: specs[k] or f"{k} of {base.name}" for k in TARGETS}
+        shown = {k: chosen[k] or f"{k} of {base.name}" for k in TARGETS}
         scenes.append(Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, holes=holes,
                             gripper_holes=grip_holes, name=f"{shown['part']} in {shown['gripper']}"))
         labels.append(shown)

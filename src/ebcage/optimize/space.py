@@ -111,6 +111,10 @@ def gripper_function(name: str) -> Callable[..., Sequence[Any]]:
         return GRIPPERS[name]
     if name in _USER:
         return _USER[name][0]
+    from ..importing import is_file_spec
+    if is_file_spec(name):  # a URDF, xacro or mesh gripper: its numeric options are the parameters
+        from ..importing.file_params import FileGripper
+        return FileGripper(name)
     known = list(GRIPPERS) + list(_USER)
     raise ParameterError(f"unknown gripper {name!r}; choose one of: {', '.join(known)}{did_you_mean(name, known)}")
 
@@ -122,6 +126,8 @@ def default_ranges(name: str) -> Dict[str, Range]:
     fn = gripper_function(name)
     out = {}
     for p in fn.params:
+        if p.default is None and (p.low is None or p.high is None):
+            continue  # a file's option without finite bounds: give its range with --param
         if p.low is not None and p.high is not None:
             lo, hi = float(p.low), float(p.high)
         else:
@@ -174,6 +180,12 @@ def build_gripper(name: str, params: Mapping[str, Any],
 
 def gripper_spec(name: str, params: Mapping[str, Any]) -> str:
     """The library spec ``name:key=value,...`` of a design (keys sorted)."""
+    from ..importing import is_file_spec
+    if is_file_spec(name):
+        from ..importing.file_params import with_file_param
+        for k, v in sorted(params.items()):
+            name = with_file_param(name, k, float(f"{float(v):.6g}"))
+        return name
     items = ",".join(f"{k}={float(v):.6g}" for k, v in sorted(params.items()))
     return f"{name}:{items}" if items else name
 
