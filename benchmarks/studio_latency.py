@@ -46,12 +46,12 @@ def main() -> None:
         t = json.loads(res.stdout.strip().splitlines()[-1])
         f, p = t["first"], t["pose"]
         rows.append(f"| `{name}` | {f['slices']:.2f} | {f['complex']:.2f} | {f['done']:.2f} | "
-                    f"{p['slices']:.2f} | {p['done']:.2f} |")
+                    f"{p['pose']:.2f} | {p['complex']:.2f} | {p['done']:.2f} |")
         print(rows[-1], file=sys.stderr, flush=True)
     load = os.getloadavg()[0]
     print("| scene | first certified answer (s) | sampled complex (s) | complete (s) | "
-          "pose moved: first answer (s) | pose moved: complete (s) |")
-    print("|---|---|---|---|---|---|")
+          "pose moved: slices' bound (s) | pose moved: analyze's bound (s) | pose moved: complete (s) |")
+    print("|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     print(f"\n(measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average {load:.1f} "
           f"on {os.cpu_count()} cores)")

@@ -38,7 +38,9 @@ def answer(ws, rid):
 
 @pytest.fixture()
 def client(tmp_path):
-    with TestClient(create_app({"scene": "v-push"}, root=tmp_path)) as c:
+    # starlette's test client addresses its WebSockets to the host "testserver"
+    app = create_app({"scene": "v-push"}, root=tmp_path, allowed_hosts=("127.0.0.1", "testserver"))
+    with TestClient(app, base_url="http://127.0.0.1:8765") as c:
         yield c
 
 
@@ -52,6 +54,19 @@ def test_page_and_assets_are_local(client):
     for name in ("studio.js", "studio.css", "common.js", "report.css"):
         assert client.get(f"/static/{name}").status_code == 200
     assert client.get("/static/../server.py").status_code == 404
+
+
+def test_other_sites_are_refused(client):
+    """Another site's page cannot drive the studio: a WebSocket from another origin is closed, and a
+    request addressed to another host name (DNS rebinding) is refused."""
+    from starlette.websockets import WebSocketDisconnect
+    with pytest.raises(WebSocketDisconnect):
+        with client.websocket_connect("/ws", headers={"origin": "http://evil.example"}) as ws:
+            ws.receive_text()
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:  # its own page
+        ws.send_text(json.dumps({"type": "dance"}))
+        assert json.loads(ws.receive_text())["type"] == "error"
+    assert client.get("/", headers={"host": "evil.example"}).status_code == 400
 
 
 def test_stages_and_synth_equality(client):
@@ -224,6 +239,15 @@ def test_cli_refuses_a_bad_start(capsys):
     assert capsys.readouterr().err.startswith("ebcage: error: no scene file 'nosuch'")
     assert main(["studio", "--object", "hex", "--no-browser"]) == 2
     assert main(["studio", "cup", "--port", "70000", "--no-browser"]) == 2
+    import socket
+    taken = socket.socket()
+    taken.bind(("127.0.0.1", 0))
+    taken.listen(1)
+    try:
+        assert main(["studio", "cup", "--port", str(taken.getsockname()[1]), "--no-browser"]) == 2
+        assert "cannot listen on 127.0.0.1" in capsys.readouterr().err
+    finally:
+        taken.close()
 
 
 def test_file_spec_fields_come_from_the_spec(tmp_path):

@@ -88,6 +88,8 @@ class Engine:
     """Answers studio requests; keeps the last few runs (scene and options) for reuse."""
 
     def __init__(self, keep: int = 3) -> None:
+        # the cage table's colours come from plotly: imported now, not inside the first answer
+        import plotly.colors  # noqa: F401
         self._runs: "OrderedDict[str, _Run]" = OrderedDict()
         self._keep = keep
         #: the last request answered up to its complex: what "save" writes

@@ -20,7 +20,7 @@ failure inside a computation gets ``{"type": "failure", ...}`` and the server go
 Examples
 --------
 >>> from starlette.testclient import TestClient
->>> with TestClient(create_app({"scene": "v-push"})) as client:
+>>> with TestClient(create_app({"scene": "v-push"}), base_url="http://127.0.0.1") as client:
 ...     page = client.get("/").text
 ...     js = client.get("/plotly.js")
 >>> '<script src="/plotly.js"></script>' in page, js.headers["content-type"].startswith("text/javascript")
@@ -42,7 +42,8 @@ import traceback
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Sequence
+from urllib.parse import urlparse
 
 from .._files import check_input_file, check_output_path, write_bytes_atomic, write_text_atomic
 from .._version import __version__
@@ -210,11 +211,15 @@ def load(msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
     return {"type": "loaded", "as": kind, "state": state}
 
 
-def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None) -> Any:
+def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None,
+               allowed_hosts: Sequence[str] = ("127.0.0.1", "localhost")) -> Any:
     """The studio's Starlette app; ``initial`` is the state the page starts with, ``root`` the
-    folder relative save and load paths are taken from (default: the working directory).
+    folder relative save and load paths are taken from (default: the working directory),
+    ``allowed_hosts`` the names a request may address the server by.
     """
     from starlette.applications import Starlette
+    from starlette.middleware import Middleware
+    from starlette.middleware.trustedhost import TrustedHostMiddleware
     from starlette.responses import HTMLResponse, Response
     from starlette.routing import Route, WebSocketRoute
     from starlette.websockets import WebSocket, WebSocketDisconnect
@@ -239,6 +244,11 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
         return Response(_static(name), media_type=kind)
 
     async def ws(websocket: WebSocket) -> None:
+        # a WebSocket is not bound by the same-origin policy: refuse one opened by another site's page
+        origin = websocket.headers.get("origin")
+        if origin is not None and urlparse(origin).netloc != websocket.headers.get("host"):
+            await websocket.close(code=1008)
+            return
         await websocket.accept()
         loop = asyncio.get_running_loop()
         queue: "asyncio.Queue[Dict[str, Any]]" = asyncio.Queue()
@@ -305,8 +315,10 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
             worker.close()
             io.shutdown(wait=False)
 
+    # only this machine's names: a page of another site rebound to 127.0.0.1 is refused (DNS rebinding)
+    hosts = [Middleware(TrustedHostMiddleware, allowed_hosts=list(allowed_hosts))]
     app = Starlette(routes=[Route("/", page), Route("/plotly.js", plotly), Route("/static/{name}", static),
-                            WebSocketRoute("/ws", ws)], lifespan=lifespan)
+                            WebSocketRoute("/ws", ws)], middleware=hosts, lifespan=lifespan)
     app.state.engine, app.state.worker = engine, worker
     return app
 
