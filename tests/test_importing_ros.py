@@ -370,3 +370,13 @@ def test_sweep_and_optimize_take_a_urdf_gripper(ws):
     pickle.loads(pickle.dumps(problem))  # designs are built in worker processes
     out = evaluate(problem, {"opening": 0.06})
     assert out["spec"].endswith("opening=0.06") and out["gap"] == pytest.approx(0.06, abs=1e-8)
+
+
+def test_real_gripper_figures_script_names_the_installed_files():
+    from ebcage.examples import real_grippers
+    _real(PANDA)
+    assert real_grippers.installed_path("franka") == PANDA
+    r = subprocess.run([sys.executable, "-m", "ebcage.examples.real_grippers", "--spec", "robotiq-2f85"],
+                       capture_output=True, text=True, timeout=120)
+    options = real_grippers.REAL_GRIPPERS["robotiq-2f85"][2]
+    assert r.returncode == 0 and r.stdout.strip() == f"{_real(ROBOTIQ)}:{options}"
