@@ -9,8 +9,9 @@ test:
 	@scripts/bootstrap.sh test
 	@.venv/bin/ruff check src tests benchmarks
 	@.venv/bin/lint-imports --no-cache >/dev/null || .venv/bin/lint-imports --no-cache
+	@.venv/bin/python -m mypy
 	@$(MAKE) --no-print-directory docs
-	@.venv/bin/python -m pytest tests
+	@.venv/bin/python -m pytest tests -n auto --dist worksteal --durations=10
 
 bench:
 	@scripts/bootstrap.sh bench

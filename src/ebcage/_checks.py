@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
-from typing import Any, Iterable, List, Optional, Sequence, Tuple, Type
+from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
@@ -171,7 +171,7 @@ def did_you_mean(word: Any, choices: Iterable[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def check_keys(d: dict, name: str, allowed: Iterable[str], error: Type[EbcageError] = ParameterError,
+def check_keys(d: Mapping[str, Any], name: str, allowed: Iterable[str], error: Type[EbcageError] = ParameterError,
                required: Tuple[str, ...] = ()) -> None:
     """Refuse keys of ``d`` outside ``allowed`` (with a did-you-mean hint) and missing ``required`` ones."""
     allowed = list(allowed)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
 
@@ -142,7 +142,7 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
         check_instance(cage_complex, "cage_complex", CageComplex, "a CageComplex")
     opts = ComplexOptions.merge(options, overrides)
     threads = opts.threads
-    timings = {}
+    timings: Dict[str, float] = {}
     t0 = time.perf_counter()
     free = bool(scene.collision_free(q[None, :], threads)[0])
     if not free:
@@ -180,11 +180,11 @@ def _planner(lower: float) -> str:
     return "lattice" if math.isinf(lower) else "auto"
 
 
-def _check_bracket(lower: float, upper: float, pose: Any) -> None:
+def _check_bracket(lower: float, upper: Optional[float], pose: Any) -> None:
     """A certified escape path below the certified lower bound (or from a complete cage)
-    would break the bound's promise.
+    would break the bound's promise (``upper`` None: no path, nothing to check).
     """
-    if upper < lower - 1e-9 * max(1.0, abs(upper)):
+    if upper is not None and upper < lower - 1e-9 * max(1.0, abs(upper)):
         what = "a complete cage" if math.isinf(lower) else f"lower bound {lower}"
         raise SoundnessError(f"{what} at pose {list(map(float, pose))} is above the escape path's upper "
                              f"bound {upper}")

@@ -153,7 +153,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
                                   good_enough=best.energy / (1.0 - g), threads=opts.threads, refinements=1,
                                   planner=escape_planner)
                 search_seconds += time.perf_counter() - t1
-                if esc.found and esc.upper < best.energy - 1e-9 * max(1.0, abs(best.energy)):
+                if esc.found and esc.upper is not None and esc.upper < best.energy - 1e-9 * max(1.0, abs(best.energy)):
                     raise SoundnessError(f"lower bound {best.energy} of the cage at {list(key)} is above the "
                                          f"escape path's {esc.upper}")
                 uppers[key] = (esc.upper if esc.found else None, len(esc.path))

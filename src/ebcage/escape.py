@@ -40,6 +40,7 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._checks import check_choice, check_instance, check_int, check_number, check_pose
 from .errors import ParameterError
@@ -115,7 +116,12 @@ class EscapePath:
     passes: int = 1
 
 
-def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
+def _meets(upper: Optional[float], good_enough: Optional[float]) -> bool:
+    """Whether a found path's bound ``upper`` is good enough (``good_enough`` None: any path is)."""
+    return upper is not None and (good_enough is None or upper <= good_enough)
+
+
+def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
                 time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
                 angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
@@ -217,7 +223,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         if routed.found:
             best = replace(best, upper=routed.upper, path=routed.path, found=True, method=routed.method,
                            exit_direction=routed.exit_direction)
-        if planner == "slices" or (routed.found and (good_enough is None or routed.upper <= good_enough)):
+        if planner == "slices" or (routed.found and _meets(routed.upper, good_enough)):
             return replace(best, seconds=time.perf_counter() - t_start, evaluated=cert.evaluated, passes=0)
     now = time.perf_counter()
     lattice_deadline = now + (0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0) * (deadline - now)
@@ -226,7 +232,7 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
         scale = 0.5 ** level
         for angle in angles:
             if time.perf_counter() > lattice_deadline or expanded >= max_nodes or (
-                    best.found and good_enough is not None and best.upper <= good_enough):
+                    best.found and good_enough is not None and _meets(best.upper, good_enough)):
                 break
             search = LatticeEscapeSearch(scene, q0, h * scale, dth * scale, angle, cert)
             if level == 0 and search.lattice.size > MAX_LATTICE:
@@ -243,18 +249,18 @@ def escape_path(scene: Scene, pose: Sequence[float], max_nodes: int = 2_000_000,
             exhausted &= done
             if path is not None:
                 upper = max(0.0, float(np.max(search.a * path[:, 0] + search.b * path[:, 1]) - search.p0))
-                if not best.found or upper < best.upper - 1e-12 * max(1.0, abs(upper)):
+                if not best.found or best.upper is None or upper < best.upper - 1e-12 * max(1.0, abs(upper)):
                     best = replace(best, upper=upper, path=path, found=True,
                                    exit_direction=search.exit_direction(path[-1, 0], path[-1, 1]),
                                    resolution=(search.lattice.h, search.lattice.dth),
                                    method=f"lattice(angle={math.degrees(angle):.0f}deg, h={search.lattice.h:.4g})")
         if best.found and good_enough is None:
             break  # the default: refine only to find a path at all
-    if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and (good_enough is None or
-                                                                            best.upper <= good_enough)):
+    if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and _meets(best.upper, good_enough)):
         plan = plan_escape(scene, q0, deadline - time.perf_counter(), threads=threads, good_enough=good_enough,
                            certifier=cert, lower=lower if lower is not None and math.isfinite(lower) else None)
-        if plan.found and (not best.found or plan.upper < best.upper):  # keep the better
+        if plan.found and plan.upper is not None and (
+                not best.found or best.upper is None or plan.upper < best.upper):  # keep the better
             best = replace(best, upper=plan.upper, path=plan.path, found=True, method=plan.method,
                            exit_direction=plan.exit_direction)
     return replace(best, expanded=expanded, seconds=time.perf_counter() - t_start, evaluated=cert.evaluated,

@@ -39,9 +39,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._checks import check_choice, check_instance, check_int, check_number, check_pose
 from .errors import EbcageError, ParameterError
@@ -347,7 +348,7 @@ def _plan_level(problem: _Problem, start: np.ndarray, goals: np.ndarray, name: s
     return np.array(out)
 
 
-def plan_escape(scene: Scene, pose: Sequence[float], time_limit: float = 20.0, *, planner: str = "auto",
+def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, planner: str = "auto",
                 seed: int = 0, margin: Optional[float] = None, threads: int = 0, lower: Optional[float] = None,
                 good_enough: Optional[float] = None, tolerance: float = 0.02,
                 certifier: Optional[SegmentCertifier] = None) -> PlannedEscape:

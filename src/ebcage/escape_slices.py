@@ -28,9 +28,10 @@ from __future__ import annotations
 
 import math
 import time
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._checks import check_instance, check_int, check_number, check_pose
 from .escape_lattice import SegmentCertifier, certify_path
@@ -51,7 +52,7 @@ MAX_HALVINGS = 2
 STALL, STALL_ROUNDS, SAME_ROUNDS = 1e-3, 16, 4
 
 
-def slab_edges(slabs: int, zero: Sequence[float]) -> np.ndarray:
+def slab_edges(slabs: int, zero: ArrayLike) -> np.ndarray:
     """Edges of ``slabs`` equal slabs of [0, 2 pi] with a slab of zero width at each of ``zero``."""
     edges = np.linspace(0.0, 2.0 * math.pi, slabs + 1)
     z = np.mod(np.asarray(zero, float), 2.0 * math.pi)
@@ -63,7 +64,7 @@ def slab_edges(slabs: int, zero: Sequence[float]) -> np.ndarray:
     return out
 
 
-def slice_escape(scene: Scene, pose: Sequence[float], time_limit: float = 10.0, *, slabs: int = DEFAULT_SLABS,
+def slice_escape(scene: Scene, pose: ArrayLike, time_limit: float = 10.0, *, slabs: int = DEFAULT_SLABS,
                  rounds: int = 64, clearance: Optional[float] = None, threads: int = 0,
                  good_enough: Optional[float] = None, certifier: Optional[SegmentCertifier] = None
                  ) -> PlannedEscape:

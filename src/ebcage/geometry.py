@@ -16,6 +16,7 @@ import numpy as np
 import shapely
 import shapely.geometry.polygon
 import shapely.ops
+from numpy.typing import ArrayLike
 
 from . import _core
 from .errors import GeometryError
@@ -425,9 +426,9 @@ def pack_pieces(pieces: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
     return xy, off
 
 
-def transform_polygon(local: np.ndarray, pose: Sequence[float]) -> np.ndarray:
+def transform_polygon(local: np.ndarray, pose: ArrayLike) -> np.ndarray:
     """Place vertices given relative to the reference point at pose (x, y, theta)."""
-    x, y, th = (float(v) for v in pose)
+    x, y, th = (float(v) for v in np.asarray(pose, dtype=float).reshape(3))
     c, s = np.cos(th), np.sin(th)
     rot = np.array([[c, -s], [s, c]])
     return local @ rot.T + np.array([x, y])

@@ -22,7 +22,7 @@ from ._checks import check_instance, check_int, check_number
 from .clearance import translation_is_free
 from .errors import ParameterError
 from .options import ComplexOptions
-from .results import PushCage, Result
+from .results import Cage, PushCage, Result
 from .scene import Scene
 from .synthesis import CageComplex, Progress
 
@@ -106,5 +106,6 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
     timings["build"] = build
     stats = dict(first.stats, directions=int(directions), unreachable=unreachable)
     params = dict(first.parameters, directions=int(directions), angle_limit=float(angle_limit))
-    return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings, pairs=shown.pairs,
+    reported_cages: List[Cage] = list(cages)
+    return Result(scene=scene, cages=reported_cages, parameters=params, stats=stats, timings=timings, pairs=shown.pairs,
                   reported_pairs=shown.reported_pairs, sweep=[(float(a), r) for a, r in zip(angles, reported)])

@@ -74,7 +74,7 @@ class Result:
     cages: List[Cage]
     parameters: Dict[str, Any]
     stats: Dict[str, Any]
-    timings: Dict[str, float]
+    timings: Dict[str, Any]   # seconds by stage (a push sweep's per_direction: a list of them)
     pairs: Optional[VoidPairs] = field(repr=False)  # None for a result read from a file
     reported_pairs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, int))
     sweep: List[Tuple[float, "Result"]] = field(repr=False, default_factory=list)  # push: (angle, result)
@@ -151,9 +151,9 @@ class Result:
         for k in ("directions", "angle_limit", "slices", "slice_rounds"):
             if k in d:
                 params[k] = d[k]
-        stats = d.get("stats") if isinstance(d.get("stats"), dict) else {}
+        stats: Dict[str, Any] = d["stats"] if isinstance(d.get("stats"), dict) else {}
         stats.setdefault("colliding", d.get("colliding"))
-        timings = d.get("timings") if isinstance(d.get("timings"), dict) else {}
+        timings: Dict[str, Any] = d["timings"] if isinstance(d.get("timings"), dict) else {}
         history = d.get("history", [])  # files of before the history have none
         if not isinstance(history, list):
             raise SceneError(f"{where}: 'history' must be a list of rounds")
@@ -333,7 +333,7 @@ def _cage_from_dict(c: Any, where: str, scene: Scene) -> Cage:
         raise SceneError(f"{where}.energy must be non-negative, got {energy}")
     birth = _number_or_none(c.get("birth"), f"{where}.birth")
     death = _number_or_none(c.get("death"), f"{where}.death")
-    fields = dict(pose=pose, energy=math.inf if energy is None else energy,
+    fields: Dict[str, Any] = dict(pose=pose, energy=math.inf if energy is None else energy,
                   birth=math.inf if birth is None else birth, death=math.nan if death is None else death,
                   upper=_number_or_none(c.get("upper"), f"{where}.upper"), path_length=c.get("path_length"),
                   certified_by=check_choice(c.get("certified_by", "complex"), f"{where}.certified_by",

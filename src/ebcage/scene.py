@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _core
 from ._checks import check_choice, check_int, check_keys, check_number, check_pose, check_poses, check_vector
@@ -230,7 +231,7 @@ class Scene:
     mass: float = 1.0
     name: str = "scene"
     holes: Tuple[np.ndarray, ...] = ()
-    gripper_holes: Optional[Tuple[Tuple[np.ndarray, ...], ...]] = None
+    gripper_holes: Tuple[Tuple[np.ndarray, ...], ...] = ()
     reference: Optional[np.ndarray] = None
     original: Optional["Scene"] = None
     source: Optional[Dict[str, Any]] = None
@@ -241,7 +242,7 @@ class Scene:
         object.__setattr__(self, "holes", holes)
         if not isinstance(self.gripper, (list, tuple, np.ndarray)) or len(self.gripper) == 0:
             raise SceneError(f"gripper must be a non-empty sequence of polygons, got {self.gripper!r:.40}")
-        gh = self.gripper_holes if self.gripper_holes is not None else [()] * len(self.gripper)
+        gh = self.gripper_holes or [()] * len(self.gripper)  # none given (or None): no holes
         if len(gh) != len(self.gripper):
             raise SceneError(f"gripper_holes has {len(gh)} entries for {len(self.gripper)} gripper polygons")
         shapes = [validate_polygon_with_holes(p, list(h), f"gripper.polygons[{i}]")
@@ -544,6 +545,8 @@ class Scene:
 
         from .geometry import to_shapely
         o = self.original
+        if o is None:  # only a simplified scene has outer approximations
+            return None
 
         def outer(shell: np.ndarray, holes: Sequence[np.ndarray], budget: int) -> Optional[Tuple[Any, Any]]:
             region = to_shapely(shell, holes)
@@ -585,11 +588,11 @@ class Scene:
             grip += convex_pieces_with_holes(*approx)
         return pack_pieces(convex_pieces_with_holes(*part)) + pack_pieces(grip)
 
-    def object_at(self, pose: Sequence[float]) -> np.ndarray:
+    def object_at(self, pose: ArrayLike) -> np.ndarray:
         """Vertices of the part's shell placed at ``pose``."""
         return transform_polygon(self.local_polygon, check_pose(pose))
 
-    def holes_at(self, pose: Sequence[float]) -> List[np.ndarray]:
+    def holes_at(self, pose: ArrayLike) -> List[np.ndarray]:
         """The part's holes placed at ``pose``."""
         pose = check_pose(pose)
         return [transform_polygon(h, pose) for h in self.local_holes]

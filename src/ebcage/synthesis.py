@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
-from typing import Any, Callable, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _core
 from ._checks import check_choice, check_int, check_number, check_pose
@@ -361,7 +362,7 @@ class CageComplex:
         """
         return _core.class_keys(np.ascontiguousarray(tets, dtype=np.int32), self.lifted.samples, self.copies)
 
-    def escape_lower_bound(self, pose: Sequence[float], scene: Optional[Scene] = None,
+    def escape_lower_bound(self, pose: ArrayLike, scene: Optional[Scene] = None,
                            rule: Optional[str] = None, slices: bool = True) -> float:
         """Certified lower bound on the minimum escape energy of a collision-free ``pose``:
         the level at which its tetrahedron first joins the outside, minus P(pose), or, if
@@ -371,7 +372,7 @@ class CageComplex:
         """
         scene = self.scene if scene is None else scene
         if not scene.collision_free(np.array([pose], float))[0]:
-            raise ParameterError(f"pose {list(map(float, pose))} is in collision")
+            raise ParameterError(f"pose {np.asarray(pose, dtype=float).tolist()} is in collision")
         node, certified = self.node_at(pose)
         q = np.array([pose], float)
         sliced = self.slice_graph(scene, q) if slices else None

@@ -32,7 +32,7 @@ import traceback
 import uuid
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Set, Tuple, Type, Union
 
 from .._files import confined, read_json, safe_name, write_text_atomic
 from ..errors import EbcageError, SceneError, SoundnessError
@@ -268,7 +268,7 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
     if reason == "timeout":
         return stamp(failed_outcome(job, "timeout", f"exceeded the job time limit of {timeout:g} s",
                                        worker=worker, seconds=seconds))
-    if reason == "memory":
+    if reason == "memory" and memory is not None:  # a memory kill needs a limit
         return stamp(failed_outcome(job, "memory", f"exceeded the job memory limit of {memory / 1e9:.3g} GB",
                                        worker=worker, seconds=seconds))
     if data is not None:
@@ -284,7 +284,8 @@ def execute(job_dict: Dict[str, Any], threads: int = 1, timeout: Optional[float]
     return stamp(failed_outcome(job, "crashed", what, worker=worker, seconds=seconds))
 
 
-def _run_reported(job: Job, threads: int, worker: str, catch: type) -> Dict[str, Any]:
+def _run_reported(job: Job, threads: int, worker: str,
+                  catch: Union[Type[BaseException], Tuple[Type[BaseException], ...]]) -> Dict[str, Any]:
     """:func:`run_job`'s outcome, or a failed outcome naming what it raised (``catch``)."""
     t0 = time.perf_counter()
     try:
@@ -432,7 +433,7 @@ class JobProcess:
         if need is None or len(buf) < need:
             self._reap()
             return None, None
-        return buf[_HEADER.size:need], None
+        return bytes(buf[_HEADER.size:need]), None
 
     def _reap(self) -> None:
         with JobProcess._fork_lock:
@@ -471,7 +472,7 @@ def _worker_name() -> str:
         return f"{socket.gethostname()}:{os.getpid()}"
 
 
-_PRELOADED = set()
+_PRELOADED: Set[str] = set()
 
 
 def _preload(job: Job) -> None:

@@ -53,7 +53,7 @@ ANALYSES = ("synth", "push", "upper", "simulate")
 COMPLEX_KEYS = {("lambda" if f.name == "lam" else f.name): f.name for f in dataclasses.fields(ComplexOptions)
                 if f.name not in ("seed", "threads", "max_memory")}
 OPTION_KEYS = (*COMPLEX_KEYS, "threshold", "top", "max_memory")
-ANALYSIS_SETTINGS = {
+ANALYSIS_SETTINGS: Dict[str, Dict[str, Any]] = {
     "push": {"directions": 5, "angle_limit": math.pi / 4},
     "upper": {"time_limit": 30.0, "cages": 1},
     "simulate": {"mode": "perturb", "trials": 20, "ratios": [0.5, 2.0], "distance": 0.15},

@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
                       max_opening=args.max_opening, reachable=args.reachable)
     ratios = _numbers(args.ratios, "--ratios")
     if not args.quiet:
-        names = ", ".join(f"{k} in [{r.low:g}, {r.high:g}]" for k, r in problem.ranges.items())
+        names = ", ".join(f"{k} in [{r.low:g}, {r.high:g}]" for k, r in (problem.ranges or {}).items())
         print(f"ebcage: optimize {problem.gripper} ({names}) for {', '.join(problem.parts)}: "
               f"{args.trials} trials, {args.sampler}", file=sys.stderr)
 

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 
 from ..pushing import push_sweep
+from ..results import PushCage
 from ._common import (
     add_figure_options,
     add_run_options,
@@ -50,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
           f"{res.stats['unreachable']} unreachable dropped, {res.timings['total']:.2f} s "
           f"(shared build {res.timings['build']:.2f} s, per direction "
           f"{np.mean(res.timings['per_direction']):.3f} s)")
-    for i, c in enumerate(res.cages[:args.show]):
+    push_cages = [c for c in res.cages if isinstance(c, PushCage)]  # all of a push sweep's
+    for i, c in enumerate(push_cages[:args.show]):
         e = "complete cage" if c.complete else f"energy >= {c.energy:.6g} (u/F = {c.normalized_energy:.6g})"
         print(f"  #{i + 1}: push angle {math.degrees(c.angle):+.1f} deg, pose ({c.pose[0]:.4g}, {c.pose[1]:.4g}, "
               f"{c.pose[2]:.4f} rad)  {e}")

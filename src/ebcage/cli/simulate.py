@@ -145,6 +145,7 @@ def _trials(args: argparse.Namespace, scene: Any, cages: List[Dict[str, Any]], r
                                        jobs=args.jobs, cage=k,
                                        progress=count_printer(f"perturb cage {k}: trials", args.quiet)))
     else:
+        assert direction is not None  # the push mode's direction is always set (the scene's by default)
         for k, c in enumerate(cages):
             rows.append(push_trials(scene, c["pose"], direction, args.trials, distance=args.distance,
                                     seed=args.seed, jobs=args.jobs, cage=k,

@@ -120,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
         best = res.best
         kept = None if best is None or best.upper is None else (best.upper, best.path_length)
         add_upper_bounds(res, progress=count_printer("escape paths", args.quiet))
-        if kept and (best.upper is None or kept[0] < best.upper):  # the anytime search's tighter path
+        # the anytime search's tighter path
+        if best is not None and kept and (best.upper is None or kept[0] < best.upper):
             best.upper, best.path_length = kept
     print(res.summary(top=args.show))
     write_outputs(args, res)

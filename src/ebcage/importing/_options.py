@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union, overload
 
 from .._checks import check_choice, check_int, check_keys, check_number_text, split_key_values
 from .._files import check_input_file, note_input
@@ -79,12 +79,23 @@ class Options:
         self.known.append(key)
         return self.values.get(key)
 
+    @overload
+    def number(self, key: str, default: float, *, positive: bool = ..., nonnegative: bool = ...) -> float: ...
+    @overload
+    def number(self, key: str, default: None = None, *, positive: bool = ...,
+               nonnegative: bool = ...) -> Optional[float]: ...
+
     def number(self, key: str, default: Optional[float] = None, *, positive: bool = False,
                nonnegative: bool = False) -> Optional[float]:
         raw = self._raw(key)
         if raw is None:
             return default
         return check_number_text(raw, f"{self.label}: {key}", positive=positive, nonnegative=nonnegative)
+
+    @overload
+    def integer(self, key: str, default: int, minimum: int = ...) -> int: ...
+    @overload
+    def integer(self, key: str, default: None = None, minimum: int = ...) -> Optional[int]: ...
 
     def integer(self, key: str, default: Optional[int] = None, minimum: int = 0) -> Optional[int]:
         raw = self._raw(key)

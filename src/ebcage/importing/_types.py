@@ -115,7 +115,7 @@ def shapes_from_rings(rings: Sequence[np.ndarray], what: str, margins: Optional[
                 raise GeometryError(f"{what}: an outline is thinner than the flattening tolerance")
         return np.asarray(p.exterior.coords)
 
-    out = []
+    out: List[Shape] = []
     for k in shells:
         holes = [moved(j, True) for j in range(len(polys)) if parent[j] == k]
         out.append(validate_polygon_with_holes(moved(k, False), holes,

@@ -56,10 +56,11 @@ def _dxf_rings(path: Path, layer: Optional[str], tol_file: float, what: str
     from ezdxf import path as dxfpath
     try:
         doc = ezdxf.readfile(str(path))
-    except (OSError, ezdxf.DXFError) as e:
-        raise SceneError(f"{what}: cannot read DXF {path.name!r}: {str(e).splitlines()[0] if str(e) else e}") from None
-    except Exception as e:  # a corrupt file can fail anywhere in the parser
-        raise SceneError(f"{what}: cannot read DXF {path.name!r}: {type(e).__name__}") from None
+    except (OSError, ezdxf.DXFError) as err:
+        raise SceneError(f"{what}: cannot read DXF {path.name!r}: "
+                         f"{str(err).splitlines()[0] if str(err) else err}") from None
+    except Exception as err:  # a corrupt file can fail anywhere in the parser
+        raise SceneError(f"{what}: cannot read DXF {path.name!r}: {type(err).__name__}") from None
     insunits = _INSUNITS.get(int(doc.header.get("$INSUNITS", 0) or 0))
     rings, curved, opened, skipped = [], [], 0, 0
     for e in doc.modelspace():

@@ -17,22 +17,35 @@ from __future__ import annotations
 import functools
 import inspect
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Protocol, Tuple, TypeVar, Union, cast
 
 import numpy as np
 
 from .._checks import check_number
 from ..errors import ParameterError
 
-__all__ = ["Param", "GRIPPERS", "PARTS", "SUMMARIES", "parametric", "require", "fmt"]
+__all__ = ["Param", "Generator", "GRIPPERS", "PARTS", "SUMMARIES", "parametric", "require", "fmt"]
 
 Polygons = Tuple[np.ndarray, ...]
 Part = Tuple[np.ndarray, float]
 
+_Out = TypeVar("_Out", covariant=True)
+
+
+class Generator(Protocol[_Out]):
+    """A registered generator: the function, with the :class:`Param` list it checks and its label."""
+
+    params: Tuple["Param", ...]
+    label: str
+    kind: str
+
+    def __call__(self, *args: Any, **kwargs: Any) -> _Out: ...
+
+
 #: CLI name -> gripper function (each returns a tuple of polygons).
-GRIPPERS: Dict[str, Callable[..., Polygons]] = {}
+GRIPPERS: Dict[str, Generator[Polygons]] = {}
 #: CLI name -> part function (each returns (polygon centred at its centroid, mass)).
-PARTS: Dict[str, Callable[..., Part]] = {}
+PARTS: Dict[str, Generator[Part]] = {}
 #: "gripper:NAME" / "part:NAME" -> one-line description.
 SUMMARIES: Dict[str, str] = {}
 
@@ -158,10 +171,9 @@ def parametric(kind: str, name: str, summary: str, *params: Param) -> Callable[[
             return fn(**values)
 
         wrapper.__doc__ = with_parameters_section(fn.__doc__, full, fn.__name__)
-        wrapper.params = full  # type: ignore[attr-defined]
-        wrapper.label = label  # type: ignore[attr-defined]
-        wrapper.kind = kind  # type: ignore[attr-defined]
-        registry[name] = wrapper
+        for attr, value in (("params", full), ("label", label), ("kind", kind)):
+            setattr(wrapper, attr, value)
+        registry[name] = cast(Generator[Any], wrapper)  # now it has the Generator's attributes
         SUMMARIES[f"{kind}:{name}"] = summary
         return wrapper
     return deco

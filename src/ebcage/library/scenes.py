@@ -42,6 +42,10 @@ def load(name: str) -> Scene:
     return Scene.from_dict(json.loads(path.read_text()))
 
 
+def _arrays(polygons: List[List[List[float]]]) -> Tuple[np.ndarray, ...]:
+    return tuple(np.asarray(p, dtype=float) for p in polygons)
+
+
 def u_cup(inner_half_width: float, wall_height: float, thickness: float) -> List[List[List[float]]]:
     """A U-shaped cup: floor top at y = 0, inner walls at x = +-inner_half_width,
     wall tops at y = wall_height; three rectangles.
@@ -82,7 +86,7 @@ def cup_scene(radius: float = 0.05, sides: int = 32, inner_half_width: float = 0
     """A regular ``sides``-gon "disk" resting on the floor of a U-shaped cup, under gravity."""
     r_in = radius * np.cos(np.pi / sides)
     disk = regular_polygon(sides, radius, center=(0.0, r_in), phase=-np.pi / 2 + np.pi / sides)
-    return Scene(polygon=disk, gripper=tuple(u_cup(inner_half_width, wall_height, thickness)),
+    return Scene(polygon=disk, gripper=_arrays(u_cup(inner_half_width, wall_height, thickness)),
                  potential=Potential("gravity"), mass=mass, name="cup")
 
 
@@ -101,7 +105,7 @@ def cup_escape_energy(scene: Scene, wall_height: float, pose_y: float, sides: in
 def ring_scene(part_radius: float = 0.03, inner_radius: float = 0.05, thickness: float = 0.01) -> Scene:
     """A triangle inside a closed circular ring, free to spin (a complete cage), no potential."""
     tri = regular_polygon(3, part_radius, phase=np.pi / 2)
-    return Scene(polygon=tri, gripper=tuple(ring(inner_radius, thickness)), potential=Potential("none"),
+    return Scene(polygon=tri, gripper=_arrays(ring(inner_radius, thickness)), potential=Potential("none"),
                  name="ring-spin")
 
 
@@ -117,7 +121,7 @@ def frame_scene(bar: Tuple[float, float] = (0.10, 0.03), inner: Tuple[float, flo
     """A bar inside a closed rectangular frame that is too narrow for it to turn round."""
     bw, bh = bar
     return Scene(polygon=rectangle(-bw / 2, -bh / 2, bw / 2, bh / 2),
-                 gripper=tuple(frame(inner[0], inner[1], thickness)), potential=Potential("none"),
+                 gripper=_arrays(frame(inner[0], inner[1], thickness)), potential=Potential("none"),
                  name="ring")
 
 
@@ -130,9 +134,9 @@ def _write_builtins(out: Any = None) -> None:  # pragma: no cover - run by scrip
     scenes["ring"] = frame_scene().to_dict()
     scenes["ring-spin"] = ring_scene().to_dict()
     tri = regular_polygon(3, 0.04, center=(0.0, 0.06), phase=-np.pi / 2)
-    scenes["v-push"] = Scene(polygon=tri, gripper=tuple(v_block(np.radians(40), 0.12, 0.015)),
+    scenes["v-push"] = Scene(polygon=tri, gripper=_arrays(v_block(np.radians(40), 0.12, 0.015)),
                              potential=Potential("push", direction=(0.0, 1.0)), name="v-push").to_dict()
-    scenes["v-gravity"] = Scene(polygon=tri, gripper=tuple(v_block(np.radians(40), 0.12, 0.015)),
+    scenes["v-gravity"] = Scene(polygon=tri, gripper=_arrays(v_block(np.radians(40), 0.12, 0.015)),
                                 potential=Potential("gravity"), name="v-gravity").to_dict()
     finger = regular_polygon(6, 0.03)
     scenes["finger"] = Scene(polygon=regular_polygon(4, 0.03, center=(0.08, 0.0)), gripper=(finger,),

@@ -56,4 +56,4 @@ def segment_rectangle(p: np.ndarray, q: np.ndarray, width: float) -> np.ndarray:
 
 def knuckle(center: np.ndarray, width: float) -> np.ndarray:
     """A 12-gon circumscribing the disc of diameter ``width``: fills the wedge at a joint."""
-    return regular_polygon(12, (width / 2.0) / math.cos(math.pi / 12), center)
+    return regular_polygon(12, (width / 2.0) / math.cos(math.pi / 12), (float(center[0]), float(center[1])))

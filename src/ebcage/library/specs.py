@@ -14,12 +14,12 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 from .._checks import check_number, check_number_text, did_you_mean, split_key_values
 from ..errors import ParameterError
 from ..scene import G, Potential, Scene
-from ._params import GRIPPERS, PARTS, SUMMARIES, Param, Part, Polygons, fmt
+from ._params import GRIPPERS, PARTS, SUMMARIES, Generator, Param, Part, Polygons, fmt
 
 __all__ = ["gripper_names", "part_names", "parse_gripper_spec", "parse_part_spec", "parse_potential_spec",
            "push_force", "compose_scene", "list_library", "markdown_table", "with_param", "spec_params"]
@@ -50,7 +50,7 @@ def _split_spec(spec: Any, kind: str) -> Tuple[str, Items]:
     return name, split_key_values(rest, f"{kind} {name!r}", spec) if sep else []
 
 
-def _registered(name: str, kind: str, registry: Dict[str, Callable]) -> Callable:
+def _registered(name: str, kind: str, registry: Mapping[str, Generator[Any]]) -> Generator[Any]:
     if name not in registry:
         raise ParameterError(f"unknown {kind} {name!r}{did_you_mean(name, registry)}; "
                              f"choose one of: {', '.join(registry)}")
@@ -76,7 +76,7 @@ def spec_params(spec: str, kind: str) -> Tuple[str, Dict[str, Param]]:
     return name, {p.name: p for p in fn.params}
 
 
-def _call_spec(spec: Any, kind: str, registry: Dict[str, Callable]) -> Any:
+def _call_spec(spec: Any, kind: str, registry: Mapping[str, Generator[Any]]) -> Any:
     name, items = _split_spec(spec, kind)
     fn = _registered(name, kind, registry)
     params = {p.name: p for p in fn.params}
@@ -281,9 +281,9 @@ def list_library() -> str:
         lines.append(f"  {name:<13s} {SUMMARIES['gripper:' + name]}")
         lines += [_param_line(p) for p in fn.params]
     lines.append("Parts (NAME[:param=value,...]; centred at the area centroid; m, kg):")
-    for name, fn in PARTS.items():
+    for name, part_fn in PARTS.items():
         lines.append(f"  {name:<13s} {SUMMARIES['part:' + name]}")
-        lines += [_param_line(p) for p in fn.params]
+        lines += [_param_line(p) for p in part_fn.params]
     lines += ["Potentials:",
               "  none                         no potential: classical caging (complete cages only)",
               "  gravity[:g=9.81]             P = m g y",

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._checks import check_int, check_number, check_pose, check_vector
 from .._files import json_text
@@ -57,7 +58,7 @@ def wilson_interval(successes: int, trials: int) -> Tuple[float, float]:
     return wilson(int(successes), int(trials))
 
 
-def sample_poses(nominal: Sequence[float], sigma: Sequence[float], count: int, seed: int = 0) -> np.ndarray:
+def sample_poses(nominal: ArrayLike, sigma: ArrayLike, count: int, seed: int = 0) -> np.ndarray:
     """``count`` poses nominal + N(0, diag(sigma)^2), reproducible per ``seed``.
 
     Examples
@@ -264,8 +265,8 @@ class GraspSuccess:
                 f"({self.timings.get('total', 0.0):.2f} s)")
 
 
-def success_probability(scene: Scene, nominal: Optional[Sequence[float]] = None,
-                        sigma: Sequence[float] = DEFAULT_SIGMA, threshold: float = 0.0, count: int = 10_000,
+def success_probability(scene: Scene, nominal: Optional[ArrayLike] = None,
+                        sigma: ArrayLike = DEFAULT_SIGMA, threshold: float = 0.0, count: int = 10_000,
                         seed: int = 0, *, initial_poses: Optional[np.ndarray] = None,
                         options: Optional[ComplexOptions] = None, cage_complex: Optional[CageComplex] = None,
                         reach: bool = True, backoff: bool = False, rule: Optional[str] = None,
@@ -379,7 +380,7 @@ def region_grid(cc: CageComplex, theta: float, extent: Tuple[float, float, float
     return xs, ys, lower.reshape(X.shape)
 
 
-def _push_one_pose(args: Tuple[Dict[str, Any], Tuple[float, float, float], Tuple[float, float], float, int]) -> bool:
+def _push_one_pose(args: Tuple[Dict[str, Any], Tuple[float, ...], Tuple[float, ...], float, int]) -> bool:
     """One pymunk push from exactly this pose (no extra noise): kept by the gripper?"""
     scene_dict, pose, direction, distance, seed = args
     from ..sim import push_trials

@@ -427,8 +427,8 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
                 done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                 for f in sorted(done, key=lambda f: pending[f].number):
                     t = pending.pop(f)
-                    err = f.exception()
-                    tell(t, None if err else f.result(), err)
+                    failure = f.exception()
+                    tell(t, None if failure else f.result(), failure)
     params, value, best = _best(study)
     return StudyResult(problem=problem, study=study, best_params=params, best_value=value, best=best,
                        evaluated=evaluated, seconds=time.perf_counter() - t0)

@@ -41,7 +41,7 @@ def bracket(problem: Problem, params: Dict[str, Any], *, ratios: Sequence[float]
     out = []
     for part in problem.parts:
         scene = problem.scene(part, params)
-        opts = dict(problem.options, samples=problem.samples, seed=problem.seed)
+        opts: Dict[str, Any] = dict(problem.options, samples=problem.samples, seed=problem.seed)
         if scene.potential.kind == "push":
             res = push_sweep(scene, 1, 0.0, threshold=problem.threshold, **opts)
         else:
@@ -94,6 +94,7 @@ def write_outputs(result: StudyResult, out_dir: Union[str, Path],
                               "best_params": result.best_params, "best_spec": result.best_spec,
                               "best": result.best}
     if result.best_params is not None:
+        assert result.best_spec is not None  # written with the best parameters
         spec = out / "best_gripper.txt"
         write_text_atomic(spec, result.best_spec + "\n")
         written.append(spec)

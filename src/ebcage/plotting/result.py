@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from ..errors import ParameterError
+from ..results import PushCage
 from ._common import CAGE_COLORS, figure, force_arrow, label_axes, save_figure
 from .scene import draw_scene, region_patch
 
@@ -50,8 +51,8 @@ def plot_cages(result: "Result", ax: "Axes", top: int = 6, unit: str = "m") -> N
                 zorder=20, fontweight="bold")
         patch.set_label(f"#{i + 1}: {_energy(c)}")
         handles.append(patch)
-    if shown and hasattr(shown[0], "direction"):
-        force_arrow(scene, ax, [c.direction for c in shown])
+    if shown and all(isinstance(c, PushCage) for c in shown):
+        force_arrow(scene, ax, [c.direction for c in shown if isinstance(c, PushCage)])
     else:
         force_arrow(scene, ax)
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(c.pose) for c in shown])
@@ -109,8 +110,9 @@ def plot_diagram(result: "Result", ax: "Axes") -> None:
     ax.set_ylabel("birth: potential of the closing triangle (J)")
     title = f"H2 persistence: {int(np.count_nonzero(keep)):,} voids"
     if result.scene.potential.kind == "push":
-        sweep = bool(result.sweep and result.cages)
-        v = result.cages[0].direction if sweep else result.scene.potential.direction
+        first = result.cages[0] if result.cages else None
+        sweep = bool(result.sweep) and isinstance(first, PushCage)
+        v = first.direction if isinstance(first, PushCage) else result.scene.potential.direction
         title += f"\npush direction ({v[0]:.3g}, {v[1]:.3g}){', that of cage #1' if sweep else ''}"
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="lower right")

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._common import force_arrow, pyplot, save_figure
 
@@ -40,14 +41,14 @@ def region_patch(shell: np.ndarray, holes: Sequence[np.ndarray] = (), **style: A
     return PathPatch(MPath(np.asarray(verts, float), codes), **style)
 
 
-def draw_scene(scene: "Scene", ax: "Axes", pose: Optional[Sequence[float]] = None, part: bool = True) -> None:
+def draw_scene(scene: "Scene", ax: "Axes", pose: Optional[ArrayLike] = None, part: bool = True) -> None:
     """Gripper (grey, with holes) and the part at ``pose`` (default: its nominal pose, as given).
 
     A simplified scene shows the original outlines dashed over the simplified polygons.
     """
     for g, gh in zip(scene.gripper, scene.gripper_holes):
         ax.add_patch(region_patch(g, gh, facecolor="0.55", edgecolor="0.2", lw=0.8, zorder=2))
-    q = (float(scene.centroid[0]), float(scene.centroid[1]), 0.0) if pose is None else pose
+    q = np.array([scene.centroid[0], scene.centroid[1], 0.0]) if pose is None else np.asarray(pose, dtype=float)
     if part:
         ax.add_patch(region_patch(scene.object_at(q), scene.holes_at(q), facecolor="tab:blue", alpha=0.35,
                                   edgecolor="tab:blue", lw=1.0, zorder=3))
@@ -81,13 +82,13 @@ def _limits(ax: "Axes", pts: np.ndarray, pad: float = 0.08, right: float = 1.0) 
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
-def plot_scene(scene: "Scene", ax: "Axes", pose: Optional[Sequence[float]] = None) -> None:
+def plot_scene(scene: "Scene", ax: "Axes", pose: Optional[ArrayLike] = None) -> None:
     """Draw the gripper (grey, with its holes) and, if ``pose`` is given, the part there."""
     draw_scene(scene, ax, pose, part=pose is not None)
 
 
 def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: Optional["Axes"] = None,
-                       pose: Optional[Sequence[float]] = None) -> "Figure":
+                       pose: Optional[ArrayLike] = None) -> "Figure":
     """The preview figure of a scene; written to ``path`` if given.
 
     With ``path`` (or for notebooks) the figure is built without pyplot, so no window opens
@@ -95,12 +96,14 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
     shows it.  With ``ax``, only the main panel is drawn there.
     """
     alts = ((scene.source or {}).get("object") or {}).get("stable_poses") or []
+    from matplotlib.figure import Figure
+    small: list = []
     if ax is not None:
-        fig = ax.figure
-        main, side, small = ax, None, []
+        drawn_on = ax.figure
+        fig = drawn_on if isinstance(drawn_on, Figure) else drawn_on.figure  # a subfigure's root figure
+        main, side = ax, None
     else:
         if path is not None:
-            from matplotlib.figure import Figure
             fig = Figure(figsize=(10.5, 5.2))
         else:
             fig = pyplot().figure(figsize=(10.5, 5.2))
@@ -108,13 +111,12 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
         gs = fig.add_gridspec(rows, 3, width_ratios=[2.2, 1, 1], height_ratios=[1, 1][:rows])
         main = fig.add_subplot(gs[:, 0])
         side = fig.add_subplot(gs[0, 1:]) if not alts else fig.add_subplot(gs[0, 1])
-        small = []
         if alts:
             slots = [gs[0, 2], gs[1, 1], gs[1, 2]]
             small = [fig.add_subplot(slots[k]) for k in range(min(len(alts), len(slots)))]
     draw_scene(scene, main, pose)
     force_arrow(scene, main)
-    pts = np.concatenate(list(scene.gripper) + [scene.object_at(pose or (*scene.centroid, 0.0))])
+    pts = np.concatenate(list(scene.gripper) + [scene.object_at(pose if pose is not None else (*scene.centroid, 0.0))])
     _limits(main, pts, right=3.0 if scene.potential.kind != "none" else 1.0)
     src = scene.source or {}
     title = f"{scene.name}"

@@ -287,10 +287,11 @@ class _TrialDrawing:
         arrow = _arrow_of(scene, trajectory)
         if arrow is not None:
             _force_arrow(ax, *arrow)
-        self.gpatches = [ax.add_patch(Patch(g, closed=True, facecolor="0.55", edgecolor="0.2"))
-                         for g in self.grip_local]
-        self.part = ax.add_patch(Patch(scene.object_at(trajectory.poses[0]), closed=True, facecolor="tab:blue",
-                                       alpha=0.5, edgecolor="tab:blue"))
+        self.gpatches = [Patch(g, closed=True, facecolor="0.55", edgecolor="0.2") for g in self.grip_local]
+        self.part = Patch(scene.object_at(trajectory.poses[0]), closed=True, facecolor="tab:blue", alpha=0.5,
+                          edgecolor="tab:blue")
+        for patch in (*self.gpatches, self.part):
+            ax.add_patch(patch)
         self.label = ax.set_title("", fontsize=8)
         if trajectory.mode == "perturb":
             self.outcome = "stayed" if trajectory.success else "escaped"
@@ -362,7 +363,7 @@ def save_video(scene: "Scene", trajectory: "Trajectory", path: Union[str, Path],
     want = np.linspace(t[0], t[-1], n)
     idx = np.minimum(np.searchsorted(t, want), len(t) - 1)
     drawing = _TrialDrawing(scene, trajectory, idx)
-    anim = animation.FuncAnimation(drawing.fig, lambda j: drawing.draw(idx[j]), frames=n, blit=False)
+    anim = animation.FuncAnimation(drawing.fig, lambda j: drawing.draw(int(idx[j])), frames=n, blit=False)
     with tempfile.TemporaryDirectory(prefix="ebcage-video-") as tmp:
         out = Path(tmp) / f"video.{fmt}"
         if fmt == "gif":

@@ -137,7 +137,7 @@ def report_file(result_path: Union[str, Path], out: Union[str, Path], *, scene: 
     if simulation is not None:
         inputs[f"simulation file {Path(simulation).name} sha256"] = file_hash(Path(simulation))
     doc = back.doc
-    recorded = doc.get("provenance") if isinstance(doc.get("provenance"), dict) else {}
+    recorded: Dict[str, Any] = doc["provenance"] if isinstance(doc.get("provenance"), dict) else {}
     run = dict(recorded, ebcage=doc.get("ebcage"))
     if back.rerun:
         run["rerun"] = back.rerun

@@ -145,7 +145,7 @@ def _job_reports(root: Path, df: Any, folder: Path) -> Dict[str, str]:
             continue  # the batch table still lists the job; its link is left out
         sim = doc.get("simulation") if isinstance(doc.get("simulation"), list) else None
         target = folder / f"{name}.html"
-        prov = provenance(None, {}, {"job": r["job_id"], "ebcage": res_doc.get("ebcage"),
+        prov = provenance(None, {}, {"job": r["job_id"], "ebcage": back.doc.get("ebcage"),
                                      "rerun": "not rerun: the diagram shows the reported pairs only"})
         write_text_atomic(target, run_html(back.result, doc=back.doc, problems=back.problems, prov=prov,
                                            simulation=sim), follow_links=False)

@@ -18,10 +18,11 @@ Examples
 
 from __future__ import annotations
 
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, List, Tuple
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 from shapely.geometry.polygon import orient
 
 from ..scene import Scene
@@ -29,7 +30,7 @@ from ..scene import Scene
 __all__ = ["collision_region", "collision_regions", "view_box", "encode_region"]
 
 
-def collision_regions(scene: Scene, thetas: Sequence[float]) -> List[shapely.Geometry]:
+def collision_regions(scene: Scene, thetas: ArrayLike) -> List[shapely.Geometry]:
     """The collision region of the part's centroid at each angle of ``thetas``.
 
     Returns

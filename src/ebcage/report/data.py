@@ -147,7 +147,7 @@ def _diagram(pairs: Optional[VoidPairs], cages: List[Dict[str, Any]], bins: int 
     """
     have = pairs is not None and len(pairs) > 0
     fin_b, fin_d, comp_d = np.zeros(0), np.zeros(0), np.zeros(0)
-    if have:
+    if pairs is not None and have:
         keep = pairs.persistence > 0
         fin = keep & ~pairs.complete
         fin_b, fin_d = pairs.birth[fin], pairs.death[fin]

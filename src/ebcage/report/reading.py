@@ -137,12 +137,12 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
             inputs[f"scene file {sp.name} sha256"] = file_hash(sp)
     else:
         given = None
-    if given is None and recorded is None:
-        raise SceneError(f"{name} has no 'scene' (an old result?): give the scene with --scene SCENE")
     if given is not None and recorded is not None and \
             sha256_text(str(given.to_dict())) != sha256_text(str(recorded.to_dict())):
         problems.append(f"the given scene differs from the one recorded in {name}; the given one is drawn")
     the_scene = given if given is not None else recorded
+    if the_scene is None:
+        raise SceneError(f"{name} has no 'scene' (an old result?): give the scene with --scene SCENE")
     # Result.from_dict reads the cages (one-line errors); the drawn scene replaces the recorded one
     result = Result.from_dict(dict(doc, scene=the_scene.to_dict()), name)
     result.scene = the_scene
@@ -161,7 +161,7 @@ def options_of(doc: Dict[str, Any], threads: int = 0) -> ComplexOptions:
     """The options of the run that wrote the result ``doc`` (its sampling region from its stats;
     a file without ``slices`` was written before the slice certificate, so without it).
     """
-    stats = doc.get("stats") if isinstance(doc.get("stats"), dict) else {}
+    stats: Dict[str, Any] = doc["stats"] if isinstance(doc.get("stats"), dict) else {}
     return ComplexOptions(samples=doc["samples"], seed=doc["seed"], copies=doc["copies"], lam=doc["lambda"],
                           eps=doc["eps"], nu=doc["nu"], filtration=doc["filtration"], periodic=doc["periodic"],
                           threads=threads, region=stats.get("region") or "reach", slices=doc.get("slices", 0),
@@ -173,12 +173,13 @@ def _again(scene: Scene, doc: Dict[str, Any], threads: int) -> Result:
     and then one refinement round per row of its history (the same draws, round by round).
     """
     opts, threshold = options_of(doc, threads), float(doc.get("threshold") or 0.0)
-    rows = doc.get("history") if isinstance(doc.get("history"), list) else []
+    rows: List[Any] = doc["history"] if isinstance(doc.get("history"), list) else []
     counts = [r.get("samples") for r in rows if isinstance(r, dict)]
-    if len(counts) < 2 or not all(isinstance(n, int) and n > 0 for n in counts) or counts[-1] != doc["samples"]:
+    sizes = [n for n in counts if isinstance(n, int) and n > 0]
+    if len(counts) < 2 or len(sizes) != len(counts) or sizes[-1] != doc["samples"]:
         return synthesize(scene, opts, threshold=threshold)
-    cc = CageComplex(scene, opts.replace(samples=counts[0]))
-    for a, b in zip(counts, counts[1:]):
+    cc = CageComplex(scene, opts.replace(samples=sizes[0]))
+    for a, b in zip(sizes, sizes[1:]):
         cc.refine_round(b - a)
     return cc.cages(threshold=threshold)
 

@@ -57,6 +57,7 @@ import math
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._checks import check_int, check_number, check_pose
 from ..errors import ParameterError
@@ -272,7 +273,7 @@ def _report_contradiction(scene: Scene, cage: Optional[int], pose: Pose, energy:
     log.warning("\n".join(msg))
 
 
-def perturb_trials(scene: Scene, pose: Sequence[float], energy: Optional[float], ratios: Sequence[float],
+def perturb_trials(scene: Scene, pose: ArrayLike, energy: Optional[float], ratios: Sequence[float],
                    trials: int, seed: int = 0, jobs: int = 1, cage: Optional[int] = None,
                    progress: Optional[Progress] = None, warn: bool = True,
                    **options: Any) -> List[Dict[str, Any]]:

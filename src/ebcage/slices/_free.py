@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Dict, List, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._checks import check_number
 from ..errors import ParameterError
@@ -70,7 +71,7 @@ class FreeSliceGraph(SliceGraph):
 
     _zero_width = True
 
-    def __init__(self, scene: "Scene", slabs: "int | Sequence[float]", clearance: float,
+    def __init__(self, scene: "Scene", slabs: "int | ArrayLike", clearance: float,
                  _cache: Optional[Dict] = None):
         self.clearance = check_number(clearance, "clearance", positive=True)
         super().__init__(scene, slabs, sub=1, _cache=_cache)

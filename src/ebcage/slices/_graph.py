@@ -8,9 +8,10 @@ import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _core
 from .._checks import check_int, check_poses
@@ -71,7 +72,7 @@ class _Slab:
     on_box: np.ndarray = None  # type: ignore[assignment]
     witness: np.ndarray = None  # type: ignore[assignment]
     witness_triangle: np.ndarray = None  # type: ignore[assignment]
-    _tree: object = None
+    _tree: Any = None  # a shapely STRtree, built on first use
 
     def tables(self, box_lo: np.ndarray, box_hi: np.ndarray) -> None:
         tri = self.triangles
@@ -160,6 +161,9 @@ class _Seam:
     in_b: Tuple[np.ndarray, np.ndarray]
 
 
+_G = TypeVar("_G", bound="SliceGraph")
+
+
 class SliceGraph:
     """The slice graph of a scene for its potential (see the module docstring).
 
@@ -177,8 +181,8 @@ class SliceGraph:
         the box size).
     """
 
-    def __init__(self, scene: "Scene", slabs: "int | Sequence[float]" = DEFAULT_SLABS, sub: Optional[int] = None,
-                 margin: Optional[float] = None, _cache: Optional[Dict[Tuple[float, float], _Slab]] = None):
+    def __init__(self, scene: "Scene", slabs: "int | ArrayLike" = DEFAULT_SLABS, sub: Optional[int] = None,
+                 margin: Optional[float] = None, _cache: Optional[Dict[Tuple[Any, ...], Any]] = None):
         import shapely
         self.scene = scene
         convex_part = not len(scene.holes) and len(scene._own_object_pieces) == 1
@@ -476,6 +480,7 @@ class SliceGraph:
         best = np.full(len(q), np.inf)
         outside = len(self.node_value)
         parent, merge, level = self.pairs.parent, self.pairs.merge_level, self.pairs.escape_level
+        assert parent is not None and merge is not None  # the core's union-find gives its merge forest
         for i, v in zip(p, node):
             a = int(v)
             if level[a] > best[i]:
@@ -494,12 +499,12 @@ class SliceGraph:
         idx, energy = extract(self.pairs, self.node_pose, self.scene.gradient(), threshold)
         return self.node_pose[self.pairs.best[idx]], energy, idx
 
-    def refined_for(self, poses: np.ndarray, rounds: int, parts: int = 4) -> "SliceGraph":
+    def refined_for(self: _G, poses: np.ndarray, rounds: int, parts: int = 4) -> _G:
         """Split, ``rounds`` times, the slabs where the poses' escapes are decided."""
         g = self
         for _ in range(check_int(rounds, "rounds", 0, 64)):
-            slabs = [g.decisive_slabs(q) for q in check_poses(poses)]
-            slabs = np.unique(np.concatenate(slabs)) if slabs else np.zeros(0, np.int64)
+            per_pose = [g.decisive_slabs(q) for q in check_poses(poses)]
+            slabs = np.unique(np.concatenate(per_pose)) if per_pose else np.zeros(0, np.int64)
             if not len(slabs):
                 break
             g = g.refined(slabs, parts)
@@ -515,21 +520,22 @@ class SliceGraph:
             return np.zeros(0, np.int64)
         # up the merge forest to the component that joins the outside; its pair holds the edge
         parent, merge, outside = self.pairs.parent, self.pairs.merge_level, len(self.node_value)
+        assert parent is not None and merge is not None  # the core's union-find gives its merge forest
         a = v
         while 0 <= parent[a] < outside and merge[a] < self.pairs.escape_level[v]:
             a = int(parent[a])
         hit = np.flatnonzero((self.pairs.node == a) & (self.pairs.edge >= 0))
         slabs: List[int] = []
         for e in self.pairs.edge[hit]:
-            for v in (self._edge_node[e], self._edge_other[e]):
-                if 0 <= v < self.n_vertex_nodes:
-                    slabs.append(int(self.node_slab[v]))
-                elif v >= self.n_vertex_nodes:   # an auxiliary node: the slabs on both sides
-                    nb = self._edge_other[self._edge_node == v]
+            for end in (self._edge_node[e], self._edge_other[e]):
+                if 0 <= end < self.n_vertex_nodes:
+                    slabs.append(int(self.node_slab[end]))
+                elif end >= self.n_vertex_nodes:   # an auxiliary node: the slabs on both sides
+                    nb = self._edge_other[self._edge_node == end]
                     slabs += [int(self.node_slab[w]) for w in nb if 0 <= w < self.n_vertex_nodes]
         return np.unique(np.asarray(slabs, np.int64))
 
-    def refined(self, slabs: np.ndarray, parts: int = 4) -> "SliceGraph":
+    def refined(self: _G, slabs: np.ndarray, parts: int = 4) -> _G:
         """A new graph with the given slabs split into ``parts`` equal slabs (others reused)."""
         edges = [self.edges[:1]]
         split = set(int(s) for s in np.atleast_1d(slabs))
@@ -538,9 +544,9 @@ class SliceGraph:
             edges.append(np.linspace(a, b, parts + 1)[1:] if i in split and b > a else np.array([b]))
         return self._with_edges(np.concatenate(edges))
 
-    def _with_edges(self, edges: np.ndarray) -> "SliceGraph":
+    def _with_edges(self: _G, edges: np.ndarray) -> _G:
         """The same kind of graph over other slabs, sharing this one's geometry cache."""
-        return SliceGraph(self.scene, edges, self.sub, self.margin, _cache=self._cache)
+        return type(self)(self.scene, edges, self.sub, self.margin, _cache=self._cache)
 
     @property
     def slabs(self) -> int:
