@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
@@ -50,7 +51,7 @@ class Analysis:
     lower: Optional[float]
     upper: Optional[float]
     path: np.ndarray
-    timings: dict
+    timings: Dict[str, float]
     escape: Optional[EscapePath] = None
 
     @property
@@ -58,7 +59,7 @@ class Analysis:
         """Whether the pose is in a complete cage (no escape at any energy: ``lower`` is infinite)."""
         return self.lower is not None and math.isinf(self.lower)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> Dict[str, Any]:
         """The analysis as plain JSON types (what ``ebcage analyze --out`` writes)."""
         lower = None if self.lower is None or math.isinf(self.lower) else float(self.lower)
         return {"scene": self.scene.to_dict(), "pose": [float(v) for v in self.pose],
@@ -68,7 +69,7 @@ class Analysis:
                 "upper_method": None if self.escape is None or not self.escape.found else self.escape.method,
                 "timings": {k: round(v, 6) for k, v in self.timings.items()}}
 
-    def to_json(self, path=None) -> str:
+    def to_json(self, path: Union[None, str, Path] = None) -> str:
         """The analysis as JSON text, also written to ``path`` (atomically) when one is given."""
         return json_text(self.to_dict(), path)
 
@@ -90,7 +91,7 @@ class Analysis:
         from .plotting import plot_escape_path
         return plot_escape_path(self, path=path, frames=frames, **options)
 
-    def animate(self, path, frames: int = 60, fps: int = 15) -> None:
+    def animate(self, path: Union[str, Path], frames: int = 60, fps: int = 15) -> None:
         """Animated GIF of the part moving along the escape path."""
         from .plotting import animate_escape_path
         animate_escape_path(self, path, frames=frames, fps=fps)

@@ -133,8 +133,9 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         if f is not None and not callable(f):
             raise ParameterError(f"{name} must be callable, got {type(f).__name__}")
     t0 = time.perf_counter()
-    left = (lambda: math.inf) if time_limit is None else (lambda: time_limit - (time.perf_counter() - t0))
-    uppers: Dict[tuple, Tuple[Optional[float], int]] = {}  # the upper bound depends on the pose only
+    def left() -> float:
+        return math.inf if time_limit is None else time_limit - (time.perf_counter() - t0)
+    uppers: Dict[Tuple[float, ...], Tuple[Optional[float], int]] = {}  # the upper bound depends on the pose only
     search_seconds = 0.0
     memory = opts.memory_limit
 
@@ -187,7 +188,8 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
             break
         # a round that would not fit in memory is halved, down to an eighth of a doubling (the
         # estimate is refine_round's own check, which would refuse the round)
-        fits = lambda k: cc.round_memory(k).total <= memory  # noqa: E731
+        def fits(k: int) -> bool:
+            return cc.round_memory(k).total <= memory
         while not fits(n) and n >= 2 * max(1, cc.samples // 8):
             n //= 2
         if not fits(n):

@@ -101,7 +101,9 @@ class ComplexOptions:
     slice_rounds: int = 2
 
     def __post_init__(self) -> None:
-        put = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
+        def put(name: str, value: Any) -> None:  # the dataclass is frozen
+            object.__setattr__(self, name, value)
+
         put("samples", check_int(self.samples, "samples", 1, MAX_SAMPLES))
         put("seed", check_int(self.seed, "seed", 0))
         put("copies", check_int(self.copies, "copies", 0, MAX_COPIES))

@@ -56,7 +56,8 @@ class Cage:
 
     def to_dict(self) -> Dict[str, Any]:
         """The cage as plain JSON types (one entry of a result file's ``cages``)."""
-        fin = lambda v: None if math.isinf(v) else float(v)  # noqa: E731
+        def fin(v: float) -> Optional[float]:
+            return None if math.isinf(v) else float(v)
         d = {"pose": [float(v) for v in self.pose], "energy": fin(self.energy),
              "complete": self.complete, "birth": fin(self.birth), "death": float(self.death),
              "persistence": fin(self.persistence), "certified_by": self.certified_by, "found_by": self.found_by}

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property, partial
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,6 +44,9 @@ from .geometry import (
     transform_polygon,
     validate_polygon_with_holes,
 )
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
 
 __all__ = ["G", "Potential", "Scene", "SCENE_KEYS"]
 
@@ -275,7 +278,8 @@ class Scene:
                 f"gripper {len(self.gripper)} polygon(s){f' + {holes} hole(s)' if holes else ''}; "
                 f"potential {self.potential.kind}{'; simplified' if self.original is not None else ''}>")
 
-    def plot(self, path: Optional[Union[str, Path]] = None, ax: Any = None, pose: Optional[Sequence[float]] = None):
+    def plot(self, path: Optional[Union[str, Path]] = None, ax: Any = None,
+             pose: Optional[ArrayLike] = None) -> "Figure":
         """Preview: the gripper, the part at its nominal pose (or ``pose``), the sampling window,
         the potential's arrow and, for a mesh part, its other stable poses.
 
@@ -401,7 +405,8 @@ class Scene:
     @cached_property
     def local_polygon(self) -> np.ndarray:
         """Part vertices relative to the centroid (the pose's frame)."""
-        return self.polygon - self.centroid
+        local: np.ndarray = self.polygon - self.centroid
+        return local
 
     @cached_property
     def local_holes(self) -> Tuple[np.ndarray, ...]:
@@ -432,7 +437,7 @@ class Scene:
     def gripper_center(self) -> np.ndarray:
         """The centre of the gripper's bounding box."""
         pts = np.concatenate(self.gripper)
-        return (pts.min(0) + pts.max(0)) / 2.0
+        return np.asarray((pts.min(0) + pts.max(0)) / 2.0)
 
     @cached_property
     def half_width(self) -> float:
@@ -488,7 +493,7 @@ class Scene:
         """Potential of poses (n, 3) (or lifted points): a x + b y."""
         a, b = self.gradient()
         q = np.asarray(poses, float)
-        return a * q[..., 0] + b * q[..., 1]
+        return np.asarray(a * q[..., 0] + b * q[..., 1])
 
     # ------------------------------------------------------------ collisions
     def penetration_depth(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
-from typing import Any, Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -77,8 +77,9 @@ class CageComplex:
         # so a run keeps the colliding samples (and the time) of a workspace run, with fewer draws
         hits = sample_collisions(scene, region_draws(scene, first, opts.region), self.seed, self.threads, opts.region)
         self.drawn, self.region_fraction = hits.drawn, hits.region_fraction
-        self.refinement: list = []  # per round: drawn, colliding, targets
-        self.round_bounds: list = []  # per round: the best cage's bound before it, and its seconds (history)
+        self.refinement: List[Dict[str, Any]] = []  # per round: drawn, colliding, targets
+        # per round: the best cage's bound before it, and its seconds (history)
+        self.round_bounds: List[Tuple[Optional[float], float]] = []
         self._build(hits, say, t0)
         if opts.refine:
             self._refine(hits, first, say)
@@ -179,7 +180,7 @@ class CageComplex:
         fin = np.isfinite(energy)
         if not fin.any():
             return np.zeros((0, 3, 3)), None
-        levels: list = []
+        levels: List[float] = []
         for L in pairs.escape_level[pairs.best[idx[fin]]]:
             if L not in levels:
                 levels.append(float(L))
@@ -304,7 +305,7 @@ class CageComplex:
         t2 = time.perf_counter()
         return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
 
-    def node_at(self, pose) -> Tuple[int, bool]:
+    def node_at(self, pose: ArrayLike) -> Tuple[int, bool]:
         """Dual-graph node whose tetrahedron contains the lifted ``pose``, and whether that
         tetrahedron is certified to belong to the triangulation of the infinite periodic stack.
 
@@ -313,7 +314,7 @@ class CageComplex:
         nodes, certified = self.nodes_at(check_pose(pose)[None, :])
         return int(nodes[0]), bool(certified[0])
 
-    def nodes_at(self, poses) -> Tuple[np.ndarray, np.ndarray]:
+    def nodes_at(self, poses: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """:meth:`node_at` of each row of ``poses`` (n, 3): node indices (-1: none) and
         certified flags, located in parallel in the compiled core.
         """
@@ -400,8 +401,8 @@ class CageComplex:
             graph = graph.refined_for(poses, self.options.slice_rounds)
         return graph
 
-    def _sliced(self, cages: list, idx: np.ndarray, scene: Scene, threshold: float
-                ) -> Tuple[list, np.ndarray, Dict[str, Any]]:
+    def _sliced(self, cages: List[Cage], idx: np.ndarray, scene: Scene, threshold: float
+                ) -> Tuple[List[Cage], np.ndarray, Dict[str, Any]]:
         """The complex's cages with the slice certificate: each energy raised to the slices'
         bound at its pose, and the best cage of each outermost void of the slices that holds no
         reported cage added (pair index -1).  Sorted by energy, highest first.
