@@ -111,9 +111,9 @@ def test_estimate_grows_with_samples_and_with_vertices():
     (MemoryEstimate(base=1.5e8, polygons=0, samples=1e6), "even an empty run"),
 ])
 def test_refusal_names_the_cause(estimate, cause):
-    with pytest.raises(ParameterError, match="max-memory") as e:
+    with pytest.raises(ParameterError, match=r"raise max_memory \(the limit in bytes\)") as e:
         check_memory(estimate, 1.4e8 if "empty" in cause else 3e8, "sampling")
-    assert cause in str(e.value) and "\n" not in str(e.value)
+    assert cause in str(e.value) and "\n" not in str(e.value) and "--max-memory" not in str(e.value)
     check_memory(estimate, estimate.total, "sampling")  # at the limit: accepted
 
 
@@ -143,6 +143,8 @@ def test_cli_refuses_too_many_samples_naming_them(capsys):
     assert main(["synth", "cup", "--samples", "5000000", "--max-memory", "0.25", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "5,000,000 samples" in err[0] and "fewer samples" in err[0], err
+    # the command line says its own flag and unit, not the API's (max_memory, in bytes)
+    assert "raise --max-memory (GB)" in err[0] and "max_memory" not in err[0] and "bytes" not in err[0], err
 
 
 def comb_gripper_scene(teeth):

@@ -225,7 +225,7 @@ def test_other_version_old_file_and_bad_files(cup_result, tmp_path):
     old = {k: v for k, v in doc.items() if k != "scene"}
     q = tmp_path / "old.json"
     q.write_text(json.dumps(old))
-    with pytest.raises(SceneError, match="no 'scene'.*--scene"):
+    with pytest.raises(SceneError, match="no 'scene'.*scene=SCENE"):
         report_file(q, tmp_path / "x.html", rerun=False)
     d = page_data(report_file(q, tmp_path / "x.html", scene="cup", rerun=False, slices=4).read_text())
     assert d["scene"]["name"] == "cup" and len(d["cages"]) == len(doc["cages"])

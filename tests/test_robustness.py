@@ -206,5 +206,6 @@ def test_fuzzed_bytes_never_crash(tmp_path):
 
 
 def test_memory_limit_refuses_with_estimate():
-    with pytest.raises(ebcage.ParameterError, match="max-memory"):
+    with pytest.raises(ebcage.ParameterError, match="max_memory") as e:  # the API's name and unit
         ebcage.synthesize(scenes.load("cup"), samples=100_000, max_memory=1e8)
+    assert "bytes" in str(e.value) and "--max-memory" not in str(e.value)

@@ -27,7 +27,8 @@ from ._checks import check_bool, check_choice, check_int, check_number, did_you_
 from .errors import ParameterError
 
 __all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "MemoryEstimate",
-           "memory_estimate", "estimate_memory", "polygon_vertices", "default_memory_limit", "check_memory"]
+           "memory_estimate", "estimate_memory", "polygon_vertices", "default_memory_limit", "check_memory",
+           "RAISE_LIMIT"]
 
 #: Triangle-value rules of the filtration (see "What the numbers mean" in the docs).
 FILTRATIONS = ("sharp", "cone", "vertex")
@@ -267,6 +268,11 @@ def default_memory_limit() -> float:
         return float("inf")
 
 
+#: How a memory refusal says to raise the limit, in the API's name and unit (ComplexOptions'
+#: ``max_memory`` is in bytes); the command line's messages say ``--max-memory (GB)`` instead.
+RAISE_LIMIT = "raise max_memory (the limit in bytes)"
+
+
 def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: str) -> None:
     """Refuse a run whose ``estimate`` (bytes, or a :class:`MemoryEstimate`, whose message then
     names the cause: the sample count or the polygons' size) exceeds ``limit`` bytes.
@@ -285,15 +291,15 @@ def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: st
         return
     head = f"estimated memory {total / 1e9:.3g} GB for the {stage} exceeds the limit {limit / 1e9:.3g} GB"
     if not isinstance(estimate, MemoryEstimate):
-        raise ParameterError(f"{head}; take fewer samples or raise --max-memory (GB)")
+        raise ParameterError(f"{head}; take fewer samples or {RAISE_LIMIT}")
     if estimate.base > limit:
         raise ParameterError(f"{head}: even an empty run takes {estimate.base / 1e9:.3g} GB; "
-                             "raise --max-memory (GB)")
+                             f"{RAISE_LIMIT}")
     if estimate.cause == "polygons":
         raise ParameterError(f"{head}: the polygons ({estimate.part_vertices:,} part and "
                              f"{estimate.gripper_vertices:,} gripper vertices) take {estimate.polygons / 1e9:.3g} GB; "
                              "simplify them (ebcage.importing.simplify_inner; ebcage import --max-vertices N "
-                             "for mesh, CAD and SVG files) or raise --max-memory (GB)")
+                             f"for mesh, CAD and SVG files) or {RAISE_LIMIT}")
     counted = f" ({estimate.colliding:,} in collision)" if estimate.colliding else ""
     raise ParameterError(f"{head}: {estimate.sample_count:,} samples{counted} take {estimate.samples / 1e9:.3g} GB; "
-                         "take fewer samples or raise --max-memory (GB)")
+                         f"take fewer samples or {RAISE_LIMIT}")

@@ -28,6 +28,24 @@ EXIT_USAGE = 2
 EXIT_SOUNDNESS = 3
 
 
+def in_flags(message: str) -> str:
+    """A library message with the API's names and units said as the command line's flags
+    (``max_memory`` in bytes is ``--max-memory`` in GB here).
+    """
+    # a phrase can only be in the message if the module that says it was loaded (and importing it
+    # here could fail for want of an optional extra)
+    for module, phrase, flag in _API_PHRASES:
+        api = getattr(sys.modules.get(module), phrase, None)
+        if api:
+            message = message.replace(api, flag)
+    return message
+
+
+#: (module, the name of its phrase, the phrase said with the command line's flags)
+_API_PHRASES = (("ebcage.options", "RAISE_LIMIT", "raise --max-memory (GB)"),
+                ("ebcage.report.reading", "GIVE_SCENE", "give the scene with --scene SCENE"))
+
+
 def build_parser() -> "Parser":
     from ._common import Parser
     ap = Parser(prog="ebcage", description="Energy-bounded caging grasps for planar grippers (EBCS-2D).")
@@ -84,7 +102,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             check_outputs(args, sys.modules[args.func.__module__])
             return args.func(args)
     except EbcageError as e:
-        print(f"ebcage: error: {e}", file=sys.stderr)
+        print(f"ebcage: error: {in_flags(str(e))}", file=sys.stderr)
         return EXIT_USAGE
     except SoundnessError as e:
         print(f"ebcage: soundness violation (a bug, please report it): {e}", file=sys.stderr)

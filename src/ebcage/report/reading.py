@@ -82,6 +82,11 @@ def _same_cages(a: List[Dict[str, Any]], b: List[Cage]) -> bool:
     return True
 
 
+#: How a result without its scene says to give one, in the API's name (``ebcage report`` says
+#: ``--scene SCENE``).
+GIVE_SCENE = "give the scene with scene=SCENE"
+
+
 def read_result(path: Union[str, Path], scene: Union[None, str, Path, Scene] = None, rerun: bool = True,
                 threads: int = 0) -> ReadResult:
     """Read a result JSON (``ebcage synth --out``) for a report.
@@ -142,7 +147,7 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
         problems.append(f"the given scene differs from the one recorded in {name}; the given one is drawn")
     the_scene = given if given is not None else recorded
     if the_scene is None:
-        raise SceneError(f"{name} has no 'scene' (an old result?): give the scene with --scene SCENE")
+        raise SceneError(f"{name} has no 'scene' (an old result?): {GIVE_SCENE}")
     # Result.from_dict reads the cages (one-line errors); the drawn scene replaces the recorded one
     result = Result.from_dict(dict(doc, scene=the_scene.to_dict()), name)
     result.scene = the_scene
