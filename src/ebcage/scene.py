@@ -278,8 +278,7 @@ class Scene:
                 f"gripper {len(self.gripper)} polygon(s){f' + {holes} hole(s)' if holes else ''}; "
                 f"potential {self.potential.kind}{'; simplified' if self.original is not None else ''}>")
 
-    def plot(self, path: Optional[Union[str, Path]] = None, ax: Any = None,
-             pose: Optional[ArrayLike] = None) -> "Figure":
+    def plot(self, path: Union[str, Path, None] = None, ax: Any = None, pose: Optional[ArrayLike] = None) -> "Figure":
         """Preview: the gripper, the part at its nominal pose (or ``pose``), the sampling window,
         the potential's arrow and, for a mesh part, its other stable poses.
 
@@ -405,8 +404,7 @@ class Scene:
     @cached_property
     def local_polygon(self) -> np.ndarray:
         """Part vertices relative to the centroid (the pose's frame)."""
-        local: np.ndarray = self.polygon - self.centroid
-        return local
+        return np.asarray(self.polygon - self.centroid)
 
     @cached_property
     def local_holes(self) -> Tuple[np.ndarray, ...]:
@@ -550,8 +548,7 @@ class Scene:
 
         from .geometry import to_shapely
         o = self.original
-        if o is None:  # only a simplified scene has outer approximations
-            return None
+        assert o is not None, "only a simplified scene has outer approximations (see collision_free)"
 
         def outer(shell: np.ndarray, holes: Sequence[np.ndarray], budget: int) -> Optional[Tuple[Any, Any]]:
             region = to_shapely(shell, holes)
