@@ -130,6 +130,7 @@ def grasp_plane(options: Mapping[str, Any], label: str) -> GraspPlane:
     raw = options.get("plane", "xy")
     rotation = parse_plane(raw, label)
     m = _AXIS.match(raw)
+    assert m is not None  # parse_plane refused any other text
     axes = f"{m.group(1).replace('+', '')}{m.group(2).lower()},{m.group(3).replace('+', '')}{m.group(4).lower()}"
 
     def number(key: str, **limits: Any) -> Any:

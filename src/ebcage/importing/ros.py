@@ -357,7 +357,7 @@ class RobotGraph:
         if not links:
             raise SceneError(f"{what}: the URDF has no links")
         names = set(links)
-        self.joints = {}
+        self.joints: Dict[str, Any] = {}
         self.parent_joint: Dict[str, Any] = {}
         for j in robot.joints:
             if j.name in self.joints:

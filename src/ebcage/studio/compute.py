@@ -125,7 +125,9 @@ class Engine:
             emit({"type": "refused", "reason": refusal})
             emit({"type": "done", "seconds": since(), "complete": False})
             return
-        if stale():
+        if stale() or st.run_options is None:  # bad options: their fields' errors say why
+            if st.run_options is None:
+                emit({"type": "done", "seconds": since(), "complete": False})
             return
         run = self._run_of(scene, st.run_options)
         try:
@@ -139,9 +141,10 @@ class Engine:
             if stale():
                 return
             self._complex(run)
-            res = run.result
+            res, cc = run.result, run.complex
+            assert res is not None and cc is not None  # built by _complex
             data = run_data(res, slices=1)
-            pose_lower = run.complex.escape_lower_bound(pose, scene, run.options.complex.filtration) if free else None
+            pose_lower = cc.escape_lower_bound(pose, scene, run.options.complex.filtration) if free else None
             self.last = {"state": st, "run": run, "pose": pose}
             emit({"type": "complex", "cages": data["cages"], "diagram": data["diagram"], "levels": data["levels"],
                   "parameters": data["parameters"], "stats": data["stats"], "timings": data["timings"],
@@ -224,6 +227,7 @@ class Engine:
     def _escape(self, run: _Run, index: int) -> EscapePath:
         key = (index, run.options.escape_time)
         if key not in run.escapes:
+            assert run.result is not None  # escapes are searched from the run's cages
             c = run.result.cages[index]
             run.escapes[key] = escape_path(run.scene, c.pose, time_limit=run.options.escape_time,
                                            good_enough=_good_enough(c.energy), refinements=1,
@@ -231,6 +235,7 @@ class Engine:
         return run.escapes[key]
 
     def _robustness(self, run: _Run, index: int) -> Dict[str, Any]:
+        assert run.result is not None  # the robustness of one of the run's cages
         c = run.result.cages[index]
         o = run.options
         gs = success_probability(run.scene, nominal=c.pose, sigma=o.noise, threshold=o.threshold, count=o.trials,

@@ -99,6 +99,8 @@ class Worker:
                 if self._closed:
                     return
                 job, self._pending = self._pending, None
+            if job is None:  # woken with nothing to do
+                continue
             gen = job["generation"]
             stale = lambda: gen != self._generation  # noqa: E731
 
@@ -291,8 +293,10 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
                 kind = msg.get("type")
                 if kind == "run":
                     rid = msg.get("id")
-                    state = msg.get("state") if isinstance(msg.get("state"), dict) else {}
-                    worker.submit(state, lambda m, rid=rid: post(dict(m, id=rid)))
+                    state: Dict[str, Any] = msg["state"] if isinstance(msg.get("state"), dict) else {}
+                    def reply(m: Dict[str, Any], rid: Any = rid) -> None:
+                        post(dict(m, id=rid))
+                    worker.submit(state, reply)
                 elif kind == "save":
                     pending.add(asyncio.create_task(answer(lambda m: save(engine, m, base), msg, "save-error")))
                 elif kind == "load":

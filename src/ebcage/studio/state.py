@@ -362,6 +362,8 @@ class StudioState:
         """The reason a run of these options on ``scene`` is refused (its memory estimate is
         above the limit), or None: the same check, and message, as the synthesis's.
         """
+        if self.run_options is None:  # bad options: their fields' errors say why
+            return None
         o = self.run_options.complex
         try:
             check_memory(memory_estimate(o.samples, 0, o.copies, scene, o.periodic, o.refine), o.memory_limit,
