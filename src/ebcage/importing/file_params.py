@@ -130,6 +130,7 @@ class FileGripper:
             spec = with_file_param(spec, k, v)
         g = load_gripper(spec)
         if any(h for _, h in g.shapes):
-            raise ParameterError(f"{Path(split_file_spec(spec)[0]).name}: a polygon of this gripper has a hole; "
+            file = (split_file_spec(spec) or (spec, {}))[0]
+            raise ParameterError(f"{Path(file).name}: a polygon of this gripper has a hole; "
                                  "the optimiser takes grippers of plain polygons")
         return tuple(s for s, _ in g.shapes)

@@ -141,6 +141,12 @@ class SweepResult:
                 "samples": self.samples, "unit": self.unit, "seconds": self.seconds, "rows": clean(self.rows)}
 
 
+def _base(base: Optional[Scene]) -> Scene:
+    """The base scene, where a side without a spec is taken from it (checked to exist first)."""
+    assert base is not None, "a sweep side without a spec needs the base scene"
+    return base
+
+
 def _summary(energies: Sequence[float]) -> Dict[str, Any]:
     finite = np.array([e for e in energies if math.isfinite(e)], float)
     complete = sum(1 for e in energies if math.isinf(e))
@@ -220,14 +226,15 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
             raise ParameterError(f"sweep needs a {key} spec or a base scene")
     swept = spec[param.target]
     if swept is None:
-        raise ParameterError(f"{param.label}: the {param.target} comes from the scene ({base.name!r}); "
+        raise ParameterError(f"{param.label}: the {param.target} comes from the scene ({_base(base).name!r}); "
                              f"give the {param.target} as a library spec to sweep its parameters")
     reader = LibrarySpecs() if specs is None else specs
     name, params = reader.params(swept, param.target)
     if param.name not in params:
         other = "part" if param.target == "gripper" else "gripper"
         hint = ""
-        if spec[other] is not None and param.name in reader.params(spec[other], other)[1]:
+        other_spec = spec[other]
+        if other_spec is not None and param.name in reader.params(other_spec, other)[1]:
             hint = f" (the {other}'s parameter: write {other}.{param.name})"
         known = ", ".join(params) or "none"
         raise ParameterError(f"{param.target} {name!r} has no parameter {param.name!r}"
@@ -242,19 +249,19 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
         chosen = dict(spec)
         chosen[param.target] = reader.with_param(swept, param.name, v, param.target)
         # the side taken from the scene keeps its holes
-        polygon, holes, mass = reader.part(chosen["part"]) if chosen["part"] else (base.polygon, base.holes,
-                                                                                 base.mass)
-        grip, grip_holes = reader.gripper(chosen["gripper"]) if chosen["gripper"] else (base.gripper,
-                                                                                      base.gripper_holes)
+        polygon, holes, mass = reader.part(chosen["part"]) if chosen["part"] else (
+            _base(base).polygon, _base(base).holes, _base(base).mass)
+        grip, grip_holes = reader.gripper(chosen["gripper"]) if chosen["gripper"] else (
+            _base(base).gripper, _base(base).gripper_holes)
         if isinstance(potential, Potential):
             pot = _for_mass(potential, mass)
         elif potential is not None:
             pot = parse_potential_spec(potential, object_mass=mass)
         else:
             pot = _for_mass(base.potential, mass) if base is not None else Potential("none")
-        shown = {k: chosen[k] or f"{k} of {base.name}" for k in TARGETS}
+        shown = {k: chosen[k] or f"{k} of {_base(base).name}" for k in TARGETS}
         scenes.append(Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, holes=holes,
-                            gripper_holes=grip_holes, name=f"{shown['part']} in {shown['gripper']}"))
+                            gripper_holes=grip_holes or (), name=f"{shown['part']} in {shown['gripper']}"))
         labels.append(shown)
 
     t0 = time.perf_counter()
@@ -266,7 +273,7 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
     for v, scene, shown in zip(param.values, scenes, labels):
         push = scene.potential.kind == "push"
         direction = np.asarray(scene.potential.direction, float)
-        runs_v = []
+        runs_v: List[Dict[str, Any]] = []
         for s in seed_list:
             res = synthesize(scene, opts.replace(seed=s), threshold=threshold)
             cages = res.cages

@@ -125,7 +125,8 @@ def default_ranges(name: str) -> Dict[str, Range]:
         return dict(_USER[name][1])
     fn = gripper_function(name)
     out = {}
-    for p in fn.params:
+    # a library generator and a file gripper both list their Params (a registered one returned above)
+    for p in getattr(fn, "params"):
         if p.default is None and (p.low is None or p.high is None):
             continue  # a file's option without finite bounds: give its range with --param
         if p.low is not None and p.high is not None:
