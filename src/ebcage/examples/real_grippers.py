@@ -49,7 +49,7 @@ def installed_path(name: str) -> Path:
     from importlib.metadata import PackageNotFoundError, distribution
     dist, rel, _, _ = REAL_GRIPPERS[name]
     try:
-        path = Path(distribution(dist).locate_file(rel))
+        path = Path(str(distribution(dist).locate_file(rel)))
     except PackageNotFoundError:
         path = None
     if path is None or not path.is_file():
@@ -71,7 +71,7 @@ def render(gripper_spec: str, ax: Any) -> None:
     from ebcage.importing import load_gripper, split_file_spec
     from ebcage.importing._options import Options
     from ebcage.importing.urdf import _open
-    path, options = split_file_spec(gripper_spec)
+    path, options = split_file_spec(gripper_spec) or (gripper_spec, {})  # always a file's spec here
     joints = load_gripper(gripper_spec).source["joints"]
     shown = {k: v for k, v in options.items() if k not in ("opening", "closure", "joints", "pads", "max_vertices")}
     shown.update(geometry="visual", cut="silhouette", exclude="none")
@@ -93,7 +93,7 @@ def render(gripper_spec: str, ax: Any) -> None:
     shade = np.abs(n[:, 2]) / np.maximum(np.linalg.norm(n, axis=1), 1e-30)
     order = np.argsort(z)  # the plane's normal points at the viewer: far (low) faces first
     colors = np.clip(0.35 + 0.6 * shade[order], 0, 1)[:, None] * np.array([[0.55, 0.6, 0.7]])
-    ax.add_collection(PolyCollection(t[order][:, :, :2], facecolors=colors, edgecolors="none"))
+    ax.add_collection(PolyCollection(list(t[order][:, :, :2]), facecolors=colors, edgecolors="none"))
     lo, hi = t[:, :, :2].reshape(-1, 2).min(0), t[:, :, :2].reshape(-1, 2).max(0)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
