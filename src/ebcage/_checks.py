@@ -155,12 +155,26 @@ def check_vector(value: Any, name: str, size: int, error: Type[EbcageError] = Pa
     return arr
 
 
+#: Coordinates (and pose components) beyond this are refused: their squares would overflow in the
+#: area, distance and lattice computations (scenes are scale-free below it).
+MAX_COORDINATE = 1e150
+
+
+def _check_magnitude(arr: np.ndarray, name: str, error: Type[EbcageError]) -> np.ndarray:
+    if arr.size and not np.abs(arr).max() <= MAX_COORDINATE:
+        if not np.all(np.isfinite(arr)):
+            raise error(f"{name} must be finite numbers (found NaN or infinity)")
+        raise error(f"{name}: a value is {np.abs(arr).max():.3g}, too large (a scene lies within {MAX_COORDINATE:g})")
+    return arr
+
+
 def check_pose(value: Any, name: str = "pose", error: Type[EbcageError] = ParameterError) -> np.ndarray:
-    """A pose (x, y, theta): three finite numbers."""
+    """A pose (x, y, theta): three finite numbers of at most :data:`MAX_COORDINATE`."""
     try:
-        return check_vector(value, name, 3, error)
+        q = check_vector(value, name, 3, error)
     except EbcageError:
         raise error(f"{name} must be three finite numbers x, y, theta, got {value!r}") from None
+    return _check_magnitude(q, name, error)
 
 
 def did_you_mean(word: Any, choices: Iterable[str]) -> str:
@@ -200,4 +214,4 @@ def check_poses(value: Any, name: str = "poses", error: Type[EbcageError] = Para
             from None
     if arr.ndim == 0 or arr.shape[-1] != 3 or arr.ndim > 2:
         raise error(f"{name} must have shape (n, 3) (x, y, theta), got shape {arr.shape}")
-    return np.ascontiguousarray(arr.reshape(-1, 3))
+    return np.ascontiguousarray(_check_magnitude(arr, name, error).reshape(-1, 3))

@@ -19,6 +19,7 @@ import shapely.ops
 from numpy.typing import ArrayLike
 
 from . import _core
+from ._checks import MAX_COORDINATE
 from .errors import GeometryError
 
 __all__ = [
@@ -159,13 +160,14 @@ def diameter(points: np.ndarray) -> float:
     return float(np.sqrt(best))
 
 
-def _has_bool(points: object) -> bool:
-    """True if a coordinate is a boolean (NumPy would read it as 0 or 1)."""
+def _has_bool(points: object, kinds: tuple = (bool, np.bool_)) -> bool:
+    """True if a coordinate is a boolean (NumPy would read it as 0 or 1), or of ``kinds``."""
     if isinstance(points, np.ndarray):
-        return points.dtype == bool
+        return points.dtype == bool or points.dtype.kind in "USO" and any(
+            isinstance(c, kinds) for c in points.ravel().tolist())
     if not isinstance(points, (list, tuple)):
         return False
-    return any(isinstance(c, (bool, np.bool_)) for v in points if isinstance(v, (list, tuple, np.ndarray))
+    return any(isinstance(c, kinds) for v in points if isinstance(v, (list, tuple, np.ndarray))
                for c in (v.tolist() if isinstance(v, np.ndarray) else v))
 
 
@@ -198,6 +200,8 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     """
     if _has_bool(points):
         raise GeometryError(f"{what}: coordinates must be numbers, not true/false")
+    if _has_bool(points, (str, bytes)):  # NumPy would read "0.1" as a number
+        raise GeometryError(f"{what}: coordinates must be numbers, not strings")
     try:
         arr = np.asarray(points, dtype=float)
     except (TypeError, ValueError):
@@ -208,6 +212,9 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
         raise GeometryError(f"{what}: vertices must be a list of [x, y] pairs")
     if not np.all(np.isfinite(arr)):
         raise GeometryError(f"{what}: coordinates must be finite (found NaN or infinity)")
+    if arr.size and np.abs(arr).max() > MAX_COORDINATE:
+        raise GeometryError(f"{what}: a coordinate is {np.abs(arr).max():.3g}, too large (a scene lies "
+                            f"within {MAX_COORDINATE:g})")
     if len(arr) >= 2 and np.array_equal(arr[0], arr[-1]):
         arr = arr[:-1]
     # repeated consecutive vertices

@@ -257,6 +257,9 @@ class Scene:
             raise SceneError(f"potential must be a Potential, got {type(self.potential).__name__}")
         if not isinstance(self.name, str):
             raise SceneError(f"name must be a string, got {self.name!r}")
+        if self.source is not None and not isinstance(self.source, Mapping):
+            raise SceneError(f"source must be a mapping (where the geometry came from) or None, got "
+                             f"{type(self.source).__name__}")
         object.__setattr__(self, "potential", self.potential.for_mass(self.mass))
         if not all(math.isfinite(c) for c in self.gradient()):
             raise SceneError(f"the potential's gradient must be finite, got {self.gradient()} (object.mass "

@@ -18,6 +18,7 @@ import contextlib
 import logging
 import math
 import os
+import re
 import signal
 import threading
 import time
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
 
+from .._checks import check_int, check_number
 from ..errors import ParameterError
 from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
@@ -94,6 +96,29 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, old)
 
 
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?)"
+                      r":(?P<port>[0-9]{1,5})$")
+
+
+def check_scheduler_address(address: Any) -> str:
+    """A Dask scheduler address ``[tcp|tls|ws|wss://]HOST:PORT``; anything else is a one-line
+    :class:`ParameterError` (before any connection is tried).
+
+    Examples
+    --------
+    >>> check_scheduler_address("tcp://127.0.0.1:8786")
+    'tcp://127.0.0.1:8786'
+    >>> check_scheduler_address("http://example.org")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.ParameterError: --scheduler 'http://example.org': not a Dask scheduler address; give tcp://HOST:PORT
+    """
+    m = _ADDRESS.match(address) if isinstance(address, str) else None
+    if m is None or not 0 < int(m.group("port")) < 65536:
+        raise ParameterError(f"--scheduler {address!r}: not a Dask scheduler address; give tcp://HOST:PORT")
+    return address
+
+
 @contextlib.contextmanager
 def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None,
                   cluster: Optional[Dict[str, Any]] = None) -> Iterator[Tuple[cf.Executor, int]]:
@@ -108,9 +133,10 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
     cores = os.cpu_count() or 1
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
+            check_scheduler_address(scheduler)
             try:
                 client = stack.enter_context(Client(scheduler, timeout="15s"))
-            except (OSError, TimeoutError) as e:
+            except (OSError, TimeoutError, ValueError) as e:
                 raise ParameterError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e})") from None
             threads = _threads_on_cluster(client)
         elif cluster is not None:
@@ -216,6 +242,13 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
         raise ParameterError("no results folder: give out (--out)")
     if job_timeout is None:
         job_timeout = spec.data.get("job_timeout")
+    for name, value in (("job_timeout", job_timeout), ("job_memory", job_memory)):
+        if value is not None:
+            check_number(value, name, positive=True)
+    if threads is not None:
+        check_int(threads, "threads", 1)
+    if workers is not None:
+        check_int(workers, "workers", 1)
     jobs = spec.jobs()
     t0 = time.perf_counter()
     with Store(out, spec.data["grid"]) as store:

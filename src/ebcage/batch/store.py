@@ -63,6 +63,9 @@ CAGE_COLUMNS = {
     "theta": "float64", "energy": "float64", "complete": "bool", "birth": "float64", "death": "float64",
     "upper": "float64", "angle": "float64", "normalized_energy": "float64",
 }
+#: The columns every reader of a folder uses (checked in each table read).
+_KEY_JOB_COLUMNS = {k: JOB_COLUMNS[k] for k in ("job_id", "status", "seed", "attempt_id", "finished_at")}
+_KEY_CAGE_COLUMNS = {k: CAGE_COLUMNS[k] for k in ("job_id", "attempt_id", "rank")}
 #: Columns that differ between two runs of the same batch (times, where and when it ran).
 VOLATILE_COLUMNS = ("time_synth", "time_upper", "time_simulate", "time_job", "cpu_job", "worker", "attempt_id",
                     "finished_at")
@@ -212,9 +215,37 @@ def _has_rows(root: Path) -> bool:
     return (root / "jobs.parquet").exists() or any((root / "parts").glob("jobs-*.parquet"))
 
 
-def _concat(pa, pq, files: List[Path]):
-    tables = [pq.read_table(f) for f in files]
-    return pa.concat_tables(tables, promote_options="permissive") if tables else None
+def _read_table(pa, pq, path: Path, columns: Dict[str, str]):
+    """One table of the folder, checked: a file that is not Parquet, or lacks the columns the
+    readers use, is a one-line :class:`ParameterError` naming it.
+    """
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError, ValueError) as e:
+        why = (str(e).splitlines() or [type(e).__name__])[0].split(". ")[0]
+        raise ParameterError(f"{str(path)!r} is not a readable Parquet table ({why}); it is corrupt or not from "
+                             "'ebcage batch': give another results folder") from None
+    missing = [c for c in columns if c not in table.column_names]
+    if missing:
+        raise ParameterError(f"{str(path)!r} is not an ebcage batch table (no column {missing[0]!r}); "
+                             "give a results folder written by 'ebcage batch'")
+    for name in columns:
+        want = _arrow_type(pa, columns[name])
+        got = table.schema.field(name).type
+        if got != want and not (pa.types.is_null(got) or (pa.types.is_timestamp(got) and pa.types.is_timestamp(want))):
+            raise ParameterError(f"{str(path)!r}: column {name!r} is {got}, not {want}; "
+                                 "give a results folder written by 'ebcage batch'")
+    return table
+
+
+def _concat(pa, pq, files: List[Path], columns: Dict[str, str]):
+    tables = [_read_table(pa, pq, f, columns) for f in files]
+    try:
+        return pa.concat_tables(tables, promote_options="permissive") if tables else None
+    except (pa.ArrowException, ValueError) as e:
+        why = (str(e).splitlines() or [type(e).__name__])[0].split(". ")[0]
+        raise ParameterError(f"the tables of {str(files[0].parent)!r} do not agree ({why}); give another results "
+                             "folder") from None
 
 
 def _read(root: Path, pa, pq, pd):
@@ -223,7 +254,7 @@ def _read(root: Path, pa, pq, pd):
         sorted((root / "parts").glob("jobs-*.parquet"))
     cage_files = ([root / "cages.parquet"] if (root / "cages.parquet").exists() else []) + \
         sorted((root / "parts").glob("cages-*.parquet"))
-    jobs = _concat(pa, pq, job_files)
+    jobs = _concat(pa, pq, job_files, _KEY_JOB_COLUMNS)
     if jobs is None:
         jobs = _table(pa, [], JOB_COLUMNS)
     order = _batch_order(root)
@@ -233,7 +264,7 @@ def _read(root: Path, pa, pq, pd):
     keys["rank"] = keys["job_id"].map(lambda j: order.get(j, len(order)))
     keys = keys.sort_values(["rank", "job_id"], kind="stable")
     jobs = jobs.take(pa.array(keys.index.to_numpy()))
-    cages = _concat(pa, pq, cage_files)
+    cages = _concat(pa, pq, cage_files, _KEY_CAGE_COLUMNS)
     if cages is None:
         cages = _table(pa, [], CAGE_COLUMNS)
     ck = pd.DataFrame({"job_id": cages.column("job_id").to_pandas(), "a": cages.column("attempt_id").to_pandas(),

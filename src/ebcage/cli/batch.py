@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Callable, Optional
 
-from ..batch.run import BatchInterrupted, Progress, run, summary
+from ..batch.run import BatchInterrupted, Progress, check_scheduler_address, run, summary
 from ..batch.spec import BatchSpec
 from ..batch.store import load
 from ..errors import ParameterError
@@ -89,6 +89,8 @@ def run_command(args: argparse.Namespace) -> int:
         v = getattr(args, flag)
         if v is not None and v <= 0:
             raise ParameterError(f"--{flag.replace('_', '-')} must be positive, got {v:g}")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     spec = BatchSpec.from_file(args.batch)
     out = args.out or spec.data.get("out")
     if not out:

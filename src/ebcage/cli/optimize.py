@@ -136,8 +136,10 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         executor, threads = None, args.threads
         if args.scheduler is not None:
-            from ..batch.run import dask_executor
+            from ..batch.run import check_scheduler_address, dask_executor
             local = args.scheduler == "local"
+            if not local:
+                check_scheduler_address(args.scheduler)
             executor, cluster_threads = stack.enter_context(dask_executor(
                 scheduler=None if local else args.scheduler, workers=args.jobs if local else None))
             threads = args.threads or cluster_threads

@@ -254,6 +254,8 @@ def compose_scene(object: Any, gripper: Any, potential: Any = "none", base_dir: 
     >>> len(compose_scene(washer, "parallel-jaw").holes)
     1
     """
+    if max_vertices is not None:
+        check_int(max_vertices, "max_vertices", 0)
     if name is None:
         name = f"{_label(object)} in {_label(gripper)}"
     both_library = all(isinstance(x, str) and _file_ref(x) is None and "+" not in x for x in (object, gripper))

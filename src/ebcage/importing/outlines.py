@@ -207,10 +207,18 @@ def read_outline(path: Any, base_dir: Any = None, what: str = "outline", **optio
                 feats = data.get("features") if isinstance(data, dict) else None
                 if isinstance(data, dict) and data.get("type") == "Feature":
                     feats = [data]
+                if feats is not None and not isinstance(feats, list):
+                    raise ValueError("'features' must be a list")
                 geoms = [shapely.geometry.shape(f["geometry"]) for f in feats] if feats is not None \
                     else [shapely.geometry.shape(data)]
+                if not geoms:
+                    raise GeometryError(f"{label}: the collection holds no geometry")
                 geom = shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
-        except (ValueError, KeyError, TypeError, AttributeError, shapely.errors.GEOSException) as e:
+        except RecursionError:
+            raise SceneError(f"{label}: not valid {suffix[1:].upper()}: nested too deeply") from None
+        except (ValueError, KeyError, TypeError, AttributeError, IndexError, shapely.errors.ShapelyError) as e:
+            if isinstance(e, GeometryError):
+                raise
             msg = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise SceneError(f"{label}: not valid {suffix[1:].upper()}: {msg}") from None
         if not geom.is_valid:

@@ -27,7 +27,7 @@ import datetime as _dt
 from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Sequence, Union
 
-from .._files import write_text_atomic
+from .._files import check_output_path, write_text_atomic
 from ..results import Result
 from ..scene import Scene
 from .data import provenance, run_data, scene_only_data
@@ -95,6 +95,7 @@ def run_report(result: Result, path: Union[str, Path], **kwargs: Any) -> Path:
     -------
     Path
     """
+    check_output_path(path, "report", suffixes=(".html", ".htm"))  # before the page is computed
     write_text_atomic(path, run_html(result, **kwargs))
     return Path(path)
 
