@@ -236,6 +236,9 @@ def test_robotiq_2f85_linkage_opened_by_width():
         assert pads[0].distance(pads[1]) == pytest.approx(width, abs=1e-6)
         region = shapely.union_all([shapely.Polygon(s, h) for s, h in g.shapes]).buffer(1e-9)
         assert all(region.contains(pad) for pad in pads)
+    named = load_gripper(f"{p}:plane=x,z,offset=0,opening=0.05,pads=left_inner_finger_pad;right_inner_finger_pad")
+    assert named.source["joints"] == pytest.approx(load_gripper(f"{p}:plane=x,z,offset=0,opening=0.05")
+                                                   .source["joints"], abs=1e-12)
     with pytest.raises(EbcageError, match="out of reach; the fingers open from"):
         load_gripper(f"{p}:plane=x,z,offset=0,opening=0.2")
 

@@ -513,7 +513,6 @@ def gripper_from_urdf(path: Any, base_dir: Any = None, **options: Any) -> Planar
         record.update(_closure_values(hand, values, closure, opts.label))
     hand.set(values)
     record["joints"] = {j: hand.values[j] for j in hand.actuated}
-    record["files"] = [str(f) for f in hand.files]
     if budget is not None:
         record["max_vertices"] = budget
     return PlanarGripper(hand.shapes(), source=record, files=list(hand.files))
