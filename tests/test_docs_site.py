@@ -305,3 +305,46 @@ def _search(browser, served: str) -> None:
     hits = browser.find_elements(By.CSS_SELECTOR, ".md-search-result__item a")
     assert any("method.html" in (h.get_attribute("href") or "") for h in hits)
     _check_page(browser, "the search")
+
+
+# --- hand-written pages that repeat what the code defines -----------------------------------
+
+def test_getting_started_names_every_extra() -> None:
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore[no-redef]
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]
+    page = (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8")
+    missing = [e for e in extras if f"`{e}`" not in page]
+    assert not missing, f"docs/getting-started.md does not name the extras {missing}"
+
+
+def test_synth_options_page_states_the_parsers_defaults() -> None:
+    """The hand-written table of docs/how-to/synth-options.md ends each row with the defaults of its
+    options, "(200000)" or "(0, 0.4)" for two; the numbers and choices must be the parser's."""
+    import argparse
+
+    from ebcage.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    actions = {flag: a for a in sub.choices["synth"]._actions for flag in a.option_strings}
+    page = (ROOT / "docs" / "how-to" / "synth-options.md").read_text(encoding="utf-8")
+    checked = 0
+    for cells in re.findall(r"^\| (`--.+?) \| (.+) \|$", page, re.M):
+        flags = re.findall(r"`(--[\w-]+)", cells[0])
+        stated = re.search(r"\(([^()]*)\)\s*$", cells[1])
+        if not stated:
+            continue
+        values = [v.strip() for v in stated.group(1).split(",")]
+        if len(values) != len(flags):  # defaults given in the text, one by one
+            continue
+        for flag, value in zip(flags, values):
+            action = actions[flag]
+            said = f"{flag}: the page says {value}, the parser {action.default}"
+            if re.fullmatch(r"[-+]?\d[\d.e+-]*", value):
+                assert float(value) == float(action.default), said
+                checked += 1
+            elif action.choices and value in action.choices:
+                assert value == action.default, said
+                checked += 1
+    assert checked >= 10
