@@ -310,6 +310,9 @@ GRAPHS = {
                     '<joint name="k" type="revolute"><parent link="a"/><child link="c"/>'
                     '<limit lower="0" upper="1" effort="1" velocity="1"/><mimic joint="j"/></joint>',
                     "mimic joints form a cycle (j -> k -> j)"),
+    "axis": ('<link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+             '<axis xyz="0 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>',
+             "joint 'j' has the axis [0.0, 0.0, 0.0], not a direction"),
     "malformed": ('<link name="a"><visual><geometry><box size="1 1"', "cannot read URDF"),
 }
 

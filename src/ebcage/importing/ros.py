@@ -37,6 +37,8 @@ import threading
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from .._files import note_input
 from ..errors import EbcageError, SceneError
 
@@ -48,6 +50,8 @@ PACKAGE_PATH_ENV = "EBCAGE_PACKAGE_PATH"
 XACRO_SUFFIXES = (".xacro",)
 #: how deep a package-path folder is searched for a package (ROS searches without a limit)
 _SEARCH_DEPTH = 6
+#: and how many folders at most, per package path entry
+_SEARCH_FOLDERS = 20_000
 #: the largest URDF/xacro/package.xml read (bytes): description files are kilobytes
 _MAX_XML_BYTES = 32 * 2**20
 _XACRO_LOCK = threading.Lock()
@@ -77,10 +81,13 @@ def _is_package(folder: Path, name: str) -> bool:
 
 def _search_tree(top: Path, name: str) -> Optional[Path]:
     """A package ``name`` at or below ``top`` (a folder with that name or package.xml), breadth first."""
-    level = [top]
+    level, visited = [top], 0
     for _ in range(_SEARCH_DEPTH):
         nxt = []
         for d in level:
+            visited += 1
+            if visited > _SEARCH_FOLDERS:  # a package path such as / must not walk the whole disk
+                return None
             if _is_package(d, name):
                 return d
             if (d / "package.xml").is_file() and d != top:
@@ -396,6 +403,9 @@ class RobotGraph:
             if j.type not in ("fixed", "prismatic", "revolute", "continuous"):
                 raise SceneError(f"{what}: joint {j.name!r} has type {j.type!r}; supported: fixed, prismatic, "
                                  "revolute, continuous")
+            axis = None if j.axis is None else np.asarray(j.axis, float)
+            if j.type != "fixed" and axis is not None and not (np.all(np.isfinite(axis)) and np.any(axis != 0)):
+                raise SceneError(f"{what}: joint {j.name!r} has the axis {axis.tolist()}, not a direction")
         self.leader: Dict[str, Tuple[str, float, float]] = {}
         for j in self.joints.values():
             if j.type != "fixed" and j.mimic is not None:
