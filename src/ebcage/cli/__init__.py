@@ -102,7 +102,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             check_outputs(args, sys.modules[args.func.__module__])
             return args.func(args)
     except EbcageError as e:
-        print(f"ebcage: error: {in_flags(str(e))}", file=sys.stderr)
+        # text from a file (a name, a value) may hold undecodable bytes: shown escaped, on one line
+        message = in_flags(str(e)).encode("utf-8", "backslashreplace").decode("utf-8").replace("\n", " ")
+        print(f"ebcage: error: {message}", file=sys.stderr)
         return EXIT_USAGE
     except SoundnessError as e:
         print(f"ebcage: soundness violation (a bug, please report it): {e}", file=sys.stderr)

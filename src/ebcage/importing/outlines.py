@@ -105,6 +105,8 @@ def _svg_rings(path: Path, tol_px: float, what: str) -> Tuple[List[np.ndarray], 
     except Exception as e:
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise SceneError(f"{what}: cannot read SVG {path.name!r}: {msg}") from None
+    if not isinstance(svg, svgelements.SVG):  # the root element is not <svg>
+        raise SceneError(f"{what}: {path.name!r} is not an SVG drawing (no <svg> root element)")
     rings, curved, opened = [], [], 0
     for el in svg.elements():
         if not isinstance(el, svgelements.Shape) or isinstance(el, svgelements.Group):
