@@ -131,6 +131,9 @@ def test_slider_pose_drag_save_load_and_errors(studio, browser, tmp_path, capsys
     assert [m for m in browser.execute_script("return window.studio.messages")][:3] == ["fields", "scene", "slices"]
     assert browser.find_element(By.ID, "gripper").get_attribute("value") == GRIPPER
     before = first["complex"]["cages"][0]["energy"]
+    # the potential's fields: the parameters its spec grammar lists (gravity: g)
+    assert [o.get_attribute("value") for o in browser.find_elements(
+        By.CSS_SELECTOR, "#potential-add-option option")][1:] == ["g"]
 
     # move the opening slider: the certified energy changes to what `ebcage synth` reports
     slider = browser.find_element(By.ID, "s-gripper-opening")

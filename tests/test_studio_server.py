@@ -123,7 +123,9 @@ def test_bad_fields_get_the_cli_messages(client, capsys):
         assert capsys.readouterr().err.strip() == f"ebcage: error: {errors['gripper.opening']}"
         # the potential's error once the gripper is fine; an unknown part name on its field
         ws.send_text(json.dumps({"type": "run", "id": 6, "state": dict(state, gripper="parallel-jaw", options=OPTS)}))
-        assert answer(ws, 6)[0]["errors"] == {"potential": "potential 'gravity': g must be > 0, got 0"}
+        got = answer(ws, 6)[0]
+        assert got["errors"] == {"potential.g": "potential 'gravity': g must be > 0, got 0"}
+        assert got["fields"]["potential"]["known"] == ["g"]
         ws.send_text(json.dumps({"type": "run", "id": 7, "state": dict(state, object="hexx", gripper="parallel-jaw")}))
         e = answer(ws, 7)[0]["errors"]
         assert "unknown part 'hexx' (did you mean 'hex'?)" in e["object"]
@@ -234,6 +236,18 @@ def test_save_never_clobbers_and_load_round_trips(client, tmp_path):
         assert json.loads(ws.receive_text())["type"] == "load-error"
 
 
+def test_cli_starts_a_result_file_with_its_options(tmp_path, monkeypatch):
+    """`ebcage studio RESULT.json`: the page starts with the result's scene and its run's options."""
+    import ebcage.studio.server as server
+    res = synthesize(scenes.load("v-push"), samples=3000, seed=5)
+    res.to_json(tmp_path / "r.json")
+    started = {}
+    monkeypatch.setattr(server, "serve", lambda initial, **kw: started.update(initial=initial, **kw))
+    assert main(["studio", str(tmp_path / "r.json"), "--seed", "6", "--no-browser"]) == 0
+    assert started["initial"]["scene"] == str(tmp_path / "r.json") and started["open_browser"] is False
+    assert started["initial"]["options"] == {"samples": 3000, "seed": 6, "slices": 90, "threshold": 0.0}
+
+
 def test_cli_refuses_a_bad_start(capsys):
     assert main(["studio", "nosuch", "--no-browser"]) == 2
     assert capsys.readouterr().err.startswith("ebcage: error: no scene file 'nosuch'")
@@ -248,6 +262,19 @@ def test_cli_refuses_a_bad_start(capsys):
         assert "cannot listen on 127.0.0.1" in capsys.readouterr().err
     finally:
         taken.close()
+
+
+def test_potential_fields_come_from_the_spec_grammar():
+    from ebcage.studio.state import StudioState, describe_potential
+    d = describe_potential("push:direction=0,1,force=2")
+    assert [(o["name"], o["value"]) for o in d["options"]] == [("direction", "0,1"), ("force", "2")]
+    assert {"friction", "gripper_mass"} <= set(d["known"])
+    assert describe_potential("none")["known"] == []
+    _, errors = StudioState.from_request({"scene": "cup", "potential": "push:forse=2"}).build()
+    assert errors == {"potential.forse": "potential 'push': unknown parameter 'forse' (did you mean 'force'?); "
+                                         "parameters: direction, force, friction, gripper_mass, g"}
+    _, errors = StudioState.from_request({"scene": "cup", "potential": "gravityy"}).build()
+    assert "unknown potential 'gravityy'" in errors["potential"]
 
 
 def test_file_spec_fields_come_from_the_spec(tmp_path):

@@ -38,6 +38,12 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--port must be in [0, 65535], got {args.port}")
     require_extra()
     options = {k: getattr(args, k) for k in ("samples", "seed", "slices") if getattr(args, k) is not None}
+    if args.scene and args.scene.lower().endswith(".json"):  # a result file: its run's options, unless given
+        from pathlib import Path
+
+        from ..studio.server import load
+        recorded = load({"path": args.scene, "as": "scene"}, Path.cwd())["state"].get("options", {})
+        options = {**recorded, **options}
     initial = {"scene": args.scene, "object": args.object, "gripper": args.gripper, "potential": args.potential,
                "pose": list(args.pose) if args.pose else None, "options": options}
     if args.object and not args.scene and not args.gripper or args.gripper and not args.scene and not args.object:

@@ -182,7 +182,7 @@ def save(engine: Engine, msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
         run.result.to_json(path)
     else:
         from ..report import run_html
-        paths = {k[0]: e for k, e in run.escapes.items() if e.found}
+        paths = {k[0]: e for k, e in list(run.escapes.items()) if e.found}  # a copy: the worker may add one
         write_text_atomic(path, run_html(run.result, escape_paths=paths))
     return {"type": "saved", "what": what, "path": str(path)}
 

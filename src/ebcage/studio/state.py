@@ -46,7 +46,8 @@ from ..options import ComplexOptions, check_memory, memory_estimate
 from ..results import Result
 from ..scene import Scene
 
-__all__ = ["StudioState", "RunOptions", "describe_spec", "file_options", "load_any_scene", "library_specs"]
+__all__ = ["StudioState", "RunOptions", "describe_spec", "describe_potential", "file_options", "load_any_scene",
+           "library_specs"]
 
 #: The options a studio run starts with: small and seeded, so an answer comes quickly and repeats.
 DEFAULT_OPTIONS = {"samples": 20_000, "seed": 0, "slices": ComplexOptions.slices, "threshold": 0.0,
@@ -198,8 +199,41 @@ def file_options(path: str, kind: str) -> List[str]:
     return list(_file_options(str(path), kind, mtime))
 
 
-_LABELLED = re.compile(r"^(?:gripper|part|object) '[^']*': (?P<key>[A-Za-z_][A-Za-z0-9_]*)\b")
-_FILE_OPTION = re.compile(r"^[^:]+: (?:unknown (?:option|key) '(?P<unknown>[^']+)'|(?P<key>[A-Za-z_][A-Za-z0-9_]*)\b)")
+_PARAMETERS = re.compile(r"unknown parameter '" + _PROBE + r"'.*?; parameters: (?P<names>.+)$")
+
+
+def describe_potential(spec: Optional[str]) -> Dict[str, Any]:
+    """The fields of a potential spec: ``{"kind": "potential", "name", "options": [{name, value}],
+    "known": [...]}`` (``known``: the parameters the potential takes, as the spec grammar lists
+    them for an unknown one), or ``{"kind": "scene"}`` (no spec: the scene's own potential).
+
+    Examples
+    --------
+    >>> d = describe_potential("push:direction=1,0,force=2")
+    >>> [o["value"] for o in d["options"]], d["known"]
+    (['1,0', '2'], ['direction', 'force', 'friction', 'gripper_mass', 'g'])
+    """
+    if not spec:
+        return {"kind": "scene", "spec": None}
+    name, sep, rest = spec.strip().partition(":")
+    name = name.strip()
+    known: List[str] = []
+    try:
+        parse_potential_spec(f"{name}:{_PROBE}=1", object_mass=1.0)
+    except EbcageError as e:
+        m = _PARAMETERS.search(str(e))
+        if m is None and "unknown potential" in str(e):
+            raise
+        if m and not m.group("names").startswith("none"):
+            known = [n.strip() for n in m.group("names").split(",") if n.strip()]
+    items = split_key_values(rest, f"potential {name!r}", spec) if sep else []
+    return {"kind": "potential", "spec": spec, "name": name, "known": known,
+            "options": [{"name": k, "value": ",".join(v)} for k, v in items]}
+
+
+_LABELLED = re.compile(r"^(?:gripper|part|object|potential) '[^']*': (?P<key>[A-Za-z_][A-Za-z0-9_]*)\b")
+_FILE_OPTION = re.compile(r"^[^:]+: (?:unknown (?:option|key|parameter) '(?P<unknown>[^']+)'"
+                          r"|(?P<key>[A-Za-z_][A-Za-z0-9_]*)\b)")
 
 
 def _field_of(message: str, kind: str, desc: Dict[str, Any]) -> str:
@@ -207,7 +241,7 @@ def _field_of(message: str, kind: str, desc: Dict[str, Any]) -> str:
     (``gripper 'x': opening must be ...``), else the spec's own field.
     """
     names = [p["name"] for p in desc.get("params", [])] + [o["name"] for o in desc.get("options", [])]
-    m = _LABELLED.match(message) or _FILE_OPTION.match(message)
+    m = _FILE_OPTION.match(message) or _LABELLED.match(message)
     if m:
         key = m.groupdict().get("unknown") or m.group("key")
         if key in names:
@@ -285,6 +319,10 @@ class StudioState:
                 out[key] = describe_spec(getattr(self, key), kind)
             except EbcageError as e:
                 out[key] = {"kind": "bad", "spec": getattr(self, key), "error": str(e)}
+        try:
+            out["potential"] = describe_potential(self.potential)
+        except EbcageError as e:
+            out["potential"] = {"kind": "bad", "spec": self.potential, "error": str(e)}
         return out
 
     def build(self) -> Tuple[Optional[Scene], Dict[str, str]]:
@@ -334,7 +372,7 @@ class StudioState:
                 try:
                     scene = scene.with_potential(parse_potential_spec(self.potential, scene.mass))
                 except EbcageError as e:
-                    errors["potential"] = str(e)
+                    errors[_field_of(str(e), "potential", desc["potential"])] = str(e)
                     return None, errors
             scene = _with_specs(scene, self.object if "object" in parts else None,
                                 self.gripper if "gripper" in parts else None)

@@ -13,7 +13,7 @@
     ['noise', 'pose noise', 'standard deviations of x, y (m) and theta (rad)'],
     ['trials', 'noisy poses', 'noisy poses drawn for the success probability']];
   const S = {
-    id: 0, ws: null, state: null, rendered: {object: null, gripper: null}, scene: null, pose: [0, 0, 0],
+    id: 0, ws: null, state: null, rendered: {object: null, gripper: null, potential: null}, scene: null, pose: [0, 0, 0],
     cages: [], stage: null, escape: null, selected: null, sliceData: null,
   };
   const studio = window.studio = {messages: [], last: {}, errors: [], S: S};
@@ -49,7 +49,7 @@
     el.value = S.state[key] || '';
     el.addEventListener('change', function () {
       S.state[key] = el.value.trim() || null;
-      if (key === 'object' || key === 'gripper') S.rendered[key] = null;  // rebuild its fields
+      if (key in S.rendered) S.rendered[key] = null;  // rebuild its fields
       if (key === 'scene') { S.state.pose = null; S.state.selected = null; }
       send();
     });
@@ -99,7 +99,9 @@
   function specKey(d) {
     if (!d) return null;
     if (d.kind === 'library') return 'library:' + d.name;
-    if (d.kind === 'file') return 'file:' + d.path + ':' + d.options.map(function (o) { return o.name; }).join(',');
+    if (d.kind === 'file' || d.kind === 'potential') {
+      return d.kind + ':' + (d.path || d.name) + ':' + d.options.map(function (o) { return o.name; }).join(',');
+    }
     return d.kind;
   }
   function renderSpecFields(key, d) {
@@ -126,8 +128,9 @@
         box.appendChild(paramRow(key + '.' + p.name, p.name, title, values[p.name], sliderRange(p, values[p.name]),
                                  function (v) { values[p.name] = v; rebuild(); }));
       });
-    } else if (d.kind === 'file') {
-      box.appendChild(EB.el('div', {'class': 'hint'}, 'file ' + d.path + (d.options.length ? ': its options' :
+    } else if (d.kind === 'file' || d.kind === 'potential') {
+      const head = d.kind === 'file' ? 'file ' + d.path : d.name;
+      box.appendChild(EB.el('div', {'class': 'hint'}, head + (d.options.length ? ': its options' :
         ': no options given') + (d.known.length ? '; add one below' : '')));
       const values = {};
       d.options.forEach(function (o) { values[o.name] = o.value; });
@@ -151,17 +154,20 @@
         const num = isFinite(Number(o.value)) && String(o.value).trim() !== '';
         const range = num ? sliderRange({low: null, high: null, integer: Number.isInteger(Number(o.value)) && !String(o.value).includes('.'),
                                          default: Number(o.value), low_open: false, high_open: false}, o.value) : null;
-        box.appendChild(paramRow(key + '.' + o.name, o.name, o.name + ' (a file option)', o.value, range, function (v) {
+        box.appendChild(paramRow(key + '.' + o.name, o.name, o.name + (d.kind === 'file' ? ' (a file option)' : ''),
+                                 o.value, range, function (v) {
           values[o.name] = v;
           const items = d.options.filter(function (x) { return String(values[x.name]).trim() !== ''; })
             .map(function (x) { return x.name + '=' + values[x.name]; });
-          S.state[key] = d.path + (items.length ? ':' + items.join(',') : '');
+          S.state[key] = (d.kind === 'file' ? d.path : d.name) + (items.length ? ':' + items.join(',') : '');
           $(key).value = S.state[key];
           send();
         }));
       });
     } else if (d.kind === 'scene') {
-      box.appendChild(EB.el('div', {'class': 'hint'}, 'the scene\'s own geometry: type a library or file spec to edit it'));
+      box.appendChild(EB.el('div', {'class': 'hint'}, key === 'potential' ?
+        'the scene\'s own potential: type a spec (none, gravity, push:direction=0,1) to edit it' :
+        'the scene\'s own geometry: type a library or file spec to edit it'));
     }
   }
   function renderOptionFields() {
@@ -415,6 +421,7 @@
     fields: function (m) {
       renderSpecFields('object', m.fields.object);
       renderSpecFields('gripper', m.fields.gripper);
+      renderSpecFields('potential', m.fields.potential);
       showErrors(m.errors);
       document.body.dataset.errors = Object.keys(m.errors).join(' ');
     },
@@ -482,7 +489,7 @@
       if (m.state.options) S.state.options = Object.assign({}, S.state.options, m.state.options);
       ['scene', 'object', 'gripper', 'potential'].forEach(function (k) { $(k).value = S.state[k] || ''; });
       OPTION_FIELDS.forEach(function (f) { const el = $('f-options-' + f[0]); if (el) el.value = S.state.options[f[0]] ?? ''; });
-      S.rendered = {object: null, gripper: null};
+      S.rendered = {object: null, gripper: null, potential: null};
       document.body.dataset.loaded = JSON.stringify(m.state);
       send();
     },
