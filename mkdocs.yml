@@ -25,7 +25,7 @@ theme:
 
 plugins:
   - search
-  - mkdocstrings:
+  - mkdocstrings:               # no `inventories:` (they would be downloaded)
       default_handler: python
       handlers:
         python:

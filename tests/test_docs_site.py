@@ -135,13 +135,18 @@ def test_every_guide_page_is_in_the_nav() -> None:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    """The site, built in strict mode (a warning fails it) into a temporary folder."""
+    """The site, built in strict mode (a warning fails it) into a temporary folder, offline."""
     pytest.importorskip("mkdocs")
     pytest.importorskip("material")
     out = tmp_path_factory.mktemp("site")
-    p = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(out)],
-                       cwd=ROOT, capture_output=True, text=True, env=dict(os.environ, NO_MKDOCS_2_WARNING="1"),
-                       timeout=900)
+    # without any network where the machine allows it (a network namespace of its own: no interface
+    # but a down loopback), so a plugin that fetched something would fail the build
+    import shutil
+    isolate = ["unshare", "-n"] if shutil.which("unshare") and subprocess.run(
+        ["unshare", "-n", "true"], capture_output=True).returncode == 0 else []
+    build = [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(out)]
+    p = subprocess.run([*isolate, *build], cwd=ROOT, capture_output=True, text=True,
+                       env=dict(os.environ, NO_MKDOCS_2_WARNING="1"), timeout=900)
     assert p.returncode == 0, p.stderr[-3000:]
     return out
 
