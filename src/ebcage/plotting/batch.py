@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 import numpy as np
 
 from ..batch.run import summary_tables
-from ._common import pyplot
+from ._common import pyplot, save_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -36,7 +36,8 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
     best energy against each grid parameter (up to ``max_trends``), and failures by reason.
 
     ``jobs`` is the jobs table (:func:`ebcage.batch.load`) or a results folder.  Complete cages
-    are drawn hatched at the top of the colour scale; cells without a cage are blank.
+    are drawn hatched at the top of the colour scale; cells without a cage are blank.  With
+    ``path``, the figure is written there atomically.
     """
     plt = pyplot()
     t = summary_tables(jobs)
@@ -72,8 +73,8 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
     done = int((t["jobs"]["status"] == "done").sum())
     ax.set_title(f"failures by reason ({len(t['jobs']) - done} of {len(t['jobs'])})", fontsize=9)
     fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=120)
+    if path is not None:  # atomically, never over an input of the run (and closed: pyplot keeps no copy)
+        save_figure(fig, path, dpi=120)
     return fig
 
 
