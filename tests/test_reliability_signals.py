@@ -2,6 +2,7 @@
 processes ends every one of them, waited for, before the command exits."""
 
 import sys
+import time
 
 import pytest
 
@@ -63,4 +64,22 @@ def test_the_pool_helper_ends_its_workers_when_the_block_raises():
             workers = descendants(os.getpid())
             assert len(workers) >= 2
             raise KeyboardInterrupt
+    assert [p for p in workers if alive(p)] == []
+
+
+def test_sigterm_to_a_batch_ends_its_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    pytest.importorskip("pyarrow")
+    (tmp_path / "b.yaml").write_text("parts: [tri1, hex]\ngrippers: [parallel-jaw]\noptions: {samples: 3000000}\n")
+    rc, err, workers = signal_when_workers(
+        [sys.executable, "-m", "ebcage", "batch", str(tmp_path / "b.yaml"), "--out", str(tmp_path / "r"),
+         "--workers", "2", "--quiet"], workers=4)  # the nannies and their worker processes
+    assert rc in (130, 143), err
+    assert "Traceback" not in err and "interrupted" in err.strip().splitlines()[-1]
+    # a job's own process (forked by a Dask worker, killed with it by PR_SET_PDEATHSIG) may take
+    # a moment to be reaped after the command exits: a bounded number of looks
+    for _ in range(100):
+        if not any(alive(p) for p in workers):
+            break
+        time.sleep(0.05)
     assert [p for p in workers if alive(p)] == []
