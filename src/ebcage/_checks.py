@@ -19,7 +19,26 @@ import numpy as np
 from .errors import EbcageError, ParameterError
 
 __all__ = ["check_int", "check_number", "check_number_text", "check_bool", "check_choice", "check_pose",
-           "check_vector", "check_instance", "check_poses", "check_keys", "did_you_mean", "split_key_values"]
+           "check_vector", "check_instance", "check_poses", "check_keys", "did_you_mean", "split_key_values",
+           "numbers_text"]
+
+
+def numbers_text(values: Iterable[Any], digits: Optional[int] = None) -> str:
+    """Numbers as a message prints them: ``[0.1, -0.2, 1.5708]``, never ``np.float64(...)``;
+    ``digits`` significant digits, or (None) every digit of the float, to paste back.
+
+    Examples
+    --------
+    >>> numbers_text(np.array([0.1, -0.2, np.pi / 2]), 5)
+    '[0.1, -0.2, 1.5708]'
+    >>> numbers_text((np.float64(0.25), np.int64(3)))
+    '[0.25, 3]'
+    """
+    def one(v: Any) -> str:
+        if isinstance(v, (numbers.Integral, np.integer)) and not isinstance(v, (bool, np.bool_)):
+            return str(int(v))
+        return repr(float(v)) if digits is None else f"{float(v):.{digits}g}"
+    return "[" + ", ".join(one(v) for v in values) + "]"
 
 
 def _is_real(value: Any) -> bool:

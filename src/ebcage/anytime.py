@@ -23,7 +23,7 @@ import math
 import time
 from typing import Any, Callable, Dict, Optional, Tuple
 
-from ._checks import check_choice, check_int, check_number
+from ._checks import check_choice, check_int, check_number, numbers_text
 from .errors import ParameterError, SoundnessError
 from .escape import PLANNERS, escape_path
 from .options import MAX_SAMPLES, ComplexOptions
@@ -155,7 +155,7 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
                                   planner=escape_planner)
                 search_seconds += time.perf_counter() - t1
                 if esc.found and esc.upper is not None and esc.upper < best.energy - 1e-9 * max(1.0, abs(best.energy)):
-                    raise SoundnessError(f"lower bound {best.energy} of the cage at {list(key)} is above the "
+                    raise SoundnessError(f"lower bound {best.energy} of the cage at {numbers_text(key)} is above the "
                                          f"escape path's {esc.upper}")
                 uppers[key] = (esc.upper if esc.found else None, len(esc.path))
             if key in uppers:  # not searched when the time was up

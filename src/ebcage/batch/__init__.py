@@ -19,9 +19,9 @@ Examples
 4
 """
 
-from .run import BatchInterrupted, BatchRun, Progress, run, summary, summary_tables
+from .run import BatchInterrupted, BatchRun, Progress, grid_columns, run, short_labels, summary, summary_tables
 from .spec import BatchSpec, Job, load_spec
 from .store import load, load_cages
 
-__all__ = ["run", "load", "load_cages", "summary", "summary_tables", "BatchSpec", "Job", "load_spec", "Progress",
-           "BatchRun", "BatchInterrupted"]
+__all__ = ["run", "load", "load_cages", "summary", "summary_tables", "short_labels", "grid_columns", "BatchSpec",
+           "Job", "load_spec", "Progress", "BatchRun", "BatchInterrupted"]

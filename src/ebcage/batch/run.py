@@ -33,7 +33,8 @@ from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
 from .store import JOB_COLUMNS, Store, load, load_cages
 
-__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "dask_executor",
+__all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "short_labels",
+           "grid_columns", "dask_executor",
            "jobqueue_cluster"]
 
 
@@ -328,6 +329,48 @@ def _drive(ex: cf.Executor, todo: List[Job], store: Store, counts: Dict[str, int
 
 
 # ---------------------------------------------------------------------- summary
+def _spec_file(spec: str) -> Tuple[str, str]:
+    """A spec split into its file (or library name) and its options: ``"a/L.stl:units=mm"`` ->
+    ``("a/L.stl", ":units=mm")``.
+    """
+    cut = spec.find(":", max(spec.rfind("/"), spec.rfind("\\")) + 1)
+    return (spec, "") if cut < 0 else (spec[:cut], spec[cut:])
+
+
+def short_labels(specs: Any) -> Dict[str, str]:
+    """Short, distinct names of part, gripper and scene specs for tables and figures: a file's
+    stem with the spec's options (``/data/parts/L.stl:units=mm`` -> ``L:units=mm``); where two
+    files share a stem, their names, then their paths relative to their common folder.
+
+    Examples
+    --------
+    >>> list(short_labels(["/abs/parts/L.stl:units=mm", "hex", "/abs/b/cup.json", "/abs/c/cup.json"]).values())
+    ['L:units=mm', 'hex', 'b/cup.json', 'c/cup.json']
+    """
+    specs = [str(s) for s in dict.fromkeys(specs) if s is not None]
+    files = {s: _spec_file(s) for s in specs}
+    is_file = {s: ("/" in f or "\\" in f or bool(Path(f).suffix)) for s, (f, _) in files.items()}
+    paths = [Path(files[s][0]) for s in specs if is_file[s]]
+    common = Path(os.path.commonpath([str(p.parent) for p in paths])) if len(paths) > 1 and \
+        len({p.is_absolute() for p in paths}) == 1 else None
+    ways = [lambda p: p.stem, lambda p: p.name,
+            lambda p: p.relative_to(common).as_posix() if common is not None else p.as_posix(), lambda p: p.as_posix()]
+    level = {s: 0 for s in specs}
+    while True:  # only the names that collide grow longer
+        out = {s: (ways[level[s]](Path(files[s][0])) + files[s][1]) if is_file[s] else s for s in specs}
+        taken = list(out.values())
+        clash = [s for s in specs if taken.count(out[s]) > 1 and is_file[s] and level[s] < len(ways) - 1]
+        if not clash:
+            return out
+        for s in clash:
+            level[s] += 1
+
+
+def grid_columns(df: Any) -> List[str]:
+    """The grid parameters of a jobs table: its columns beyond :data:`JOB_COLUMNS` (one per grid key)."""
+    return [c for c in df.columns if c not in JOB_COLUMNS]
+
+
 def summary_tables(results: Union[str, Path, Any]) -> Dict[str, Any]:
     """DataFrames of a results folder (or of its jobs table): ``best`` (best energy per part x
     gripper, inf = complete cage, NaN = no cage), ``trends`` (per grid key and value: jobs,
@@ -337,12 +380,14 @@ def summary_tables(results: Union[str, Path, Any]) -> Dict[str, Any]:
     df = load(results) if isinstance(results, (str, Path)) else results
     part = df["part_spec"].fillna(df["scene"]).fillna(df["part"]).fillna("?")
     grip = df["gripper_spec"].fillna(df["gripper"]).fillna("(scene)")
+    names = short_labels(list(part) + list(grip))
+    part, grip = part.map(names), grip.map(names)
     done = df["status"] == "done"
     energy = df["best_energy"].where(done)
     best = pd.DataFrame({"part": part, "gripper": grip, "e": energy}).pivot_table(
         index="part", columns="gripper", values="e", aggfunc="max", sort=False, dropna=False)
     trends = []
-    keys = [c for c in df.columns if c not in JOB_COLUMNS]
+    keys = grid_columns(df)
     keys += [c for c in ("samples",) if df[c].nunique() > 1]
     for key in keys:
         for value, g in df.groupby(key, sort=True):

@@ -10,7 +10,7 @@ import re
 import sys
 import types
 from pathlib import Path
-from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple
+from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
 from .._files import check_output_path, note_input, write_text_atomic
 from ..errors import ParameterError, SceneError
@@ -263,8 +263,10 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
             raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
 
 
-def size_pair(text: str) -> Tuple[float, float]:
-    """An argparse type: ``W,H`` in inches."""
+def size_pair(text: str) -> Union[str, Tuple[float, float]]:
+    """An argparse type: ``W,H`` in inches, or ``single`` / ``double`` (a paper's column width)."""
+    if text in ("single", "double"):
+        return text
     try:
         w, h = (float(v) for v in text.split(","))
     except ValueError:
@@ -274,12 +276,21 @@ def size_pair(text: str) -> Tuple[float, float]:
     return w, h
 
 
+def add_style_option(p: argparse.ArgumentParser) -> None:
+    """--style: the figures' style (ebcage.plotting.style_context)."""
+    p.add_argument("--style", choices=("default", "paper"), default=None,
+                   help="paper: column-width figures, 7-8 pt fonts embedded in PDF (Type 42), a colour-blind-safe "
+                        "palette; write .pdf or .svg for vector output (see docs/guide/figures.md)")
+
+
 def add_figure_options(p: argparse.ArgumentParser, panels: Sequence[str] = ()) -> None:
-    """--dpi, --size and (for figures with several panels) --panel."""
+    """--dpi, --size, --style and (for figures with several panels) --panel."""
     from ..plotting._common import DEFAULT_DPI
     p.add_argument("--dpi", type=finite_float, default=DEFAULT_DPI,
                    help=f"resolution of raster figures (default {DEFAULT_DPI})")
-    p.add_argument("--size", type=size_pair, default=None, metavar="W,H", help="figure size in inches")
+    p.add_argument("--size", type=size_pair, default=None, metavar="W,H",
+                   help="figure size in inches, or single / double (a paper's column width, 3.5 or 7.16 in)")
+    add_style_option(p)
     if panels:
         p.add_argument("--panel", choices=panels, default=None,
                        help=f"draw one panel only ({', '.join(panels)}; default all)")
@@ -289,7 +300,7 @@ def figure_options(args: argparse.Namespace) -> dict:
     """Keyword arguments of a figure from --dpi, --size, --panel."""
     if getattr(args, "dpi", None) is not None and not 10 <= args.dpi <= 2400:
         raise ParameterError(f"--dpi must be in [10, 2400], got {args.dpi:g}")
-    out = {k: getattr(args, k) for k in ("dpi", "size") if getattr(args, k, None) is not None}
+    out = {k: getattr(args, k) for k in ("dpi", "size", "style") if getattr(args, k, None) is not None}
     if getattr(args, "panel", None):
         out["panels"] = (args.panel,)
     return out

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Sequence, Tuple
 
+from .._checks import numbers_text
 from ..analysis import analyze
 from ..errors import ParameterError
 from ..results import Result
@@ -61,7 +62,8 @@ def scene_and_pose(args: argparse.Namespace) -> Tuple[Scene, Sequence[float]]:
 def run(args: argparse.Namespace) -> int:
     scene, pose = scene_and_pose(args)
     if not args.quiet:
-        print(f"ebcage: {scene.name}: analysing pose {list(pose)} with {args.samples} samples", file=sys.stderr)
+        print(f"ebcage: {scene.name}: analysing pose {numbers_text(pose, 6)} with {args.samples} samples",
+              file=sys.stderr)
     a = analyze(scene, pose, complex_options(args), upper=not args.no_upper, time_limit=args.time_limit,
                 progress=progress_printer(args.quiet))
     print(a.summary())

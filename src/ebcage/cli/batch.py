@@ -10,7 +10,7 @@ from ..batch.run import BatchInterrupted, Progress, check_scheduler_address, run
 from ..batch.spec import BatchSpec
 from ..batch.store import load
 from ..errors import ParameterError
-from ._common import finite_float, positive_int
+from ._common import add_figure_options, figure_options, finite_float, positive_int
 
 #: --out names the results folder
 OUTPUT_FOLDERS = ("out",)
@@ -34,6 +34,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--summary", metavar="DIR", help="print the summary of a results folder (runs nothing)")
     p.add_argument("--plot", metavar="FIG.png", help="with --summary: write the summary figure")
+    add_figure_options(p)
     p.set_defaults(func=run_command)
 
 
@@ -78,7 +79,7 @@ def run_command(args: argparse.Namespace) -> int:
         print(summary(args.summary))
         if args.plot:
             from ..plotting.batch import plot_batch_summary
-            plot_batch_summary(load(args.summary), args.plot)
+            plot_batch_summary(load(args.summary), args.plot, **figure_options(args))
             print(f"wrote {args.plot}")
         return 0
     if args.plot:

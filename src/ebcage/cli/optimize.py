@@ -15,7 +15,7 @@ from ..optimize.robustness import DEFAULT_SIGMA
 from ..optimize.space import parse_ranges
 from ..optimize.study import AGGREGATES, OBJECTIVES, SAMPLERS, Problem, run_study
 from ..optimize.winner import bracket, write_outputs
-from ._common import finite_float, nonneg_int, note_written, positive_int
+from ._common import add_style_option, finite_float, nonneg_int, note_written, positive_int
 
 #: --out is a folder (the output check of every command reads this)
 OUTPUT_FOLDERS = ("out",)
@@ -107,6 +107,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--sim-trials", type=positive_int, default=20, metavar="N", help="bracket: trials per ratio")
     p.add_argument("--time-limit", type=finite_float, default=20.0, metavar="SEC", help="bracket: path search")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_style_option(p)
     p.set_defaults(func=run)
 
 
@@ -164,14 +165,14 @@ def run(args: argparse.Namespace) -> int:
         written = write_outputs(result, args.out, brackets)
         from ..plotting.optimize import plot_design, plot_history, plot_importance
         out = Path(args.out)
-        plot_history(result, out / "history.png")
+        plot_history(result, out / "history.png", style=args.style)
         written.append(out / "history.png")
         imp = result.importances()
         if imp:
-            plot_importance(imp, out / "importance.png")
+            plot_importance(imp, out / "importance.png", style=args.style)
             written.append(out / "importance.png")
         if brackets:
-            plot_design(brackets, out / "best.png", title=result.best_spec or "")
+            plot_design(brackets, out / "best.png", title=result.best_spec or "", style=args.style)
             written.append(out / "best.png")
         for w in written:
             note_written(w)

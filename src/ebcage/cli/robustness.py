@@ -16,6 +16,7 @@ from ..synthesis import CageComplex
 from ._common import (
     add_run_options,
     add_scene_options,
+    add_style_option,
     complex_options,
     nonneg_int,
     note_written,
@@ -74,6 +75,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="simulation processes (1)")
     p.add_argument("--out", metavar="FILE.json", help="write the estimate (and comparison) as JSON")
     p.add_argument("--plot", metavar="FIG.png", help="figure of the caged region at the nominal theta")
+    add_style_option(p)
     p.set_defaults(func=run)
 
 
@@ -114,6 +116,6 @@ def run(args: argparse.Namespace) -> int:
         note_written(args.out)
     if args.plot:
         from ..plotting.robustness import plot_success
-        plot_success(g, args.plot, cage_complex=cc)
+        plot_success(g, args.plot, cage_complex=cc, style=args.style)
         note_written(args.plot)
     return 0

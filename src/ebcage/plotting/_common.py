@@ -1,16 +1,23 @@
-"""What the figures share: pyplot without forcing a backend, saving by extension (atomically),
-figure size and resolution, the force arrow, axis labels with units.
+"""What the figures share: pyplot without forcing a backend, saving by extension (atomically, with
+the full title in the file's metadata), figure size and resolution, the styles (``"paper"``:
+column widths, embedded fonts, a colour-blind-safe palette), the force arrow, axis labels with
+units.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import functools
 import io
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
 
 from .._files import write_bytes_atomic
+from ..errors import ParameterError
+from ._layout import full_titles, tidy
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -18,11 +25,91 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..scene import Scene
 
-__all__ = ["pyplot", "save_figure", "force_arrow", "label_axes", "DEFAULT_DPI", "CAGE_COLORS"]
+__all__ = ["pyplot", "save_figure", "force_arrow", "label_axes", "DEFAULT_DPI", "CAGE_COLORS", "STYLES",
+           "PAPER_STYLE", "COLUMN_WIDTHS", "style_context", "styled", "cage_colors", "figure_size", "tidy"]
 
 DEFAULT_DPI = 150
 CAGE_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
                "tab:olive", "tab:cyan")
+#: Okabe & Ito's colour-blind-safe palette (the paper style's; vermillion and black last, red is the force's).
+PAPER_COLORS = ("#0072B2", "#E69F00", "#56B4E9", "#009E73", "#CC79A7", "#F0E442", "#D55E00", "#000000")
+#: The figure styles: matplotlib's defaults, or the paper style file shipped with ebcage.
+STYLES = ("default", "paper")
+#: The matplotlib style file of the paper style (usable with ``matplotlib.style.use``).
+PAPER_STYLE = Path(__file__).with_name("paper.mplstyle")
+#: Widths (inches) of a figure in one column and across two columns of a two-column paper.
+COLUMN_WIDTHS = {"single": 3.5, "double": 7.16}
+_STYLE: contextvars.ContextVar = contextvars.ContextVar("ebcage_figure_style", default="default")
+Size = Union[None, str, Tuple[float, float]]
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+@contextlib.contextmanager
+def style_context(style: Optional[str]) -> Iterator[None]:
+    """Draw (and save) figures in ``style``: ``"default"`` (matplotlib's settings) or ``"paper"``
+    (:data:`PAPER_STYLE`: 7-8 pt fonts, TrueType fonts embedded in PDF, text kept in SVG, the
+    Okabe-Ito palette, column-width sizes by default).
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> with style_context("paper"):
+    ...     matplotlib.rcParams["pdf.fonttype"]
+    42
+    """
+    style = style or "default"
+    if style not in STYLES:
+        raise ParameterError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
+    token = _STYLE.set(style)
+    try:
+        if style == "paper":
+            import matplotlib.style
+            with matplotlib.style.context(str(PAPER_STYLE)):
+                yield
+        else:
+            yield
+    finally:
+        _STYLE.reset(token)
+
+
+def styled(func: F) -> F:
+    """Give a figure function the keyword ``style`` (see :func:`style_context`)."""
+    @functools.wraps(func)
+    def wrapper(*args: Any, style: Optional[str] = None, **kwargs: Any) -> Any:
+        with style_context(style):
+            return func(*args, **kwargs)
+    return wrapper  # type: ignore[return-value]
+
+
+def paper_style() -> bool:
+    """Whether figures are being drawn in the paper style."""
+    return _STYLE.get() == "paper"
+
+
+def cage_colors() -> Sequence[str]:
+    """The colours of cages #1, #2, ... in the current style."""
+    return PAPER_COLORS if paper_style() else CAGE_COLORS
+
+
+def figure_size(size: Size, default: Tuple[float, float], ncols: int = 1) -> Tuple[float, float]:
+    """Inches of a figure: ``size`` as (width, height), ``"single"`` or ``"double"`` (a column
+    width, the height from ``default``'s proportions), or ``default``; the paper style's
+    default is a column width (one panel: single, more: double).
+
+    Examples
+    --------
+    >>> figure_size("single", (6.0, 4.0))
+    (3.5, 2.4)
+    """
+    if size is None and paper_style():
+        size = "single" if ncols == 1 else "double"
+    if isinstance(size, str):
+        if size not in COLUMN_WIDTHS:
+            raise ParameterError(f"size must be W,H in inches, single or double, got {size!r}")
+        w = COLUMN_WIDTHS[size]
+        # in proportion, but never so flat that the panels lose their texts' room
+        return w, round(max(default[1] * w / default[0], min(default[1], 2.4)), 2)
+    return tuple(size) if size is not None else default  # type: ignore[return-value]
 
 
 def pyplot():
@@ -34,21 +121,35 @@ def pyplot():
     return plt
 
 
+def _metadata(fig: "Figure", fmt: str) -> dict:
+    """The full titles (before wrapping or shortening) as the file's title, where the format has one."""
+    title = " | ".join(t.replace("\n", " ") for t in full_titles(fig))
+    if not title or fmt not in ("png", "pdf", "svg"):
+        return {}
+    from .._version import __version__
+    meta = {"Title": title}
+    if fmt in ("png", "pdf"):
+        meta["Software" if fmt == "png" else "Creator"] = f"ebcage {__version__} (matplotlib)"
+    return meta
+
+
 def save_figure(fig: "Figure", path: Union[str, Path], dpi: Optional[float] = None) -> None:
     """Save ``fig`` in the format of ``path``'s extension (PNG, PDF, SVG, ...), atomically, and
-    close it.
+    close it; the full titles go into the file's metadata (PNG, PDF and SVG ``Title``).
     """
+    import matplotlib
     buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower() or "png", dpi=dpi or DEFAULT_DPI,
-                bbox_inches="tight")
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    fig.savefig(buf, format=fmt, dpi=dpi or (matplotlib.rcParams["savefig.dpi"] if paper_style() else DEFAULT_DPI),
+                bbox_inches="tight", metadata=_metadata(fig, fmt) or None)
     write_bytes_atomic(path, buf.getvalue())
     pyplot().close(fig)
 
 
-def figure(size: Optional[Tuple[float, float]], default: Tuple[float, float], ncols: int = 1,
+def figure(size: Size, default: Tuple[float, float], ncols: int = 1,
            **kwargs) -> Tuple["Figure", Sequence["Axes"]]:
-    """A figure of ``size`` inches (default ``default``) with ``ncols`` panels side by side."""
-    fig, axes = pyplot().subplots(1, ncols, figsize=size or default, squeeze=False, **kwargs)
+    """A figure of ``size`` (see :func:`figure_size`) with ``ncols`` panels side by side."""
+    fig, axes = pyplot().subplots(1, ncols, figsize=figure_size(size, default, ncols), squeeze=False, **kwargs)
     return fig, list(axes[0])
 
 

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 import numpy as np
 
 from ..batch.run import summary_tables
-from ._common import pyplot, save_figure
+from ._common import figure, save_figure, styled, tidy
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -31,22 +31,24 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["plot_batch_summary"]
 
 
-def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trends: int = 3) -> "Figure":
+@styled
+def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trends: int = 3,
+                       size: Any = None, dpi: Optional[float] = None) -> "Figure":
     """Heat map of the best certified energy per part (rows) and gripper (columns), the median
     best energy against each grid parameter (up to ``max_trends``), and failures by reason.
 
     ``jobs`` is the jobs table (:func:`ebcage.batch.load`) or a results folder.  Complete cages
-    are drawn hatched at the top of the colour scale; cells without a cage are blank.  With
-    ``path``, the figure is written there atomically.
+    are drawn hatched at the top of the colour scale; cells without a cage are blank.  Parts and
+    grippers are named by their files' stems (:func:`ebcage.batch.short_labels`).  With ``path``,
+    the figure is written there atomically.  ``size``, ``dpi`` and ``style`` as for every figure.
     """
-    plt = pyplot()
     t = summary_tables(jobs)
     best, trends, failures = t["best"], t["trends"], t["failures"]
     keys = list(dict.fromkeys(trends["parameter"]))[:max_trends] if len(trends) else []
     panels = 1 + len(keys) + 1
-    fig, axes = plt.subplots(1, panels, figsize=(4.2 + 1.1 * max(1, best.shape[1]) + 3.2 * (panels - 1), 4.2),
-                             gridspec_kw={"width_ratios": [max(1.5, 0.5 * best.shape[1])] + [1] * (panels - 1)})
-    axes = np.atleast_1d(axes)
+    default = (4.2 + 1.1 * max(1, best.shape[1]) + 3.2 * (panels - 1), 4.2)
+    fig, axes = figure(size, default, ncols=panels,
+                       gridspec_kw={"width_ratios": [max(1.5, 0.5 * best.shape[1])] + [1] * (panels - 1)})
     _heat(fig, axes[0], best)
     for ax, key in zip(axes[1:], keys):
         g = trends[trends["parameter"] == key]
@@ -58,8 +60,8 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
         ax.plot(xs, g["max_energy"].replace(math.inf, np.nan), "s--", label="max", alpha=0.7)
         if not numeric:
             ax.set_xticks(xs, [str(v) for v in vals], rotation=30)
-        ax.set_xlabel(key)
-        ax.set_ylabel("best certified energy")
+        ax.set_xlabel(key + (" (number of samples)" if key == "samples" else ""))
+        ax.set_ylabel("best certified energy (J)")
         ax.set_title(f"trend over {key}", fontsize=9)
         ax.legend(fontsize=7)
     ax = axes[-1]
@@ -72,9 +74,9 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
         ax.set_yticks([])
     done = int((t["jobs"]["status"] == "done").sum())
     ax.set_title(f"failures by reason ({len(t['jobs']) - done} of {len(t['jobs'])})", fontsize=9)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:  # atomically, never over an input of the run (and closed: pyplot keeps no copy)
-        save_figure(fig, path, dpi=120)
+        save_figure(fig, path, dpi)
     return fig
 
 
@@ -87,7 +89,7 @@ def _heat(fig: "Figure", ax: Any, best: Any) -> None:
     top = float(finite.max()) if finite.size else 1.0
     shown = np.where(np.isinf(values), top, values)
     im = ax.imshow(np.ma.masked_invalid(shown), cmap="viridis", aspect="auto", vmin=0.0, vmax=top or 1.0)
-    fig.colorbar(im, ax=ax, label="best certified energy")
+    fig.colorbar(im, ax=ax, label="best certified energy (J)")
     for (i, j), v in np.ndenumerate(values):
         label: Optional[str] = None
         if np.isinf(v):
@@ -100,6 +102,8 @@ def _heat(fig: "Figure", ax: Any, best: Any) -> None:
                     color="white" if (np.isinf(v) or v < 0.6 * (top or 1)) else "black")
     ax.set_xticks(range(best.shape[1]), [str(c) for c in best.columns], rotation=30, ha="right", fontsize=8)
     ax.set_yticks(range(best.shape[0]), [str(r) for r in best.index], fontsize=8)
+    ax.set_xlabel("gripper")
+    ax.set_ylabel("part")
     ax.set_title("best energy per part and gripper", fontsize=9)
 
 

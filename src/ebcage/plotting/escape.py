@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional, Tuple, Union
+from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
 from .._files import write_bytes_atomic
-from ._common import figure, force_arrow, label_axes, pyplot, save_figure
+from ._common import Size, figure, force_arrow, label_axes, pyplot, save_figure, styled, tidy
 from .scene import draw_scene, region_patch
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -60,8 +60,9 @@ def plot_cspace_slice(scene: "Scene", theta: float, ax: "Axes", resolution: int 
     ax.set_title(f"C-space slice at theta = {theta:.3f} rad (grey: collision)", fontsize=8)
 
 
+@styled
 def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, frames: int = 12,
-                     size: Optional[Tuple[float, float]] = None, dpi: Optional[float] = None,
+                     size: Size = None, dpi: Optional[float] = None,
                      unit: str = "m") -> "Figure":
     """Three panels: the part along the escape path in the gripper; the C-space slice at the
     pose's angle with the centroid's track coloured by theta; the potential above the start
@@ -119,7 +120,7 @@ def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, 
     eax.set_ylim(bottom=min(0.0, eax.get_ylim()[0]))
     eax.legend(fontsize=7, loc="lower right")
     eax.set_title("the energy the escape needs", fontsize=8)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path, dpi)
     return fig

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Un
 
 import numpy as np
 
-from ._common import pyplot, save_figure
+from ._common import figure, save_figure, styled, tidy
 from .result import plot_cages
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -23,15 +23,15 @@ def _finite_top(values: np.ndarray) -> Tuple[np.ndarray, float]:
     return np.where(np.isinf(values), top, values), top
 
 
-def plot_history(result: Any, path: Union[str, Path, None] = None) -> "Figure":
+@styled
+def plot_history(result: Any, path: Union[str, Path, None] = None, size: Any = None) -> "Figure":
     """Objective of each trial (grey: infeasible or failed, drawn at 0) and the best so far."""
-    plt = pyplot()
     vals, best = result.history()
     rows = [r for r in result.rows() if r["state"] in ("COMPLETE", "FAIL")]
     ok = np.array([r["state"] == "COMPLETE" and bool(r["feasible"]) for r in rows], bool)
     shown, top = _finite_top(vals)
     bshown = np.where(np.isinf(best), top, best)
-    fig, ax = plt.subplots(figsize=(6.4, 4))
+    fig, (ax,) = figure(size, (6.4, 4))
     n = np.arange(1, len(vals) + 1)
     ax.scatter(n[ok], shown[ok], s=14, c="tab:blue", label="trial")
     ax.scatter(n[~ok], shown[~ok], s=14, c="0.6", marker="x", label="infeasible / failed")
@@ -40,35 +40,36 @@ def plot_history(result: Any, path: Union[str, Path, None] = None) -> "Figure":
         ax.axhline(top, color="0.7", ls="--", lw=0.6)
         ax.text(1, top, " complete cage", fontsize=7, va="bottom", color="0.4")
     ax.set_xlabel("trial")
-    ax.set_ylabel("objective")
+    ax.set_ylabel("certified energy (J)" if result.problem.objective == "energy" else "success probability")
     ax.set_title(f"optimisation history: {result.problem.gripper}, {result.problem.objective} "
                  f"({result.problem.aggregate})", fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig
 
 
-def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] = None) -> "Figure":
+@styled
+def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] = None, size: Any = None) -> "Figure":
     """Horizontal bars of Optuna's parameter importances."""
-    plt = pyplot()
     items = sorted(importances.items(), key=lambda kv: kv[1])
-    fig, ax = plt.subplots(figsize=(6, 0.5 * len(items) + 1.5))
+    fig, (ax,) = figure(size, (6, 0.5 * len(items) + 1.5))
     ax.barh([k for k, _ in items], [v for _, v in items], color="tab:blue")
-    ax.set_xlabel("importance (optuna.importance, normalised)")
+    ax.set_xlabel("importance (share of the objective's variance, optuna.importance)")
     ax.set_title("parameter importance", fontsize=9)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig
 
 
-def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = None, title: str = "") -> "Figure":
+@styled
+def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = None, title: str = "",
+                size: Any = None) -> "Figure":
     """One panel per part: the best design with the part at its best cage and the bracket."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(brackets), figsize=(5.2 * len(brackets), 4.8), squeeze=False)
-    for ax, b in zip(axes[0], brackets):
+    fig, axes = figure(size, (5.2 * len(brackets), 4.8), ncols=len(brackets))
+    for ax, b in zip(axes, brackets):
         plot_cages(b["result"], ax, top=1)
         lo = "complete" if b["complete"] else ("no cage" if b["lower"] is None else f"{b['lower']:.4g}")
         up = "-" if b["upper"] is None else f"{b['upper']:.4g}"
@@ -76,30 +77,30 @@ def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = N
         ax.set_title(f"{b['part']}: u in [{lo}, {up}]" + (f"\nretention {ret}" if ret else ""), fontsize=8)
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig
 
 
+@styled
 def plot_curves(curves: Sequence[Tuple[str, str, Sequence[float]]], path: Union[str, Path, None] = None,
                 titles: Optional[Dict[str, str]] = None) -> "Figure":
     """Best objective against evaluations: ``curves`` are (problem, label, best-so-far values);
     one panel per problem (the benchmark's figure).
     """
-    plt = pyplot()
     problems = list(dict.fromkeys(c[0] for c in curves))
-    fig, axes = plt.subplots(1, len(problems), figsize=(5.5 * len(problems), 4), squeeze=False)
-    for ax, prob in zip(axes[0], problems):
+    fig, axes = figure(None, (5.5 * len(problems), 4), ncols=len(problems))
+    for ax, prob in zip(axes, problems):
         for _, label, best in (c for c in curves if c[0] == prob):
             b = np.asarray(best, float)
             shown, top = _finite_top(b)
             ax.step(np.arange(1, len(b) + 1), shown, where="post", label=label)
         ax.set_xlabel("evaluations")
-        ax.set_ylabel("best objective so far")
+        ax.set_ylabel("best objective so far (energy in J, or a probability)")
         ax.set_title((titles or {}).get(prob, prob), fontsize=9)
         ax.legend(fontsize=7)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig

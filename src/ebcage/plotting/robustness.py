@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
-from ._common import label_axes, pyplot, save_figure
+from ._common import figure, label_axes, save_figure, styled, tidy
 from .scene import plot_scene
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -19,6 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["plot_success"]
 
 
+@styled
 def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
                  cage_complex: Optional["CageComplex"] = None, resolution: int = 120) -> "Figure":
     """Left: certified lower bound over (x, y) at the nominal theta (white: collision, pale:
@@ -38,8 +39,7 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
         p = grasp.complex_parameters
         cc = CageComplex(scene, samples=p["samples"], seed=p["seed"], copies=p["copies"],
                          filtration=p["filtration"])
-    plt = pyplot()
-    fig, (ax, hx) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.4, 1]})
+    fig, (ax, hx) = figure(None, (11, 4.8), ncols=2, gridspec_kw={"width_ratios": [1.4, 1]})
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(grasp.nominal)])
     lo, hi = pts.min(0) - 0.3 * scene.rho, pts.max(0) + 0.3 * scene.rho
     xs, ys, low = region_grid(cc, float(grasp.nominal[2]), (lo[0], hi[0], lo[1], hi[1]), resolution, scene)
@@ -72,10 +72,10 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
     hx.axvline(grasp.threshold, color="tab:red", ls="--", label=f"u_t = {grasp.threshold:g}")
     c = grasp.counts
     hx.set_title(f"bounds of the sampled poses ({c['in_collision']} in collision, {n_inf} complete)", fontsize=8)
-    hx.set_xlabel("certified lower bound")
+    hx.set_xlabel("certified lower bound (J)")
     hx.set_ylabel("poses")
     hx.legend(fontsize=7)
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig

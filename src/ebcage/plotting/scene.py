@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._common import force_arrow, pyplot, save_figure
+from ._common import force_arrow, label_axes, pyplot, save_figure, tidy
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -160,8 +160,11 @@ def plot_scene_preview(scene: "Scene", path: Union[str, Path, None] = None, ax: 
         a.set_aspect("equal")
         a.set_title(f"stable pose {alt.get('stable_pose')}: p = {alt.get('probability', 0):.2f}", fontsize=7)
         a.tick_params(labelsize=6)
+    for a in [main, side, *small]:
+        if a is not None:
+            label_axes(a)
     if ax is None:
-        fig.tight_layout()
+        tidy(fig)
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -5,11 +5,11 @@ the spread over seeds as error bars (the energy axis starts at zero).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Dict, Optional, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, Optional, Union
 
 import numpy as np
 
-from ._common import figure, save_figure
+from ._common import Size, figure, save_figure, styled, tidy
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -21,9 +21,10 @@ __all__ = ["plot_sweep"]
 _UNITS = {"m": "m", "deg": "degrees", "kg/m^2": "kg/m$^2$"}
 
 
+@styled
 def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Path, None] = None,
                title: Optional[str] = None, *, dpi: Optional[float] = None,
-               size: Optional[Tuple[float, float]] = None) -> "Figure":
+               size: Size = None) -> "Figure":
     """Mean best certified energy over the seeds at each value (bars: min to max over the
     seeds), complete cages as triangles along the top edge (with how many seeds gave one),
     values without any cage as crosses on zero.
@@ -74,7 +75,7 @@ def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Pat
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
+    tidy(fig)
     if path is not None:
         save_figure(fig, path, dpi)
     return fig

@@ -71,7 +71,7 @@ def batch_data(results_dir: Union[str, Path], job_links: Optional[Dict[str, str]
         Where the report goes (links to the jobs' result files are made relative to it).
     """
     try:
-        from ..batch import load, summary_tables
+        from ..batch import grid_columns, load, short_labels, summary_tables
     except ImportError as e:  # pragma: no cover - the batch room's optional dependencies
         raise ParameterError(f"batch reports need the batch extra: install ebcage[batch] ({e})") from None
     root = Path(results_dir)
@@ -83,17 +83,19 @@ def batch_data(results_dir: Union[str, Path], job_links: Optional[Dict[str, str]
     except EbcageError:
         pass
     rel_base = Path(out_dir) if out_dir is not None else root
-    grid = [c for c in df.columns if c not in _FIRST and c not in _LAST and c not in
-            ("part_spec", "gripper_spec", "scene", "analyses", "best_complete", "colliding", "sim_trials",
-             "sim_contradictions", "time_synth", "time_upper", "time_simulate", "worker", "attempt_id",
-             "finished_at", "result_path")]
+    grid = grid_columns(df)
+    names = short_labels([str(v) for k in ("part_spec", "scene", "part", "gripper_spec", "gripper") if k in df
+                          for v in df[k].dropna()])
     columns = [c for c in _FIRST if c in df.columns] + grid + [c for c in _LAST if c in df.columns]
     rows = []
     for i, r in enumerate(df.to_dict("records")):
         row: Dict[str, Any] = {k: (_energy(r.get(k)) if k in ("best_energy", "upper_bound") else _value(r.get(k)))
                                for k in columns}
-        row["part"] = _value(r.get("part_spec")) or _value(r.get("scene")) or row.get("part")
-        row["gripper"] = _value(r.get("gripper_spec")) or row.get("gripper")
+        for key, full in (("part", _value(r.get("part_spec")) or _value(r.get("scene")) or row.get("part")),
+                          ("gripper", _value(r.get("gripper_spec")) or row.get("gripper"))):
+            row[key] = names.get(str(full), full) if full is not None else None
+            if full is not None and row[key] != full:
+                row[f"_{key}_spec"] = full  # the spec as the batch file gives it: the cell's tooltip
         row["_id"] = i
         if r.get("result_path"):
             try:  # a path from the table: a link only when it stays inside the folder

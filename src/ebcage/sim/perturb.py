@@ -59,7 +59,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._checks import check_int, check_number, check_pose
+from .._checks import check_int, check_number, check_pose, numbers_text
 from ..errors import ParameterError
 from ..scene import Scene
 from .chipmunk import load_pymunk, stepper
@@ -248,7 +248,7 @@ def check_free(scene: Scene, pose: Pose, slop: float) -> None:
     """Refuse a start pose deeper in collision than ten collision slops."""
     depth = float(scene.penetration_depth(np.array([pose]))[0])
     if depth > 10 * slop:
-        raise ParameterError(f"pose {list(pose)} is in collision (depth {depth:.3g})")
+        raise ParameterError(f"pose {numbers_text(pose, 6)} is in collision (depth {depth:.3g})")
 
 
 def _report_contradiction(scene: Scene, cage: Optional[int], pose: Pose, energy: Optional[float],
@@ -264,12 +264,12 @@ def _report_contradiction(scene: Scene, cage: Optional[int], pose: Pose, energy:
     else:
         why = "!! the energy drift does not explain it: the bound, the cage pose or the physics set-up is wrong"
     seed, trials = row["seed"], row["trials"]
-    msg = [bar, f"!! CERTIFIED BOUND CONTRADICTED: scene {scene.name!r}, cage {cage}, pose {list(pose)}",
+    msg = [bar, f"!! CERTIFIED BOUND CONTRADICTED: scene {scene.name!r}, cage {cage}, pose {numbers_text(pose, 6)}",
            f"!! {what}: {len(contra)} of {trials} trials escaped "
            f"(max energy drift {row['max_drift']:.3g} of the kick)",
-           f"!! seed {seed}, trial index(es) {contra[:20]}{' ...' if len(contra) > 20 else ''}", why,
-           f"!! replay: ebcage.sim.replay_trial(scene, {list(pose)}, {contra[0]}, seed={seed}, "
-           f"energy={energy!r}, ratio={r!r})", bar]
+           f"!! seed {seed}, trial index(es) {numbers_text(contra[:20])}{' ...' if len(contra) > 20 else ''}", why,
+           f"!! replay: ebcage.sim.replay_trial(scene, {numbers_text(pose)}, {int(contra[0])}, seed={int(seed)}, "
+           f"energy={None if energy is None else float(energy)!r}, ratio={float(r)!r})", bar]
     log.warning("\n".join(msg))
 
 

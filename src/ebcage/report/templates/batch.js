@@ -8,7 +8,7 @@ EB.loadData().then(function (data) {
   EB.definitionList(document.getElementById('provenance'), [
     ['jobs', D.jobs.length], ['done', D.jobs.filter(function (j) { return j.status === 'done'; }).length],
     ['failed', D.jobs.filter(function (j) { return j.status !== 'done'; }).length],
-    ['grid parameters', D.grid.join(', ')], ['results folder', (P.run || {})['results folder']],
+    ['grid parameters', D.grid.length ? D.grid.join(', ') : 'none (no grid in the batch file)'], ['results folder', (P.run || {})['results folder']],
     ['report by ebcage', P.ebcage], ['report date', P.date], ['report command', P.command], ['report machine', P.machine]]);
 
   /* heat map: best certified energy per part (rows) and gripper (columns); complete cages on top */
@@ -24,7 +24,7 @@ EB.loadData().then(function (data) {
       z: z, text: text,
       texttemplate: '%{text}', colorscale: 'Viridis', hoverongaps: false,
       hovertemplate: 'part %{y}<br>gripper %{x}<br>best energy %{text}<extra></extra>',
-      colorbar: {title: {text: 'best energy'}}}],
+      colorbar: {title: {text: 'best energy (J)'}}}],
       {margin: {l: 140, r: 10, t: 10, b: 120}, xaxis: {automargin: true}, yaxis: {automargin: true}}, EB.plotConfig);
   }
 
@@ -32,10 +32,13 @@ EB.loadData().then(function (data) {
   const pick = document.getElementById('trend-param');
   const params = Array.from(new Set(D.trends.map(function (t) { return t.parameter; })));
   params.forEach(function (p) { pick.appendChild(EB.el('option', {value: p}, p)); });
+  pick.hidden = !params.length;  // no grid: no empty menu, the panel says so
   function trends() {
     const p = pick.value, rows = D.trends.filter(function (t) { return t.parameter === p; });
     if (!rows.length) {
-      document.getElementById('trends').textContent = 'no grid parameter varies in this batch';
+      const fig = document.getElementById('trends');
+      fig.textContent = 'No grid parameter varies in this batch.';
+      fig.className = 'hint';
       return Promise.resolve();
     }
     const x = rows.map(function (r) { return r.value; });
@@ -44,7 +47,7 @@ EB.loadData().then(function (data) {
       {type: 'scatter', mode: 'lines+markers', name: 'max', x: x, y: rows.map(function (r) { return r.max_energy; }),
        text: rows.map(function (r) { return r.done + '/' + r.jobs + ' done' + (r.complete ? ', ' + r.complete + ' complete' : ''); }),
        hovertemplate: '%{x}: %{y:.4g} (%{text})<extra>max</extra>'}],
-      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: p}}, yaxis: {title: {text: 'best energy'}},
+      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: p}}, yaxis: {title: {text: 'best certified energy (J)'}},
        legend: {orientation: 'h'}}, EB.plotConfig);
   }
   pick.addEventListener('change', trends);
@@ -69,6 +72,10 @@ EB.loadData().then(function (data) {
       if (report) td.appendChild(EB.el('a', {href: report}, r.job_id));
       else td.textContent = r.job_id;
       if (result) { td.appendChild(document.createTextNode(' ')); td.appendChild(EB.el('a', {href: result}, '[json]')); }
+    };
+    if (k === 'part' || k === 'gripper') c.render = function (td, r) {  // short name; the full spec on hover
+      td.textContent = EB.fmt(r[k]);
+      if (r['_' + k + '_spec']) td.title = r['_' + k + '_spec'];
     };
     return c;
   });
