@@ -34,7 +34,7 @@ from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
 from .store import JOB_COLUMNS, Store, load, load_cages
 
 __all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "short_labels",
-           "grid_columns", "dask_executor",
+           "grid_columns", "grid_label", "dask_executor",
            "jobqueue_cluster"]
 
 
@@ -369,6 +369,29 @@ def short_labels(specs: Any) -> Dict[str, str]:
 def grid_columns(df: Any) -> List[str]:
     """The grid parameters of a jobs table: its columns beyond :data:`JOB_COLUMNS` (one per grid key)."""
     return [c for c in df.columns if c not in JOB_COLUMNS]
+
+
+def grid_label(key: str, df: Any) -> str:
+    """An axis title of a grid parameter, with its unit where the library's parameter has one
+    (``gripper.opening`` -> ``gripper.opening (m)``); the unit is left out when the grippers or
+    parts of the batch disagree on it.
+    """
+    if key == "samples":
+        return "samples (poses drawn)"
+    kind, _, name = key.partition(".")
+    units = set()
+    if kind in ("gripper", "part") and f"{kind}_spec" in df:
+        from ..errors import EbcageError
+        from ..library.specs import spec_params
+        for spec in df[f"{kind}_spec"].dropna().unique():
+            try:
+                param = spec_params(str(spec), kind)[1].get(name)
+            except EbcageError:
+                continue  # a file, not a library spec
+            if param is not None:
+                units.add(param.unit)
+    unit = units.pop() if len(units) == 1 else ""
+    return f"{key} ({unit})" if unit else key
 
 
 def summary_tables(results: Union[str, Path, Any]) -> Dict[str, Any]:

@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
     from matplotlib.text import Annotation
 
-__all__ = ["tidy", "point_label", "full_titles", "MAX_TITLE_LINES"]
+__all__ = ["tidy", "point_label", "full_titles", "shorten", "MAX_TITLE_LINES"]
 
 MAX_TITLE_LINES = 3
 _LABEL_GID = "ebcage-point-label"
@@ -264,3 +264,17 @@ def tidy(fig: "Figure", layout: bool = True) -> None:
         if not thinned and before == [t.get_text() for t in _title_texts(fig)]:
             break
     _place_labels(fig, renderer)
+
+
+def shorten(text: str, chars: int) -> str:
+    """``text`` cut to ``chars`` characters with an ellipsis in the middle (names keep their ends).
+
+    Examples
+    --------
+    >>> shorten("a_very_long_file_name_of_a_part", 16)
+    'a_very_l…_a_part'
+    """
+    if len(text) <= chars:
+        return text
+    head = chars // 2
+    return text[:head] + "…" + text[len(text) - (chars - 1 - head):]

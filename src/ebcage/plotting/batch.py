@@ -22,8 +22,9 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 
 import numpy as np
 
-from ..batch.run import summary_tables
-from ._common import figure, save_figure, styled, tidy
+from ..batch.run import grid_label, summary_tables
+from ._common import figure, figure_size, paper_style, pyplot, save_figure, styled, tidy
+from ._layout import shorten
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -46,9 +47,15 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
     best, trends, failures = t["best"], t["trends"], t["failures"]
     keys = list(dict.fromkeys(trends["parameter"]))[:max_trends] if len(trends) else []
     panels = 1 + len(keys) + 1
-    default = (4.2 + 1.1 * max(1, best.shape[1]) + 3.2 * (panels - 1), 4.2)
-    fig, axes = figure(size, default, ncols=panels,
-                       gridspec_kw={"width_ratios": [max(1.5, 0.5 * best.shape[1])] + [1] * (panels - 1)})
+    heat_width = max(1.5, 0.5 * best.shape[1])
+    if paper_style() or (isinstance(size, str) and panels > 2):  # a column's width: the heat map above the rest
+        w, h = figure_size(size or "double", (7.16, 5.6), ncols=1)
+        fig = pyplot().figure(figsize=(w, max(h, 2.1 * 2)))
+        grid = fig.add_gridspec(2, panels - 1)
+        axes = [fig.add_subplot(grid[0, :])] + [fig.add_subplot(grid[1, k]) for k in range(panels - 1)]
+    else:
+        default = (4.2 + 1.1 * max(1, best.shape[1]) + 3.2 * (panels - 1), 4.2)
+        fig, axes = figure(size, default, ncols=panels, gridspec_kw={"width_ratios": [heat_width] + [1] * (panels - 1)})
     _heat(fig, axes[0], best)
     for ax, key in zip(axes[1:], keys):
         g = trends[trends["parameter"] == key]
@@ -60,7 +67,7 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
         ax.plot(xs, g["max_energy"].replace(math.inf, np.nan), "s--", label="max", alpha=0.7)
         if not numeric:
             ax.set_xticks(xs, [str(v) for v in vals], rotation=30)
-        ax.set_xlabel(key + (" (number of samples)" if key == "samples" else ""))
+        ax.set_xlabel(grid_label(key, t["jobs"]))
         ax.set_ylabel("best certified energy (J)")
         ax.set_title(f"trend over {key}", fontsize=9)
         ax.legend(fontsize=7)
@@ -100,8 +107,9 @@ def _heat(fig: "Figure", ax: Any, best: Any) -> None:
         if label:
             ax.text(j, i, label, ha="center", va="center", fontsize=7,
                     color="white" if (np.isinf(v) or v < 0.6 * (top or 1)) else "black")
-    ax.set_xticks(range(best.shape[1]), [str(c) for c in best.columns], rotation=30, ha="right", fontsize=8)
-    ax.set_yticks(range(best.shape[0]), [str(r) for r in best.index], fontsize=8)
+    ax.set_xticks(range(best.shape[1]), [shorten(str(c), 24) for c in best.columns], rotation=30, ha="right",
+                  fontsize=8)
+    ax.set_yticks(range(best.shape[0]), [shorten(str(r), 24) for r in best.index], fontsize=8)
     ax.set_xlabel("gripper")
     ax.set_ylabel("part")
     ax.set_title("best energy per part and gripper", fontsize=9)

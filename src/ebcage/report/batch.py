@@ -72,6 +72,7 @@ def batch_data(results_dir: Union[str, Path], job_links: Optional[Dict[str, str]
     """
     try:
         from ..batch import grid_columns, load, short_labels, summary_tables
+        from ..batch.run import grid_label
     except ImportError as e:  # pragma: no cover - the batch room's optional dependencies
         raise ParameterError(f"batch reports need the batch extra: install ebcage[batch] ({e})") from None
     root = Path(results_dir)
@@ -122,8 +123,9 @@ def batch_data(results_dir: Union[str, Path], job_links: Optional[Dict[str, str]
     return {"kind": "batch", "title": f"ebcage batch report: {name}", "version": __version__,
             "subtitle": f"{len(rows)} job(s): {len(rows) - n_failed} done, {n_failed} failed",
             "provenance": provenance(command, {}, {"results folder": str(root)}), "problems": problems,
-            "columns": columns, "grid": grid, "jobs": rows, "heatmap": heat, "trends": trends,
-            "failures": failures}
+            "columns": columns, "grid": grid, "jobs": rows,
+            "axis_titles": {k: grid_label(k, df) for k in dict.fromkeys(t["parameter"] for t in trends)},
+            "heatmap": heat, "trends": trends, "failures": failures}
 
 
 def _job_reports(root: Path, df: Any, folder: Path) -> Dict[str, str]:

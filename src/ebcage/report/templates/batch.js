@@ -47,7 +47,8 @@ EB.loadData().then(function (data) {
       {type: 'scatter', mode: 'lines+markers', name: 'max', x: x, y: rows.map(function (r) { return r.max_energy; }),
        text: rows.map(function (r) { return r.done + '/' + r.jobs + ' done' + (r.complete ? ', ' + r.complete + ' complete' : ''); }),
        hovertemplate: '%{x}: %{y:.4g} (%{text})<extra>max</extra>'}],
-      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: p}}, yaxis: {title: {text: 'best certified energy (J)'}},
+      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: (D.axis_titles || {})[p] || p}},
+       yaxis: {title: {text: 'best certified energy (J)'}},
        legend: {orientation: 'h'}}, EB.plotConfig);
   }
   pick.addEventListener('change', trends);
