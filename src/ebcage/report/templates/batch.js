@@ -47,9 +47,9 @@ EB.loadData().then(function (data) {
       {type: 'scatter', mode: 'lines+markers', name: 'max', x: x, y: rows.map(function (r) { return r.max_energy; }),
        text: rows.map(function (r) { return r.done + '/' + r.jobs + ' done' + (r.complete ? ', ' + r.complete + ' complete' : ''); }),
        hovertemplate: '%{x}: %{y:.4g} (%{text})<extra>max</extra>'}],
-      {margin: {l: 50, r: 10, t: 10, b: 50}, xaxis: {title: {text: (D.axis_titles || {})[p] || p}},
-       yaxis: {title: {text: 'best certified energy (J)'}},
-       legend: {orientation: 'h'}}, EB.plotConfig);
+      {margin: {l: 60, r: 10, t: 30, b: 50}, xaxis: {title: {text: (D.axis_titles || {})[p] || p}, automargin: true},
+       yaxis: {title: {text: 'best certified energy (J)'}, automargin: true},
+       legend: {orientation: 'h', x: 0, y: 1.02, yanchor: 'bottom'}}, EB.plotConfig);
   }
   pick.addEventListener('change', trends);
 

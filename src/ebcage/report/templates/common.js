@@ -112,6 +112,15 @@ EB.sortableTable = function (table, columns, rows, onRow) {
   return {render: render, sortBy: function (key) { sortBy(key, thead.querySelector('th[data-key="' + key + '"]')); }};
 };
 
+/* Print at the page's width: plotly draws at fixed pixel sizes, so redraw before and after printing. */
+EB.resizeFigures = function () {
+  document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
+    if (gd.offsetParent !== null) Plotly.Plots.resize(gd);
+  });
+};
+window.addEventListener('beforeprint', EB.resizeFigures);
+window.addEventListener('afterprint', EB.resizeFigures);
+
 EB.ready = function (promises) {
   return Promise.all(promises).then(function () {
     performance.mark('ebcage-ready');

@@ -35,9 +35,10 @@ EB.loadData().then(function (data) {
   }
   function axes(extra) {
     return Object.assign({
-      margin: {l: 50, r: 20, t: 10, b: 40}, showlegend: false, hovermode: 'closest', dragmode: 'pan',
-      xaxis: {range: [box[0] - pad, box[2] + pad], zeroline: false, title: {text: 'x'}},
-      yaxis: {range: [box[1] - pad, box[3] + pad], zeroline: false, scaleanchor: 'x', title: {text: 'y'}}
+      margin: {l: 60, r: 20, t: 10, b: 45}, showlegend: false, hovermode: 'closest', dragmode: 'pan',
+      xaxis: {range: [box[0] - pad, box[2] + pad], zeroline: false, title: {text: 'x (m)'}, automargin: true},
+      yaxis: {range: [box[1] - pad, box[3] + pad], zeroline: false, scaleanchor: 'x', title: {text: 'y (m)'},
+              automargin: true}
     }, extra || {});
   }
   function gripperTraces() {
@@ -162,12 +163,16 @@ EB.loadData().then(function (data) {
     const t = [];
     if (G.counts) {
       const z = G.counts.map(function (row) { return row.map(function (n) { return n > 0 ? Math.log10(n) : null; }); });
+      const zmax = Math.max(1, Math.log10(Math.max.apply(null, G.counts.flat().concat(G.complete_counts || []))));
       t.push({x: e, y: e, z: z, type: 'heatmap', colorscale: 'Blues', reversescale: true, name: 'density',
+              zmin: 0, zmax: zmax,
               showscale: true, customdata: G.counts, hoverongaps: false,
               hovertemplate: 'death %{x:.4g}<br>birth %{y:.4g}<br>%{customdata} voids<extra></extra>',
               colorbar: {title: {text: 'log10 voids'}, thickness: 10, len: 0.6}});
       const zc = [G.complete_counts.map(function (n) { return n > 0 ? Math.log10(n) : null; })];
-      t.push({x: e, y: [G.top - strip, G.top + strip], z: zc, type: 'heatmap', colorscale: 'Greys', reversescale: true,
+      // the complete voids' row: the same colours as the density (a dark band read as a finite birth before)
+      t.push({x: e, y: [G.top - strip, G.top + strip], z: zc, type: 'heatmap', colorscale: 'Blues', reversescale: true,
+              zmin: 0, zmax: zmax,
               showscale: false, name: 'complete voids', customdata: [G.complete_counts], hoverongaps: false,
               hovertemplate: 'death %{x:.4g}<br>born at +inf<br>%{customdata} complete voids<extra></extra>'});
     }
@@ -189,6 +194,21 @@ EB.loadData().then(function (data) {
   }
   const diagramData = diagramTraces();
   const diagramHL = diagramData.length - 1;
+
+  /* the birth axis: nice finite ticks below the complete voids' row, which is labelled +inf */
+  function infinityTicks(G) {
+    const lo = G.range[0], hi = G.range[1], span = (hi - lo) || 1;
+    const raw = span / 5, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+    const step = [1, 2, 2.5, 5, 10].map(function (m) { return m * mag; }).find(function (v) { return v >= raw; });
+    const vals = [], text = [];
+    for (let v = Math.ceil(lo / step) * step; v <= G.top - 0.6 * step; v += step) {
+      vals.push(v);
+      text.push(String(Math.abs(v) < 1e-9 * step ? 0 : +v.toPrecision(6)));
+    }
+    vals.push(G.top);
+    text.push('+inf');
+    return {tickmode: 'array', tickvals: vals, ticktext: text};
+  }
 
   /* ------------------------------------------------------------------ linking */
   function highlight(rank) {
@@ -229,9 +249,9 @@ EB.loadData().then(function (data) {
     return Plotly.newPlot('timings', [{type: 'bar', orientation: 'h', y: rows.map(function (r) { return r.stage; }),
       x: rows.map(function (r) { return r.seconds; }), marker: {color: 'rgb(31,119,180)'},
       hovertemplate: '%{y}: %{x:.4g} s<extra></extra>'}],
-      {margin: {l: 90, r: 10, t: 24, b: 30}, xaxis: {title: {text: 'seconds'}},
+      {margin: {l: 90, r: 10, t: 24, b: 40}, xaxis: {title: {text: 'time (s)'}, automargin: true},
        title: {text: total ? 'total ' + EB.fmt(total.seconds, 4) + ' s' : '', font: {size: 12}},
-       yaxis: {autorange: 'reversed'}}, Object.assign({}, EB.plotConfig, {displayModeBar: false}));
+       yaxis: {autorange: 'reversed', automargin: true}}, Object.assign({}, EB.plotConfig, {displayModeBar: false}));
   }
   function provenanceList() {
     const P = D.provenance || {}, run = P.run || {}, prm = D.parameters;
@@ -348,8 +368,8 @@ EB.loadData().then(function (data) {
     }
     return Plotly.newPlot('convergence', traces, {
       margin: {l: 60, r: 10, t: 10, b: 45}, hovermode: 'closest', legend: {orientation: 'h', y: 1.12},
-      xaxis: {type: 'log', title: {text: 'samples drawn'}},
-      yaxis: {title: {text: 'escape energy of the best cage'}}}, EB.plotConfig);
+      xaxis: {type: 'log', title: {text: 'samples drawn'}, automargin: true},
+      yaxis: {title: {text: 'escape energy of the best cage (J)'}, automargin: true}}, EB.plotConfig);
   }
   function simulationFigure() {
     if (!D.simulation.length) return Promise.resolve();
@@ -394,9 +414,10 @@ EB.loadData().then(function (data) {
     provenanceList();
     cageTable();
     drawn.push(Plotly.newPlot('diagram', diagramData, {
-      margin: {l: 55, r: 10, t: 10, b: 45}, showlegend: false, hovermode: 'closest',
-      xaxis: {title: {text: 'death (potential of the filling tetrahedron)'}},
-      yaxis: {title: {text: 'birth (potential of the closing triangle)'}}}, EB.plotConfig).then(function () {
+      margin: {l: 60, r: 10, t: 10, b: 45}, showlegend: false, hovermode: 'closest',
+      xaxis: {title: {text: 'death: filling tetrahedron (J)'}, automargin: true},
+      yaxis: Object.assign({title: {text: 'birth: closing triangle (J)'}, automargin: true}, G ? infinityTicks(G) : {})},
+      EB.plotConfig).then(function () {
       linkEvents('diagram');
     }));
     drawn.push(timingFigure(), escapeFigure(), simulationFigure(), convergenceFigure());
