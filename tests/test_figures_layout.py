@@ -16,9 +16,9 @@ matplotlib.use("Agg")  # the tests draw off-screen; library code never forces a 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import shapely  # noqa: E402
-from _text_layout import drawn_texts, overlaps  # noqa: E402
 
 import ebcage  # noqa: E402
+from _text_layout import drawn_texts, overlaps  # noqa: E402
 from ebcage.importing import compose_scene  # noqa: E402
 from ebcage.library import scenes  # noqa: E402
 from ebcage.plotting import plot_result, pyplot  # noqa: E402
@@ -210,9 +210,9 @@ def test_batch_report_lists_only_grid_parameters(tmp_path):
 @pytest.mark.slow
 def test_optimize_study_figures(tmp_path):
     pytest.importorskip("optuna")
-    from ebcage.plotting.optimize import plot_design, plot_history, plot_importance
     from ebcage.optimize.study import Problem, run_study
     from ebcage.optimize.winner import bracket
+    from ebcage.plotting.optimize import plot_design, plot_history, plot_importance
     problem = Problem("parallel-jaw", None, parts=["hex", "L"], potential="gravity", samples=8000, seed=0)
     result = run_study(problem, 4, seed=0, threads=1)
     brackets = bracket(problem, result.best_params, time_limit=2, seed=0, simulate=False)

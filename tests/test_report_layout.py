@@ -42,7 +42,10 @@ while (walker.nextNode()) {
   const cs = getComputedStyle(el);
   if (cs.visibility === 'hidden' || cs.display === 'none' || el.closest('.hoverlayer')) continue;
   let o = el, shown = true;
-  while (o && o !== document.body) { if (parseFloat(getComputedStyle(o).opacity) === 0) shown = false; o = o.parentElement; }
+  while (o && o !== document.body) {
+    if (parseFloat(getComputedStyle(o).opacity) === 0) shown = false;
+    o = o.parentElement;
+  }
   if (!shown) continue;
   let rects;
   if (el instanceof SVGElement) rects = [el.getBoundingClientRect()];
@@ -64,7 +67,9 @@ def overlapping_texts(driver, tol: float = 1.0):
         for b in boxes[i + 1:]:
             if a["id"] == b["id"]:
                 continue  # two lines of one text
-            if a["x0"] < b["x1"] - tol and b["x0"] < a["x1"] - tol and a["y0"] < b["y1"] - tol and b["y0"] < a["y1"] - tol:
+            apart = a["x0"] >= b["x1"] - tol or b["x0"] >= a["x1"] - tol or a["y0"] >= b["y1"] - tol or \
+                b["y0"] >= a["y1"] - tol
+            if not apart:
                 out.append(f"{a['text']!r} overlaps {b['text']!r}")
     return out, boxes
 
@@ -97,12 +102,13 @@ def pages(tmp_path_factory):
     d = tmp_path_factory.mktemp("layout")
     teeth = [shapely.box(-0.09 + 0.02 * k, 0.0, -0.085 + 0.02 * k, 0.03) for k in range(10)]
     comb = shapely.union_all([shapely.box(-0.09, -0.01, 0.095, 0.0)] + teeth)
-    (d / "a_long_part_name_from_the_cad_export_revision_17.wkt").write_text(shapely.Point(0, 0).buffer(0.006, 8).wkt)
-    scene = compose_scene(str(d / "a_long_part_name_from_the_cad_export_revision_17.wkt"), comb, "gravity")
+    part = d / "a_long_part_name_from_the_cad_export_revision_17.wkt"
+    part.write_text(shapely.Point(0, 0).buffer(0.006, 8).wkt)
+    scene = compose_scene(str(part), comb, "gravity")
     res = ebcage.synthesize(scene, samples=30_000, seed=1)
     out = {"run": res.report(d / "comb.html", slices=12)}
     for name, grid in (("plain", {}), ("grid", {"gripper.opening": [0.12, 0.14]})):
-        spec = {"name": name, "seed": 3, "parts": [str(d / "a_long_part_name_from_the_cad_export_revision_17.wkt"), "hex"],
+        spec = {"name": name, "seed": 3, "parts": [str(part), "hex"],
                 "grippers": ["parallel-jaw"], "potentials": ["gravity"], "grid": grid,
                 "options": {"samples": 6000, "filtration": "sharp"}}
         with ThreadPoolExecutor(1) as ex:
