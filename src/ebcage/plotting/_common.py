@@ -11,7 +11,7 @@ import contextvars
 import functools
 import io
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence, Tuple, TypeVar, Union
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional, Sequence, Tuple, TypeVar, Union, cast
 
 import numpy as np
 
@@ -73,12 +73,14 @@ def style_context(style: Optional[str]) -> Iterator[None]:
 
 
 def styled(func: F) -> F:
-    """Give a figure function the keyword ``style`` (see :func:`style_context`)."""
+    """Draw (and save) a figure function's figure in the style its keyword ``style`` names
+    (see :func:`style_context`); the function declares ``style`` in its signature.
+    """
     @functools.wraps(func)
-    def wrapper(*args: Any, style: Optional[str] = None, **kwargs: Any) -> Any:
-        with style_context(style):
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with style_context(kwargs.get("style")):
             return func(*args, **kwargs)
-    return wrapper  # type: ignore[return-value]
+    return cast(F, wrapper)
 
 
 def paper_style() -> bool:

@@ -26,7 +26,8 @@ True
 from __future__ import annotations
 
 import textwrap
-from typing import TYPE_CHECKING, Any, List, Tuple
+import weakref
+from typing import TYPE_CHECKING, Any, Callable, List, Optional, Tuple
 
 import numpy as np
 
@@ -40,13 +41,22 @@ __all__ = ["tidy", "point_label", "full_titles", "shorten", "MAX_TITLE_LINES"]
 MAX_TITLE_LINES = 3
 _LABEL_GID = "ebcage-point-label"
 _PAD = 1.5  # pixels kept between two texts
+# what tidy() keeps about the artists it changes (weakly: figures come and go)
+_ORIGINAL: "weakref.WeakKeyDictionary[Any, str]" = weakref.WeakKeyDictionary()     # text as written
+_TITLES: "weakref.WeakKeyDictionary[Any, List[str]]" = weakref.WeakKeyDictionary()  # a figure's full titles
+_OFFSET: "weakref.WeakKeyDictionary[Any, Tuple[float, float]]" = weakref.WeakKeyDictionary()  # preferred place
 
 
-def _renderer(fig: "Figure"):
-    if not hasattr(fig.canvas, "get_renderer"):  # a Figure made without pyplot: give it an Agg canvas
+def _suptitle(fig: "Figure") -> Any:
+    return getattr(fig, "_suptitle", None)  # matplotlib keeps the suptitle there; None before one is set
+
+
+def _renderer(fig: "Figure") -> Any:
+    canvas: Any = fig.canvas
+    if not hasattr(canvas, "get_renderer"):  # a Figure made without pyplot: give it an Agg canvas
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        FigureCanvasAgg(fig)
-    return fig.canvas.get_renderer()
+        canvas = FigureCanvasAgg(fig)
+    return canvas.get_renderer()
 
 
 def point_label(ax: "Axes", xy: Tuple[float, float], text: str, offset: Tuple[float, float] = (0.0, 0.0),
@@ -58,14 +68,15 @@ def point_label(ax: "Axes", xy: Tuple[float, float], text: str, offset: Tuple[fl
     ann = ax.annotate(text, xy, xytext=offset, textcoords="offset points", gid=_LABEL_GID,
                       ha=style.pop("ha", "center"), va=style.pop("va", "center"), annotation_clip=False,
                       arrowprops=dict(arrowstyle="-", lw=0.5, color=color, shrinkA=0, shrinkB=0), **style)
-    ann.arrow_patch.set_visible(False)
-    ann._ebcage_offset = tuple(offset)  # noqa: SLF001 - the preferred place, kept for tidy
+    if ann.arrow_patch is not None:
+        ann.arrow_patch.set_visible(False)
+    _OFFSET[ann] = (float(offset[0]), float(offset[1]))
     return ann
 
 
 def full_titles(fig: "Figure") -> List[str]:
     """The titles of ``fig`` as they were written, before :func:`tidy` wrapped or shortened them."""
-    return list(getattr(fig, "_ebcage_titles", []))
+    return list(_TITLES.get(fig, []))
 
 
 def _overlap(a, b, pad: float = _PAD) -> bool:
@@ -105,30 +116,31 @@ def _fit_title(t, width: float, renderer, original: str) -> None:
 
 def _titles(fig: "Figure", renderer) -> None:
     texts = [t for t in _title_texts(fig) if t.get_text()]
-    if not hasattr(fig, "_ebcage_titles"):  # the texts as written, before any wrapping
-        fig._ebcage_titles = [t.get_text() for t in texts]  # noqa: SLF001
-        for t in texts:
-            t._ebcage_original = t.get_text()  # noqa: SLF001
+    if fig not in _TITLES:  # the texts as written, before any wrapping
+        _TITLES[fig] = [t.get_text() for t in texts]
     fw = fig.bbox.width
     for ax in fig.axes:
         box = ax.get_position().transformed(fig.transFigure)
-        for t in (ax.title, ax._left_title, ax._right_title):  # noqa: SLF001 - the three title slots
+        rooms = [(t, min(fw * 0.98, max(box.width * 1.04, 60.0))) for t in _axes_titles(ax)]
+        rooms += [(ax.xaxis.label, max(box.width * 1.1, 60.0)), (ax.yaxis.label, max(box.height * 1.05, 60.0))]
+        for t, room in rooms:
             if t.get_text():
-                _fit_title(t, min(fw * 0.98, max(box.width * 1.04, 60.0)), renderer,
-                           getattr(t, "_ebcage_original", t.get_text()))
-        for lab, room in ((ax.xaxis.label, box.width * 1.1), (ax.yaxis.label, box.height * 1.05)):
-            if lab.get_text():
-                if not hasattr(lab, "_ebcage_original"):
-                    lab._ebcage_original = lab.get_text()  # noqa: SLF001
-                _fit_title(lab, max(room, 60.0), renderer, lab._ebcage_original)  # noqa: SLF001
-    sup = fig._suptitle  # noqa: SLF001
+                _fit_title(t, room, renderer, _ORIGINAL.setdefault(t, t.get_text()))
+    sup = _suptitle(fig)
     if sup is not None and sup.get_text():
-        _fit_title(sup, fw * 0.96, renderer, getattr(sup, "_ebcage_original", sup.get_text()))
+        _fit_title(sup, fw * 0.96, renderer, _ORIGINAL.setdefault(sup, sup.get_text()))
 
 
-def _title_texts(fig: "Figure") -> list:
-    out = [t for ax in fig.axes for t in (ax.title, ax._left_title, ax._right_title)]  # noqa: SLF001
-    return out + ([fig._suptitle] if fig._suptitle is not None else [])  # noqa: SLF001
+def _axes_titles(ax: "Axes") -> List[Any]:
+    """The three title slots of ``ax`` (centre, left, right)."""
+    return [t for t in (ax.title, getattr(ax, "_left_title", None), getattr(ax, "_right_title", None))
+            if t is not None]
+
+
+def _title_texts(fig: "Figure") -> List[Any]:
+    out = [t for ax in fig.axes for t in _axes_titles(ax)]
+    sup = _suptitle(fig)
+    return out + ([sup] if sup is not None else [])
 
 
 def _shown_ticklabels(axis, renderer) -> list:
@@ -166,7 +178,7 @@ def _thin_ticks(ax: "Axes", renderer) -> bool:
             if axis is ax.xaxis and all(t.get_rotation() == 0 for t in labels):
                 for t in labels:
                     t.set_rotation(30)
-                    t.set_ha("right")
+                    t.set_horizontalalignment("right")
             else:
                 for t in labels:
                     s = t.get_text()
@@ -184,8 +196,8 @@ def _thin_ticks(ax: "Axes", renderer) -> bool:
 
 def _place_labels(fig: "Figure", renderer) -> None:
     """Move the point labels so that no two texts touch; hide those without a free place."""
-    from matplotlib.text import Text
-    labels = [t for t in fig.findobj(Text) if t.get_gid() == _LABEL_GID]
+    from matplotlib.text import Annotation
+    labels = [t for t in fig.findobj(Annotation) if isinstance(t, Annotation) and t.get_gid() == _LABEL_GID]
     if not labels:
         return
     fixed = [t.get_window_extent(renderer) for t in _visible_texts(fig, renderer) if t.get_gid() != _LABEL_GID]
@@ -195,8 +207,10 @@ def _place_labels(fig: "Figure", renderer) -> None:
                             for a in np.radians(np.arange(45.0, 405.0, 45.0))]
     for lab in labels:
         ax = lab.axes
+        if ax is None:
+            continue
         inside = ax.get_window_extent(renderer)
-        pref = np.asarray(getattr(lab, "_ebcage_offset", (0.0, 0.0)), float)
+        pref = np.asarray(_OFFSET.get(lab, (0.0, 0.0)), float)
         for dx, dy in rings:
             lab.xyann = (pref[0] + dx, pref[1] + dy)
             box = lab.get_window_extent(renderer)
@@ -205,7 +219,8 @@ def _place_labels(fig: "Figure", renderer) -> None:
             if any(_overlap(box, b) for b in fixed + placed):
                 continue
             placed.append(box)
-            lab.arrow_patch.set_visible(bool(dx or dy))
+            if lab.arrow_patch is not None:
+                lab.arrow_patch.set_visible(bool(dx or dy))
             break
         else:
             lab.set_visible(False)
@@ -213,7 +228,7 @@ def _place_labels(fig: "Figure", renderer) -> None:
 
 def _visible_texts(fig: "Figure", renderer) -> list:
     from matplotlib.text import Text
-    ticks = set()
+    ticks: set = set()
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             for tick in axis.get_major_ticks() + axis.get_minor_ticks():
@@ -221,13 +236,14 @@ def _visible_texts(fig: "Figure", renderer) -> list:
     return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text() and id(t) not in ticks]
 
 
-def _shrink_height(fig: "Figure", renderer, relayout) -> None:
+def _shrink_height(fig: "Figure", renderer: Any, relayout: Callable[[], None]) -> None:
     """Equal-aspect panels wider than tall leave bands above and below them: take them out."""
     for _ in range(3):
-        boxes = [ax.get_tightbbox(renderer) for ax in fig.axes if ax.get_visible()]
-        if fig._suptitle is not None and fig._suptitle.get_text():  # noqa: SLF001
-            boxes.append(fig._suptitle.get_window_extent(renderer))  # noqa: SLF001
-        boxes = [b for b in boxes if b is not None]
+        found: List[Optional[Any]] = [ax.get_tightbbox(renderer) for ax in fig.axes if ax.get_visible()]
+        sup = _suptitle(fig)
+        if sup is not None and sup.get_text():
+            found.append(sup.get_window_extent(renderer))
+        boxes = [b for b in found if b is not None]
         if not boxes:
             return
         used = max(b.y1 for b in boxes) - min(b.y0 for b in boxes)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
 
@@ -34,7 +34,7 @@ __all__ = ["plot_batch_summary"]
 
 @styled
 def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trends: int = 3,
-                       size: Any = None, dpi: Optional[float] = None) -> "Figure":
+                       size: Any = None, dpi: Optional[float] = None, *, style: Optional[str] = None) -> "Figure":
     """Heat map of the best certified energy per part (rows) and gripper (columns), the median
     best energy against each grid parameter (up to ``max_trends``), and failures by reason.
 
@@ -52,7 +52,7 @@ def plot_batch_summary(jobs: Any, path: Union[str, Path, None] = None, max_trend
         w, h = figure_size(size or "double", (7.16, 5.6), ncols=1)
         fig = pyplot().figure(figsize=(w, max(h, 2.1 * 2)))
         grid = fig.add_gridspec(2, panels - 1)
-        axes = [fig.add_subplot(grid[0, :])] + [fig.add_subplot(grid[1, k]) for k in range(panels - 1)]
+        axes: Sequence[Any] = [fig.add_subplot(grid[0, :])] + [fig.add_subplot(grid[1, k]) for k in range(panels - 1)]
     else:
         default = (4.2 + 1.1 * max(1, best.shape[1]) + 3.2 * (panels - 1), 4.2)
         fig, axes = figure(size, default, ncols=panels, gridspec_kw={"width_ratios": [heat_width] + [1] * (panels - 1)})

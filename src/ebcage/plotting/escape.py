@@ -63,7 +63,7 @@ def plot_cspace_slice(scene: "Scene", theta: float, ax: "Axes", resolution: int 
 @styled
 def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, frames: int = 12,
                      size: Size = None, dpi: Optional[float] = None,
-                     unit: str = "m") -> "Figure":
+                     unit: str = "m", *, style: Optional[str] = None) -> "Figure":
     """Three panels: the part along the escape path in the gripper; the C-space slice at the
     pose's angle with the centroid's track coloured by theta; the potential above the start
     along the path, with the certified lower bound and the path's upper bound.

@@ -24,7 +24,8 @@ def _finite_top(values: np.ndarray) -> Tuple[np.ndarray, float]:
 
 
 @styled
-def plot_history(result: Any, path: Union[str, Path, None] = None, size: Any = None) -> "Figure":
+def plot_history(result: Any, path: Union[str, Path, None] = None, size: Any = None, *,
+                 style: Optional[str] = None) -> "Figure":
     """Objective of each trial (grey: infeasible or failed, drawn at 0) and the best so far."""
     vals, best = result.history()
     rows = [r for r in result.rows() if r["state"] in ("COMPLETE", "FAIL")]
@@ -51,7 +52,8 @@ def plot_history(result: Any, path: Union[str, Path, None] = None, size: Any = N
 
 
 @styled
-def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] = None, size: Any = None) -> "Figure":
+def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] = None, size: Any = None, *,
+                    style: Optional[str] = None) -> "Figure":
     """Horizontal bars of Optuna's parameter importances."""
     items = sorted(importances.items(), key=lambda kv: kv[1])
     fig, (ax,) = figure(size, (6, 0.5 * len(items) + 1.5))
@@ -66,7 +68,7 @@ def plot_importance(importances: Dict[str, float], path: Union[str, Path, None] 
 
 @styled
 def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = None, title: str = "",
-                size: Any = None) -> "Figure":
+                size: Any = None, *, style: Optional[str] = None) -> "Figure":
     """One panel per part: the best design with the part at its best cage and the bracket."""
     fig, axes = figure(size, (5.2 * len(brackets), 4.8), ncols=len(brackets))
     for ax, b in zip(axes, brackets):
@@ -85,7 +87,7 @@ def plot_design(brackets: List[Dict[str, Any]], path: Union[str, Path, None] = N
 
 @styled
 def plot_curves(curves: Sequence[Tuple[str, str, Sequence[float]]], path: Union[str, Path, None] = None,
-                titles: Optional[Dict[str, str]] = None) -> "Figure":
+                titles: Optional[Dict[str, str]] = None, *, style: Optional[str] = None) -> "Figure":
     """Best objective against evaluations: ``curves`` are (problem, label, best-so-far values);
     one panel per problem (the benchmark's figure).
     """

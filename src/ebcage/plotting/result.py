@@ -142,7 +142,7 @@ def _infinity_tick(ax: "Axes", top: float) -> None:
 @styled
 def plot_result(result: "Result", path: Union[str, Path, None] = None, top: int = 6,
                 panels: Sequence[str] = PANELS, size: Size = None,
-                dpi: Optional[float] = None, unit: str = "m") -> "Figure":
+                dpi: Optional[float] = None, unit: str = "m", *, style: Optional[str] = None) -> "Figure":
     """The cages and the diagram side by side (or the ``panels`` asked for); saved to ``path``
     (format by extension: PNG, PDF, SVG, ...) if given.
 

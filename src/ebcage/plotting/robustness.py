@@ -21,7 +21,8 @@ __all__ = ["plot_success"]
 
 @styled
 def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
-                 cage_complex: Optional["CageComplex"] = None, resolution: int = 120) -> "Figure":
+                 cage_complex: Optional["CageComplex"] = None, resolution: int = 120, *,
+                 style: Optional[str] = None) -> "Figure":
     """Left: certified lower bound over (x, y) at the nominal theta (white: collision, pale:
     below u_t), the gripper, the part at the nominal pose and the sampled poses (green:
     success).  Right: histogram of the sampled poses' bounds with u_t.

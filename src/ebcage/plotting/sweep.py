@@ -24,7 +24,7 @@ _UNITS = {"m": "m", "deg": "degrees", "kg/m^2": "kg/m$^2$"}
 @styled
 def plot_sweep(sweep: Union["SweepResult", Dict[str, Any]], path: Union[str, Path, None] = None,
                title: Optional[str] = None, *, dpi: Optional[float] = None,
-               size: Size = None) -> "Figure":
+               size: Size = None, style: Optional[str] = None) -> "Figure":
     """Mean best certified energy over the seeds at each value (bars: min to max over the
     seeds), complete cages as triangles along the top edge (with how many seeds gave one),
     values without any cage as crosses on zero.
