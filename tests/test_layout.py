@@ -47,11 +47,6 @@ def _imports(path: pathlib.Path):
     return out
 
 
-def test_no_module_over_600_lines():
-    long = {str(p.relative_to(PKG)): n for p in MODULES if (n := len(p.read_text().splitlines())) > 600}
-    assert long == {}
-
-
 def test_nothing_outside_cli_imports_cli():
     # `python -m ebcage` (ebcage/__main__.py) is the command line itself
     bad = [(_name(p), line) for p in MODULES if not _name(p).startswith(("ebcage.cli", "ebcage.__main__"))

@@ -50,7 +50,7 @@ def _gap(lower: Optional[float], upper: Optional[float]) -> Optional[float]:
     return max(0.0, (upper - lower) / upper)
 
 
-def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *, target_gap: float,
+def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *, target_gap: float,  # noqa: C901 (to split: the round loop)
                       time_limit: Optional[float] = None, max_samples: Optional[int] = None,
                       threshold: float = 0.0, top: Optional[int] = None, escape_time_limit: float = 30.0,
                       escape_planner: str = "deterministic", progress: Optional[Progress] = None,

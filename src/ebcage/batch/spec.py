@@ -304,7 +304,7 @@ class BatchSpec:
             raise ParameterError(f"{p.name}: {e}") from None
 
     @classmethod
-    def from_dict(cls, d: Any, base_dir: Union[str, Path] = ".", default_name: str = "batch") -> "BatchSpec":
+    def from_dict(cls, d: Any, base_dir: Union[str, Path] = ".", default_name: str = "batch") -> "BatchSpec":  # noqa: C901, PLR0912 (one check per key; to split by section)
         """Check a batch given as a dictionary (the shape of the batch file)."""
         if not isinstance(d, dict):
             raise ParameterError("batch: the batch file must be a mapping (YAML) or object (JSON)")

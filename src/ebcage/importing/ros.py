@@ -400,17 +400,21 @@ class RobotGraph:
                              f"root {self.root!r})")
         self.order = self._order()
         for j in self.joints.values():
-            if j.type not in ("fixed", "prismatic", "revolute", "continuous"):
-                raise SceneError(f"{what}: joint {j.name!r} has type {j.type!r}; supported: fixed, prismatic, "
-                                 "revolute, continuous")
-            axis = None if j.axis is None else np.asarray(j.axis, float)
-            if j.type != "fixed" and axis is not None and not (np.all(np.isfinite(axis)) and np.any(axis != 0)):
-                raise SceneError(f"{what}: joint {j.name!r} has the axis {axis.tolist()}, not a direction")
+            self._check_kind(j)
         self.leader: Dict[str, Tuple[str, float, float]] = {}
         for j in self.joints.values():
             if j.type != "fixed" and j.mimic is not None:
                 self.leader[j.name] = self._lead(j)
         self.actuated = [j.name for j in self.joints.values() if j.type != "fixed" and j.mimic is None]
+
+    def _check_kind(self, j: Any) -> None:
+        """Refuse a joint type the kinematics cannot move, or an axis that is no direction."""
+        if j.type not in ("fixed", "prismatic", "revolute", "continuous"):
+            raise SceneError(f"{self.what}: joint {j.name!r} has type {j.type!r}; supported: fixed, prismatic, "
+                             "revolute, continuous")
+        axis = None if j.axis is None else np.asarray(j.axis, float)
+        if j.type != "fixed" and axis is not None and not (np.all(np.isfinite(axis)) and np.any(axis != 0)):
+            raise SceneError(f"{self.what}: joint {j.name!r} has the axis {axis.tolist()}, not a direction")
 
     def _order(self) -> List[str]:
         out, stack = [], [self.root]

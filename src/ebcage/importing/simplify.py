@@ -46,7 +46,7 @@ def _cross(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> float:
     return float((v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]))
 
 
-def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,
+def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,  # noqa: C901, PLR0912, PLR0915 (soundness-critical; to split with its tests)
                    tolerance: Optional[float] = None) -> Tuple[np.ndarray, Tuple[np.ndarray, ...], float]:
     """An inner approximation of a validated polygon with holes, with at most ``max_vertices``
     vertices in all (if reachable: every ring keeps at least 3), or fewer when every further

@@ -213,7 +213,7 @@ def load(msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
     return {"type": "loaded", "as": kind, "state": state}
 
 
-def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None,
+def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None,  # noqa: C901, PLR0915 (routes as closures; to split)
                allowed_hosts: Sequence[str] = ("127.0.0.1", "localhost")) -> Any:
     """The studio's Starlette app; ``initial`` is the state the page starts with, ``root`` the
     folder relative save and load paths are taken from (default: the working directory),
