@@ -271,8 +271,31 @@ class Scene:
             object.__setattr__(self, "reference", ref)
         if self.original is not None and not isinstance(self.original, Scene):
             raise SceneError("original must be a Scene")
+        if self.original is not None:
+            self._check_inside_original()
         if not (np.all(np.isfinite(self.centroid)) and math.isfinite(self.half_width ** 2)):
             raise SceneError("the scene's coordinates are too large (its extent or area overflows): rescale it")
+
+    def _check_inside_original(self) -> None:
+        """Every bound of a simplified scene assumes its own polygons lie inside the ``original``
+        ones (inner approximations only add free space); refuse a scene where they do not.
+        Exact: GEOS's ``covers`` is a predicate on the stored coordinates (holes included), no
+        constructed geometry.
+        """
+        from .geometry import to_shapely
+        o = self.original
+        assert o is not None
+        if not to_shapely(o.polygon, o.holes).covers(to_shapely(self.polygon, self.holes)):
+            raise SceneError("object.polygon (with its holes) is not inside original.object: a simplified "
+                             "scene's polygons must lie inside the originals, or its bounds are not sound")
+        if len(o.gripper) != len(self.gripper):
+            raise SceneError(f"gripper has {len(self.gripper)} polygons but original.gripper {len(o.gripper)}: "
+                             "each simplified polygon must lie inside its original")
+        for i, (g, gh, og, ogh) in enumerate(zip(self.gripper, self.gripper_holes, o.gripper, o.gripper_holes)):
+            if not to_shapely(og, ogh).covers(to_shapely(g, gh)):
+                raise SceneError(f"gripper.polygons[{i}] (with its holes) is not inside original.gripper.polygons"
+                                 f"[{i}]: a simplified scene's polygons must lie inside the originals, or its "
+                                 "bounds are not sound")
 
     def __repr__(self) -> str:
         holes = sum(len(h) for h in self.gripper_holes)

@@ -90,6 +90,9 @@ class FreeSliceGraph(SliceGraph):
         import shapely
         return shapely.Polygon()        # a slice not triangulated holds no route
 
+    def _check_outside(self, made: List[_Slab]) -> None:
+        pass                            # an empty or clipped slice only loses routes
+
     def _value_margin(self) -> float:
         return 0.0                      # routes are certified afterwards; exact values
 

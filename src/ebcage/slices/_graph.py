@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 
 from .. import _core
 from .._checks import check_int, check_poses
-from ..errors import ParameterError
+from ..errors import ParameterError, SoundnessError
 from ..geometry import convex_pieces_with_holes
 from ..options import MAX_SLABS, ComplexOptions
 from ..persistence import VoidPairs, extract
@@ -270,6 +270,7 @@ class SliceGraph:
                 slab = _Slab(lo[i], hi[i], free[j], tc[split[j]:split[j + 1]])
                 slab.tables(self.box_lo, self.box_hi)
                 made.append(slab)
+            self._check_outside(made)
             self._finish_slabs(made)
             for i, slab in zip(todo, made):
                 self._cache[(lo[i], hi[i])] = slab
@@ -298,6 +299,21 @@ class SliceGraph:
                         coords.append((g[None, :, :] - p[:, None, :]).reshape(-1, 2))
                         owner.append(j)
         return convex_hulls(coords), np.asarray(owner, np.int64)
+
+    def _check_outside(self, made: List[_Slab]) -> None:
+        """The outside is reached only through vertices exactly on the box: if GEOS moved the
+        box's corners (every slice holds them: the obstacles stay 2 rho inside the box), every
+        pose would look caged.  Fail loudly rather than certify that.
+        """
+        corners = np.array([[self.box_lo[0], self.box_lo[1]], [self.box_hi[0], self.box_lo[1]],
+                            [self.box_hi[0], self.box_hi[1]], [self.box_lo[0], self.box_hi[1]]])
+        for sl in made:
+            found = (sl.vertices[None, :, :] == corners[:, None, :]).all(axis=2).any(axis=1)
+            if not found.all():
+                raise SoundnessError(
+                    f"slices: the slab [{sl.lo:.6g}, {sl.hi:.6g}] has {int(found.sum())} of the box's 4 corners "
+                    "among its vertices, so its outside would not be reached (a bug; run with slices=0 and "
+                    "report the scene)")
 
     def _finish_slabs(self, made: List[_Slab]) -> None:
         """Per slab, its collision-free candidate poses (the voids' witnesses)."""
