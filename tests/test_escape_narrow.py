@@ -28,7 +28,7 @@ def test_square_touching_floor_and_both_walls_escapes_upwards():
     scene = Scene(polygon=rectangle(-w, -w, w, w), gripper=tuple(u_cup(w, H, 0.01)),
                   potential=Potential("gravity"), mass=1.0)
     pose = (0.0, w, 0.0)
-    res = escape_path(scene, pose, time_limit=30)
+    res = escape_path(scene, pose, time_limit=None, iterations=256)
     assert res.found, res
     u_star = 9.81 * H  # lift the square by the wall height, then slide off the wall top
     assert u_star - 1e-9 <= res.upper <= 1.1 * u_star

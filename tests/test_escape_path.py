@@ -165,7 +165,7 @@ def test_coarse_lattice_uses_bisection_and_stays_free():
 def test_other_scenes_paths_are_free(name):
     s = ebcage.library.scenes.load(name)
     pose = np.array([*s.centroid, 0.0])
-    res = escape_path(s, pose, time_limit=30)
+    res = escape_path(s, pose, time_limit=None, iterations=256)
     assert res.found and res.upper >= 0
     assert res.path[0].tolist() == pose.tolist()
     assert _beyond_reach(s, res.path[-1])
@@ -193,10 +193,10 @@ def test_pose_beyond_reach_is_its_own_path():
 # ------------------------------------------------------------------ honest failure
 def test_ring_has_no_escape_and_the_search_ends():
     s = ebcage.library.scenes.load("ring")
-    res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=20_000, time_limit=10)
+    res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=20_000, time_limit=None, planner="deterministic")
     assert not res.found and res.upper is None
     assert res.path.shape == (1, 3)
-    assert res.seconds < 10
+    assert res.expanded <= 20_000      # the count budget ends it
 
 
 def test_ring_spin_has_no_escape():

@@ -25,8 +25,9 @@ CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
 def test_cup_planned_bound_brackets_the_exact_escape_energy():
     scene = ebcage.library.scenes.load("cup")
     u_star = 9.81 * scene.mass * 0.06  # the disk must rise over the walls (exact)
-    res = plan_escape(scene, CUP_POSE, time_limit=3.0, seed=1)
-    assert res.method == "ompl(RRTConnect, level bisection)"
+    # a count budget (roadmap milestones per level), no clock: the same result on any machine
+    res = plan_escape(scene, CUP_POSE, time_limit=None, seed=1, iterations=256)
+    assert res.method == "ompl(PRM, level bisection)"
     assert u_star <= res.upper <= 1.1 * u_star
     assert res.levels[0][1] and all(E >= u_star or not found for E, found, _ in res.levels)
     check_escape(scene, CUP_POSE, res)
@@ -87,7 +88,7 @@ def slot_bar_lower_bound(scene, rest, length=0.08, width=0.01, slot=0.0106):
 def test_slot_bar_escapes_through_the_slot():
     scene, _ = Q.slot_bar()
     rest = (0.0, 0.005, 0.0)  # lying on the floor over the slot
-    res = escape_path(scene, rest, time_limit=30.0, planner="ompl")
+    res = escape_path(scene, rest, time_limit=None, planner="ompl", iterations=4096)
     assert res.method.startswith("ompl(PRM+gaps"), res.method
     check_escape(scene, rest, res)
     lower = slot_bar_lower_bound(scene, rest)
@@ -99,7 +100,7 @@ def test_slot_bar_escapes_through_the_slot():
 def test_planner_alone_follows_a_45_degree_channel():
     from test_escape_narrow import _channel_scene  # a bar in a channel 0.6 mm wider, at 45 degrees
     scene, pose, u_star = _channel_scene()
-    res = escape_path(scene, pose, time_limit=20.0, planner="ompl")
+    res = escape_path(scene, pose, time_limit=None, planner="ompl", iterations=1024)
     assert res.method == "ompl(PRM+gaps, level bisection)"
     check_escape(scene, pose, res)
     # the centroid rises by at least the channel's length minus half the bar (sin 45)
@@ -111,7 +112,7 @@ def test_v_nested_escapes_up_and_out_of_the_v():
     scene, _ = Q.v_nested()
     result = ebcage.synthesize(scene, samples=20_000, seed=0)
     cage = result.cages[0]
-    res = escape_path(scene, cage.pose, time_limit=20.0)
+    res = escape_path(scene, cage.pose, time_limit=None, iterations=256)
     assert res.found, res
     check_escape(scene, cage.pose, res)
     assert res.upper >= cage.energy  # the certified lower bound

@@ -33,7 +33,7 @@ CUP_POSE = (0.0, 0.05 * np.cos(np.pi / 32), 0.0)
 def test_cup_route_brackets_the_exact_escape_energy():
     scene = ebcage.library.scenes.load("cup")
     u_star = 9.81 * scene.mass * 0.06          # the disk must rise over the walls (exact)
-    res = slice_escape(scene, CUP_POSE)
+    res = slice_escape(scene, CUP_POSE, time_limit=None)
     assert res.method.startswith("slices(")
     assert u_star * (1 - 1e-9) <= res.upper <= 1.005 * u_star
     assert res.levels and all(u >= u_star * (1 - 1e-9) for u, ok, _ in res.levels if ok)
@@ -86,7 +86,7 @@ def test_free_slices_keep_their_clearance_at_every_angle_of_their_slab(name):
 def test_slot_bar_stands_up_and_drops_through_the_slot():
     scene, _ = Q.slot_bar()
     rest = (0.0, 0.005, 0.0)                       # lying on the floor over the slot
-    res = slice_escape(scene, rest)
+    res = slice_escape(scene, rest, time_limit=None)
     lower = slot_bar_lower_bound(scene, rest)      # a closed-form lower bound of u* (0.305 J)
     assert lower <= res.upper <= 1.04 * lower
     assert res.path[-1][1] < -0.01                 # out through the floor: the only exit
@@ -97,7 +97,7 @@ def test_t_in_a_rotated_slot_route_meets_the_certified_lower_bound():
     scene, level = Q.BUILDERS["t-slot"]()
     pose = np.array([*scene.centroid, 0.0])        # the stem in the 45-degree slot
     lower = SliceGraph(scene, 90).refined_for(pose[None], 2).lower_bound(pose[None])[0]
-    res = slice_escape(scene, pose)
+    res = slice_escape(scene, pose, time_limit=None)
     closed = level(pose) - scene.potential_at(pose)    # drawing the stem straight out
     assert 0.1 < lower <= res.upper <= 1.06 * lower
     assert res.upper < 0.8 * closed                # it pivots out before the stem is clear
@@ -110,7 +110,7 @@ def test_a_start_touching_the_floor_and_both_walls_leaves_first():
     scene = Scene(polygon=rectangle(-w, -w, w, w), gripper=tuple(u_cup(w, H, 0.01)),
                   potential=Potential("gravity"), mass=1.0)
     pose = (0.0, w, 0.0)
-    res = slice_escape(scene, pose)
+    res = slice_escape(scene, pose, time_limit=None)
     u_star = 9.81 * H     # lift by the wall height, then slide off the wall top
     assert u_star - 1e-9 <= res.upper <= 1.01 * u_star
     assert res.path[1][2] == pose[2] and res.path[1][1] > pose[1]    # a pure translation up first
@@ -121,7 +121,7 @@ def test_bar_in_a_45_degree_channel_follows_it():
     from test_escape_narrow import _channel_scene
     scene, pose, u_star = _channel_scene()
     assert any(abs(a - math.pi / 4) < 1e-9 for a in alignment_angles(scene))
-    res = slice_escape(scene, pose)
+    res = slice_escape(scene, pose, time_limit=None)
     assert 9.81 * (0.12 - 0.03) * math.sin(math.pi / 4) <= res.upper <= u_star
     check_escape(scene, pose, res)
 
@@ -129,10 +129,10 @@ def test_bar_in_a_45_degree_channel_follows_it():
 def test_a_complete_cage_has_no_route():
     discs = tuple(regular_polygon(48, 0.057, c) for c in [(0.09, 0), (-0.09, 0), (0, 0.09), (0, -0.09)])
     scene = Scene(polygon=rectangle(-0.03, -0.01, 0.03, 0.01), gripper=discs, potential=Potential("none"))
-    res = slice_escape(scene, (0.0, 0.0, 0.4), time_limit=20.0)
+    res = slice_escape(scene, (0.0, 0.0, 0.4), time_limit=None)
     assert not res.found and res.upper is None and res.path.shape == (1, 3)
     assert res.levels and all(not ok for _, ok, _ in res.levels)
-    assert len(res.levels) <= 4 and res.seconds < 20.0       # halving the slabs twice, then it stops
+    assert len(res.levels) <= 4       # halving the slabs twice, then it stops (a count, not the clock)
 
 
 def _random_scene(seed):
@@ -156,7 +156,7 @@ def test_lower_bounds_stay_below_routes_on_random_scenes(seeds):
             if not np.isfinite(u[i]) or u[i] <= 0:
                 continue
             u2 = g.refined_for(q[i][None], 2).lower_bound(q[i][None])[0]
-            res = slice_escape(s, q[i], time_limit=6.0)
+            res = slice_escape(s, q[i], time_limit=None)
             if res.found:
                 checked += 1
                 assert max(u[i], u2) <= res.upper + 1e-12, (seed, q[i], u[i], u2, res.upper)

@@ -150,7 +150,7 @@ def test_random_small_scenes_energies_below_an_escape_path(seed):
     s = Scene(part, tuple(grip), Potential("gravity"), 1.0, "random")
     res = ebcage.synthesize(s, samples=30_000, seed=seed)
     for c in res.cages[:3]:
-        esc = escape_path(s, c.pose, time_limit=20)
+        esc = escape_path(s, c.pose, time_limit=None, iterations=256)
         if c.complete:  # no escape at any energy: a path would contradict the certificate
             assert not esc.found, (seed, c.pose)
         else:  # three bounded fingers: the part can always leave, and the path must be found

@@ -95,13 +95,13 @@ def test_bounds_stay_below_explicit_escape_paths(name):
     assert checked > 50
 
 
-def test_refined_bounds_stay_below_the_planners_path_on_the_slot_bar():
+def test_refined_bounds_stay_below_the_routes_path_on_the_slot_bar():
     from ebcage.escape import escape_path
     scene, _ = BUILDERS["slot-bar"]()
     pose = np.array([0.0271, 0.0052, 0.0001])
     g = SliceGraph(scene, 90).refined_for(pose[None], 3)
     u = g.lower_bound(pose[None])[0]
-    esc = escape_path(scene, pose, time_limit=30, planner="ompl")
+    esc = escape_path(scene, pose, time_limit=None, planner="slices")   # certified, deterministic
     assert esc.found
     assert 0.29 <= u <= esc.upper
     # and above the closed-form bound's neighbourhood: the lying bar must stand up to drop

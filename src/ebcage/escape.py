@@ -122,10 +122,10 @@ def _meets(upper: Optional[float], good_enough: Optional[float]) -> bool:
 
 
 def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
-                time_limit: float = 60.0, resolution: Union[None, float, Sequence[float]] = None,
+                time_limit: Optional[float] = 60.0, resolution: Union[None, float, Sequence[float]] = None,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
                 angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
-                lower: Optional[float] = None) -> EscapePath:
+                lower: Optional[float] = None, iterations: Optional[int] = None) -> EscapePath:
     """Certified escape path of least maximal potential: along the free slices, then on
     lattices of poses, then planned.
 
@@ -148,8 +148,10 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
         Start pose (x, y, theta); it must be collision-free (touching is allowed).
     max_nodes : int
         Budget of expanded lattice nodes, over all searches.
-    time_limit : float
-        Budget of wall-clock seconds for all searches (checked between batches).
+    time_limit : float or None
+        Budget of wall-clock seconds for all searches (checked between batches).  None: no
+        clock, only counts (the slices' rounds, ``max_nodes``, the planner's ``iterations``),
+        so the result is the same on any machine.
     resolution : float or (float, float), optional
         First lattice spacing ``h`` (then ``dtheta = h / rho``) or ``(h, dtheta)``.  Default:
         ``h = diameter(part) / 32``, ``dtheta = h / rho`` (so that ``rho dtheta = h``).
@@ -171,6 +173,9 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
         ``"deterministic"``: the slices, then lattices (no random draws); or only the one.
     lower : float, optional
         A certified lower bound on u* at ``pose``: the planner's level bisection starts there.
+    iterations : int, optional
+        The OMPL planner's count budget (roadmap milestones per level, see
+        :func:`~ebcage.escape_planner.plan_escape`); needed without ``time_limit``.
 
     Returns
     -------
@@ -202,11 +207,13 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
     q0 = check_pose(pose)
     threads = check_int(threads, "threads", 0)
     max_nodes = check_int(max_nodes, "max_nodes", 1)
-    time_limit = check_number(time_limit, "time_limit", positive=True)
+    time_limit = math.inf if time_limit is None else check_number(time_limit, "time_limit", positive=True)
     min_fraction = check_number(min_fraction, "min_fraction", positive=True, maximum=1.0)
     refinements = check_int(refinements, "refinements", 0, 6)
     planner = check_choice(planner, "planner", PLANNERS)
     use_ompl = planner == "ompl" or (planner == "auto" and importlib.util.find_spec("ompl") is not None)
+    if math.isinf(time_limit) and use_ompl and iterations is None:
+        raise ParameterError("escape_path: without a time_limit the OMPL planner needs an iterations budget")
     h, dth = lattice_resolution(scene, resolution)
     cert = SegmentCertifier(scene, threads, min_fraction)
     depth0 = cert.depth(q0.reshape(1, 3))[0]
@@ -218,7 +225,8 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
     best = EscapePath(upper=None, path=q0.reshape(1, 3).copy(), found=False, expanded=0, seconds=0.0,
                       resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - 1e-9)))))
     if planner in ("auto", "deterministic", "slices") and FreeSliceGraph.too_large(scene) is None:
-        routed = slice_escape(scene, q0, time_limit if planner == "slices" else 0.5 * time_limit, threads=threads,
+        budget = time_limit if planner == "slices" else 0.5 * time_limit
+        routed = slice_escape(scene, q0, None if math.isinf(budget) else budget, threads=threads,
                               good_enough=good_enough, certifier=cert)
         if routed.found:
             best = replace(best, upper=routed.upper, path=routed.path, found=True, method=routed.method,
@@ -226,7 +234,8 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
         if planner == "slices" or (routed.found and _meets(routed.upper, good_enough)):
             return replace(best, seconds=time.perf_counter() - t_start, evaluated=cert.evaluated, passes=0)
     now = time.perf_counter()
-    lattice_deadline = now + (0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0) * (deadline - now)
+    share = 0.0 if planner == "ompl" else 0.5 if use_ompl else 1.0
+    lattice_deadline = now if share == 0.0 else now + share * (deadline - now)   # (inf without a clock)
     expanded, passes, exhausted = 0, 0, True
     for level in range(refinements + 1):
         scale = 0.5 ** level
@@ -257,8 +266,10 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
         if best.found and good_enough is None:
             break  # the default: refine only to find a path at all
     if use_ompl and deadline - time.perf_counter() > 0.1 and not (best.found and _meets(best.upper, good_enough)):
-        plan = plan_escape(scene, q0, deadline - time.perf_counter(), threads=threads, good_enough=good_enough,
-                           certifier=cert, lower=lower if lower is not None and math.isfinite(lower) else None)
+        left = deadline - time.perf_counter()
+        plan = plan_escape(scene, q0, None if math.isinf(left) else left, threads=threads, good_enough=good_enough,
+                           certifier=cert, lower=lower if lower is not None and math.isfinite(lower) else None,
+                           iterations=iterations)
         if plan.found and plan.upper is not None and (
                 not best.found or best.upper is None or plan.upper < best.upper):  # keep the better
             best = replace(best, upper=plan.upper, path=plan.path, found=True, method=plan.method,

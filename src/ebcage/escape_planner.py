@@ -23,15 +23,17 @@ no proof that no path exists there: the bisection only narrows the upper bound.
 Randomness: the samplers here use NumPy's generator seeded with ``seed`` and OMPL's is
 seeded by ``ompl.util.RNG.setSeed(seed + 1)`` before each call (repeated calls with one seed
 gave the same paths, in one process and across processes); a planning attempt still ends at
-a time limit, so a much slower or faster machine can end one elsewhere.
+a time limit, so a much slower or faster machine can end one elsewhere.  With a count budget
+(``iterations``) no clock is read: PRM's roadmap grows by counted milestones in this thread,
+every draw from the seeded sampler, so the result is the same on any machine.
 
 Examples
 --------
 >>> import ebcage
 >>> scene = ebcage.library.scenes.load("cup")
->>> res = plan_escape(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0), time_limit=0.8)
+>>> res = plan_escape(scene, (0.0, 0.05 * np.cos(np.pi / 32), 0.0), time_limit=None, iterations=32)
 >>> res.found, bool(res.upper >= 9.81 * 0.06), res.method  # u* = m g 0.06 (exact)
-(True, True, 'ompl(RRTConnect, level bisection)')
+(True, True, 'ompl(PRM, level bisection)')
 """
 
 from __future__ import annotations
@@ -56,8 +58,9 @@ PLANNERS = ("auto", "RRTConnect", "PRM", "RRTstar", "BITstar")
 # Angles tried for the part's width across a gap, and deepest bisection of one motion.
 _ANGLES = 1440
 _MAX_DEPTH = 16
-# Shortest time given to one level after the first success (seconds).
+# Shortest time given to one level after the first success (seconds); most levels tried.
 _MIN_ATTEMPT = 0.25
+_MAX_LEVELS = 40
 
 
 @dataclass(frozen=True)
@@ -297,8 +300,13 @@ def _goals(search: LatticeEscapeSearch, gaps: List[Gap], theta0: float, offset: 
 
 
 def _plan_level(problem: _Problem, start: np.ndarray, goals: np.ndarray, name: str, seconds: float,
-                reach: float) -> Optional[np.ndarray]:
-    """One OMPL query at the problem's level: the simplified path (angles unwrapped) or None."""
+                reach: float, milestones: Optional[int] = None) -> Optional[np.ndarray]:
+    """One OMPL query at the problem's level: the simplified path (angles unwrapped) or None.
+
+    With ``milestones`` (a count budget) the query is PRM's roadmap grown by that many
+    milestones at most, in chunks, with a roadmap search after each (see :func:`_roadmap_path`):
+    deterministic per seed, whatever the machine's speed.
+    """
     ob, og, _ = _ompl()
     motions_cls, sampler_cls = _classes(ob)
     space = ob.SE2StateSpace()
@@ -336,6 +344,8 @@ def _plan_level(problem: _Problem, start: np.ndarray, goals: np.ndarray, name: s
         planner.setRange(0.45 * reach)
     planner.setProblemDefinition(pdef)
     planner.setup()
+    if milestones is not None:
+        return _roadmap_path(ob, si, planner, problem, start, milestones)
     planner.solve(float(seconds))
     if not pdef.hasExactSolution():
         return None
@@ -348,10 +358,80 @@ def _plan_level(problem: _Problem, start: np.ndarray, goals: np.ndarray, name: s
     return np.array(out)
 
 
-def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, planner: str = "auto",
+#: Milestones added to the roadmap between two searches of it (count budgets).
+_CHUNK = 64
+
+
+def _roadmap_path(ob: Any, si: Any, planner: Any, problem: _Problem, start: np.ndarray,
+                  milestones: int) -> Optional[np.ndarray]:
+    """PRM driven by counts: ``solve(0)`` puts the start and the goal in the roadmap, then the
+    roadmap grows (PRM's own ``growRoadmap``, in this thread: every draw is the problem's
+    seeded sampler, every edge its certified motion) by ``_CHUNK`` milestones at a time until
+    ``milestones``; after each chunk the shortest roadmap path from the start to the goal, if
+    any, is shortcut greedily (certified motions) and returned.  No clock, no second thread.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+    problem.step *= 4.0                      # PRM joins k nearest milestones: let it join farther ones
+    planner.solve(0.0)                       # adds start and goal, grows nothing
+    target = 0
+    while target < milestones:
+        target = min(milestones, target + _CHUNK)
+        planner.growRoadmapPtc(ob.PlannerTerminationCondition(lambda: planner.milestoneCount() >= target + 2))
+        data = ob.PlannerData(si)
+        planner.getPlannerData(data)
+        n = data.numVertices()
+        if not (data.numStartVertices() and data.numGoalVertices()):
+            return None
+        q = np.array([[st.getX(), st.getY(), st.getYaw()] for st in
+                      (data.getVertex(i).getState() for i in range(n))])
+        rows = [(i, j) for i in range(n) for j in data.getEdges(i)]
+        if not rows:
+            continue
+        u, v = np.array(rows).T
+        length = problem.cert.length(q[u], _unwrapped(q[u], q[v])) + 1e-12
+        graph = coo_matrix((length, (u, v)), shape=(n, n)).tocsr()
+        first, goal = int(data.getStartIndex(0)), int(data.getGoalIndex(0))
+        _, pred = dijkstra(graph, directed=False, indices=first, return_predecessors=True)
+        if pred[goal] < 0:
+            continue
+        chain = [goal]
+        while chain[-1] != first:
+            chain.append(int(pred[chain[-1]]))
+        path = [start.astype(float)]
+        for k in chain[::-1][1:]:
+            path.append(_unwrapped(path[-1][None], q[k][None])[0])
+        return _shortcut(problem, np.array(path))
+    return None
+
+
+def _unwrapped(ref: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``q`` with its angles moved by whole turns to within pi of ``ref``'s (OMPL's shorter arc)."""
+    out = np.array(q, float)
+    out[:, 2] = ref[:, 2] + np.mod(out[:, 2] - ref[:, 2] + math.pi, 2.0 * math.pi) - math.pi
+    return out
+
+
+def _shortcut(problem: _Problem, path: np.ndarray, tries: int = 8) -> np.ndarray:
+    """Greedy, deterministic shortcuts: from each kept pose, the farthest of the next ``tries``
+    poses reachable by one certified motion.
+    """
+    out, i = [path[0]], 0
+    while i < len(path) - 1:
+        nxt = i + 1
+        for j in range(min(len(path) - 1, i + tries), i + 1, -1):
+            if problem.motion(path[i], path[j]):
+                nxt = j
+                break
+        out.append(path[nxt])
+        i = nxt
+    return np.array(out)
+
+
+def plan_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 20.0, *, planner: str = "auto",
                 seed: int = 0, margin: Optional[float] = None, threads: int = 0, lower: Optional[float] = None,
                 good_enough: Optional[float] = None, tolerance: float = 0.02,
-                certifier: Optional[SegmentCertifier] = None) -> PlannedEscape:
+                certifier: Optional[SegmentCertifier] = None, iterations: Optional[int] = None) -> PlannedEscape:
     """Certified escape path planned with OMPL, by bisection on the energy level.
 
     Parameters
@@ -359,8 +439,8 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
     scene : Scene
     pose : sequence of 3 floats
         Collision-free start pose (touching is allowed).
-    time_limit : float
-        Wall-clock budget (seconds) of all planning attempts.
+    time_limit : float or None
+        Wall-clock budget (seconds) of all planning attempts; None: none (with ``iterations``).
     planner : str
         One of :data:`PLANNERS`; ``"auto"``: PRM sampling along narrow gaps when the gripper
         has any (:func:`narrow_gaps`), else RRTConnect.
@@ -378,6 +458,12 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
         Stop once the bisection's bracket is below this fraction of the upper bound.
     certifier : SegmentCertifier, optional
         Share a certifier (and its evaluation count) with a caller.
+    iterations : int, optional
+        A count budget instead of the clock: each level grows PRM's roadmap (with the gap
+        sampling) by at most this many milestones (twice, then four times as many on the
+        retries of a level above ``lower``), at most 40 levels, and the path is shortcut
+        without OMPL's timed simplifier; deterministic per seed.  ``time_limit`` still stops
+        between levels if given.
 
     Returns
     -------
@@ -393,7 +479,11 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
     t0 = time.perf_counter()
     check_instance(scene, "scene", Scene, "an ebcage.Scene")
     q0 = check_pose(pose)
-    time_limit = check_number(time_limit, "time_limit", positive=True)
+    if iterations is not None:
+        iterations = check_int(iterations, "iterations", 1)
+    if time_limit is None and iterations is None:
+        raise ParameterError("plan_escape: give a time_limit or an iterations budget")
+    time_limit = math.inf if time_limit is None else check_number(time_limit, "time_limit", positive=True)
     planner = check_choice(planner, "planner", PLANNERS)
     seed = check_int(seed, "seed", 0)
     threads = check_int(threads, "threads", 0)
@@ -408,7 +498,10 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
     cert, grad, p0, search = st.cert, st.grad, st.p0, st.search
     deadline = t0 + time_limit
     gaps = narrow_gaps(scene, margin)
-    name = ("PRM" if gaps else "RRTConnect") if planner == "auto" else planner
+    # counts drive PRM's roadmap growth (the other planners' loops watch the clock)
+    name = ("PRM" if gaps or iterations else "RRTConnect") if planner == "auto" else planner
+    if iterations is not None and name != "PRM":
+        raise ParameterError(f"plan_escape: an iterations budget needs planner 'PRM' or 'auto', not {name!r}")
     method = f"ompl({name}{'+gaps' if gaps else ''}, level bisection)"
     start = q0 if cert.clearance(q0[None])[0] >= margin else cert.lift_off(q0, grad, margin)
     if start is None:
@@ -429,8 +522,9 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
     retries, boost = 0, 1.0  # with a certified lower bound, a failed level is tried again, longer
     while True:
         left = deadline - time.perf_counter()
-        if left <= 0.05 or (best is not None and (min(upper - e_low, step * upper) <= tolerance * upper or
-                                                   (good_enough is not None and upper <= good_enough))):
+        if left <= 0.05 or len(levels) >= _MAX_LEVELS or (best is not None and (
+                min(upper - e_low, step * upper) <= tolerance * upper or
+                (good_enough is not None and upper <= good_enough))):
             break
         # below the best path, by ``step`` (halved after a failure), or midway to the lower bound
         E = e_top if best is None else max(0.5 * (e_low + upper), (1.0 - step) * upper)
@@ -443,7 +537,8 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: float = 20.0, *, plan
             else:  # lower levels are harder: a few times the first success, at most 20 % of what is left
                 share = min(0.5 * left, boost * min(0.2 * left, max(_MIN_ATTEMPT, 4.0 * t_found)))
             t_level = time.perf_counter()
-            path = _plan_level(problem, start, goals, name, max(0.05, share), reach)
+            path = _plan_level(problem, start, goals, name, max(0.05, share), reach,
+                               None if iterations is None else int(boost * iterations))
             if path is not None:
                 path = np.vstack([q0, path]) if start is not q0 else path
                 if not certify_path(cert, path, 0.5 * margin).all():

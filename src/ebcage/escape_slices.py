@@ -64,7 +64,7 @@ def slab_edges(slabs: int, zero: ArrayLike) -> np.ndarray:
     return out
 
 
-def slice_escape(scene: Scene, pose: ArrayLike, time_limit: float = 10.0, *, slabs: int = DEFAULT_SLABS,
+def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10.0, *, slabs: int = DEFAULT_SLABS,
                  rounds: int = 64, clearance: Optional[float] = None, threads: int = 0,
                  good_enough: Optional[float] = None, certifier: Optional[SegmentCertifier] = None
                  ) -> PlannedEscape:
@@ -75,8 +75,9 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: float = 10.0, *, sla
     scene : Scene
     pose : sequence of 3 floats
         Collision-free start pose (touching is allowed).
-    time_limit : float
-        Wall-clock budget (seconds); checked between rounds.
+    time_limit : float or None
+        Wall-clock budget (seconds); checked between rounds.  None: only ``rounds`` (and the
+        stall rules) end the search, deterministically.
     slabs : int
         Equal slabs of the first route (at least 8).
     rounds : int
@@ -104,7 +105,7 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: float = 10.0, *, sla
     t0 = time.perf_counter()
     check_instance(scene, "scene", Scene, "an ebcage.Scene")
     q0 = check_pose(pose)
-    time_limit = check_number(time_limit, "time_limit", positive=True)
+    time_limit = math.inf if time_limit is None else check_number(time_limit, "time_limit", positive=True)
     slabs = check_int(slabs, "slabs", 8, 20_000)
     rounds = check_int(rounds, "rounds", 0, 256)
     threads = check_int(threads, "threads", 0)
