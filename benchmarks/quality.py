@@ -12,6 +12,11 @@ best cage's pose: (upper - lower) / lower, at least (upper - lower) / u*.  For t
 the secondary (ledge) cage is also compared with what ``analyze`` certifies at its pose from the
 same complex.
 
+Each row ends with the run's time over CGAL's regular triangulation of its own lifted set in
+the same run (``x tri``) and the seconds of each stage (sampling, triangulation, alpha,
+filtration, persistence, extraction, slices), so that a loaded machine's figures can still be
+read as proportions.
+
 Run: ``python -m benchmarks.quality [--samples 50000,200000] [--scenes cup,comb] [--seeds 0] [--modes default]``.
 Prints a table; it is not a timed test.
 """
@@ -49,13 +54,22 @@ def reference(scene, level, pose, time_limit: float, lower: float) -> "tuple[Opt
 
 
 MODES = {"complex": dict(slices=0), "default": {}, "refine": dict(slices=0)}
+STAGES = ("sampling", "triangulation", "alpha", "filtration", "persistence", "extraction", "slices")
+
+
+def stages(timings: dict, total: float) -> str:
+    """The run over its triangulation, and each stage's seconds."""
+    tri = timings.get("triangulation", 0.0)
+    ratio = f"x{total / tri:.1f}" if tri > 0 else "x n/a"
+    return ratio + " " + "/".join(f"{timings.get(k, 0.0):.2f}" for k in STAGES)
 
 
 def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, share: float,
         time_limit: float, modes: List[str]) -> None:
     print(f"{'scene':13s} {'mode':9s} {'samples':>8s} {'seed':>4s} {'colliding':>9s} {'seconds':>8s} "
           f"{'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s} {'gap':>6s}  reference from; gap: "
-          f"(upper - lower) / lower of `analyze` at its defaults, at the best pose")
+          f"(upper - lower) / lower of `analyze` at its defaults, at the best pose; x tri; stages "
+          f"({', '.join(STAGES)})")
     for name in names:
         scene, level = Q.BUILDERS[name]()
         for n in budgets:
@@ -69,15 +83,17 @@ def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, sha
                     dt = time.perf_counter() - t0
                     b = res.best
                     head = f"{name:13s} {label:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f}"
+                    times = stages(res.timings, dt)
                     if b is None or b.complete:
-                        print(f"{head} {'none' if b is None else 'complete':>10s}", flush=True)
+                        print(f"{head} {'none' if b is None else 'complete':>10s}  {times}", flush=True)
                         continue
                     ref, src = reference(scene, level, b.pose, time_limit, b.energy)
                     ratio = f"{b.energy / ref:6.3f}" if ref else "   n/a"
                     refs = f"{ref:10.4g}" if ref else f"{'n/a':>10s}"
                     a = analyze(scene, b.pose, cage_complex=cc)
                     gap = f"{(a.upper - a.lower) / a.lower:6.1%}" if a.upper is not None and a.lower > 0 else "   n/a"
-                    print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s} {gap}  {src}", flush=True)
+                    print(f"{head} {b.energy:10.4g} {refs} {ratio} {b.certified_by:>8s} {gap}  {src}; {times}",
+                          flush=True)
                     if name == "v-nested":
                         pocket = [c for c in res.cages if c.pose[1] > 0.06 and c.pose[0] < 0]
                         for c in pocket[:1]:

@@ -135,6 +135,57 @@ def v_nested(sides: int = 16, radius: float = 0.012) -> Tuple[Scene, Level]:
     return s, None
 
 
+def needle_trough(length: float = 0.2, width: float = 0.003, inner: float = 0.21, wall: float = 0.015,
+                  t: float = 0.01) -> Tuple[Scene, Level]:
+    """A 200 x 3 mm needle lying in a trough 210 mm wide with 15 mm walls (gravity; issue 24):
+    the free space at its rest is a thin sliver in (x, theta).  From any free pose inside the
+    trough it escapes by rising straight up (its extent along x does not change) until its
+    lowest point clears the walls, then sliding out over them: u* = m g 0.015 from the rest."""
+    grip = (rectangle(-inner / 2 - t, -t, inner / 2 + t, 0.0), rectangle(-inner / 2 - t, 0.0, -inner / 2, wall),
+            rectangle(inner / 2, 0.0, inner / 2 + t, wall))
+    s = Scene(polygon=rectangle(-length / 2, 0.0, length / 2, width), gripper=grip,
+              potential=Potential("gravity"), name="needle-trough")
+    def level(q: np.ndarray) -> Optional[float]:
+        at = s.object_at(q)
+        inside = at[:, 0].min() > -inner / 2 and at[:, 0].max() < inner / 2 and at[:, 1].min() >= 0.0
+        if not inside and at[:, 1].min() < wall:
+            return None
+        return s.mass * 9.81 * (q[1] + max(0.0, wall - at[:, 1].min()))
+    return s, level
+
+
+def comb_push(slope: float = 0.4) -> Tuple[Scene, Level]:
+    """The comb in a comb pushed obliquely (direction (slope, 1), F = 1; issue 24).  With its
+    teeth upright (theta = 0) it escapes straight up until they clear the gripper's, then
+    sideways against the push's x part: level F v . (x, max(y, y_rest + depth)) (the straight
+    path up of the gravity comb's level)."""
+    s, _ = comb()
+    d = np.array([slope, 1.0]) / np.hypot(slope, 1.0)
+    s = s.with_potential(Potential("push", direction=tuple(d), force=1.0))
+    top = s.centroid[1] + 0.02
+
+    return s, lambda q: float(d[0] * q[0] + d[1] * max(q[1], top))
+
+
+def tight_box(a: float = 0.04, b: float = 0.02, clearance: float = 0.00002, t: float = 0.01
+              ) -> Tuple[Scene, Level]:
+    """A 40 x 20 mm rectangle in a closed box 0.02 mm larger on every side: a complete cage whose
+    rotation is bounded to a fraction of a degree (issue 24)."""
+    A, B = a / 2 + clearance, b / 2 + clearance
+    grip = (rectangle(-A - t, -B - t, A + t, -B), rectangle(-A - t, B, A + t, B + t),
+            rectangle(-A - t, -B, -A, B), rectangle(A, -B, A + t, B))
+    return Scene(polygon=rectangle(-a / 2, -b / 2, a / 2, b / 2), gripper=grip, potential=Potential("gravity"),
+                 name="tight-box"), None
+
+
+def needle_slot() -> Tuple[Scene, Level]:
+    """A 100 x 1 mm needle in the slot-bar's box whose floor slot is 1.02 mm wide (issue 24):
+    u* in [0.475, 0.486] J from its rest."""
+    s, _ = slot_bar(length=0.1, width=0.001, extra=0.00002)
+    return Scene(s.polygon, s.gripper, s.potential, s.mass, "needle-slot"), None
+
+
 BUILDERS: Dict[str, Callable[[], Tuple[Scene, Level]]] = {
     "cup": cup, "fingers-palm": fingers_palm, "comb": comb, "slot-bar": slot_bar,
-    "t-slot": t_rotated_slot, "v-nested": v_nested}
+    "t-slot": t_rotated_slot, "v-nested": v_nested, "needle-trough": needle_trough, "comb-push": comb_push,
+    "tight-box": tight_box, "needle-slot": needle_slot}

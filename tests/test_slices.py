@@ -77,7 +77,7 @@ def test_cup_bounds_are_sound_and_tight():
     assert g.lower_bound(rest)[0] >= 0.98 * s.mass * 9.81 * H
 
 
-@pytest.mark.parametrize("name", ["fingers-palm", "comb", "t-slot"])
+@pytest.mark.parametrize("name", ["fingers-palm", "comb", "t-slot", "needle-trough", "comb-push"])
 def test_bounds_stay_below_explicit_escape_paths(name):
     # the quality scenes' closed-form levels are potentials of explicit escape paths
     scene, level = BUILDERS[name]()

@@ -8,6 +8,7 @@ queries reuse it.
 from __future__ import annotations
 
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
@@ -66,6 +67,13 @@ class CageComplex:
         if progress is not None and not callable(progress):
             raise ParameterError(f"progress must be callable (stage, seconds), got {type(progress).__name__}")
         self.timings: Dict[str, float] = {}
+        # the slices do not depend on the samples: build them in a thread while the complex is
+        # sampled and triangulated (GEOS and the core release the GIL)
+        self._slices_ahead: Optional[Future] = None
+        if opts.slices and SliceGraph.too_large(scene) is None:
+            pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
+            self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices)
+            pool.shutdown(wait=False)
         say = progress or (lambda stage, seconds: None)
         limit = opts.memory_limit
         copies = self.copies
@@ -395,8 +403,15 @@ class CageComplex:
         """
         if self.options.slices == 0 or SliceGraph.too_large(self.scene if scene is None else scene):
             return None
-        scene = self.scene if scene is None else scene
-        graph = SliceGraph(scene, self.options.slices)
+        if scene is self.scene:
+            scene = None
+        ahead, self._slices_ahead = self._slices_ahead, None
+        if ahead is not None and scene is None:
+            graph, self.timings["slices_ahead"] = ahead.result()
+        else:
+            if ahead is not None:     # another potential: the thread's slabs are in the cache
+                ahead.result()
+            graph = SliceGraph(self.scene if scene is None else scene, self.options.slices)
         if poses is not None and len(poses) and self.options.slice_rounds:
             graph = graph.refined_for(poses, self.options.slice_rounds)
         return graph
@@ -446,6 +461,8 @@ class CageComplex:
         order = sorted(range(len(out)), key=lambda k: (-out[k].energy, k))
         stats = {"slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added,
                  "slice_raised": int(sum(c.certified_by == "slices" for c in out[:len(cages)]))}
+        if graph.simplified:   # inner approximations beyond the size limits (sound)
+            stats["slices_simplified"] = graph.simplified
         return [out[k] for k in order], rows[order], stats
 
     def cages(self, scene: Optional[Scene] = None, threshold: float = 0.0, rule: Optional[str] = None,
@@ -479,7 +496,9 @@ class CageComplex:
         if "refinement" in self.timings:  # the earlier passes and rounds, rebuilds included
             timings["refinement"] = self.timings["refinement"]
         if self.options.slices:
-            timings["slices"] = t_slices
+            timings["slices"] = t_slices      # what the slices added after the complex (waiting included)
+            if "slices_ahead" in self.timings:   # the first graph's own seconds, in its thread
+                timings["slices_thread"] = self.timings["slices_ahead"]
         timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction + t_slices
         stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
                      complete_voids=int(np.count_nonzero(pairs.complete)), **slice_stats)
@@ -492,6 +511,12 @@ class CageComplex:
             if self.refinement and scene is self.scene and rule == self.options.filtration else []
         return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int), history=history)
+
+
+def _timed_slices(scene: Scene, slabs: int) -> Tuple[SliceGraph, float]:
+    t0 = time.perf_counter()
+    graph = SliceGraph(scene, slabs)
+    return graph, time.perf_counter() - t0
 
 
 def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, threshold: float = 0.0,

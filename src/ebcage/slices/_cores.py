@@ -7,7 +7,7 @@ from typing import List, Tuple
 
 import numpy as np
 
-__all__ = ["rotate_copies", "convex_cores", "eroded", "polygon_rings", "is_convex"]
+__all__ = ["rotate_copies", "convex_cores", "eroded", "polygon_rings", "is_convex", "inner_polygon", "vertex_count"]
 
 # Chord sagitta of GEOS's round joins (16 segments a quarter circle): eroding by r / cos(pi / 64)
 # keeps every chord of the eroded outline at least r from the part's boundary.
@@ -121,3 +121,32 @@ def eroded(cores: np.ndarray, need: np.ndarray, margin: float) -> np.ndarray:
         bad = ~ok
         mitred[bad] = shapely.buffer(cores[bad], -need[bad] * _ARC, quad_segs=16)
     return mitred
+
+
+def vertex_count(geom) -> int:
+    """Vertices of a (multi)polygon's rings, without their closing repeats."""
+    import shapely
+    parts = shapely.get_parts(geom)
+    return int(shapely.get_num_coordinates(geom)) - int(len(parts) + np.sum(shapely.get_num_interior_rings(parts)))
+
+
+def inner_polygon(poly, budget: int):
+    """A (multi)polygon inside ``poly`` (holes included) with at most about ``budget`` vertices,
+    or None: GEOS's mitred inward offset by t, then Douglas-Peucker with tolerance t (whose
+    outline stays within t of the offset's, so inside ``poly``), t grown until the budget is met;
+    the containment is checked with GEOS's exact ``covers`` predicate, never assumed.  Lower
+    bounds computed with it are lower bounds for ``poly`` (a smaller part adds free space).
+    """
+    import shapely
+    if vertex_count(poly) <= budget:
+        return poly
+    x0, y0, x1, y1 = poly.bounds
+    tol = 1e-3 * max(x1 - x0, y1 - y0)
+    for _ in range(24):
+        inner = shapely.simplify(shapely.buffer(poly, -tol, join_style="mitre", mitre_limit=2.0), tol,
+                                 preserve_topology=True)
+        if not inner.is_empty and inner.is_valid and vertex_count(inner) <= budget \
+                and poly.covers(inner):
+            return inner
+        tol *= 1.5
+    return None

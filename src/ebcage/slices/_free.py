@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from .._checks import check_number
 from ..errors import ParameterError
-from ._graph import SliceGraph, _Slab, convex_hulls
+from ._graph import SliceGraph, _Shapes, _Slab, convex_hulls
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
@@ -70,6 +70,7 @@ class FreeSliceGraph(SliceGraph):
     """
 
     _zero_width = True
+    _exact_search = False               # no voids are read from these
 
     def __init__(self, scene: "Scene", slabs: "int | ArrayLike", clearance: float,
                  _cache: Optional[Dict] = None):
@@ -85,6 +86,12 @@ class FreeSliceGraph(SliceGraph):
     @staticmethod
     def _part_pieces(scene: "Scene") -> List[np.ndarray]:
         return scene.object_pieces
+
+    @classmethod
+    def _shapes_of(cls, scene: "Scene") -> _Shapes:
+        import shapely  # never simplified: routes are certified against the truth
+        return _Shapes(shapely.Polygon(scene.local_polygon, list(scene.local_holes)), scene.object_pieces,
+                       scene.gripper_pieces)
 
     def _fallback(self) -> object:
         import shapely

@@ -8,7 +8,7 @@ import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, TypeVar
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Tuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -16,10 +16,10 @@ from numpy.typing import ArrayLike
 from .. import _core
 from .._checks import check_int, check_poses
 from ..errors import ParameterError, SoundnessError
-from ..geometry import convex_pieces_with_holes
+from ..geometry import convex_pieces_with_holes, pack_pieces
 from ..options import MAX_SLABS, ComplexOptions
 from ..persistence import VoidPairs, extract
-from ._cores import convex_cores, eroded, is_convex, polygon_rings, rotate_copies
+from ._cores import convex_cores, eroded, inner_polygon, is_convex, polygon_rings, rotate_copies, vertex_count
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
@@ -33,9 +33,65 @@ __all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "M
 DEFAULT_SLABS = ComplexOptions.slices
 DEFAULT_SUB = 8
 NONCONVEX_SUB = 2
-#: Beyond these the synthesis skips the slices (and says so in ``stats``).
+#: Beyond these the lower-bound slices use inner approximations: of the part (at most
+#: PART_BUDGET vertices) when it has more than MAX_PART_VERTICES, and of each gripper polygon of
+#: more than GRIPPER_BUDGET vertices when the pairs of convex pieces exceed MAX_PIECE_PAIRS.  The
+#: synthesis skips the slices (and says so in ``stats``) only if they are still beyond both.
 MAX_PART_VERTICES = 400
 MAX_PIECE_PAIRS = 1000
+PART_BUDGET = 160
+GRIPPER_BUDGET = 64
+_SHAPES: "OrderedDict[Tuple, _Shapes]" = OrderedDict()
+
+
+@dataclass(frozen=True)
+class _Shapes:
+    """The polygons a slice graph uses, in the part's frame and the gripper's: the part (shapely),
+    its convex pieces, the gripper's convex pieces, and what was simplified (None: nothing).
+    """
+
+    part: object
+    part_pieces: List[np.ndarray]
+    gripper_pieces: List[np.ndarray]
+    simplified: Optional[str] = None
+
+
+def slice_shapes(scene: "Scene") -> _Shapes:
+    """The scene's own polygons, or inner approximations of them beyond the limits above (sound:
+    a part and a gripper inside the real ones only add free space; cached for the last few).
+    """
+    import shapely
+    key = (scene.local_polygon.tobytes(), tuple(h.tobytes() for h in scene.local_holes),
+           tuple(g.tobytes() for g in scene.gripper), tuple(h.tobytes() for gh in scene.gripper_holes for h in gh))
+    with _CACHE_LOCK:
+        if key in _SHAPES:
+            return _SHAPES[key]
+    part = shapely.Polygon(scene.local_polygon, list(scene.local_holes))
+    part_pieces, notes = scene._own_object_pieces, []
+    n = vertex_count(part)
+    if n > MAX_PART_VERTICES:
+        inner = inner_polygon(part, PART_BUDGET)
+        if inner is not None:
+            part = inner
+            part_pieces = [p for shell, holes in polygon_rings(inner) for p in convex_pieces_with_holes(shell, holes)]
+            notes.append(f"part {n} -> {vertex_count(inner)} vertices")
+    grip = scene._own_gripper_pieces
+    if len(part_pieces) * len(grip) > MAX_PIECE_PAIRS:
+        grip = []
+        for i, (g, gh, tiling) in enumerate(zip(scene.gripper, scene.gripper_holes, scene._own_gripper_tilings)):
+            poly = shapely.Polygon(g, list(gh))
+            inner = inner_polygon(poly, GRIPPER_BUDGET) if len(tiling) > 1 else None
+            if inner is None or inner is poly:
+                grip += tiling
+                continue
+            grip += [p for shell, holes in polygon_rings(inner) for p in convex_pieces_with_holes(shell, holes)]
+            notes.append(f"gripper polygon {i} {vertex_count(poly)} -> {vertex_count(inner)} vertices")
+    out = _Shapes(part, part_pieces, grip, "; ".join(notes) or None)
+    with _CACHE_LOCK:
+        _SHAPES[key] = out
+        while len(_SHAPES) > _CACHE_SCENES:
+            _SHAPES.popitem(last=False)
+    return out
 _CACHE_LOCK = threading.Lock()
 # Slabs and seams of the last few geometries, so that other potentials (push sweeps), other
 # seeds and refinement rounds of the same part and gripper reuse them.
@@ -105,7 +161,7 @@ class _Slab:
         return p[inside], t[inside]
 
 
-def _witnesses(slabs: List[_Slab], scene: "Scene") -> None:
+def _witnesses(slabs: List[_Slab], collision_free: Callable[[np.ndarray], np.ndarray]) -> None:
     """Each slab's candidate poses strictly inside its triangles, tested exactly (all slabs in
     one query): near each corner (the lowest one is the void's best pose for any potential) and
     the centre at the slab's middle angle; only triangles with none free try the others
@@ -127,7 +183,7 @@ def _witnesses(slabs: List[_Slab], scene: "Scene") -> None:
             break
         q = np.concatenate([np.column_stack([p[todo], t[todo]]) for p, t in batch])
         owner = np.tile(todo, len(batch))
-        free = scene.collision_free(q)
+        free = collision_free(q)
         found_q.append(q[free])
         found_t.append(owner[free])
         todo = np.setdiff1d(todo, owner[free])
@@ -185,9 +241,14 @@ class SliceGraph:
                  margin: Optional[float] = None, _cache: Optional[Dict[Tuple[Any, ...], Any]] = None):
         import shapely
         self.scene = scene
-        convex_part = not len(scene.holes) and len(scene._own_object_pieces) == 1
+        shapes = self._shapes_of(scene)
+        self.simplified = shapes.simplified
+        self._packed_inner: Optional[Tuple[np.ndarray, ...]] = None
+        self._part_list = shapes.part_pieces
+        convex_part = shapes.part.geom_type == "Polygon" and not len(shapes.part.interiors) \
+            and len(shapes.part_pieces) == 1
         # a convex part's cores are half-plane intersections (exact erosion, no GEOS overlay)
-        self._convex = scene._own_object_pieces[0] if convex_part else None
+        self._convex = np.asarray(shapes.part_pieces[0], float) if convex_part else None
         self.sub = (DEFAULT_SUB if convex_part else NONCONVEX_SUB) if sub is None else check_int(sub, "sub", 1, 64)
         if np.ndim(slabs) == 0:
             k = check_int(slabs, "slabs", 1, MAX_SLABS)
@@ -198,10 +259,12 @@ class SliceGraph:
                     or np.any(np.diff(edges) < 0.0) or (not self._zero_width and np.any(np.diff(edges) == 0.0)):
                 raise ParameterError("slabs must be a count or increasing edges from 0 to 2 pi")
         self.edges = edges
-        # a simplified scene's own polygons lie inside the originals: sound, and far fewer vertices
-        self._part = shapely.Polygon(scene.local_polygon, list(scene.local_holes))
+        # a simplified scene's own polygons lie inside the originals: sound, and far fewer
+        # vertices; so do the inner approximations beyond the limits (the erosion keeps the
+        # true part's reach rho, which bounds the smaller part's)
+        self._part = shapes.part
         self._rho = float(scene.rho)
-        self._gripper = [np.asarray(p, float) for p in self._gripper_pieces(scene)]
+        self._gripper = [np.asarray(p, float) for p in shapes.gripper_pieces]
         true = scene.original if scene.original is not None else scene
         pts = np.concatenate(true.gripper + scene.gripper)
         grow = 2.0 * self._rho + 1e-3 * float(np.ptp(pts, axis=0).max())
@@ -225,6 +288,11 @@ class SliceGraph:
     def _part_pieces(scene: "Scene") -> List[np.ndarray]:
         return scene._own_object_pieces
 
+    @classmethod
+    def _shapes_of(cls, scene: "Scene") -> _Shapes:
+        """The polygons this graph uses (:func:`slice_shapes`)."""
+        return slice_shapes(scene)
+
     def _fallback(self) -> object:
         """What replaces a slice whose triangles do not cover it: the box holds every free point."""
         return self._box
@@ -234,11 +302,13 @@ class SliceGraph:
         """Why the slices would be slow for this scene (None: they are not): the Minkowski sums
         per slab grow with the part's and the gripper's convex pieces.
         """
-        pieces = len(cls._part_pieces(scene)) * len(cls._gripper_pieces(scene))
-        vertices = len(scene.polygon) + sum(len(h) for h in scene.holes)
+        shapes = cls._shapes_of(scene)
+        pieces = len(shapes.part_pieces) * len(shapes.gripper_pieces)
+        vertices = vertex_count(shapes.part)
         if vertices > MAX_PART_VERTICES or pieces > MAX_PIECE_PAIRS:
             return (f"the part has {vertices} vertices and {pieces} pairs of convex pieces with the gripper "
-                    f"(at most {MAX_PART_VERTICES} and {MAX_PIECE_PAIRS}): simplify it")
+                    f"(at most {MAX_PART_VERTICES} and {MAX_PIECE_PAIRS}"
+                    f"{', after inner approximation' if shapes.simplified else ''}): simplify it")
         return None
 
     def _cache_key(self) -> Tuple:
@@ -317,7 +387,21 @@ class SliceGraph:
 
     def _finish_slabs(self, made: List[_Slab]) -> None:
         """Per slab, its collision-free candidate poses (the voids' witnesses)."""
-        _witnesses(made, self.scene)
+        _witnesses(made, self._collision_free)
+
+    def _collision_free(self, q: np.ndarray) -> np.ndarray:
+        """The scene's exact test, after a cheap one where the slices use inner approximations:
+        a pose at which the smaller polygons overlap is in collision.
+        """
+        if self.simplified is None:
+            return self.scene.collision_free(q)
+        if self._packed_inner is None:
+            self._packed_inner = pack_pieces(self._part_list) + pack_pieces(self._gripper)
+        free = _core.penetration_depth(*self._packed_inner, np.ascontiguousarray(q, float), 0) <= 0.0
+        idx = np.flatnonzero(free)
+        if len(idx):
+            free[idx] = self.scene.collision_free(q[idx])
+        return free
 
     def _build_seams(self) -> List[Optional[_Seam]]:
         """The seam after each slab (None for a single slab: it meets itself)."""
@@ -411,26 +495,130 @@ class SliceGraph:
         edge_other = np.concatenate(dst).astype(np.int32)
         # an edge opens at the higher of its ends (the core raises it to its nodes' values)
         edge_value = np.full(len(edge_node), -np.inf)
-        # per node: the lowest collision-free candidate pose of its triangles (those it is lowest of)
-        cand = np.full(n_nodes, np.inf)
-        self.node_pose = np.full((n_nodes, 3), np.nan)
-        wq = np.concatenate([sl.witness for sl in slabs])
-        owner = low[np.concatenate([sl.witness_triangle for sl in slabs]) +
-                    np.repeat(tri_offset[:-1], [len(sl.witness) for sl in slabs])]
-        if len(wq):
-            pv = a * wq[:, 0] + b * wq[:, 1]
-            order = np.lexsort((pv, owner))
-            first = order[np.unique(owner[order], return_index=True)[1]]
-            cand[owner[first]] = pv[first] - tol
-            self.node_pose[owner[first]] = wq[first]
-        out = _core.void_persistence(np.ascontiguousarray(self.node_value), edge_node, edge_other, edge_value, cand)
-        self.pairs = VoidPairs.from_core(out)
         self.n_vertex_nodes = len(value)
         # each node's translation and slab (an auxiliary node's: the first of its two)
         self.node_xy = np.concatenate(aux_xy)
         self.node_slab = np.concatenate([np.repeat(np.arange(k), n_vert), np.asarray(aux_slab, np.int64)])
         self._lows = lows
-        self._edge_node, self._edge_other = edge_node, edge_other
+        self._low, self._tri_offset, self._tol = low, tri_offset, tol
+        self._edge_node, self._edge_other, self._edge_value = edge_node, edge_other, edge_value
+        self._persist()
+        if self._exact_search:
+            self._exact_witness_pass()
+
+    def _persist(self) -> None:
+        """The union-find, with per node the lowest collision-free candidate pose of the
+        triangles it is lowest of (the voids' witnesses).  The escape levels do not depend on
+        the candidates, only each void's best node does.
+        """
+        a, b = self.scene.gradient()
+        slabs = self._slabs
+        cand = np.full(len(self.node_value), np.inf)
+        self.node_pose = np.full((len(self.node_value), 3), np.nan)
+        wq = np.concatenate([sl.witness for sl in slabs])
+        owner = self._low[np.concatenate([sl.witness_triangle for sl in slabs]) +
+                          np.repeat(self._tri_offset[:-1], [len(sl.witness) for sl in slabs])]
+        if len(wq):
+            pv = a * wq[:, 0] + b * wq[:, 1]
+            order = np.lexsort((pv, owner))
+            first = order[np.unique(owner[order], return_index=True)[1]]
+            cand[owner[first]] = pv[first] - self._tol
+            self.node_pose[owner[first]] = wq[first]
+        out = _core.void_persistence(np.ascontiguousarray(self.node_value), self._edge_node, self._edge_other,
+                                     self._edge_value, cand)
+        self.pairs = VoidPairs.from_core(out)
+
+    #: Whether voids without a witness get one constructed from the exact free translations.
+    _exact_search = True
+
+    def _exact_witness_pass(self, rounds: int = 4, batch: int = 24) -> None:
+        """Voids that hold free poses but no witness, or only one high in the void (thin free
+        space: every candidate near a triangle's corners collides) get one constructed, not
+        guessed: the lowest nodes of the
+        void (its nodes share its escape level), lowest first, have their triangles cut by
+        the exact free translations of the part at the slab's ends (:meth:`exact_free`), whose
+        vertices, pulled slightly inwards, are tested exactly.
+        Found poses join their slab's witnesses (cached: they do not depend on the potential).
+        """
+        tried = np.zeros(len(self.node_value), bool)
+        nv = self.n_vertex_nodes
+        a, b = self.scene.gradient()
+        for _ in range(rounds):
+            pairs = self.pairs
+            at = self.node_pose[np.maximum(pairs.best, 0)]
+            # no witness, or only one above the lowest quarter of the void's range (caged little or not at all)
+            high = a * at[:, 0] + b * at[:, 1] > pairs.death + 0.25 * (pairs.birth - pairs.death)
+            lacking = np.flatnonzero(((pairs.best < 0) | high) & (pairs.persistence > 0))
+            if not len(lacking):
+                return
+            levels = np.unique(pairs.escape_level[pairs.node[lacking]])
+            member = np.isin(self.pairs.escape_level[:nv], levels) & ~tried[:nv]
+            nodes = np.flatnonzero(member)
+            if not len(nodes):
+                return
+            # per void level, its lowest untried nodes
+            lev = self.pairs.escape_level[nodes]
+            order = np.lexsort((self.node_value[nodes], lev))
+            nodes, lev = nodes[order], lev[order]
+            rank = np.arange(len(nodes)) - np.searchsorted(lev, lev)
+            nodes = nodes[rank < batch]
+            tried[nodes] = True
+            found = 0
+            for k in np.unique(self.node_slab[nodes]):
+                tri = np.flatnonzero(np.isin(self._lows[k], nodes[self.node_slab[nodes] == k]))
+                found += self._add_exact_witnesses(int(k), tri)
+            if found:
+                self._persist()
+
+    def exact_free(self, theta: float) -> object:
+        """The translations at which the part, at angle ``theta``, misses the gripper (the
+        box minus the union of the sums g + (-p) of the scene's own convex pieces; shapely,
+        cached per geometry).  Used to construct witnesses, which are then tested exactly,
+        and resting poses: never as a certificate.
+        """
+        import shapely
+        key = ("exact", float(theta))
+        if key not in self._cache:
+            c, s_ = math.cos(theta), math.sin(theta)
+            rot = np.array([[c, -s_], [s_, c]])
+            clouds = [(g[None, :, :] - (np.asarray(p, float) @ rot.T)[:, None, :]).reshape(-1, 2)
+                      for p in self._part_list for g in self._gripper]
+            self._cache[key] = shapely.difference(self._box, shapely.union_all(convex_hulls(clouds)))
+        return self._cache[key]
+
+    def _add_exact_witnesses(self, k: int, tri: np.ndarray) -> int:
+        """Witnesses for triangles ``tri`` of slab ``k`` from the exact free translations (see
+        :meth:`_exact_witness_pass`); returns how many triangles got one.
+        """
+        import shapely
+        sl = self._slabs[k]
+        if not len(tri):
+            return 0
+        polys = shapely.polygons(np.concatenate([sl.triangles[tri], sl.triangles[tri][:, :1]], axis=1))
+        qs, ts = [], []
+        for theta in (sl.lo, sl.hi):     # the slab's ends: each shared with a neighbour (cached)
+            parts, which = shapely.get_parts(shapely.intersection(polys, self.exact_free(theta)), return_index=True)
+            keep = shapely.area(parts) > 0.0
+            parts, which = parts[keep], which[keep]
+            if not len(parts):
+                continue
+            xy, owner = shapely.get_coordinates(parts, return_index=True)
+            inner = shapely.get_coordinates(shapely.point_on_surface(parts))
+            # vertices (the lowest is the lowest free point for any linear potential), pulled
+            # towards a point inside, and that point itself
+            xy = np.concatenate([xy + 1e-3 * (inner[owner] - xy), inner])
+            owner = np.concatenate([owner, np.arange(len(parts))])
+            qs.append(np.column_stack([xy, np.full(len(xy), theta)]))
+            ts.append(tri[which[owner]])
+        if not qs:
+            return 0
+        q, t = np.concatenate(qs), np.concatenate(ts)
+        free = self._collision_free(q)
+        if not free.any():
+            return 0
+        sl.witness = np.concatenate([sl.witness, q[free]])
+        sl.witness_triangle = np.concatenate([sl.witness_triangle, t[free]])
+        return int(len(np.unique(t[free])))
 
     def _value_margin(self) -> float:
         a, b = self.scene.gradient()
@@ -513,7 +701,11 @@ class SliceGraph:
         (:func:`~ebcage.persistence.extract`).
         """
         idx, energy = extract(self.pairs, self.node_pose, self.scene.gradient(), threshold)
-        return self.node_pose[self.pairs.best[idx]], energy, idx
+        poses = self.node_pose[self.pairs.best[idx]]
+        if len(idx):   # a pose near a triangle's edge is also located in its neighbour: the lower
+            energy = np.minimum(energy, self.lower_bound(poses))
+        keep = energy > threshold
+        return poses[keep], energy[keep], idx[keep]
 
     def refined_for(self: _G, poses: np.ndarray, rounds: int, parts: int = 4) -> _G:
         """Split, ``rounds`` times, the slabs where the poses' escapes are decided."""
