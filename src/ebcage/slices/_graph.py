@@ -93,6 +93,7 @@ def slice_shapes(scene: "Scene") -> _Shapes:
             _SHAPES.popitem(last=False)
     return out
 _CACHE_LOCK = threading.Lock()
+_WITNESS_LOCK = threading.Lock()
 # Slabs and seams of the last few geometries, so that other potentials (push sweeps), other
 # seeds and refinement rounds of the same part and gripper reuse them.
 _CACHE: "OrderedDict[Tuple, Dict]" = OrderedDict()
@@ -515,9 +516,11 @@ class SliceGraph:
         slabs = self._slabs
         cand = np.full(len(self.node_value), np.inf)
         self.node_pose = np.full((len(self.node_value), 3), np.nan)
-        wq = np.concatenate([sl.witness for sl in slabs])
-        owner = self._low[np.concatenate([sl.witness_triangle for sl in slabs]) +
-                          np.repeat(self._tri_offset[:-1], [len(sl.witness) for sl in slabs])]
+        with _WITNESS_LOCK:   # another graph (a synthesis's slice thread) may be adding to the cached slabs
+            pairs_of = [(sl.witness, sl.witness_triangle) for sl in slabs]
+        wq = np.concatenate([w for w, _ in pairs_of])
+        owner = self._low[np.concatenate([t for _, t in pairs_of]) +
+                          np.repeat(self._tri_offset[:-1], [len(w) for w, _ in pairs_of])]
         if len(wq):
             pv = a * wq[:, 0] + b * wq[:, 1]
             order = np.lexsort((pv, owner))
@@ -616,8 +619,9 @@ class SliceGraph:
         free = self._collision_free(q)
         if not free.any():
             return 0
-        sl.witness = np.concatenate([sl.witness, q[free]])
-        sl.witness_triangle = np.concatenate([sl.witness_triangle, t[free]])
+        with _WITNESS_LOCK:
+            sl.witness = np.concatenate([sl.witness, q[free]])
+            sl.witness_triangle = np.concatenate([sl.witness_triangle, t[free]])
         return int(len(np.unique(t[free])))
 
     def _value_margin(self) -> float:
