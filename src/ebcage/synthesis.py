@@ -69,7 +69,7 @@ class CageComplex:
         self.timings: Dict[str, float] = {}
         # the slices do not depend on the samples: build them in a thread while the complex is
         # sampled and triangulated (GEOS and the core release the GIL)
-        self._slices_ahead: Optional[Future] = None
+        self._slices_ahead: "Optional[Future[Tuple[SliceGraph, float]]]" = None
         if opts.slices and SliceGraph.too_large(scene) is None:
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
             self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices)
@@ -459,8 +459,9 @@ class CageComplex:
             added += 1
         rows = np.concatenate([np.asarray(idx, dtype=int), np.full(added, -1, dtype=int)])
         order = sorted(range(len(out)), key=lambda k: (-out[k].energy, k))
-        stats = {"slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added,
-                 "slice_raised": int(sum(c.certified_by == "slices" for c in out[:len(cages)]))}
+        stats: Dict[str, Any] = {
+            "slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added,
+            "slice_raised": int(sum(c.certified_by == "slices" for c in out[:len(cages)]))}
         if graph.simplified:   # inner approximations beyond the size limits (sound)
             stats["slices_simplified"] = graph.simplified
         return [out[k] for k in order], rows[order], stats

@@ -50,7 +50,7 @@ class _Shapes:
     its convex pieces, the gripper's convex pieces, and what was simplified (None: nothing).
     """
 
-    part: object
+    part: Any
     part_pieces: List[np.ndarray]
     gripper_pieces: List[np.ndarray]
     simplified: Optional[str] = None
@@ -244,7 +244,7 @@ class SliceGraph:
         self.scene = scene
         shapes = self._shapes_of(scene)
         self.simplified = shapes.simplified
-        self._packed_inner: Optional[Tuple[np.ndarray, ...]] = None
+        self._packed_inner: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
         self._part_list = shapes.part_pieces
         convex_part = shapes.part.geom_type == "Polygon" and not len(shapes.part.interiors) \
             and len(shapes.part_pieces) == 1
