@@ -196,3 +196,26 @@ def test_safe_names_and_confined_paths():
     with pytest.raises(ParameterError, match="job id"):
         result_path("../../ESCAPED")
     assert np.array(result_path("abc")) == "jobs/abc.json"
+
+
+def test_a_xacro_include_is_an_input(tmp_path):
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("xacro")
+    (tmp_path / "parts.xacro").write_text("""<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
+  </collision></link>
+  <link name="left"><collision><origin xyz="-0.06 0 0.02"/><geometry><mesh filename="finger.stl"/></geometry>
+  </collision></link>
+  <joint name="fix" type="fixed"><parent link="palm"/><child link="left"/></joint>
+</robot>
+""")
+    (tmp_path / "hand.xacro").write_text('<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro" '
+                                         'name="h">\n  <xacro:include filename="parts.xacro"/>\n</robot>\n')
+    trimesh.creation.box([0.02, 0.10, 0.04]).export(tmp_path / "finger.stl")
+    for victim in ("parts.xacro", "finger.stl"):  # the include, and a mesh the include names
+        before = (tmp_path / victim).read_bytes()
+        res = _run("synth", "--object", "hex", "--gripper", "hand.xacro", "--samples", "20000", "--out", victim,
+                   cwd=tmp_path)
+        assert "input of this run" in _one_line(res)
+        assert (tmp_path / victim).read_bytes() == before

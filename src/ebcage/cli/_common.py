@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
 from .._files import check_output_path, note_input, write_text_atomic
-from ..errors import ParameterError, SceneError
+from ..errors import EbcageError, ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
 from ..scene import Scene
@@ -222,7 +222,20 @@ def input_files(args: argparse.Namespace) -> List[str]:
                 if name and Path(name).is_file():
                     out.append(name)
                     note_input(name)
+            if key in ("object", "gripper"):  # a URDF's includes and meshes, found as the import finds them
+                out += _referenced(v)
     return out
+
+
+def _referenced(spec: str) -> List[str]:
+    from ..importing.compose import referenced_files
+    try:
+        files = [str(f) for f in referenced_files(spec)]
+    except EbcageError:
+        return []  # the import itself says what is missing
+    for f in files:
+        note_input(f)
+    return files
 
 
 #: The check of the current command's outputs, re-run once its inputs are all known.

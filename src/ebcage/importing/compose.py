@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import library
 from .._checks import check_int, check_keys, check_number
-from .._files import read_json
+from .._files import note_input, read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..geometry import area_centroid_with_holes, validate_polygon_with_holes
 from ..scene import SCENE_KEYS, Potential, Scene
@@ -96,7 +96,10 @@ def load_gripper(item: Any, base_dir: Optional[PathLike] = None) -> PlanarGrippe
         suffix = Path(path).suffix.lower()
         if suffix in URDF_SUFFIXES:
             from .urdf import gripper_from_urdf
-            return gripper_from_urdf(path, base_dir=base_dir, **opts)
+            hand = gripper_from_urdf(path, base_dir=base_dir, **opts)
+            for f in hand.files:  # xacro includes and meshes: inputs of the run, never written over
+                note_input(f)
+            return hand
         if suffix in MESH_SUFFIXES:
             from .meshes import gripper_from_mesh
             return gripper_from_mesh(path, base_dir=base_dir, **opts)
