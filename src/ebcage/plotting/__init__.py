@@ -9,7 +9,7 @@ file's extension (PNG, PDF, SVG, ...) with a chosen size and resolution.
 
 from __future__ import annotations
 
-from ._common import DEFAULT_DPI, force_arrow, pyplot, save_figure
+from ._common import COLUMN_WIDTHS, DEFAULT_DPI, PAPER_STYLE, STYLES, force_arrow, pyplot, save_figure, style_context
 from .escape import animate_escape_path, path_length, plot_cspace_slice, plot_escape_path
 from .result import PANELS, plot_cages, plot_diagram, plot_result
 from .scene import plot_scene, plot_scene_preview, scene_png  # noqa: F401 - Scene.plot and its notebook figure
@@ -17,4 +17,4 @@ from .sweep import plot_sweep
 
 __all__ = ["plot_scene", "plot_cages", "plot_diagram", "plot_result", "plot_escape_path",
            "animate_escape_path", "plot_sweep", "plot_cspace_slice", "path_length", "pyplot", "save_figure",
-           "force_arrow", "PANELS", "DEFAULT_DPI"]
+           "force_arrow", "PANELS", "DEFAULT_DPI", "STYLES", "PAPER_STYLE", "COLUMN_WIDTHS", "style_context"]
