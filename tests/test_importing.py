@@ -174,7 +174,7 @@ def test_dxf_outline_with_hole_and_spline(files):
 def test_bad_dxf(files):
     with pytest.raises(GeometryError, match="self-intersecting"):
         compose_scene(f"{files}/bow.dxf", "parallel-jaw")
-    with pytest.raises(GeometryError, match="open outline"):
+    with pytest.raises(GeometryError, match="open chain"):
         compose_scene(f"{files}/open.dxf", "parallel-jaw")
     with pytest.raises(GeometryError, match="no closed outline on layer"):
         compose_scene(f"{files}/L.dxf:layer=NOPE", "parallel-jaw")
@@ -296,7 +296,7 @@ def test_cli_import_and_show(files, tmp_path):
 @pytest.mark.parametrize("part, gripper, words", [
     ("nope.stl", "parallel-jaw", "no such file"),
     ("corrupt.stl", "parallel-jaw", "corrupt"),
-    ("open.dxf", "parallel-jaw", "open outline"),
+    ("open.dxf", "parallel-jaw", "open chain"),
     ("bow.dxf", "parallel-jaw", "self-intersecting"),
     ("hex", "hand.urdf:gripper_joint=0.1", "unknown key"),
     ("open.stl:units=mm", "parallel-jaw", "stable poses"),

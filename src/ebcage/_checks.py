@@ -16,9 +16,9 @@ from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
-from .errors import EbcageError, ParameterError
+from .errors import EbcageError, MissingExtra, ParameterError
 
-__all__ = ["check_int", "check_number", "check_number_text", "check_bool", "check_choice", "check_pose",
+__all__ = ["need_extra", "check_int", "check_number", "check_number_text", "check_bool", "check_choice", "check_pose",
            "check_vector", "check_instance", "check_poses", "check_keys", "did_you_mean", "split_key_values",
            "numbers_text"]
 
@@ -234,3 +234,31 @@ def check_poses(value: Any, name: str = "poses", error: Type[EbcageError] = Para
     if arr.ndim == 0 or arr.shape[-1] != 3 or arr.ndim > 2:
         raise error(f"{name} must have shape (n, 3) (x, y, theta), got shape {arr.shape}")
     return np.ascontiguousarray(_check_magnitude(arr, name, error).reshape(-1, 3))
+
+
+def need_extra(module: str, extra: str, what: str, package: Optional[str] = None) -> Any:
+    """The optional module ``module`` (imported now), or one line naming the extra to install.
+
+    Every missing optional dependency of ebcage is reported by this one function, so the
+    message is the same everywhere: ``WHAT needs PACKAGE: pip install 'ebcage[EXTRA]'``.
+
+    Raises
+    ------
+    MissingExtra
+        If ``module`` (or something it imports) cannot be imported.
+
+    Examples
+    --------
+    >>> need_extra("json", "report", "the report").__name__
+    'json'
+    >>> need_extra("no_such_module_xyz", "report", "the report", package="xyz")
+    Traceback (most recent call last):
+    ...
+    ebcage.errors.MissingExtra: the report needs xyz: pip install 'ebcage[report]'
+    """
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        name = package or module.split(".")[0]
+        raise MissingExtra(f"{what} needs {name}: pip install 'ebcage[{extra}]'") from None

@@ -24,6 +24,12 @@ class ParameterError(EbcageError):
     """A run parameter (sample count, copies, lambda, ...) is out of range."""
 
 
+class MissingExtra(EbcageError, ImportError):
+    """An optional dependency is not installed; the message names the pip extra that brings it
+    (see :func:`ebcage._checks.need_extra`).
+    """
+
+
 class SoundnessError(RuntimeError):
     """A certified lower bound was contradicted (for example by an explicit escape path).
 

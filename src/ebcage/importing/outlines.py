@@ -2,17 +2,22 @@
 
 Closed curves become rings; rings nested inside others become holes (even-odd nesting), so a
 washer drawn as two circles is a disc with a hole.  Curves are flattened to polylines whose
-distance to the true curve is at most ``tolerance`` (metres, default 1e-4: 0.1 mm), which is
-recorded in the scene's ``source``; a flattened curve is then moved by the tolerance into the
-part's outside (a curved shell shrinks, a curved hole grows), so the imported polygon lies
-inside the drawn one and every bound stays sound for the real part.
+distance to the true curve is at most ``tolerance`` (metres, default 1e-4: 0.1 mm; a bound
+that holds by construction, and the number of chords is counted from the tolerance and each
+curve's size before any is drawn), which is recorded in the scene's ``source``; a flattened
+curve is then moved by the tolerance into the part's outside (a curved shell shrinks, a
+curved hole grows), so the imported polygon lies inside the drawn one and every bound stays sound for the real part.
 
-- DXF: closed LWPOLYLINE and POLYLINE (bulges included), closed SPLINE, CIRCLE and ELLIPSE in
-  model space, optionally of one ``layer``.  ``units`` defaults to the drawing's ``$INSUNITS``
-  (mm, cm, m, in) and else to metres.  LINE/ARC chains are not joined: export closed polylines.
+- DXF (:mod:`.dxf`): closed entities (LWPOLYLINE and POLYLINE with bulges, SPLINE, CIRCLE,
+  ELLIPSE) and chains of open ones (LINE, ARC, elliptic arcs, open splines and polylines)
+  joined by ``ezdxf.edgeminer`` where their ends lie within ``gap`` (metres, default
+  :data:`DEFAULT_GAP`), in model space with ``INSERT`` blocks expanded, optionally of one
+  ``layer``.  ``units`` defaults to the drawing's ``$INSUNITS`` (mm, cm, m, in) and else to
+  metres.  Edges that close no loop are an error that says how many open chains there are.
 - SVG: closed paths, rects, circles, ellipses and polygons, with the viewBox and the physical
-  ``width``/``height`` applied (a user unit with no physical size is a CSS px, 1/96 in); the
-  y axis is flipped so the drawing appears upright.  ``scale`` multiplies the result.
+  ``width``/``height`` applied; ``units`` is the length of a user unit where the file gives no
+  physical size (``px``, 1/96 in, by default; or mm, cm, m, in); the y axis is flipped so the
+  drawing appears upright.  ``scale`` multiplies the result.
 - WKT (``.wkt``) and GeoJSON (``.geojson``: a geometry, Feature or FeatureCollection) in
   ``units`` (default m).
 
@@ -26,88 +31,50 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
 from .. import library
-from ..errors import EbcageError, GeometryError, SceneError
+from .._checks import need_extra
+from ..errors import GeometryError, SceneError
 from ..geometry import area_centroid_with_holes, area_with_holes
 from ._options import UNITS, Options, resolve_path
 from ._types import PlanarGripper, PlanarPart, Shape, shapes_from_rings, shapes_from_shapely
 
-__all__ = ["read_outline", "part_from_outline", "gripper_from_outline", "DEFAULT_TOLERANCE"]
+__all__ = ["read_outline", "part_from_outline", "gripper_from_outline", "DEFAULT_TOLERANCE", "DEFAULT_GAP"]
 
 #: curve flattening tolerance in metres
 DEFAULT_TOLERANCE = 1e-4
-_INSUNITS = {1: "in", 4: "mm", 5: "cm", 6: "m"}
+#: largest distance (metres) between DXF end points joined into one outline
+DEFAULT_GAP = 1e-6
+#: metres per SVG user unit where the file gives no physical size (CSS px by default)
+SVG_UNITS = {"px": 0.0254 / 96.0, **UNITS}
 
 
-def _need(module: str, extra: str) -> Any:
+def _svg_segment_plan(seg: Any, svgelements: Any, tol: float) -> Tuple[int, bool]:
+    """(pieces, curved) of one path segment at tolerance ``tol`` (a guaranteed chord bound)."""
+    from .dxf import arc_steps, wang_steps
+    if isinstance(seg, svgelements.Arc):
+        return arc_steps(max(float(seg.rx), float(seg.ry)), float(seg.sweep), tol), True
+    if isinstance(seg, (svgelements.CubicBezier, svgelements.QuadraticBezier)):
+        ctrl = [seg.start] + ([seg.control1, seg.control2] if isinstance(seg, svgelements.CubicBezier)
+                              else [seg.control]) + [seg.end]
+        return wang_steps(np.array([(q.x, q.y) for q in ctrl], float), tol), True
+    return 1, False
+
+
+def _svg_rings(path: Path, tol_px: float, ppi: float, what: str) -> Tuple[List[np.ndarray], List[bool]]:
+    svgelements = need_extra("svgelements", "cad", "reading SVG files")
+    from .dxf import MAX_SEGMENTS
     try:
-        return __import__(module)
-    except ImportError:
-        raise EbcageError(f"reading this file needs {module}: pip install ebcage[{extra}]") from None
-
-
-def _dxf_rings(path: Path, layer: Optional[str], tol_file: float, what: str
-               ) -> Tuple[List[np.ndarray], List[bool], Optional[str]]:
-    ezdxf = _need("ezdxf", "cad")
-    from ezdxf import path as dxfpath
-    try:
-        doc = ezdxf.readfile(str(path))
-    except (OSError, ezdxf.DXFError) as err:
-        raise SceneError(f"{what}: cannot read DXF {path.name!r}: "
-                         f"{str(err).splitlines()[0] if str(err) else err}") from None
-    except Exception as err:  # a corrupt file can fail anywhere in the parser
-        raise SceneError(f"{what}: cannot read DXF {path.name!r}: {type(err).__name__}") from None
-    insunits = _INSUNITS.get(int(doc.header.get("$INSUNITS", 0) or 0))
-    rings, curved, opened, skipped = [], [], 0, 0
-    for e in doc.modelspace():
-        kind = e.dxftype()
-        if layer is not None and e.dxf.get("layer", "0") != layer:
-            continue
-        if kind not in ("LWPOLYLINE", "POLYLINE", "SPLINE", "CIRCLE", "ELLIPSE"):
-            skipped += kind in ("LINE", "ARC")
-            continue
-        try:
-            p = dxfpath.make_path(e)
-        except Exception:
-            continue
-        pts = np.array([(v.x, v.y) for v in p.flattening(distance=tol_file)], float)
-        closed = {"LWPOLYLINE": lambda: e.closed, "POLYLINE": lambda: e.is_closed,
-                  "SPLINE": lambda: e.closed}.get(kind, lambda: True)()
-        if len(pts) >= 2 and np.allclose(pts[0], pts[-1], rtol=0, atol=1e-12 * max(1.0, float(np.abs(pts).max()))):
-            closed, pts = True, pts[:-1]
-        if kind == "ELLIPSE" and abs((e.dxf.end_param - e.dxf.start_param) % (2 * math.pi)) > 1e-9:
-            closed = False
-        if not closed:
-            opened += 1
-            continue
-        rings.append(pts)
-        curved.append(kind in ("SPLINE", "CIRCLE", "ELLIPSE") or p.has_curves)
-    if opened and not rings:
-        raise GeometryError(f"{what}: {path.name!r} has {opened} open outline(s) and no closed one; close them")
-    if opened:
-        raise GeometryError(f"{what}: {path.name!r} has {opened} open outline(s); close them or put them on "
-                            "another layer (option layer=NAME)")
-    if not rings:
-        hint = " (LINE/ARC chains are not joined: export closed polylines)" if skipped else ""
-        where = "" if layer is None else f" on layer {layer!r}"
-        raise GeometryError(f"{what}: {path.name!r} has no closed outline{where}{hint}")
-    return rings, curved, insunits
-
-
-def _svg_rings(path: Path, tol_px: float, what: str) -> Tuple[List[np.ndarray], List[bool]]:
-    svgelements = _need("svgelements", "cad")
-    try:
-        svg = svgelements.SVG.parse(str(path), ppi=96.0)
+        svg = svgelements.SVG.parse(str(path), ppi=ppi)
     except Exception as e:
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise SceneError(f"{what}: cannot read SVG {path.name!r}: {msg}") from None
     if not isinstance(svg, svgelements.SVG):  # the root element is not <svg>
         raise SceneError(f"{what}: {path.name!r} is not an SVG drawing (no <svg> root element)")
-    rings, curved, opened = [], [], 0
+    subpaths, opened = [], 0
     for el in svg.elements():
         if not isinstance(el, svgelements.Shape) or isinstance(el, svgelements.Group):
             continue
@@ -119,48 +86,40 @@ def _svg_rings(path: Path, tol_px: float, what: str) -> Tuple[List[np.ndarray], 
         shape = svgelements.Path(el) if not isinstance(el, svgelements.Path) else el  # reified on parsing
         for sub in shape.as_subpaths():
             segs = [s for s in sub if not isinstance(s, svgelements.Move)]
-            if not segs:
+            if segs:
+                subpaths.append((segs, [_svg_segment_plan(s, svgelements, tol_px) for s in segs]))
+    # every curve's pieces counted before any is flattened
+    total = sum(n for _, plan in subpaths for n, _ in plan)
+    if total > MAX_SEGMENTS:
+        raise GeometryError(f"{what}: flattening the curves at this tolerance takes {total} segments, over the "
+                            f"limit of {MAX_SEGMENTS}; give a larger tolerance=")
+    rings, curved = [], []
+    for segs, plan in subpaths:
+        closed = isinstance(segs[-1], svgelements.Close)
+        pieces: List[np.ndarray] = []
+        for seg, (n, bent) in zip(segs, plan):
+            if seg.start is None:
                 continue
-            closed = isinstance(segs[-1], svgelements.Close)
-            pts: List[complex] = []
-            bent = False
-            for seg in segs:
-                if isinstance(seg, (svgelements.Line, svgelements.Close)):
-                    if seg.start is not None:
-                        pts.append(complex(seg.start.x, seg.start.y))
-                else:
-                    bent = True
-                    pts += [complex(q.x, q.y) for q in
-                            (seg.point(t) for t in _flatten_params(seg, tol_px))]
-            end = segs[-1].end
-            if end is not None and pts and abs(complex(end.x, end.y) - pts[0]) <= 1e-9 * max(1.0, abs(pts[0])):
-                closed = True
-            if not closed:
-                opened += 1
-                continue
-            ring = np.array([(z.real, -z.imag) for z in pts], float)  # y up
-            rings.append(ring)
-            curved.append(bent)
+            if bent:
+                pieces.append(np.asarray(seg.npoint(np.linspace(0.0, 1.0, n + 1)[:-1]), float).reshape(-1, 2))
+            else:
+                pieces.append(np.array([[seg.start.x, seg.start.y]], float))
+        if not pieces:
+            continue
+        pts = np.concatenate(pieces)
+        end = segs[-1].end
+        if end is not None and math.hypot(end.x - pts[0, 0], end.y - pts[0, 1]) <= 1e-9 * max(1.0, abs(pts[0]).max()):
+            closed = True
+        if not closed:
+            opened += 1
+            continue
+        rings.append(pts * np.array([1.0, -1.0]))  # y up
+        curved.append(any(bent for _, bent in plan))
     if opened:
         raise GeometryError(f"{what}: {path.name!r} has {opened} open path(s); close them (z) to make outlines")
     if not rings:
         raise GeometryError(f"{what}: {path.name!r} has no closed shape")
     return rings, curved
-
-
-def _flatten_params(seg: Any, tol: float, depth: int = 0, t0: float = 0.0, t1: float = 1.0) -> List[float]:
-    """Parameters in [t0, t1) of a curve segment whose chords stay within ``tol`` of it
-    (checked at the quarter points of each chord; at most 2^14 pieces).
-    """
-    a, b = seg.point(t0), seg.point(t1)
-    worst = 0.0
-    for f in (0.25, 0.5, 0.75):
-        m = seg.point(t0 + f * (t1 - t0))
-        worst = max(worst, math.hypot(m.x - (a.x + f * (b.x - a.x)), m.y - (a.y + f * (b.y - a.y))))
-    if worst <= tol or depth >= 14:
-        return [t0]
-    tm = 0.5 * (t0 + t1)
-    return _flatten_params(seg, tol, depth + 1, t0, tm) + _flatten_params(seg, tol, depth + 1, tm, t1)
 
 
 def read_outline(path: Any, base_dir: Any = None, what: str = "outline", **options: Any
@@ -176,23 +135,18 @@ def read_outline(path: Any, base_dir: Any = None, what: str = "outline", **optio
     tol = opts.number("tolerance", DEFAULT_TOLERANCE, positive=True)
     record: Dict[str, Any] = {"file": str(path), "kind": suffix[1:], "tolerance": tol}
     if suffix == ".dxf":
+        from .dxf import dxf_rings
         layer = opts.text("layer")
-        unit_name = opts.choice("units", UNITS, "") or None
-        # flatten in file units: a first pass in the given units, or metres if unknown
-        scale = UNITS[unit_name] if unit_name else None
-        rings, curved, ins = _dxf_rings(p, layer, tol / (scale or 1.0), label)
-        if scale is None:
-            unit_name = ins or "m"
-            scale = UNITS[unit_name]
-            if ins and ins != "m":  # re-flatten with the tolerance in the drawing's units
-                rings, curved, _ = _dxf_rings(p, layer, tol / scale, label)
-        record.update(units=unit_name, **({"layer": layer} if layer else {}))
-        shapes = shapes_from_rings([r * scale for r in rings], label, [tol if c else 0.0 for c in curved])
+        gap = opts.number("gap", DEFAULT_GAP, positive=True)
+        rings, curved, unit_name = dxf_rings(p, layer, tol, gap, opts.choice("units", UNITS, "") or None, label)
+        record.update(units=unit_name, gap=gap, **({"layer": layer} if layer else {}))
+        shapes = shapes_from_rings(rings, label, [tol if c else 0.0 for c in curved])
     elif suffix == ".svg":
         extra = opts.number("scale", 1.0, positive=True)
-        px = 0.0254 / 96.0
-        rings, curved = _svg_rings(p, tol / (px * extra), label)
-        record.update(units="svg physical units (px = 1/96 in)", scale=extra)
+        user_unit = opts.choice("units", list(SVG_UNITS), "px")
+        px = SVG_UNITS[user_unit]  # metres per px: the unit of numbers with no physical size
+        rings, curved = _svg_rings(p, tol / (px * extra), 0.0254 / px, label)
+        record.update(units=user_unit, scale=extra)
         shapes = shapes_from_rings([r * px * extra for r in rings], label, [tol if c else 0.0 for c in curved])
     else:
         unit_name = opts.choice("units", UNITS, "m")

@@ -46,6 +46,64 @@ def _cross(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> float:
     return float((v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]))
 
 
+#: polygons with more vertices than this are first reduced by an eroded, simplified copy
+PRE_REDUCE = 4000
+
+
+def _pre_reduce(shell: np.ndarray, holes: Sequence[np.ndarray]) -> Tuple[np.ndarray, Sequence[np.ndarray]]:
+    """A copy of a large polygon with at most about :data:`PRE_REDUCE` vertices that lies
+    inside it: eroded by d, then simplified (Douglas-Peucker, which moves the boundary by less
+    than d / 2), with d doubled from 1e-5 of the size until the count fits; checked with
+    shapely's ``covers`` and returned unchanged when no such copy is found (a thin part that
+    the erosion would split).
+    """
+    region = to_shapely(shell, holes)
+    size = float(np.ptp(np.asarray(shell, float), axis=0).max())
+    d = 1e-5 * size
+    for _ in range(16):
+        copy = shapely.simplify(region.buffer(-d, quad_segs=2, join_style="mitre"), 0.45 * d,
+                                preserve_topology=True)
+        if not isinstance(copy, shapely.Polygon) or copy.is_empty or not copy.is_valid:
+            break
+        n = len(copy.exterior.coords) - 1 + sum(len(r.coords) - 1 for r in copy.interiors)
+        if n <= PRE_REDUCE and region.covers(copy):
+            try:
+                return validate_polygon_with_holes(np.asarray(copy.exterior.coords)[:-1],
+                                                   [np.asarray(r.coords)[:-1] for r in copy.interiors],
+                                                   "simplified polygon")
+            except GeometryError:
+                break
+        d *= 2.0
+    return shell, holes
+
+
+class _Near:
+    """Indices of the vertices in a box: an STRtree over the vertices at its last build, plus
+    those added since (checked directly; the tree is rebuilt when they become many), so each
+    query costs what is near the box, not the whole polygon.
+    """
+
+    REBUILD = 256
+
+    def __init__(self, pts: np.ndarray, count: int) -> None:
+        self.pts = pts
+        self._build(count)
+
+    def _build(self, count: int) -> None:
+        self.tree = shapely.STRtree(shapely.points(self.pts[:count]))
+        self.built = count
+
+    def query(self, lo: np.ndarray, hi: np.ndarray, count: int) -> np.ndarray:
+        if count - self.built > self.REBUILD:
+            self._build(count)
+        idx = self.tree.query(shapely.box(lo[0], lo[1], hi[0], hi[1]))
+        if count > self.built:
+            extra = np.arange(self.built, count)
+            q = self.pts[extra]
+            idx = np.concatenate([idx, extra[np.all((q >= lo) & (q <= hi), axis=1)]])
+        return idx
+
+
 def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,  # noqa: C901, PLR0912, PLR0915 (soundness-critical; to split with its tests)
                    tolerance: Optional[float] = None) -> Tuple[np.ndarray, Tuple[np.ndarray, ...], float]:
     """An inner approximation of a validated polygon with holes, with at most ``max_vertices``
@@ -70,6 +128,9 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
     >>> len(shell), shapely.Polygon(disc).covers(shapely.Polygon(shell)), h < 0.05
     (24, True, True)
     """
+    original = (shell, holes)
+    if _count(shell, holes) > PRE_REDUCE and max_vertices < PRE_REDUCE:
+        shell, holes = _pre_reduce(shell, holes)
     # rings oriented with the region on their left: shell CCW, holes CW
     rings = [np.asarray(shell, float)] + [np.asarray(h, float)[::-1] for h in holes]
     n0 = sum(len(r) for r in rings)
@@ -127,18 +188,27 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
             out.append((0.5 * abs(_cross(pts[v], x, pts[nxt[v]])), 1))
         return [(area, v, move) for area, move in out]
 
+    near = _Near(pts, n0)
+    edge = np.hypot(*(pts[nxt[:n0]] - pts[:n0]).T)
+    longest = [float(edge.max()) if n0 else 0.0]  # an upper bound on every edge's length
+
     def clear(tri: np.ndarray, skip: Sequence[int], cuts: Sequence[Tuple[np.ndarray, np.ndarray]]) -> bool:
-        idx = np.flatnonzero(alive)
+        lo, hi = tri.min(axis=0), tri.max(axis=0)
+        idx = near.query(lo, hi, count)
+        idx = idx[alive[idx]]
         q = pts[idx]
         a, b, c = tri
         d1 = (b[0] - a[0]) * (q[:, 1] - a[1]) - (b[1] - a[1]) * (q[:, 0] - a[0])
         d2 = (c[0] - b[0]) * (q[:, 1] - b[1]) - (c[1] - b[1]) * (q[:, 0] - b[0])
         d3 = (a[0] - c[0]) * (q[:, 1] - c[1]) - (a[1] - c[1]) * (q[:, 0] - c[0])
         sgn = 1.0 if _cross(a, b, c) > 0 else -1.0
-        inside = (sgn * d1 >= 0) & (sgn * d2 >= 0) & (sgn * d3 >= 0) & ~np.isin(idx, skip)
-        if inside.any():
+        inside = (sgn * d1 >= 0) & (sgn * d2 >= 0) & (sgn * d3 >= 0)
+        if inside.any() and not set(idx[inside].tolist()) <= set(skip):
             return False
         if cuts:  # no boundary edge may cross the new segments
+            # an edge crossing a cut has its start within the longest edge's length of the cut's box
+            idx = near.query(lo - longest[0], hi + longest[0], count)
+            idx = idx[alive[idx]]
             p, r = pts[idx], pts[nxt[idx]]
             for s0, s1 in cuts:
                 e = s1 - s0
@@ -182,6 +252,7 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
                 continue
             alive[v] = False
             nxt[u], prv[w] = w, u
+            longest[0] = max(longest[0], chord)
             size[ring_of[v]] -= 1
             total -= 1
             touched = [u, w]
@@ -201,6 +272,7 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
             pts[k], ring_of[k], alive[k] = x, ring_of[b], True
             alive[b] = alive[c] = False
             nxt[a], prv[k], nxt[k], prv[d] = k, a, d, k
+            longest[0] = max(longest[0], float(np.hypot(*(x - pts[a]))), float(np.hypot(*(x - pts[d]))))
             size[ring_of[k]] -= 1
             total -= 1
             touched = [a, k, d]
@@ -219,7 +291,7 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
             v = nxt[v]
         out.append(pts[ring] if k == 0 else pts[ring][::-1])
     new_shell, new_holes = validate_polygon_with_holes(out[0], out[1:], "simplified polygon")
-    before, after = to_shapely(shell, holes), to_shapely(new_shell, new_holes)
+    before, after = to_shapely(*original), to_shapely(new_shell, new_holes)
     if not before.covers(after):
         raise GeometryError("simplified polygon is not inside the original (a bug; simplify with max_vertices=0)")
     return new_shell, new_holes, float(shapely.hausdorff_distance(before.boundary, after.boundary))
