@@ -212,13 +212,15 @@ def input_files(args: argparse.Namespace) -> List[str]:
     clobber check; each is also recorded as an input of the run (see :func:`ebcage._files.note_input`).
     """
     out = []
-    for key in ("scene", "result", "object", "gripper", "batch", "file", "files", "poses_file", "simulation",
+    from ..importing._options import spec_file
+    for key in ("scene", "result", "object", "gripper", "part", "batch", "file", "files", "poses_file", "simulation",
                 "register"):
         for v in (getattr(args, key, None) or []) if isinstance(getattr(args, key, None), list) \
                 else [getattr(args, key, None)]:
             if not isinstance(v, str):
                 continue
-            for name in dict.fromkeys([v, v.split(":", 1)[0]] + v.split("+")):  # a whole name first
+            specs = [v] + v.split("+")
+            for name in dict.fromkeys(specs + [spec_file(x) for x in specs]):  # a whole name first
                 if name and Path(name).is_file():
                     out.append(name)
                     note_input(name)

@@ -70,7 +70,8 @@ def register(sub: "argparse._SubParsersAction") -> None:
                    help="parameters searched and their ranges (default: every parameter, library ranges)")
     p.add_argument("--fixed", default="", metavar="NAME=V,...", help="gripper parameters held fixed")
     p.add_argument("--part", action="append", default=None, metavar="SPEC",
-                   help="a library part (repeat for several; default hex)")
+                   help="a library part, a file with options (part.stl:units=mm) or a scene file "
+                        "(its part); repeat for several (default hex)")
     p.add_argument("--potential", default="push:direction=0,1", metavar="SPEC",
                    help="potential spec (push:direction=0,1)")
     p.add_argument("--directions", default="0", metavar="DEG,...",

@@ -11,7 +11,7 @@ from .._files import check_input_file, note_input
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
-           "Options", "UNITS", "resolve_path"]
+           "Options", "UNITS", "resolve_path", "spec_file"]
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
 OUTLINE_SUFFIXES = (".dxf", ".svg", ".wkt", ".geojson")
@@ -29,7 +29,8 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
     """``"part.stl:units=mm,stable_pose=1"`` -> ``("part.stl", {"units": "mm", "stable_pose": "1"})``;
     None when ``spec`` does not name a file of a known type (then it is a library spec).
 
-    A value may hold commas when the following items have no ``=`` (``offset=0.01,0``).
+    A value may hold commas when the following items have no ``=`` (``offset=0.01,0``).  The
+    name of an existing file is a path even when it holds a colon (``a:units=mm.stl``).
 
     Examples
     --------
@@ -40,6 +41,8 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
     >>> split_file_spec("parallel-jaw:opening=0.1") is None
     True
     """
+    if Path(spec).suffix.lower() in FILE_SUFFIXES and Path(spec).is_file():
+        return spec, {}  # an existing file's name wins over a NAME:options reading
     m = _SPEC.match(spec.strip())
     if not m:
         return None
@@ -48,6 +51,24 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
         return path, {}
     items = split_key_values(rest, path, spec, noun="option")
     return path, {key: ",".join(values) for key, values in items}
+
+
+def spec_file(spec: Any) -> Optional[str]:
+    """The file a part, gripper or scene spec reads, or None for a library spec: an existing
+    path as it is (colons included), else the path of a ``FILE[:options]`` spec, else a name
+    ending in ``.json`` (a scene file).
+
+    Examples
+    --------
+    >>> spec_file("part.stl:units=mm"), spec_file("./a:b.json"), spec_file("hex")
+    ('part.stl', './a:b.json', None)
+    """
+    if not isinstance(spec, str) or not spec.strip():
+        return None
+    if Path(spec).is_file() or spec.strip().lower().endswith(".json"):
+        return spec.strip()
+    ref = split_file_spec(spec)
+    return None if ref is None else ref[0]
 
 
 def resolve_path(path: Union[str, Path], base_dir: Optional[Union[str, Path]], what: str) -> Path:

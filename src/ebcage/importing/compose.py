@@ -42,10 +42,28 @@ def _file_ref(item: Any) -> Optional[Tuple[str, Dict[str, Any]]]:
     return None
 
 
+def _scene_file(item: Any, base_dir: Optional[PathLike]) -> Optional[Scene]:
+    """The scene of a scene file named as a part or gripper (``scene.json``), else None."""
+    name = os.fspath(item) if isinstance(item, os.PathLike) else item
+    if not isinstance(name, str) or not name.strip().lower().endswith(".json"):
+        return None
+    p = Path(name.strip()).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    return load_scene(p)
+
+
 def load_part(item: Any, base_dir: Optional[PathLike] = None) -> PlanarPart:
     """The planar part of a file spec (``part.stl:stable_pose=0,units=mm``), a file mapping, a
-    shapely Polygon, a library part spec or ``{"polygon": ..., "holes": ..., "mass": ...}``.
+    shapely Polygon, a library part spec, ``{"polygon": ..., "holes": ..., "mass": ...}`` or a
+    scene file (``scene.json``: its part, the original of a simplified one).
     """
+    scene = _scene_file(item, base_dir)
+    if scene is not None:
+        exact = scene.original or scene
+        return PlanarPart(np.asarray(exact.polygon, float), tuple(exact.holes), mass=float(exact.mass),
+                          source={"scene": Path(os.fspath(item)).name, **({"object": scene.source["object"]}
+                                  if scene.source and "object" in scene.source else {})})
     ref = _file_ref(item)
     if ref is not None:
         path, opts = ref
@@ -79,11 +97,16 @@ def load_part(item: Any, base_dir: Optional[PathLike] = None) -> PlanarPart:
 
 def load_gripper(item: Any, base_dir: Optional[PathLike] = None) -> PlanarGripper:
     """The gripper of a file spec (``hand.urdf:opening=0.06,height=0.01``, a mesh or an outline),
-    a file mapping, a list of those (their polygons together), a shapely (Multi)Polygon or a
-    library gripper spec.
+    a file mapping, a list of those (their polygons together), a shapely (Multi)Polygon, a
+    library gripper spec or a scene file (``scene.json``: its gripper).
     """
     if isinstance(item, str) and "+" in item and split_file_spec(item.split("+")[0]) is not None:
         item = item.split("+")
+    scene = _scene_file(item, base_dir)
+    if scene is not None:
+        exact = scene.original or scene
+        return PlanarGripper([(np.asarray(g, float), tuple(h)) for g, h in zip(exact.gripper, exact.gripper_holes)],
+                             source={"scene": Path(os.fspath(item)).name})
     if isinstance(item, (list, tuple)) and not (item and isinstance(item[0], (int, float))):
         parts = [load_gripper(x, base_dir) for x in item]
         if not parts:
@@ -261,7 +284,8 @@ def compose_scene(object: Any, gripper: Any, potential: Any = "none", base_dir: 
         check_int(max_vertices, "max_vertices", 0)
     if name is None:
         name = f"{_label(object)} in {_label(gripper)}"
-    both_library = all(isinstance(x, str) and _file_ref(x) is None and "+" not in x for x in (object, gripper))
+    both_library = all(isinstance(x, str) and _file_ref(x) is None and "+" not in x
+                       and not x.strip().lower().endswith(".json") for x in (object, gripper))
     if both_library and not isinstance(potential, Mapping):
         return library.compose_scene(object, gripper, potential, name=name)
     part = load_part(object, base_dir)
@@ -300,4 +324,5 @@ def load_scene(path: PathLike) -> Scene:
         return scene_from_parts(part, gripper, data.get("potential", {"kind": "none"}), name=name)
     except EbcageError as e:
         raise type(e)(f"{p.name}: {e}") from None
+
 

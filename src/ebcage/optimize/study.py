@@ -32,6 +32,7 @@ import time
 import warnings
 from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -109,9 +110,11 @@ class Problem:
         if not self.parts:
             raise ParameterError("parts is empty")
         self.parts = list(self.parts)
-        from ..library import parse_part_spec, parse_potential_spec
-        for part in self.parts:  # a bad spec fails here, not in every trial
-            parse_potential_spec(self.potential, object_mass=parse_part_spec(part)[1])
+        from ..library import parse_potential_spec
+        for part in self.parts:  # a bad spec or file fails here, not in every trial
+            if not isinstance(part, str):
+                raise ParameterError(f"parts must be library specs or files with options, got {part!r}")
+            parse_potential_spec(self.potential, object_mass=_part(part).mass)
         self.directions = [check_number(d, "directions", minimum=-180.0, maximum=180.0) for d in self.directions]
         check_choice(self.objective, "objective", OBJECTIVES)
         check_choice(self.aggregate, "aggregate", AGGREGATES)
@@ -126,14 +129,16 @@ class Problem:
 
     def scene(self, part: str, params: Dict[str, Any], direction: float = 0.0) -> Scene:
         """The scene of ``part`` in the design ``params`` (push direction turned by ``direction`` degrees)."""
-        from ..library import parse_part_spec, parse_potential_spec
-        poly, mass = parse_part_spec(part)
-        pot = parse_potential_spec(self.potential, object_mass=mass)
+        from ..importing import PlanarGripper, scene_from_parts
+        from ..library import parse_potential_spec
+        planar = _part(part)
+        pot = parse_potential_spec(self.potential, object_mass=planar.mass)
         if pot.kind == "push" and direction:
             pot = pot.rotated(math.radians(direction))
         grip = build_gripper(self.gripper, {**self.fixed, **params}, self.function)
-        return Scene(polygon=poly, gripper=grip, potential=pot, mass=mass,
-                     name=f"{part} in {gripper_spec(self.gripper, {**self.fixed, **params})}")
+        spec = gripper_spec(self.gripper, {**self.fixed, **params})
+        gripper = PlanarGripper([(np.asarray(g, float), ()) for g in grip], source={"library": spec})
+        return scene_from_parts(planar, gripper, pot, name=f"{part} in {spec}")
 
     def key(self) -> Dict[str, Any]:
         """The problem as JSON-able data: a resumed study must be of the same problem."""
@@ -142,6 +147,15 @@ class Problem:
         d["parts"], d["directions"] = list(self.parts), list(self.directions)
         d["sigma"], d["nominal"] = [float(v) for v in self.sigma], [float(v) for v in self.nominal]
         return json.loads(json.dumps(d, sort_keys=True))
+
+
+@lru_cache(maxsize=64)
+def _part(spec: str) -> Any:
+    """The planar part of a library spec, a file with options or a scene file (read once per
+    process: every trial of a study uses the same parts).
+    """
+    from ..importing import load_part
+    return load_part(spec)
 
 
 def evaluate(problem: Problem, params: Dict[str, Any], threads: int = 0) -> Dict[str, Any]:
