@@ -46,8 +46,8 @@ from typing import Any, List, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import check_choice, check_instance, check_int, check_number, check_pose
-from .errors import EbcageError, ParameterError
+from ._checks import check_choice, check_instance, check_int, check_number, check_pose, need_extra
+from .errors import ParameterError
 from .escape_lattice import LatticeEscapeSearch, SegmentCertifier, certify_path
 from .scene import Scene
 
@@ -121,12 +121,10 @@ class SearchStart:
 
 
 def _ompl() -> Tuple[Any, Any, Any]:
-    try:
-        from ompl import base as ob
-        from ompl import geometric as og
-        from ompl import util as ou
-    except ImportError as e:
-        raise EbcageError(f"planned escape paths need OMPL: pip install ebcage[planning] ({e})") from None
+    need_extra("ompl", "planning", "planned escape paths", package="OMPL")
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
     return ob, og, ou
 
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
 
-from .._checks import check_int, check_number
+from .._checks import check_int, check_number, need_extra
 from ..errors import ParameterError
 from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
@@ -126,11 +126,9 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
     """A Dask executor and the core threads per job: ``scheduler`` (an address), the
     dask-jobqueue ``cluster`` of a batch file, or a LocalCluster of ``workers`` (default: cores).
     """
-    try:
-        import dask
-        from distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - an extra
-        raise ParameterError("batches run on Dask: install ebcage[batch]") from None
+    dask = need_extra("dask", "batch", "batches")
+    need_extra("distributed", "batch", "batches")
+    from distributed import Client, LocalCluster
     cores = os.cpu_count() or 1
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
@@ -167,10 +165,7 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
 
 def jobqueue_cluster(cluster: Dict[str, Any]) -> Any:
     """The (not yet scaled) dask-jobqueue cluster of a batch file's ``cluster`` section."""
-    try:
-        import dask_jobqueue
-    except ImportError:  # pragma: no cover - an extra
-        raise ParameterError("cluster: needs dask-jobqueue: install ebcage[batch]") from None
+    dask_jobqueue = need_extra("dask_jobqueue", "batch", "a batch cluster", package="dask-jobqueue")
     cls = getattr(dask_jobqueue, CLUSTER_KINDS[cluster["kind"]])
     try:
         return cls(**cluster["options"])
@@ -399,7 +394,7 @@ def summary_tables(results: Union[str, Path, Any]) -> Dict[str, Any]:
     gripper, inf = complete cage, NaN = no cage), ``trends`` (per grid key and value: jobs,
     median and max best energy), ``failures`` (per reason: count and one error).
     """
-    import pandas as pd
+    pd = need_extra("pandas", "batch", "batch summaries")
     df = load(results) if isinstance(results, (str, Path)) else results
     part = df["part_spec"].fillna(df["scene"]).fillna(df["part"]).fillna("?")
     grip = df["gripper_spec"].fillna(df["gripper"]).fillna("(scene)")

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
-from .._checks import check_choice, check_int, check_keys, check_number
+from .._checks import check_choice, check_int, check_keys, check_number, need_extra
 from .._files import check_input_file, note_input, read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..options import ComplexOptions
@@ -278,10 +278,7 @@ class BatchSpec:
             raise ParameterError(f"batch file {str(p)!r} is {p.stat().st_size / 1e6:.0f} MB, above the "
                                  f"{MAX_BATCH_BYTES >> 20} MB a batch file may have")
         if p.suffix.lower() in (".yaml", ".yml"):
-            try:
-                import yaml
-            except ImportError:  # pragma: no cover - an extra
-                raise ParameterError("YAML batch files need PyYAML: install ebcage[batch]") from None
+            yaml = need_extra("yaml", "batch", "YAML batch files", package="PyYAML")
             try:
                 text = p.read_text(encoding="utf-8")
             except OSError as e:

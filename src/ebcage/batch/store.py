@@ -42,6 +42,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Union
 
+from .._checks import need_extra
 from .._files import read_json, write_bytes_atomic, write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
@@ -73,13 +74,9 @@ VOLATILE_COLUMNS = ("time_synth", "time_upper", "time_simulate", "time_job", "cp
 
 def pyarrow_modules():
     """``(pyarrow, pyarrow.parquet, pandas)``, or a clear error naming the extra."""
-    try:
-        import pandas
-        import pyarrow
-        import pyarrow.parquet
-    except ImportError:  # pragma: no cover - an extra
-        raise ParameterError("batch results need pyarrow and pandas: install ebcage[batch]") from None
-    return pyarrow, pyarrow.parquet, pandas
+    pandas = need_extra("pandas", "batch", "batch results")
+    pyarrow = need_extra("pyarrow", "batch", "batch results")
+    return pyarrow, need_extra("pyarrow.parquet", "batch", "batch results", package="pyarrow"), pandas
 
 
 def _arrow_type(pa, name: str):

@@ -32,6 +32,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from .._checks import need_extra
 from .._files import check_input_file, note_input
 from ..errors import EbcageError, GeometryError, SceneError
 from ..geometry import area_centroid_with_holes, area_with_holes
@@ -48,11 +49,7 @@ _ALTERNATIVES = 4
 
 
 def _trimesh():
-    try:
-        import trimesh
-    except ImportError:
-        raise EbcageError("reading meshes needs trimesh: pip install ebcage[mesh]") from None
-    return trimesh
+    return need_extra("trimesh", "mesh", "reading meshes")
 
 
 #: Mesh files larger than this are refused before parsing (a 100,000-face binary STL is 5 MB).

@@ -39,6 +39,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .._checks import need_extra
 from .._files import note_input
 from ..errors import EbcageError, SceneError
 
@@ -247,11 +248,8 @@ def _first_line(e: BaseException) -> str:
 
 def _expand_xacro(path: Path, args: Dict[str, str], finder: PackageFinder) -> Tuple[bytes, List[Path]]:
     """The URDF a xacro file expands to, and the files it included."""
-    try:
-        import xacro
-        from xacro import substitution_args
-    except ImportError:
-        raise EbcageError("reading xacro needs xacro: pip install ebcage[urdf]") from None
+    xacro = need_extra("xacro", "urdf", "reading xacro files")
+    from xacro import substitution_args
     failures: List[EbcageError] = []
 
     def find(pkg: str) -> str:
@@ -296,11 +294,8 @@ def read_robot(path: Path, what: str, finder: PackageFinder, xacro_args: Optiona
     SceneError
         For a file that is not well-formed URDF (one line, whatever the XML parser said).
     """
-    try:
-        import yourdfpy
-        from lxml import etree
-    except ImportError:
-        raise EbcageError("reading URDF needs yourdfpy: pip install ebcage[urdf]") from None
+    yourdfpy = need_extra("yourdfpy", "urdf", "reading URDF files")
+    from lxml import etree
     files = [path]
     if not path.is_file():
         raise SceneError(f"{what}: no such file {str(path)!r}")

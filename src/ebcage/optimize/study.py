@@ -37,7 +37,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._checks import check_choice, check_int, check_number, did_you_mean
+from .._checks import check_choice, check_int, check_number, did_you_mean, need_extra
 from .._workers import process_pool
 from ..errors import ParameterError
 from ..scene import Scene
@@ -225,10 +225,7 @@ def _constraints(trial: Any) -> Sequence[float]:
 
 
 def _optuna() -> Any:
-    try:
-        import optuna
-    except ImportError:  # pragma: no cover - an extra
-        raise ParameterError("design optimisation needs Optuna: install ebcage[optimize]") from None
+    optuna = need_extra("optuna", "optimize", "design optimisation", package="Optuna")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     return optuna
 
@@ -300,8 +297,7 @@ class StudyResult:
 
     def table(self) -> Any:
         """The trials as a pandas DataFrame."""
-        import pandas as pd
-        return pd.DataFrame(self.rows())
+        return need_extra("pandas", "batch", "the trials table").DataFrame(self.rows())
 
     def history(self) -> Tuple[np.ndarray, np.ndarray]:
         """Objective per finished trial in order (0 where infeasible or failed) and the best so far."""

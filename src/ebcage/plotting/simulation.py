@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Un
 
 import numpy as np
 
+from .._checks import need_extra
 from .._files import write_bytes_atomic
 from ..errors import ParameterError
 from ..geometry import transform_polygon
@@ -99,12 +100,8 @@ def ffmpeg_executable() -> str:
     exe = shutil.which("ffmpeg")
     if exe:
         return exe
-    try:
-        import imageio_ffmpeg
-    except ImportError:
-        raise ParameterError("writing MP4 needs ffmpeg: pip install imageio-ffmpeg "
-                             "(or install ffmpeg), or write a .gif") from None
-    return imageio_ffmpeg.get_ffmpeg_exe()
+    # without ffmpeg on the PATH: the extra's bundled binary (or write a .gif)
+    return need_extra("imageio_ffmpeg", "video", "writing MP4", package="imageio-ffmpeg").get_ffmpeg_exe()
 
 
 def _write_figure(fig: "Figure", path: Union[str, Path], dpi: float) -> None:

@@ -28,6 +28,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .._checks import need_extra
 from .._version import __version__
 from ..persistence import VoidPairs
 from ..results import Result
@@ -108,7 +109,7 @@ def scene_data(scene: Scene) -> Dict[str, Any]:
 
 def _colours(values: Sequence[Optional[float]]) -> List[str]:
     """Viridis colours of finite energies (low dark, high yellow); complete cages red."""
-    from plotly.colors import sample_colorscale
+    sample_colorscale = need_extra("plotly.colors", "report", "the report", package="plotly").sample_colorscale
     fin = [v for v in values if v is not None]
     lo, hi = (min(fin), max(fin)) if fin else (0.0, 1.0)
     span = hi - lo if hi > lo else 1.0

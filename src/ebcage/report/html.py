@@ -20,28 +20,18 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Dict, Union
 
+from .._checks import need_extra
 from .._files import write_text_atomic
-from ..errors import EbcageError
+from ..errors import MissingExtra
 
 __all__ = ["render_page", "write_page", "read_data", "iframe", "MissingExtra"]
 
 _TEMPLATES = Path(__file__).with_name("templates")
 
 
-class MissingExtra(EbcageError, ImportError):
-    """An optional dependency of the report (plotly, jinja2) is not installed."""
-
-
-def _missing(what: str) -> MissingExtra:
-    return MissingExtra(f"the report needs {what}: install ebcage[report] (pip install 'ebcage[report]')")
-
-
 @lru_cache(maxsize=1)
 def _environment():
-    try:
-        import jinja2
-    except ImportError:  # pragma: no cover - exercised only without the extra
-        raise _missing("jinja2") from None
+    jinja2 = need_extra("jinja2", "report", "the report")
     return jinja2.Environment(loader=jinja2.FileSystemLoader(str(_TEMPLATES)), autoescape=True,
                               undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
 
@@ -49,11 +39,7 @@ def _environment():
 @lru_cache(maxsize=1)
 def plotly_js() -> str:
     """plotly.js, minified, as shipped by the plotly package (inlined into every page)."""
-    try:
-        from plotly.offline import get_plotlyjs
-    except ImportError:  # pragma: no cover
-        raise _missing("plotly") from None
-    return get_plotlyjs()
+    return need_extra("plotly.offline", "report", "the report", package="plotly").get_plotlyjs()
 
 
 def _finite(obj: Any) -> Any:

@@ -27,25 +27,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..errors import EbcageError
+from .._checks import need_extra
+from ..errors import MissingExtra
 from .compute import Engine
 from .state import StudioState, describe_spec
 
 __all__ = ["Engine", "StudioState", "describe_spec", "create_app", "serve", "MissingExtra"]
 
 
-class MissingExtra(EbcageError, ImportError):
-    """The studio's server libraries (starlette, uvicorn, websockets) are not installed."""
-
-
 def _require() -> None:
     for module in ("starlette", "uvicorn", "websockets", "jinja2", "plotly"):
-        try:
-            __import__(module)
-        except ImportError:
-            extra = "report" if module in ("jinja2", "plotly") else "studio"
-            raise MissingExtra(f"the studio needs {module}: install ebcage[studio] (pip install 'ebcage[studio]')"
-                               + ("" if extra == "studio" else " and ebcage[report]")) from None
+        need_extra(module, "report" if module in ("jinja2", "plotly") else "studio", "the studio")
 
 
 def create_app(*args: Any, **kwargs: Any) -> Any:
