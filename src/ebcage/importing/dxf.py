@@ -340,8 +340,8 @@ def dxf_rings(path: Path, layer: Optional[str], tol: float, gap: float, units: O
                     edges.append(edge._replace(payload=len(plans) - 1))
     except SceneError:
         raise
-    except Exception as e:
-        raise SceneError(f"{label}: malformed DXF entity ({type(e).__name__}); re-export the drawing") from None
+    except Exception as err:
+        raise SceneError(f"{label}: malformed DXF entity ({type(err).__name__}); re-export the drawing") from None
     total = sum(p[0] for _, p in plans)
     if total > MAX_SEGMENTS:
         raise GeometryError(f"{label}: flattening the curves at tolerance {tol * scale:g} m takes {total} "
