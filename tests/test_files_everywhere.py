@@ -91,3 +91,19 @@ def test_a_scene_named_with_a_colon_is_not_overwritten(tmp_path):
     proc = run_cli("synth", "./a:b.json", "--samples", "1000", "--out", "./a:b.json", cwd=tmp_path)
     assert proc.returncode == 2 and "input" in proc.stderr
     assert (tmp_path / "a:b.json").read_bytes() == before
+
+
+def test_a_part_in_the_wrong_unit_gets_one_warning_line(tmp_path):
+    trimesh.creation.box((3, 2, 1)).export(tmp_path / "small.stl")  # 3 mm drawn in mm, read as m: 3 m
+    proc = run_cli("import", "--object", "small.stl", "--gripper", "parallel-jaw", "--out", "big.json", cwd=tmp_path)
+    assert proc.returncode == 0
+    warned = [line for line in proc.stderr.splitlines() if "warn" in line.lower()]
+    assert len(warned) == 1 and warned[0].startswith("ebcage: warning: object"), proc.stderr
+    assert "3 m across with units=m" in proc.stderr and "units=mm|cm|m|in" in proc.stderr
+    assert "Warning" not in proc.stderr  # not Python's warnings machinery
+    proc = run_cli("import", "--object", "small.stl:units=in", "--gripper",
+                   "parallel-jaw", "--out", "ok.json", cwd=tmp_path)
+    assert proc.returncode == 0 and "warn" not in proc.stderr.lower()  # 76 mm across: plausible
+    trimesh.creation.box((0.003, 0.002, 0.001)).export(tmp_path / "tiny.stl")
+    proc = run_cli("import", "--object", "hex", "--gripper", "tiny.stl", "--out", "t.json", cwd=tmp_path)
+    assert proc.returncode == 0 and "ebcage: warning: gripper" in proc.stderr and "3 mm across" in proc.stderr

@@ -125,9 +125,11 @@ def test_mesh_washer_has_its_hole(files):
     assert len(shape["holes"]) == 1 and shapely.Polygon(shape["polygon"], shape["holes"]).is_valid
 
 
-def test_mesh_units_warning_and_gripper_mesh(files):
-    with pytest.warns(UserWarning, match="units"):
-        compose_scene(f"{files}/L.stl", "parallel-jaw")  # 80 m across in metres
+def test_mesh_units_warning_and_gripper_mesh(files, capsys):
+    compose_scene(f"{files}/L.stl", "parallel-jaw")  # 80 m across in metres
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("ebcage: warning: object") and "80 m across with units=m" in err
+    assert "units=mm|cm|m|in" in err
     g = compose_scene("hex", f"{files}/L.stl:units=mm,height=0.01")
     assert len(g.gripper) == 1 and shapely.Polygon(g.gripper[0]).area == pytest.approx(3.9e-3, rel=1e-9)
 

@@ -5,6 +5,7 @@ with file references.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
@@ -53,6 +54,25 @@ def _scene_file(item: Any, base_dir: Optional[PathLike]) -> Optional[Scene]:
     return load_scene(p)
 
 
+#: sizes (metres across) outside which an imported part or gripper gets a units warning
+PLAUSIBLE_SIZE = (0.005, 2.0)
+
+
+def check_size(shapes: Any, source: Mapping[str, Any], what: str) -> None:
+    """One warning line on stderr when an imported part or gripper is smaller than 5 mm or
+    larger than 2 m across (:data:`PLAUSIBLE_SIZE`): most often a file read in the wrong unit.
+    """
+    pts = np.concatenate([np.asarray(s, float).reshape(-1, 2) for s in shapes])
+    size = float(np.ptp(pts, axis=0).max())
+    low, high = PLAUSIBLE_SIZE
+    if low <= size <= high:
+        return
+    units = source.get("units", "m")
+    shown = f"{size * 1e3:.3g} mm" if size < low else f"{size:.4g} m"
+    print(f"ebcage: warning: {what} {source.get('file', '')} is {shown} across with units={units}; "
+          "if that is not its size, give the file's unit with units=mm|cm|m|in", file=sys.stderr, flush=True)
+
+
 def load_part(item: Any, base_dir: Optional[PathLike] = None) -> PlanarPart:
     """The planar part of a file spec (``part.stl:stable_pose=0,units=mm``), a file mapping, a
     shapely Polygon, a library part spec, ``{"polygon": ..., "holes": ..., "mass": ...}`` or a
@@ -70,10 +90,15 @@ def load_part(item: Any, base_dir: Optional[PathLike] = None) -> PlanarPart:
         suffix = Path(path).suffix.lower()
         if suffix in MESH_SUFFIXES:
             from .meshes import part_from_mesh
-            return part_from_mesh(path, base_dir=base_dir, **opts)
-        if suffix in OUTLINE_SUFFIXES:
+            part = part_from_mesh(path, base_dir=base_dir, **opts)
+        elif suffix in OUTLINE_SUFFIXES:
             from .outlines import part_from_outline
-            return part_from_outline(path, base_dir=base_dir, **opts)
+            part = part_from_outline(path, base_dir=base_dir, **opts)
+        else:
+            part = None
+        if part is not None:
+            check_size([part.polygon], part.source, "object")
+            return part
         raise SceneError(f"{path}: a part must be a mesh ({', '.join(MESH_SUFFIXES)}) or an outline "
                          f"({', '.join(OUTLINE_SUFFIXES)}); {suffix or 'no suffix'} is neither")
     if _is_shapely(item):
@@ -122,14 +147,16 @@ def load_gripper(item: Any, base_dir: Optional[PathLike] = None) -> PlanarGrippe
             hand = gripper_from_urdf(path, base_dir=base_dir, **opts)
             for f in hand.files:  # xacro includes and meshes: inputs of the run, never written over
                 note_input(f)
-            return hand
-        if suffix in MESH_SUFFIXES:
+        elif suffix in MESH_SUFFIXES:
             from .meshes import gripper_from_mesh
-            return gripper_from_mesh(path, base_dir=base_dir, **opts)
-        if suffix in OUTLINE_SUFFIXES:
+            hand = gripper_from_mesh(path, base_dir=base_dir, **opts)
+        elif suffix in OUTLINE_SUFFIXES:
             from .outlines import gripper_from_outline
-            return gripper_from_outline(path, base_dir=base_dir, **opts)
-        raise SceneError(f"{path}: a gripper must be a URDF, a mesh or an outline file")
+            hand = gripper_from_outline(path, base_dir=base_dir, **opts)
+        else:
+            raise SceneError(f"{path}: a gripper must be a URDF, a mesh or an outline file")
+        check_size([s for s, _ in hand.shapes], hand.source, "gripper")
+        return hand
     if _is_shapely(item):
         return PlanarGripper(shapes_from_shapely(item, "gripper"), source={"from": "shapely"})
     if isinstance(item, Mapping) and "polygons" in item:

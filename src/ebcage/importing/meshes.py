@@ -179,12 +179,6 @@ def load_mesh(path: Path, scale: float = 1.0, what: str = "mesh", max_faces: Opt
     return mesh
 
 
-def _check_size(size: float, units: str, what: str) -> None:
-    if size > 3.0 or size < 0.002:
-        warnings.warn(f"{what}: the geometry is {size:.4g} m across with units={units}; "
-                      "is that the right unit (units=mm|cm|m|in)?", UserWarning, stacklevel=3)
-
-
 def stable_poses(mesh: Any, what: str = "mesh") -> Tuple[np.ndarray, np.ndarray]:
     """``(transforms (n, 4, 4), probabilities (n,))`` of a closed mesh, most probable first;
     each transform puts the mesh on the table z = 0.
@@ -277,7 +271,6 @@ def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPar
     what = f"object {p.name}"
     mesh = load_mesh(p, units, what, max_faces)
     extent = float(np.ptp(mesh.vertices, axis=0).max())
-    _check_size(extent, unit_name, what)
     if mesh.is_watertight and not abs(float(mesh.volume)) > 1e-9 * extent ** 3:
         raise GeometryError(f"{what}: the mesh encloses no volume (it is flat), so it has no stable pose; "
                             "give the part as an outline")
@@ -345,7 +338,6 @@ def gripper_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> Planar
     opts.finish(extra=PLANE_OPTIONS)
     what = f"gripper {p.name}"
     mesh = load_mesh(p, units, what, max_faces)
-    _check_size(float(np.ptp(mesh.vertices, axis=0).max()), unit_name, what)
     shapes = plane.shapes(mesh, what)
     source: Dict[str, Any] = {"file": str(path), "kind": "mesh", "units": unit_name, **plane.record()}
     if plane.cut == "section" and "height" in options:
