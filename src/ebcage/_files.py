@@ -22,13 +22,14 @@ ebcage.errors.ParameterError: --out: ... is a directory, not a file
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import re
 import stat
 import tempfile
 from pathlib import Path
-from typing import Any, Iterable, Iterator, List, Optional, Sequence, Set, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Set, Tuple, Union
 
 from .errors import ParameterError, SceneError
 
@@ -324,8 +325,74 @@ def write_text_atomic(path: PathLike, text: str, follow_links: bool = True) -> N
 
 
 def json_text(data: Any, path: Optional[PathLike] = None, indent: int = 1) -> str:
-    """``data`` as JSON text; with ``path``, also written there atomically (with a final newline)."""
+    """``data`` as JSON text; with ``path``, also written there atomically (with a final newline),
+    its source files recorded relative to the written file (:func:`portable_sources`).
+    """
+    if path is not None:
+        data = portable_sources(data, path)
     text = json.dumps(data, indent=indent)
     if path is not None:
         write_text_atomic(path, text + "\n")
     return text
+
+
+def _map_source_files(data: Any, change: Callable[[str], Dict[str, Any]], inside: bool = False) -> Any:
+    """A copy of ``data`` in which every ``"file"`` string under a ``"source"`` key (the record of
+    where imported geometry came from) is replaced by the entries ``change`` gives for it.
+    """
+    if isinstance(data, dict):
+        out: Dict[str, Any] = {}
+        for k, v in data.items():
+            if inside and k == "file" and isinstance(v, str):
+                out.update(change(v))
+            else:
+                out[k] = _map_source_files(v, change, inside or k == "source")
+        return out
+    if isinstance(data, list):
+        return [_map_source_files(v, change, inside) for v in data]
+    return data
+
+
+def file_digest(path: PathLike) -> Optional[str]:
+    """The SHA-256 of a regular file's content (hex), or None where it is no readable regular file."""
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return None
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        return h.hexdigest()
+    except OSError:
+        return None
+
+
+def portable_sources(data: Any, out: PathLike) -> Any:
+    """``data`` with its source files written as paths relative to the folder of ``out`` (POSIX
+    separators) and each with the ``sha256`` of its content, so that a scene or result file and the
+    files it came from can move together to another machine.  Relative source paths are read as
+    relative to the working directory (where the run found them).
+    """
+    folder = Path(out).absolute().parent
+
+    def change(file: str) -> Dict[str, Any]:
+        absolute = Path(os.path.abspath(file))
+        entry: Dict[str, Any] = {"file": Path(os.path.relpath(absolute, folder)).as_posix()}
+        digest = file_digest(absolute)
+        if digest is not None:
+            entry["sha256"] = digest
+        return entry
+
+    return _map_source_files(data, change)
+
+
+def located_sources(data: Any, read_from: PathLike) -> Any:
+    """The inverse of :func:`portable_sources` on reading: the source files of data read from the file
+    ``read_from`` as paths usable from the working directory (absolute where they were relative).
+    """
+    folder = Path(read_from).absolute().parent
+
+    def change(file: str) -> Dict[str, Any]:
+        return {"file": file if os.path.isabs(file) else os.path.normpath(folder / file)}
+
+    return _map_source_files(data, change)

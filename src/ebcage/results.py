@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ._checks import check_choice, check_int, check_pose, check_vector
-from ._files import json_text, read_json
+from ._files import json_text, located_sources, read_json
 from ._version import __version__
 from .errors import EbcageError, SceneError
 from .persistence import VoidPairs
@@ -168,7 +168,7 @@ class Result:
     @classmethod
     def from_json(cls, path: Union[str, Path]) -> "Result":
         """A result file written by ``ebcage synth --out`` or :meth:`to_json`."""
-        data = read_json(path, "result file")
+        data = located_sources(read_json(path, "result file"), path)
         return cls.from_dict(data, Path(path).name)
 
     def plot(self, path: Union[str, Path, None] = None, top: int = 6, **options: Any) -> "Figure":

@@ -383,8 +383,8 @@ class Scene:
         SceneError
             If the file cannot be read, is not valid JSON or is not a valid scene.
         """
-        from ._files import read_json
-        data = read_json(path, "scene file")
+        from ._files import located_sources, read_json
+        data = located_sources(read_json(path, "scene file"), path)
         p = Path(path)
         try:
             return cls.from_dict(data)

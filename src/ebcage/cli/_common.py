@@ -5,14 +5,13 @@ and output writing.  Nothing outside ``ebcage.cli`` imports this package.
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 import types
 from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
-from .._files import check_output_path, note_input, write_text_atomic
+from .._files import check_output_path, json_text, note_input
 from ..errors import EbcageError, ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
@@ -196,7 +195,7 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         raise SceneError("no scene: give a scene file or built-in name, or --object and --gripper")
     recheck_outputs()  # the files the scene references are known now
     if getattr(args, "save_scene", None):
-        write_text_atomic(args.save_scene, json.dumps(scene.to_dict(), indent=1) + "\n")
+        json_text(scene.to_dict(), args.save_scene)
         note_written(args.save_scene)
     return scene
 

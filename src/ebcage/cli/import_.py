@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from .._files import check_output_path, write_text_atomic
+from .._files import check_output_path, json_text
 from ..errors import ParameterError
 from ._common import PLOT_SUFFIXES, nonneg_int, note_written
 
@@ -55,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     if args.name and scene.name != args.name:
         from dataclasses import replace
         scene = replace(scene, name=args.name)
-    write_text_atomic(args.out, json.dumps(scene.to_dict(), indent=1) + "\n")
+    json_text(scene.to_dict(), args.out)
     note_written(args.out)
     rec = (scene.source or {}).get("simplification")
     holes = sum(len(h) for h in scene.gripper_holes)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
 from typing import Optional
 
-from .._files import write_text_atomic
+from .._files import json_text
 from ..errors import ParameterError
 from ..library.sweep import (
     MAX_SWEEP_RUNS,
@@ -136,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
                              progress=count_printer("runs", args.quiet), specs=FileSpecs())
     print_table(result)
     if args.out:
-        write_text_atomic(args.out, json.dumps(result.to_dict(), indent=1) + "\n")
+        json_text(result.to_dict(), args.out)
         note_written(args.out)
     if args.plot:
         from ..plotting.sweep import plot_sweep

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import library
 from .._checks import check_int, check_keys, check_number
-from .._files import note_input, read_json
+from .._files import located_sources, note_input, read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..geometry import area_centroid_with_holes, validate_polygon_with_holes
 from ..scene import SCENE_KEYS, Potential, Scene
@@ -327,7 +327,7 @@ def load_scene(path: PathLike) -> Scene:
     A file without references reads as :meth:`Scene.from_json` does.
     """
     p = Path(path)
-    data = read_json(p, "scene file")
+    data = located_sources(read_json(p, "scene file"), p)
     if not isinstance(data, Mapping):
         raise SceneError(f"{p.name}: scene must be a JSON object")
     obj, grip = data.get("object"), data.get("gripper")

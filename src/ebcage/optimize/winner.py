@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Union
 
 from .._checks import check_int, check_number
-from .._files import write_text_atomic
+from .._files import json_text, write_text_atomic
 from .study import Problem, StudyResult
 
 __all__ = ["bracket", "write_outputs"]
@@ -101,7 +101,7 @@ def write_outputs(result: StudyResult, out_dir: Union[str, Path],
         for k, part in enumerate(result.problem.parts):
             scene = result.problem.scene(part, result.best_params)
             path = out / ("best_scene.json" if k == 0 else f"best_scene_{k}.json")
-            write_text_atomic(path, json.dumps(scene.to_dict(), indent=1) + "\n")
+            json_text(scene.to_dict(), path)
             written.append(path)
     if brackets is not None:
         report["bracket"] = [{k: v for k, v in b.items() if k not in ("scene", "result")} for b in brackets]

@@ -27,7 +27,7 @@ from typing import Any, Dict, List, Optional, Union
 
 import numpy as np
 
-from .._files import read_json
+from .._files import located_sources, read_json
 from .._version import __version__
 from ..errors import SceneError, SoundnessError
 from ..options import ComplexOptions
@@ -109,7 +109,8 @@ def read_result(path: Union[str, Path], scene: Union[None, str, Path, Scene] = N
         One line, for a file that is not an ebcage result or has no usable scene.
     """
     p = Path(path)
-    return result_from_doc(read_json(p, "result file"), p.name, scene=scene, rerun=rerun, threads=threads,
+    doc = located_sources(read_json(p, "result file"), p)
+    return result_from_doc(doc, p.name, scene=scene, rerun=rerun, threads=threads,
                            inputs={f"result file {p.name} sha256": file_hash(p)})
 
 

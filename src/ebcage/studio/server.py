@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence
 from urllib.parse import urlparse
 
-from .._files import check_input_file, check_output_path, write_bytes_atomic, write_text_atomic
+from .._files import check_input_file, check_output_path, json_text, write_bytes_atomic, write_text_atomic
 from .._version import __version__
 from ..errors import EbcageError, ParameterError
 from ..importing._options import split_file_spec
@@ -177,7 +177,7 @@ def save(engine: Engine, msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
         raise ParameterError(f"save {what}: nothing computed yet")
     run = last["run"]
     if what == "scene":
-        write_text_atomic(path, json.dumps(run.scene.to_dict(), indent=1) + "\n")
+        json_text(run.scene.to_dict(), path)
     elif what == "result":
         run.result.to_json(path)
     else:

@@ -34,7 +34,7 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple
 import numpy as np
 
 from .._checks import check_number_text, split_key_values
-from .._files import read_json
+from .._files import located_sources, read_json
 from ..errors import EbcageError, SceneError
 from ..importing._options import split_file_spec
 from ..importing.compose import compose_scene, load_gripper, load_part
@@ -269,7 +269,7 @@ def load_any_scene(spec: str) -> Scene:
     if p.suffix.lower() != ".json" and not p.exists():
         raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
                          f"(built-ins: {', '.join(scenes.names())})")
-    data = read_json(p, "scene or result file")
+    data = located_sources(read_json(p, "scene or result file"), p)
     if isinstance(data, Mapping) and "cages" in data and "scene" in data:
         return Result.from_dict(data, where=p.name).scene
     return load_scene_file(p)
