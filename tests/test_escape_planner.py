@@ -46,7 +46,7 @@ def test_cup_has_no_narrow_gaps_and_the_slot_bar_has_its_slot():
 def test_missing_ompl_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "ompl", None)
     scene = ebcage.library.scenes.load("cup")
-    with pytest.raises(EbcageError, match=r"pip install ebcage\[planning\]"):
+    with pytest.raises(EbcageError, match=r"pip install 'ebcage\[planning\]'"):
         plan_escape(scene, CUP_POSE, time_limit=1.0)
     with pytest.raises(EbcageError, match=r"ebcage\[planning\]"):
         escape_path(scene, CUP_POSE, time_limit=1.0, planner="ompl")

@@ -58,10 +58,11 @@ def test_the_pool_helper_ends_its_workers_when_the_block_raises():
     import os
 
     from ebcage._workers import process_pool
+    earlier = set(descendants(os.getpid()))  # processes left by earlier tests in this (xdist) worker
     with pytest.raises(KeyboardInterrupt):
         with process_pool(2) as ex:
             ex.submit(int).result()
-            workers = descendants(os.getpid())
+            workers = [p for p in descendants(os.getpid()) if p not in earlier]
             assert len(workers) >= 2
             raise KeyboardInterrupt
     assert [p for p in workers if alive(p)] == []

@@ -329,7 +329,7 @@ def json_text(data: Any, path: Optional[PathLike] = None, indent: int = 1) -> st
     its source files recorded relative to the written file (:func:`portable_sources`).
     """
     if path is not None:
-        data = portable_sources(data, path)
+        data = portable_sources(data, _as_path(path, "path", ParameterError))
     text = json.dumps(data, indent=indent)
     if path is not None:
         write_text_atomic(path, text + "\n")

@@ -171,6 +171,10 @@ _BYTES_PER_LIFTED = 1500
 _BYTES_PER_LIFTED_PLAIN = 1750
 _BYTES_PER_SAMPLE = 60
 _BYTES_PER_VERTEX = 1500
+# The exact slices (on by default) run in a thread beside the complex, so their slabs' free sets
+# and triangulations are held at the complex's peak: measured up to ~1 MB a slab for a non-convex
+# part at the slices' vertex budget (a notched 6,000-gon, 90 slabs: 85 MB); allowed per slab.
+_BYTES_PER_SLAB = 1.2e6
 
 
 @dataclass(frozen=True)
@@ -178,7 +182,7 @@ class MemoryEstimate:
     """Estimated peak memory of a run in bytes, by cause (see :func:`memory_estimate`).
 
     ``base``: the interpreter, its modules and a run's fixed buffers; ``polygons``: what the
-    part's and the gripper's polygons take (convex pieces, depth pieces, indexes), for
+    part's and the gripper's polygons take (convex pieces, depth pieces, indexes, the exact slices), for
     ``part_vertices`` and ``gripper_vertices`` (holes and an unsimplified original included);
     ``samples``: the ``sample_count`` drawn poses and the complex built on the ``colliding``
     ones (0 before sampling: then only the draws are counted).
@@ -223,24 +227,26 @@ def polygon_vertices(scene: Any) -> Tuple[int, int]:
 
 
 def memory_estimate(samples: int, colliding: int, copies: int, scene: Any = None,
-                    periodic: bool = True, refine: int = 0) -> MemoryEstimate:
+                    periodic: bool = True, refine: int = 0, slabs: int = 90) -> MemoryEstimate:
     """Estimated peak memory of a run of ``samples`` draws of which ``colliding`` collide (0
     before sampling), with ``2 copies + 1`` lifted copies, for ``scene``'s polygons (None: not
-    counted).  With ``refine`` rounds the complex counts twice: a round rebuilds it while the
-    previous one is still held.
+    counted) and their exact slices over ``slabs`` slabs (the default's count; 0: no slices).
+    With ``refine`` rounds the complex counts twice: a round rebuilds it while the previous one is
+    still held.
 
     Examples
     --------
     >>> from ebcage.library import scenes
     >>> est = memory_estimate(200_000, 25_000, 2, scenes.load("cup"))
     >>> round(est.total / 1e9, 2), est.cause
-    (0.36, 'samples')
+    (0.47, 'samples')
     """
     part, gripper = (0, 0) if scene is None else polygon_vertices(scene)
     per_lifted = _BYTES_PER_LIFTED if periodic else _BYTES_PER_LIFTED_PLAIN
     rebuilds = 2 if refine else 1
     grows = _RUN_BYTES + _BYTES_PER_SAMPLE * samples + rebuilds * per_lifted * colliding * (2 * copies + 1)
-    return MemoryEstimate(base=_BASE_BYTES, polygons=float(_BYTES_PER_VERTEX * (part + gripper)),
+    slices = 0.0 if scene is None else _BYTES_PER_SLAB * check_int(slabs, "slabs", 0, MAX_SLABS)
+    return MemoryEstimate(base=_BASE_BYTES, polygons=float(_BYTES_PER_VERTEX * (part + gripper)) + slices,
                           samples=float(grows), part_vertices=part, gripper_vertices=gripper,
                           sample_count=int(samples), colliding=int(colliding))
 
