@@ -19,8 +19,9 @@ from typing import List
 
 import pytest
 
+from _browser import CHROMEDRIVER, CHROMIUM, chrome
+
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
 
 def _hooks():
@@ -191,23 +192,9 @@ def test_the_built_site_fetches_nothing_from_the_network(site: Path) -> None:
 def browser():
     if not (os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER)):
         pytest.skip("needs Debian's chromium and chromedriver (apt-get install chromium chromium-driver)")
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,1000",
-              "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1", "--no-first-run",
-              "--disable-background-networking", "--disable-component-update", "--allow-file-access-from-files"):
-        opts.add_argument(a)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
-    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
-    try:
-        driver.execute_cdp_cmd("Network.enable", {})
-        driver.execute_cdp_cmd("Network.emulateNetworkConditions", {"offline": True, "latency": 0,
-                                                                     "downloadThroughput": 0, "uploadThroughput": 0})
+    pytest.importorskip("selenium.webdriver")
+    with chrome("1400,1000", exclude=["localhost", "127.0.0.1"], performance=True) as driver:
         yield driver
-    finally:
-        driver.quit()
 
 
 def _requests(driver) -> List[str]:
