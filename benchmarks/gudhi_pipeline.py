@@ -8,7 +8,7 @@ The same lifted weighted points as ebcage (same samples, seed and lift), then
 3. a new ``SimplexTree`` carrying our decreasing filtration in GUDHI's increasing order
    (values negated; A, vertices and edges at a very low value ``LOW``), filled with the
    vectorised ``insert_batch``; the triangle values are ebcage's own kernel
-   (:func:`ebcage.persistence.face_values`), a tetrahedron's value is the minimum of P over
+   (:func:`ebcage.synthesis.filtration.face_values`), a tetrahedron's value is the minimum of P over
    its vertices, exactly as in ebcage;
 4. ``compute_persistence`` and the H2 pairs;
 5. extraction of the best energy for the NON-periodic pipeline (GUDHI has no periodic
@@ -17,7 +17,7 @@ The same lifted weighted points as ebcage (same samples, seed and lift), then
    joined through triangles of value below b, found by a breadth-first search; its best
    pose is its lowest-potential collision-free point: a tetrahedron centroid
    (``scene.collision_free``) or, where a centroid of the middle copy collides, the lowest
-   free one of ebcage's witness candidates (:func:`ebcage.lifting.witness_points`, tested
+   free one of ebcage's witness candidates (:func:`ebcage.synthesis.lifting.witness_points`, tested
    exactly); the pose's energy is the level at which its tetrahedron joins the outside
    (minimax over paths, from scipy's minimum spanning tree: independent of ebcage's
    union-find) minus its potential, reported when the void cages it (b above it) and its
@@ -81,8 +81,8 @@ def run(scene, lifted, middle: Tuple[float, float], threads: int = 0) -> Dict:
     """The GUDHI pipeline on ``lifted``; returns timings, sizes, the H2 diagram and the best energy."""
     import gudhi
 
-    from ebcage.lifting import lifted_to_pose, witness_points
-    from ebcage.persistence import face_values
+    from ebcage.synthesis.filtration import face_values
+    from ebcage.synthesis.lifting import lifted_to_pose, witness_points
 
     t: Dict[str, float] = {}
     n = len(lifted.points)

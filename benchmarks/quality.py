@@ -15,7 +15,9 @@ same complex.
 Each row ends with the run's time over CGAL's regular triangulation of its own lifted set in
 the same run (``x tri``) and the seconds of each stage (sampling, triangulation, alpha,
 filtration, persistence, extraction, slices), so that a loaded machine's figures can still be
-read as proportions.
+read as proportions; ``cpu s`` is the process's CPU time (both threads), ``cages`` the
+cages reported and ``cplx`` those whose energy the complex's own bound gives (the slices'
+is lower there: what fewer samples would lose).
 
 Run: ``python -m benchmarks.quality [--samples 50000,200000] [--scenes cup,comb] [--seeds 0] [--modes default]``.
 Prints a table; it is not a timed test.
@@ -53,6 +55,28 @@ def reference(scene, level, pose, time_limit: float, lower: float) -> "tuple[Opt
     return best, src
 
 
+def _extra_scenes() -> dict:
+    """Scenes beyond the quality kinds: the demo's cup is one of those; a free-spinning complete
+    cage (which the complex finds), the parallel-jaw push scene of the L, and the MIT butter part
+    (637 vertices, from ../shared/data when it is there) pushed in parallel jaws."""
+    from ebcage.library import scenes
+    from ebcage.library.specs import compose_scene
+    out = {"ring-spin": lambda: (scenes.load("ring-spin"), None),
+           "L-push": lambda: (compose_scene("L:size=0.08", "parallel-jaw", "push:direction=0,1"), None)}
+    butter = Path(__file__).resolve().parents[2] / "shared" / "data" / "mit-push-butter.json"
+    if butter.exists():
+        def butter_push():
+            import json
+
+            from ebcage.scene import Scene
+            s = compose_scene("L:size=0.08", "parallel-jaw", "push:direction=0,1")
+            poly = np.asarray(json.loads(butter.read_text())["polygon"], float)
+            return Scene(poly - poly.mean(axis=0), s.gripper, s.potential, s.mass, "butter-push"), None
+        out["butter-push"] = butter_push
+    return out
+
+
+BUILDERS = {**Q.BUILDERS, **_extra_scenes()}
 MODES = {"complex": dict(slices=0), "default": {}, "refine": dict(slices=0)}
 STAGES = ("sampling", "triangulation", "alpha", "filtration", "persistence", "extraction", "slices")
 
@@ -66,23 +90,27 @@ def stages(timings: dict, total: float) -> str:
 
 def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, share: float,
         time_limit: float, modes: List[str]) -> None:
-    print(f"{'scene':13s} {'mode':9s} {'samples':>8s} {'seed':>4s} {'colliding':>9s} {'seconds':>8s} "
-          f"{'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s} {'gap':>6s}  reference from; gap: "
+    print(f"{'scene':13s} {'mode':9s} {'samples':>8s} {'seed':>4s} {'colliding':>9s} {'seconds':>8s} {'cpu s':>7s} "
+          f"{'cages':>5s} {'cplx':>4s} {'best':>10s} {'reference':>10s} {'ratio':>6s} {'by':>8s} {'gap':>6s}  "
+          f"reference from; gap: "
           f"(upper - lower) / lower of `analyze` at its defaults, at the best pose; x tri; stages "
           f"({', '.join(STAGES)})")
     for name in names:
-        scene, level = Q.BUILDERS[name]()
+        scene, level = BUILDERS[name]()
         for n in budgets:
             for seed in seeds:
                 for mode in modes:
                     opts = dict(MODES[mode], refine=refine if mode == "refine" else 0, refine_share=share)
                     label = f"refine={refine}" if mode == "refine" else mode
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     cc = CageComplex(scene, samples=n, seed=seed, **opts)
                     res = cc.cages()
-                    dt = time.perf_counter() - t0
+                    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
                     b = res.best
-                    head = f"{name:13s} {label:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f}"
+                    # the cages the complex's own bound certifies best (the slices miss or underrate them)
+                    by_complex = sum(c.certified_by == "complex" and c.energy > 0 for c in res.cages)
+                    head = (f"{name:13s} {label:9s} {n:8d} {seed:4d} {cc.colliding:9d} {dt:8.2f} {cpu:7.2f} "
+                            f"{len(res.cages):5d} {by_complex:4d}")
                     times = stages(res.timings, dt)
                     if b is None or b.complete:
                         print(f"{head} {'none' if b is None else 'complete':>10s}  {times}", flush=True)
@@ -98,14 +126,17 @@ def run(names: List[str], budgets: List[int], seeds: List[int], refine: int, sha
                         pocket = [c for c in res.cages if c.pose[1] > 0.06 and c.pose[0] < 0]
                         for c in pocket[:1]:
                             a = cc.escape_lower_bound(c.pose)
-                            print(f"{'':13s} {'  ledge':9s} {'':8s} {'':4s} {'':9s} {'':8s} {c.energy:10.4g} "
+                            print(f"{'':13s} {'  ledge':9s} {'':8s} {'':4s} {'':9s} {'':8s} {'':7s} {'':5s} {'':4s} "
+                                  f"{c.energy:10.4g} "
                                   f"{a:10.4g} {c.energy / a:6.3f}  analyze at the ledge cage's pose")
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", default="200000", help="comma-separated total budgets (default 200000)")
-    ap.add_argument("--scenes", default=",".join(Q.BUILDERS), help="comma-separated scene names")
+    ap.add_argument("--scenes", default=",".join(Q.BUILDERS),
+                    help="comma-separated scene names (default the quality kinds; also "
+                    f"{', '.join(_extra_scenes())})")
     ap.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
     ap.add_argument("--refine", type=int, default=1, help="rounds of the refined runs (default 1)")
     ap.add_argument("--share", type=float, default=0.4, help="refinement share of the budget (default 0.4)")

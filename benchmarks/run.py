@@ -154,8 +154,8 @@ def worker_gudhi(scene: str, samples: int, seed: int, diagram: Optional[str]) ->
 
     from benchmarks import gudhi_pipeline
     from ebcage.library import scenes
-    from ebcage.lifting import lift
-    from ebcage.sampling import region_draws, sample_collisions
+    from ebcage.synthesis.lifting import lift
+    from ebcage.synthesis.sampling import region_draws, sample_collisions
     s = scenes.load(scene)
     t0 = time.perf_counter()
     # the draws and the lift of CageComplex's defaults: copies 2, lambda 1, eps 1e-9 l, nu 0.99

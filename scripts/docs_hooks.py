@@ -147,14 +147,17 @@ def api_room_markdown(room: str, modules: List[str]) -> str:
 # --- the architecture drawing ---------------------------------------------------------------
 
 def contract() -> Dict[str, Any]:
-    """The layers contract of pyproject.toml."""
+    """The rooms contract of pyproject.toml: its layers contract over the whole package (the
+    others order the modules inside one room, ``containers``).
+    """
     try:
         import tomllib
     except ImportError:  # Python < 3.11
         import tomli as tomllib  # type: ignore[no-redef]
     data = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
-    contracts = [c for c in data["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
-    assert len(contracts) == 1, "pyproject.toml has one layers contract"
+    contracts = [c for c in data["tool"]["importlinter"]["contracts"]
+                 if c["type"] == "layers" and "containers" not in c]
+    assert len(contracts) == 1, "pyproject.toml has one layers contract over the whole package"
     return contracts[0]
 
 

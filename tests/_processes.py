@@ -7,10 +7,29 @@ import time
 import pytest
 
 
+def _children_cpu() -> float:
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _cpu_of(pid) -> float:
+    """CPU seconds a running process has used so far (all its threads), from /proc."""
+    import os
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def interrupt_after(cmd, ready, stream="stdout", timeout=120):
     """Start ``cmd``, wait for a line containing ``ready`` on ``stream`` ("stdout" or
-    "stderr"), send SIGINT; returns (exit code, seconds from the signal to the exit, stdout,
-    stderr), the lines read while waiting included."""
+    "stderr"), send SIGINT; returns (exit code, CPU seconds the command used from the signal to
+    its exit, stdout, stderr), the lines read while waiting included.
+
+    CPU seconds, not the clock's: on a loaded machine a prompt exit can take seconds of wall
+    time, while a command that ignored the signal would go on working (and the wall time is
+    bounded by ``timeout`` anyway)."""
+    before = _children_cpu()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen = []
     for line in getattr(proc, stream):
@@ -20,10 +39,10 @@ def interrupt_after(cmd, ready, stream="stdout", timeout=120):
     else:
         proc.kill()
         pytest.fail(f"never saw {ready!r}: {''.join(seen)} {proc.communicate()}")
-    t = time.perf_counter()
+    at_signal = _cpu_of(proc.pid)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=timeout)
-    late = time.perf_counter() - t
+    late = _children_cpu() - before - at_signal
     if stream == "stdout":
         out = "".join(seen) + out
     else:

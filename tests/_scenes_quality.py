@@ -185,7 +185,54 @@ def needle_slot() -> Tuple[Scene, Level]:
     return Scene(s.polygon, s.gripper, s.potential, s.mass, "needle-slot"), None
 
 
+def _sawtooth_line(teeth: int, pitch: float, depth: float, x0: float) -> np.ndarray:
+    """Left to right: each tooth rises ``depth`` over ``pitch`` and drops back vertically."""
+    xs = x0 + pitch * np.arange(teeth + 1)
+    return np.column_stack([np.repeat(xs, 2)[1:-1], np.tile([0.0, depth], teeth)])
+
+
+def sawtooth(teeth: int = 24, pitch: float = 0.004, depth: float = 0.003, clearance: float = 0.0002,
+             wall: float = 0.008) -> Tuple[Scene, Level]:
+    """A bar with a sawtooth underside (``2 teeth + 2`` vertices) resting, interlocked, on a cup
+    floor carrying the same teeth ``clearance`` lower, between walls ``wall`` above the teeth
+    (issue 24's interlocking kind).  No closed form."""
+    length = teeth * pitch
+    x0 = -length / 2
+    line = _sawtooth_line(teeth, pitch, depth, x0)
+    part = np.vstack([line, [[x0 + length, depth + 0.006], [x0, depth + 0.006]]])
+    w = length / 2 + 0.002
+    floor = np.vstack([[[-w, -clearance]], line - [0.0, clearance], [[w, -clearance], [w, -0.01], [-w, -0.01]]])
+    grip = (floor[::-1], rectangle(-w - 0.01, -0.01, -w, depth + wall), rectangle(w, -0.01, w + 0.01, depth + wall))
+    return Scene(polygon=part, gripper=grip, potential=Potential("gravity"), name="sawtooth"), None
+
+
+def screw(teeth: int = 24, r_in: float = 0.03, r_out: float = 0.036, depth: float = 0.002, span: float = 2.0,
+          clearance: float = 0.0002) -> Tuple[Scene, Level]:
+    """A screw-like arc part: an annular sector over ``span`` radians whose outer rim carries
+    ``teeth`` threads, lying in a bowl whose inner rim carries the same threads ``clearance``
+    farther out (issue 24's interlocking kind).  No closed form."""
+    a = np.linspace(-span / 2, span / 2, teeth + 1) - np.pi / 2
+    mid = 0.5 * (a[:-1] + a[1:])
+
+    def rim(r: float) -> np.ndarray:            # threads: r at the roots, r + depth at the crests
+        t = np.empty(2 * teeth + 1)
+        t[0::2], t[1::2] = a, mid
+        rr = np.where(np.arange(len(t)) % 2 == 1, r + depth, r)
+        return np.column_stack([rr * np.cos(t), rr * np.sin(t)])
+    inner = np.column_stack([r_in * np.cos(a[::-2]), r_in * np.sin(a[::-2])])
+    part = np.vstack([rim(r_out), inner])
+    ext = span / 2 + 0.3                         # the bowl reaches 0.3 rad beyond the part
+    edge = r_out + clearance
+    back = r_out + depth + 0.01
+    b = np.linspace(-np.pi / 2 + ext, -np.pi / 2 - ext, 24)
+    bowl = np.vstack([[[edge * np.cos(-np.pi / 2 - ext), edge * np.sin(-np.pi / 2 - ext)]], rim(edge),
+                      [[edge * np.cos(-np.pi / 2 + ext), edge * np.sin(-np.pi / 2 + ext)]],
+                      np.column_stack([back * np.cos(b), back * np.sin(b)])])
+    return Scene(polygon=part, gripper=(bowl,), potential=Potential("gravity"), name="screw"), None
+
+
 BUILDERS: Dict[str, Callable[[], Tuple[Scene, Level]]] = {
     "cup": cup, "fingers-palm": fingers_palm, "comb": comb, "slot-bar": slot_bar,
     "t-slot": t_rotated_slot, "v-nested": v_nested, "needle-trough": needle_trough, "comb-push": comb_push,
-    "tight-box": tight_box, "needle-slot": needle_slot}
+    "tight-box": tight_box, "needle-slot": needle_slot,
+    "sawtooth": sawtooth, "screw": screw}

@@ -86,13 +86,34 @@ def test_a_scene_files_potential_can_be_overridden(tmp_path):
     assert d["object"] == scenes.load("v-gravity").to_dict()["object"]
 
 
-@pytest.mark.parametrize("delay", [0.5, 1.0])
+def _when_mapped(pid, library):
+    """Waits until process ``pid`` has loaded a shared library whose path holds ``library``."""
+    import time
+    maps = f"/proc/{pid}/maps"
+    for _ in range(600_000):  # a guard only: 10 minutes of 1 ms polls
+        try:
+            with open(maps) as f:
+                if library in f.read():
+                    return
+        except FileNotFoundError:
+            pytest.fail(f"process {pid} ended before it loaded {library}")
+        time.sleep(0.001)
+    pytest.fail(f"process {pid} never loaded {library}")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/PID/maps")
+@pytest.mark.parametrize("delay", [0.0, 0.3, 1.0])
 def test_ctrl_c_at_start_up_is_handled_too(delay):
-    """A Ctrl-C while the command is still importing its modules exits 130 without a traceback."""
+    """A Ctrl-C while the command is still importing its modules exits 130 without a traceback,
+    whatever the import it lands in.  The signal is sent ``delay`` after numpy's extension is
+    loaded (the command's handlers are in place by then; nothing before them imports numpy), not
+    after a time from the start: on a loaded machine the interpreter's own start-up can last longer
+    than any fixed time.  0 lands inside numpy's import, which turns a Ctrl-C into an ImportError."""
     import signal
     import time
     p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "200000", "--quiet"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _when_mapped(p.pid, "_multiarray_umath")
     time.sleep(delay)  # not a synchronisation: any moment of the start-up must be handled
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)

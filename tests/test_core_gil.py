@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ebcage import _core
-from ebcage.lifting import lift
+from ebcage.synthesis.lifting import lift
 
 MIN_SECONDS = 0.15   # long enough that the middle of the call is far from its ends
 EDGE = 0.03          # the counter thread may run this long right before and after the call
@@ -41,8 +41,9 @@ def stamps_during(call):
     return start, end, stamps
 
 
-def runs_concurrently(make_call, scale=1, grow=True):
-    """Grow the input until the call lasts MIN_SECONDS, then check the counter's progress."""
+def _middle_stamps(make_call, scale, grow, attempts):
+    """Grow the input until the call lasts MIN_SECONDS, then yield, per run of it, whether the
+    counter thread left a stamp in the middle of the run."""
     for _ in range(8 if grow else 1):
         call = make_call(scale)
         start, end, stamps = stamps_during(call)
@@ -51,9 +52,25 @@ def runs_concurrently(make_call, scale=1, grow=True):
         scale *= 2
     else:
         pytest.fail("could not make the call last long enough")
-    margin = max(EDGE, (end - start) / 4)
-    middle = [s for s in stamps if start + margin < s < end - margin]
-    return len(middle) > 0
+    for attempt in range(attempts):
+        if attempt:
+            start, end, stamps = stamps_during(call)
+        margin = max(EDGE, (end - start) / 4)
+        yield any(start + margin < s < end - margin for s in stamps)
+
+
+# On a loaded machine one run can mislead either way: the OS may leave the counter thread
+# unscheduled through a whole call that released the GIL, or keep the calling thread waiting
+# for the GIL past `start` while the counter runs.  A few runs settle it; a call that held the
+# GIL never leaves a middle stamp, so `runs_concurrently` still fails on it every time.
+def runs_concurrently(make_call, scale=1, grow=True, attempts=3):
+    """Whether the counter thread ran in the middle of some run of the call."""
+    return any(_middle_stamps(make_call, scale, grow, attempts))
+
+
+def holds_the_gil(make_call, scale=1, grow=True, attempts=3):
+    """Whether some run of the call left the counter thread no stamp in its middle."""
+    return not all(_middle_stamps(make_call, scale, grow, attempts))
 
 
 def random_points(n, seed=0):
@@ -149,4 +166,4 @@ def test_a_call_holding_the_gil_is_detected():
     def make(scale):
         text = "a" * (24 + scale.bit_length())
         return lambda: pattern.match(text)
-    assert not runs_concurrently(make)
+    assert holds_the_gil(make)

@@ -13,8 +13,9 @@ from _processes import interrupt_after
 
 pytestmark = pytest.mark.slow
 
-LATE = 3.0  # seconds from the signal to the exit; includes an uninterruptible spatial sort (~1 s
-           # for 1M points on a loaded machine) when the signal comes as the triangulation starts
+LATE = 3.0  # CPU seconds from the signal to the exit (load-independent, unlike the clock); includes
+           # an uninterruptible spatial sort (~1 s for 1M points) when the signal comes as the
+           # triangulation starts, while ignoring the signal would cost the stage's > 5 s of work
 
 # Each stage: setup code, then the call (inputs sized so that it lasts well over 5 s).
 STAGES = {
@@ -56,7 +57,7 @@ def test_core_stage_raises_keyboard_interrupt_promptly(stage):
     rc, late, out, err = interrupt_after([sys.executable, "-c", code], "start")
     assert rc == 0, err
     assert out.split()[-1] == "interrupted", out + err
-    assert late < LATE, f"{stage}: exited {late:.2f} s after the signal"
+    assert late < LATE, f"{stage}: used {late:.2f} CPU s after the signal"
 
 
 def test_synth_exits_130_without_traceback():
@@ -65,4 +66,4 @@ def test_synth_exits_130_without_traceback():
     rc, late, _, err = interrupt_after([ebcage, "synth", "cup", "--samples", "200000"], "sampling", "stderr")
     assert rc == 130, err
     assert "Traceback" not in err and "interrupted" in err
-    assert late < LATE, f"exited {late:.2f} s after the signal"
+    assert late < LATE, f"used {late:.2f} CPU s after the signal"

@@ -9,8 +9,8 @@ import pytest
 from ebcage import _core
 from ebcage.errors import ParameterError
 from ebcage.library import scenes
-from ebcage.lifting import lifted_to_pose
 from ebcage.synthesis import CageComplex
+from ebcage.synthesis.lifting import lifted_to_pose
 
 
 def reference_keys(tets, samples, copies):

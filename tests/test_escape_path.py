@@ -10,9 +10,9 @@ from shapely.geometry.polygon import orient
 
 import ebcage
 from ebcage import _core
-from ebcage.clearance import clearance
 from ebcage.errors import ParameterError
 from ebcage.escape import EscapePath, escape_path
+from ebcage.escape.clearance import clearance
 from ebcage.geometry import pack_pieces, transform_polygon
 
 CUP_POSE = (0.0, 0.05 * math.cos(math.pi / 32), 0.0)

@@ -13,7 +13,7 @@ import pytest
 import ebcage
 from ebcage.errors import EbcageError
 from ebcage.escape import escape_path
-from ebcage.escape_planner import narrow_gaps, plan_escape
+from ebcage.escape.planner import narrow_gaps, plan_escape
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import _scenes_quality as Q  # noqa: E402

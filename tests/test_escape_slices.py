@@ -17,7 +17,7 @@ import shapely
 
 import ebcage
 from ebcage.escape import escape_path
-from ebcage.escape_slices import slab_edges, slice_escape
+from ebcage.escape.slice_route import slab_edges, slice_escape
 from ebcage.geometry import rectangle, regular_polygon
 from ebcage.scene import Potential, Scene
 from ebcage.slices import FreeSliceGraph, SliceGraph, alignment_angles

@@ -10,7 +10,7 @@ from ebcage.synthesis import CageComplex
 
 def rows_of(tets):
     """Face rows (triangle opposite vertex j, then vertex j) of the tetrahedra, j = 0..3."""
-    from ebcage.persistence import _FACE_ROWS
+    from ebcage.synthesis.filtration import _FACE_ROWS
     return np.ascontiguousarray(tets[:, _FACE_ROWS].reshape(-1, 4), dtype=np.int32)
 
 

@@ -12,6 +12,7 @@ import pytest
 import shapely
 
 import ebcage
+from _urdf import mesh, two_finger
 from ebcage import library
 from ebcage.errors import EbcageError, GeometryError, ParameterError, SceneError
 from ebcage.importing import compose_scene, load_scene
@@ -75,20 +76,7 @@ def files(tmp_path_factory):
     # URDF: the library's parallel-jaw (opening 0.12, fingers 0.02 x 0.10, palm 0.02 thick) as a
     # palm box, a box finger and a mesh finger on two prismatic joints (the right one mimics)
     trimesh.creation.box([0.02, 0.10, 0.04]).export(d / "finger.obj")
-    (d / "hand.urdf").write_text("""<?xml version="1.0"?>
-<robot name="two-finger">
-  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
-  </collision></link>
-  <link name="left"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.02 0.10 0.04"/></geometry>
-  </collision></link>
-  <link name="right"><visual><origin xyz="0 0 0.02"/><geometry><mesh filename="finger.obj"/></geometry>
-  </visual></link>
-  <joint name="left_slide" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="-0.01 0 0"/>
-    <axis xyz="-1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/></joint>
-  <joint name="right_slide" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0.01 0 0"/>
-    <axis xyz="1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/><mimic joint="left_slide"/></joint>
-</robot>
-""")
+    (d / "hand.urdf").write_text(two_finger(right=mesh("finger.obj"), right_element="visual"))
     return d
 
 

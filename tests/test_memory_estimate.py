@@ -161,7 +161,7 @@ def comb_gripper_scene(teeth):
 def test_reach_region_of_a_many_vertex_gripper_is_small_and_holds_the_reach():
     import shapely
 
-    from ebcage.sampling import _workspace, reach_region
+    from ebcage.synthesis.sampling import _workspace, reach_region
     scene = comb_gripper_scene(800)
     region, fraction = reach_region(scene)
     # the simplified outline is grown: a few hundred vertices, not GEOS's noded offset arcs
@@ -186,7 +186,7 @@ def test_reach_region_memory_is_linear_in_gripper_vertices():
 import sys
 sys.path.insert(0, sys.argv[1])
 from test_memory_estimate import comb_gripper_scene
-from ebcage.sampling import reach_region
+from ebcage.synthesis.sampling import reach_region
 def status(key):
     for line in open("/proc/self/status"):
         if line.startswith(key + ":"):

@@ -109,16 +109,28 @@ def test_user_gripper_and_parallel_evaluations():
 
 
 @pytest.mark.slow
-def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations():
+def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations(monkeypatch):
     # the problem: parallel-jaw opening and finger length for one part, here the grasp
     # success probability under the robot test's pose noise, on a 6 x 5 lattice of designs
     lattice = {"opening": Range(0.11, 0.16, step=0.01), "finger_length": Range(0.04, 0.12, step=0.02)}
     p = Problem("parallel-jaw", lattice, parts=["hex"], samples=24_000, objective="success", threshold=0.03,
                 poses=2000)
+    # an evaluation is a function of its design (test_user_gripper_and_parallel_evaluations): the
+    # designs TPE picks from the lattice were evaluated by the grid already, and are not run again
+    import ebcage.optimize.study as study_module
+    outcomes = {}
+
+    def evaluate_once(problem, params, threads=0):
+        key = tuple(sorted(params.items()))
+        if key not in outcomes:
+            outcomes[key] = evaluate(problem, params, threads)
+        return outcomes[key]
+    monkeypatch.setattr(study_module, "evaluate", evaluate_once)
     grid = run_study(p, 1000, sampler="grid", grid_points=1000, threads=1)
     assert len(grid.study.trials) == 30
     values = sorted(t.value for t in grid.study.trials)
     assert values[0] == 0.0 and 0.0 < grid.best_value < 1.0    # not a flat landscape
+    assert len(outcomes) == 30
     tpe = run_study(p, 15, seed=0, threads=1)
     assert len(tpe.study.trials) == 15 < len(grid.study.trials)
     assert tpe.best_value >= grid.best_value

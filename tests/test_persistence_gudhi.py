@@ -4,9 +4,9 @@ import pytest
 
 gudhi = pytest.importorskip("gudhi")
 
-from ebcage.complex import build_complex, dual_graph  # noqa: E402
-from ebcage.lifting import LiftedSamples  # noqa: E402
-from ebcage.persistence import filtration_values, void_pairs  # noqa: E402
+from ebcage.synthesis.complex import build_complex, dual_graph  # noqa: E402
+from ebcage.synthesis.filtration import filtration_values, void_pairs  # noqa: E402
+from ebcage.synthesis.lifting import LiftedSamples  # noqa: E402
 
 LOW = -1e6  # stands for "+inf in our decreasing filtration" in GUDHI's increasing one
 

@@ -10,8 +10,8 @@ import ebcage
 from ebcage.errors import ParameterError
 from ebcage.library import scenes
 from ebcage.library.scenes import cup_escape_energy
-from ebcage.sampling import reach_region, sample_collisions, sample_poses
 from ebcage.synthesis import CageComplex
+from ebcage.synthesis.sampling import reach_region, sample_collisions, sample_poses
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _scenes_quality as Q  # noqa: E402

@@ -5,26 +5,14 @@ status and the message."""
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from _cli import refused as _refused
+from _cli import run as _run
+
 trimesh = pytest.importorskip("trimesh")
-
-
-def _run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ebcage", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
-
-
-def _refused(res, *words):
-    assert res.returncode == 2, res.stderr
-    assert res.stderr.count("\n") == 1 and res.stderr.startswith("ebcage: error:"), res.stderr
-    for w in words:
-        assert w in res.stderr, res.stderr
-    return res.stderr
 
 
 def _synth_part(part, cwd):
@@ -88,6 +76,35 @@ def _binary_stl(path, n):
     rec["v"] = tri
     with open(path, "wb") as f:
         f.write(b"\0" * 80 + n.to_bytes(4, "little") + rec.tobytes())
+
+
+XACRO_HAND = ('<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="h">\n'
+              '  <xacro:include filename="{}"/>\n</robot>\n')
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda p: os.mkfifo(p), ["xacro include", "not a regular file"]),   # would block the expansion forever
+    (lambda p: os.symlink("/dev/zero", p), ["xacro include", "not a regular file"]),  # would fill the memory
+    (lambda p: _sparse(p, 64 * 2**20), ["xacro include", "too large"]),
+])
+def test_a_xacro_include_that_is_not_a_description_file_is_refused(tmp_path, make, words):
+    """Like meshes, every file xacro opens is a regular file of a description's size, checked
+    before it is opened; the include given through a folder too (relative to the including file)."""
+    pytest.importorskip("yourdfpy")
+    pytest.importorskip("xacro")
+    (tmp_path / "urdf").mkdir()
+    make(tmp_path / "urdf" / "parts.xacro")
+    (tmp_path / "urdf" / "hand.xacro").write_text(XACRO_HAND.format("parts.xacro"))
+    _refused(_run("synth", "--object", "hex", "--gripper", "urdf/hand.xacro", "--samples", "20000", "--quiet",
+                  cwd=tmp_path), "parts.xacro", *words)
+    # and a regular include still expands (the check is no stand-in for xacro's own reading)
+    (tmp_path / "urdf" / "parts.xacro").unlink()
+    (tmp_path / "urdf" / "parts.xacro").write_text(
+        '<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+        '  <link name="palm"><collision><geometry><box size="0.16 0.02 0.04"/></geometry></collision></link>\n'
+        '</robot>\n')
+    res = _run("show", "--object", "hex", "--gripper", "urdf/hand.xacro", "--out", "s.png", cwd=tmp_path)
+    assert res.returncode == 0 and (tmp_path / "s.png").exists(), res.stderr
 
 
 def test_a_mesh_over_the_face_budget_is_refused_before_parsing(tmp_path):

@@ -3,29 +3,18 @@ folders that cannot be written or hold foreign or corrupt tables, coordinates to
 arithmetic, strings as coordinates, an empty --out, and API misuses raising the package's own
 errors.  Each: one line of ebcage's, exit 2, no warning before it."""
 
+import contextlib
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import ebcage
+from _cli import one_job_results
+from _cli import refused as _refused
+from _cli import run as _run
 from ebcage.errors import EbcageError
 from ebcage.library import scenes
-
-
-def _run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ebcage", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
-
-
-def _refused(res, *words):
-    assert res.returncode == 2, res.stderr
-    assert res.stderr.count("\n") == 1 and res.stderr.startswith("ebcage: error:"), res.stderr  # no warning line
-    for w in words:
-        assert w in res.stderr, res.stderr
-    return res.stderr
 
 
 def _deep(n):
@@ -91,6 +80,72 @@ def test_scheduler_addresses_are_validated_before_connecting(tmp_path, address):
         assert check_scheduler_address(good) == good
 
 
+@contextlib.contextmanager
+def _server(kind):
+    """A TCP address on 127.0.0.1 where no Dask scheduler is: a web server answering every request
+    with 400 (a dashboard port, a proxy), a socket that accepts and never answers, or nothing at all."""
+    import socket
+    import threading
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    stop = threading.Event()
+
+    def answer():
+        sock.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                conn, _ = sock.accept()
+            except OSError:
+                continue
+            with conn:
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nconnection: close\r\ncontent-length: 0\r\n\r\n")
+    thread = threading.Thread(target=answer, daemon=True)
+    if kind == "http":
+        sock.listen()
+        thread.start()
+    elif kind == "silent":
+        sock.listen()  # the kernel completes the handshake; nobody ever reads or writes
+    else:
+        sock.close()   # a free port: connections are refused
+    try:
+        yield f"tcp://127.0.0.1:{port}"
+    finally:
+        stop.set()
+        if thread.is_alive():
+            thread.join()
+        sock.close()
+
+
+@pytest.mark.parametrize("kind, words", [("http", ["what answers there is not a Dask scheduler"]),
+                                         ("silent", ["no answer within 3 s", "--connect-timeout"]),
+                                         ("none", ["nothing listens there"])])
+def test_a_scheduler_address_without_a_scheduler_is_one_line(tmp_path, kind, words):
+    """No "out of memory" (a web server's reply read as a Dask frame size), no traceback: one line
+    naming the address and what to do, after at most --connect-timeout of trying."""
+    pytest.importorskip("distributed")
+    (tmp_path / "b.json").write_text(json.dumps({"parts": ["tri1"], "grippers": ["parallel-jaw"]}))
+    with _server(kind) as address:
+        err = _refused(_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--scheduler", address,
+                            "--connect-timeout", "3", "--quiet"), address, "leave out --scheduler", *words)
+    assert "memory" not in err
+    if kind == "http":  # optimize connects through the same code
+        pytest.importorskip("optuna")
+        with _server(kind) as address:
+            _refused(_run("optimize", "--gripper", "parallel-jaw", "--param", "opening=0.11:0.16", "--trials", "2",
+                          "--scheduler", address, "--connect-timeout", "3", "--quiet"), address, *words)
+
+
+def test_connect_timeout_must_be_positive(tmp_path):
+    (tmp_path / "b.json").write_text(json.dumps({"parts": ["tri1"], "grippers": ["parallel-jaw"]}))
+    _refused(_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--scheduler", "tcp://127.0.0.1:1",
+                  "--connect-timeout", "0"), "--connect-timeout must be positive")
+    from ebcage.batch.run import run
+    with pytest.raises(EbcageError, match="connect_timeout must be positive"):
+        run({"parts": ["tri1"], "grippers": ["parallel-jaw"]}, out=tmp_path / "api", connect_timeout=-1)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "api").exists()
+
+
 def test_batch_out_that_cannot_be_created_is_one_line(tmp_path):
     pytest.importorskip("pyarrow")
     (tmp_path / "b.json").write_text(json.dumps({"parts": ["tri1"], "grippers": ["parallel-jaw"]}))
@@ -101,16 +156,7 @@ def test_batch_out_that_cannot_be_created_is_one_line(tmp_path):
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    batch = pytest.importorskip("ebcage.batch")
-    pytest.importorskip("pyarrow")
-    from concurrent.futures import ThreadPoolExecutor
-    d = tmp_path_factory.mktemp("batch")
-    spec = {"name": "r", "parts": ["tri1"], "grippers": ["parallel-jaw:opening=0.14"], "potentials": ["gravity"],
-            "options": {"samples": 10000}}
-    with ThreadPoolExecutor(1) as ex:
-        batch.run(spec, ex, out=d / "results", threads=1)
-    (d / "b.json").write_text(json.dumps(spec))
-    return d
+    return one_job_results(tmp_path_factory.mktemp("batch"), "b.json")
 
 
 def _garbage(path):

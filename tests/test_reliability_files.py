@@ -4,35 +4,18 @@ taken from a table leaving the folder)."""
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from _cli import one_job_results
+from _cli import refused as _one_line
+from _cli import run as _run
+from _urdf import palm_and_mesh_finger
+
 trimesh = pytest.importorskip("trimesh")
 
 
-def _run(*args, cwd=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "ebcage", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
-
-
-def _one_line(res, code=2):
-    assert res.returncode == code, res.stderr
-    assert res.stderr.count("\n") == 1 and res.stderr.startswith("ebcage: error:"), res.stderr
-    return res.stderr
-
-
-URDF = """<?xml version="1.0"?>
-<robot name="hand">
-  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
-  </collision></link>
-  <link name="left"><collision><origin xyz="-0.06 0 0.02"/><geometry><mesh filename="finger.stl"/></geometry>
-  </collision></link>
-  <joint name="fix" type="fixed"><parent link="palm"/><child link="left"/></joint>
-</robot>
-"""
 
 
 @pytest.fixture()
@@ -42,7 +25,7 @@ def files(tmp_path):
     (tmp_path / "refs.json").write_text(json.dumps({
         "name": "refs", "object": {"file": "box.stl"}, "gripper": "parallel-jaw:opening=0.06",
         "potential": {"kind": "none"}}))
-    (tmp_path / "h.urdf").write_text(URDF)
+    (tmp_path / "h.urdf").write_text(palm_and_mesh_finger())
     return tmp_path
 
 
@@ -103,16 +86,7 @@ def test_the_writers_refuse_recorded_inputs_in_the_api(tmp_path):
 # ------------------------------------------------------------------ batch folders
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    batch = pytest.importorskip("ebcage.batch")
-    pytest.importorskip("pyarrow")
-    from concurrent.futures import ThreadPoolExecutor
-    d = tmp_path_factory.mktemp("batch")
-    spec = {"name": "r", "parts": ["tri1"], "grippers": ["parallel-jaw:opening=0.14"], "potentials": ["gravity"],
-            "options": {"samples": 10000}}
-    with ThreadPoolExecutor(1) as ex:
-        batch.run(spec, ex, out=d / "results", threads=1)
-    (d / "b.yaml").write_text(json.dumps(spec))
-    return d
+    return one_job_results(tmp_path_factory.mktemp("batch"), "b.yaml")
 
 
 def test_a_symlinked_lock_is_not_written_through(results, tmp_path):
@@ -181,6 +155,52 @@ def test_paths_from_a_jobs_table_stay_in_their_folder(results, tmp_path, job_id,
     assert "etc/hostname" not in page.split("window.ebcage")[0]  # no link to a file outside the folder
 
 
+def _folder_bytes(folder):
+    return {str(f.relative_to(folder)): f.read_bytes() for f in sorted(folder.rglob("*")) if f.is_file()}
+
+
+@pytest.mark.parametrize("command, name, kind, victim", [
+    ("summary", "link.png", "symlink", "jobs.parquet"),      # the figure's name links to the run's own table
+    ("summary", "hard.png", "hardlink", "cages.parquet"),    # the same file under another name
+    ("summary", "jobs-x.png", "symlink", "parts"),           # a part table not merged yet
+    ("report", "link.html", "symlink", "jobs.parquet"),      # the batch report of the same folder
+    ("report", "r.html", "symlink", "job result"),           # the job result a job page is made from
+])
+def test_reading_a_results_folder_never_writes_over_its_files(results, tmp_path, command, name, kind, victim):
+    """``batch --summary DIR --plot F`` and ``report DIR --out F`` only read DIR: an F that is one of
+    its tables, part tables, manifest or job results under another name is refused, one line, exit 2,
+    and the folder is left byte for byte as it was."""
+    import shutil
+    folder = tmp_path / "results"
+    shutil.copytree(results / "results", folder)
+    if victim == "parts":
+        (folder / "parts").mkdir(exist_ok=True)
+        shutil.copy(folder / "jobs.parquet", folder / "parts" / "jobs-000001.parquet")
+        target = folder / "parts" / "jobs-000001.parquet"
+    elif victim == "job result":
+        target = next((folder / "jobs").glob("*.json"))
+    else:
+        target = folder / victim
+    link = folder / name
+    if kind == "symlink":
+        os.symlink(target, link)
+    else:
+        os.link(target, link)
+    before = _folder_bytes(folder)
+    if command == "summary":
+        res = _run("batch", "--summary", folder, "--plot", link)
+    else:
+        res = _run("report", folder, "--out", link, "--job-reports")
+    assert "is an input of this run" in _one_line(res), res.stderr
+    assert _folder_bytes(folder) == before
+    # a new figure or page in the folder is still fine, and so is writing it again
+    fig = folder / "summary.png"
+    for _ in range(2):
+        assert _run("batch", "--summary", folder, "--plot", fig, "--quiet").returncode == 0
+    assert fig.read_bytes()[:4] == b"\x89PNG"
+    assert {k: v for k, v in _folder_bytes(folder).items() if k != "summary.png"} == before
+
+
 def test_safe_names_and_confined_paths():
     from ebcage._files import confined, safe_name
     from ebcage.errors import ParameterError
@@ -201,15 +221,7 @@ def test_safe_names_and_confined_paths():
 def test_a_xacro_include_is_an_input(tmp_path):
     pytest.importorskip("yourdfpy")
     pytest.importorskip("xacro")
-    (tmp_path / "parts.xacro").write_text("""<?xml version="1.0"?>
-<robot xmlns:xacro="http://www.ros.org/wiki/xacro">
-  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
-  </collision></link>
-  <link name="left"><collision><origin xyz="-0.06 0 0.02"/><geometry><mesh filename="finger.stl"/></geometry>
-  </collision></link>
-  <joint name="fix" type="fixed"><parent link="palm"/><child link="left"/></joint>
-</robot>
-""")
+    (tmp_path / "parts.xacro").write_text(palm_and_mesh_finger(name=None, xacro=True))
     (tmp_path / "hand.xacro").write_text('<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro" '
                                          'name="h">\n  <xacro:include filename="parts.xacro"/>\n</robot>\n')
     trimesh.creation.box([0.02, 0.10, 0.04]).export(tmp_path / "finger.stl")

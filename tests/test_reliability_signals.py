@@ -21,6 +21,7 @@ def cup_result(tmp_path_factory):
 
 
 def _check(rc, err, workers, word="terminated"):
+    """Exit 143 after SIGTERM and 130 after SIGINT, a last line saying which, no worker left."""
     assert rc == (143 if word == "terminated" else 130), err
     assert f"ebcage: {word}; no result written" in err.strip().splitlines()[-1], err  # after a progress line
     assert "Traceback" not in err
@@ -54,6 +55,19 @@ def test_sigterm_to_optimize_ends_its_workers(tmp_path):
     _check(rc, err, workers)
 
 
+def test_sigterm_to_robustness_simulate_ends_its_workers(tmp_path):
+    """The pymunk pushes of ``robustness --simulate --jobs 2`` (``_workers.process_pool``): SIGTERM
+    while they run ends both workers before the exit, and neither output is written."""
+    pytest.importorskip("pymunk")
+    out, fig = tmp_path / "rob.json", tmp_path / "rob.png"
+    rc, err, workers = signal_when_workers(
+        [sys.executable, "-m", "ebcage", "robustness", "v-push", "--samples", "20000", "--poses", "200000",
+         "--simulate", "200000", "--jobs", "2", "--quiet", "--out", str(out), "--plot", str(fig)], workers=2)
+    _check(rc, err, workers)
+    assert not out.exists() and not fig.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no temporary file left either
+
+
 def test_the_pool_helper_ends_its_workers_when_the_block_raises():
     import os
 
@@ -75,8 +89,9 @@ def test_sigterm_to_a_batch_ends_its_cluster(tmp_path):
     rc, err, workers = signal_when_workers(
         [sys.executable, "-m", "ebcage", "batch", str(tmp_path / "b.yaml"), "--out", str(tmp_path / "r"),
          "--workers", "2", "--quiet"], workers=4)  # the nannies and their worker processes
-    assert rc in (130, 143), err
-    assert "Traceback" not in err and "interrupted" in err.strip().splitlines()[-1]
+    assert rc == 143, err  # SIGTERM exits 143 here as in every other command (a Ctrl-C 130)
+    last = err.strip().splitlines()[-1]
+    assert "Traceback" not in err and last.startswith("ebcage: terminated;") and "resume" in last, err
     # a job's own process (forked by a Dask worker, killed with it by PR_SET_PDEATHSIG) may take
     # a moment to be reaped after the command exits: a bounded number of looks
     for _ in range(100):

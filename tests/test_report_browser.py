@@ -203,7 +203,8 @@ def test_diagram_and_scene_are_linked_both_ways(browser, tmp_path):
     assert row.get_attribute("data-id") == str(hovered)
     # the other way: clicking a cage's marker in the scene lights its diagram point
     names = browser.execute_script("return document.getElementById('scene').data.map(t => t.name)")
-    marker = "cages" if any(not c.complete for c in res.cages) else "complete cages"
+    # a marker of a cage the complex found (the slices' own cages have no pair in its diagram)
+    marker = "cages" if any(not c.complete and c.found_by == "complex" for c in res.cages) else "complete cages"
     i, gap = most_isolated(browser, "scene", marker)
     ranks = browser.execute_script("return document.getElementById('scene').data[arguments[0]].customdata",
                                    names.index(marker))
@@ -212,8 +213,11 @@ def test_diagram_and_scene_are_linked_both_ways(browser, tmp_path):
         assert clicked == ranks[i]
     wait_highlight(browser, str(clicked))
     c = res.cages[clicked - 1]
+    assert c.found_by == "complex"
     dh = trace(browser, "diagram", "highlight")
-    assert dh["x"] == [pytest.approx(c.death, rel=1e-6)] and dh["y"] == [pytest.approx(c.birth, rel=1e-6)]
+    assert dh["x"] == [pytest.approx(c.death, rel=1e-6)]
+    if not c.complete:   # a complete void's point is drawn on the +inf row
+        assert dh["y"] == [pytest.approx(c.birth, rel=1e-6)]
     # the slice follows the highlighted cage's angle
     k = int(browser.find_element(By.ID, "cspace").get_attribute("data-slice"))
     assert abs(((c.pose[2] - 2 * np.pi * k / 36) + np.pi) % (2 * np.pi) - np.pi) <= np.pi / 36 + 1e-9

@@ -124,9 +124,9 @@ def test_partition_pieces_convex_and_tile(radii, phase):
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.integers(50, 600))
 def test_persistence_pairs_are_ordered(seed, n):
-    from ebcage.complex import build_complex, dual_graph
-    from ebcage.lifting import LiftedSamples
-    from ebcage.persistence import filtration_values, void_pairs
+    from ebcage.synthesis.complex import build_complex, dual_graph
+    from ebcage.synthesis.filtration import filtration_values, void_pairs
+    from ebcage.synthesis.lifting import LiftedSamples
     rng = np.random.default_rng(seed)
     pts = rng.uniform(0, 1, (n, 3))
     lifted = LiftedSamples(pts, rng.uniform(0, 1.2 / n ** (1 / 3), n), n, 0, 1.0, 1.0)

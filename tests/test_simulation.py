@@ -10,6 +10,7 @@ pytest.importorskip("pymunk")
 
 import ebcage  # noqa: E402
 from ebcage import sim  # noqa: E402
+from ebcage._workers import Terminated  # noqa: E402
 from ebcage.errors import EbcageError, ParameterError, SceneError  # noqa: E402
 from ebcage.library import scenes  # noqa: E402
 
@@ -219,7 +220,7 @@ def test_cli_bad_input(tmp_path, cup_result):
         _cli("simulate", str(bad))
     good = tmp_path / "good.json"
     cup_result.to_json(good)
-    with pytest.raises(ParameterError, match="energy-ratio"):
+    with pytest.raises(ParameterError, match="energy ratios"):  # the library says the API, not the flag
         _cli("simulate", str(good), "--energy-ratio", "1:2")
     with pytest.raises(ParameterError, match="direction"):
         _cli("simulate", str(good), "--mode", "push")  # gravity scene: no push direction
@@ -353,19 +354,23 @@ def test_cli_shows_a_contradicted_bound_on_stderr_and_exits_1(tmp_path, cup_resu
     assert "CERTIFIED BOUND CONTRADICTED" in err and "ebcage.sim.replay_trial(" in err
 
 
-def test_interrupt_while_writing_says_what_was_written(tmp_path, cup_result, capsys, monkeypatch):
+@pytest.mark.parametrize("signal_error, word, status", [(KeyboardInterrupt, "interrupted", 130),
+                                                         (Terminated, "terminated", 143)])
+def test_interrupt_while_writing_says_what_was_written(tmp_path, cup_result, capsys, monkeypatch,
+                                                       signal_error, word, status):
+    """A Ctrl-C (130) or a SIGTERM (143, raised as ``Terminated``) between two outputs."""
     from ebcage.cli import simulate
     res = tmp_path / "cup.json"
     cup_result.to_json(res)
 
     def interrupted(*args, **kwargs):
-        raise KeyboardInterrupt
+        raise signal_error()
     monkeypatch.setattr(simulate, "plot_retention", interrupted)
     out, fig = tmp_path / "rows.json", tmp_path / "fig.png"
     assert _cli("simulate", str(res), "--trials", "1", "--energy-ratio", "3", "--out", str(out),
-                "--plot", str(fig), "--quiet") == 130
+                "--plot", str(fig), "--quiet") == status
     err = capsys.readouterr().err
-    assert f"interrupted; wrote {out} only" in err and out.exists() and not fig.exists()
+    assert f"{word}; wrote {out} only" in err and out.exists() and not fig.exists()
 
 
 @pytest.mark.slow

@@ -197,7 +197,7 @@ def test_bounds_below_certified_escape_paths_on_random_scenes():
             if not np.isfinite(u[i]) or u[i] <= 0:
                 continue
             u2 = g.refined_for(q[i][None], 2).lower_bound(q[i][None])[0]
-            esc = escape_path(s, q[i], time_limit=4.0, planner="lattice")
+            esc = escape_path(s, q[i], time_limit=None, planner="lattice")   # a count budget: no clock
             if esc.found:
                 checked += 1
                 assert u[i] <= esc.upper + 1e-12 and u2 <= esc.upper + 1e-12, (seed, q[i], u[i], u2, esc.upper)

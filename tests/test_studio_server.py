@@ -16,6 +16,7 @@ with warnings.catch_warnings():  # starlette's note that it prefers httpx2 to ht
     warnings.simplefilter("ignore")
     from starlette.testclient import TestClient  # noqa: E402
 
+from _urdf import two_finger  # noqa: E402
 from ebcage import analyze, synthesize  # noqa: E402
 from ebcage.cli import main  # noqa: E402
 from ebcage.library import compose_scene, scenes  # noqa: E402
@@ -292,20 +293,7 @@ def test_file_spec_fields_come_from_the_spec(tmp_path):
     assert errors == {} and np.ptp(scene.polygon[:, 0]) == pytest.approx(0.03)
 
 
-HAND = """<?xml version="1.0"?>
-<robot name="two-finger">
-  <link name="palm"><collision><origin xyz="0 -0.06 0.02"/><geometry><box size="0.16 0.02 0.04"/></geometry>
-  </collision></link>
-  <link name="left"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.02 0.10 0.04"/></geometry>
-  </collision></link>
-  <link name="right"><collision><origin xyz="0 0 0.02"/><geometry><box size="0.02 0.10 0.04"/></geometry>
-  </collision></link>
-  <joint name="left_slide" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="-0.01 0 0"/>
-    <axis xyz="-1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/></joint>
-  <joint name="right_slide" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0.01 0 0"/>
-    <axis xyz="1 0 0"/><limit lower="0" upper="0.07" effort="1" velocity="1"/><mimic joint="left_slide"/></joint>
-</robot>
-"""
+HAND = two_finger()
 
 
 def test_a_file_grippers_options_come_from_its_loader(tmp_path):

@@ -208,7 +208,8 @@ def test_help_documents_the_design(capsys):
     with pytest.raises(SystemExit):
         main(["sweep", "--help"])
     text = capsys.readouterr().out
-    for phrase in ("part.size", "--seeds", "push", "100000", "1000", "scene", ".pdf"):
+    from ebcage.options import ComplexOptions
+    for phrase in ("part.size", "--seeds", "push", str(ComplexOptions.samples), "1000", "scene", ".pdf"):
         assert phrase in text
     assert "--top" not in text and "--threshold" in text
 
@@ -229,3 +230,31 @@ def test_plot_draws_complete_cages_on_the_edge_not_at_an_energy():
     assert marks.get_transform() != ax.transData  # placed in axes coordinates along the top
     assert marks.get_offsets().tolist() == [[0.1, 0.95]]
     assert ax.get_xlim()[0] < 0.1  # the edge marker stays in view
+
+
+def test_a_file_sweep_reads_each_file_once_and_runs_each_point_as_synth_would(tmp_path, monkeypatch):
+    """A 300-gon mesh part swept against the gripper's opening: the part file is read once (not
+    once per value), and each point's scene is the one ``compose_scene`` makes for a ``synth`` of
+    it (simplified soundly to the vertex budget, the exact part kept for the collision tests), so
+    the sweep's best energy at each value is that synth's."""
+    trimesh = pytest.importorskip("trimesh")
+    from ebcage.importing import FileSpecs, compose, compose_scene
+    trimesh.creation.cylinder(radius=0.02, height=0.02, sections=300).export(tmp_path / "disc.stl")
+    part = str(tmp_path / "disc.stl")
+    reads = []
+    real = compose.load_part
+    monkeypatch.setattr(compose, "load_part", lambda item, *a, **k: reads.append(item) or real(item, *a, **k))
+    param = parse_sweep_param("gripper.opening=0.045:0.05:3")
+    res = parameter_sweep(param, part, "parallel-jaw:finger_length=0.05", "gravity", samples=10_000, seed=3,
+                          specs=FileSpecs())
+    assert reads == [part]
+    monkeypatch.undo()
+    for v, row in zip(param.values, res.rows):
+        single = compose_scene(part, f"parallel-jaw:finger_length=0.05,opening={v!r}", "gravity")
+        assert single.original is not None and len(single.polygon) <= 120 < len(single.original.polygon)
+        got = FileSpecs().scene(part, f"parallel-jaw:finger_length=0.05,opening={v!r}", None,
+                                lambda mass: single.potential, "s")
+        assert np.array_equal(got.polygon, single.polygon) and got.original is not None
+        assert np.array_equal(got.original.polygon, single.original.polygon)
+        best = ebcage.synthesize(single, samples=10_000, seed=3).cages
+        assert row["runs"][0]["best_energy"] == (max(c.energy for c in best) if best else 0.0)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ebcage.lifting import witness_points
+from ebcage.synthesis.lifting import witness_points
 
 
 def reference(points, radii, tets, gradient):

@@ -3,6 +3,7 @@
 #include "interrupt.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -78,10 +79,50 @@ struct PieceSet {
   std::vector<std::int64_t> off;    // pieces + 1 offsets into vertices
   std::vector<double> cx, cy, rad;  // bounding circle of each piece
   double extent = 0;                // largest |coordinate| of a vertex (scale of rounding errors)
+  // A uniform grid over the pieces' bounding boxes (broad phase): the pieces whose box meets
+  // cell c are cell_items[cell_start[c] .. cell_start[c + 1]).
+  double grid_x0 = 0, grid_y0 = 0, cell = 1;
+  std::int64_t grid_nx = 0, grid_ny = 0;
+  std::vector<std::int64_t> cell_start, cell_items;
 
   PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std::int64_t np1);
+  void build_grid();
   std::int64_t pieces() const { return std::int64_t(off.size()) - 1; }
+  // Calls fn(piece) once for each piece whose bounding box may meet the box [x0, x1] x [y0, y1]
+  // (a superset of those that do); `seen` and `stamp` are the caller's scratch space.
+  template <class Fn>
+  void near_box(double x0, double y0, double x1, double y1, std::vector<std::int64_t> &seen,
+                std::int64_t &stamp, Fn fn) const;
 };
+
+template <class Fn>
+void PieceSet::near_box(double x0, double y0, double x1, double y1, std::vector<std::int64_t> &seen,
+                        std::int64_t &stamp, Fn fn) const {
+  if (grid_nx == 0) return;
+  if (!(std::isfinite(x0) && std::isfinite(y0) && std::isfinite(x1) && std::isfinite(y1))) {
+    for (std::int64_t g = 0; g < pieces(); ++g) fn(g);   // no cell to look in: every piece
+    return;
+  }
+  auto col = [&](double x, std::int64_t n, double o) {
+    double c = std::floor((x - o) / cell);
+    return std::int64_t(std::clamp(c, -1.0, double(n)));
+  };
+  std::int64_t i0 = std::max<std::int64_t>(0, col(x0, grid_nx, grid_x0)), i1 = std::min(grid_nx - 1, col(x1, grid_nx, grid_x0));
+  std::int64_t j0 = std::max<std::int64_t>(0, col(y0, grid_ny, grid_y0)), j1 = std::min(grid_ny - 1, col(y1, grid_ny, grid_y0));
+  if (i0 > i1 || j0 > j1) return;
+  if (seen.size() != off.size()) seen.assign(off.size(), 0);
+  ++stamp;
+  for (std::int64_t j = j0; j <= j1; ++j)
+    for (std::int64_t i = i0; i <= i1; ++i) {
+      std::int64_t c = j * grid_nx + i;
+      for (std::int64_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
+        std::int64_t g = cell_items[k];
+        if (seen[g] == stamp) continue;
+        seen[g] = stamp;
+        fn(g);
+      }
+    }
+}
 
 // Exact translational penetration depth of two convex CCW polygons (separating axis theorem).
 // Zero when the interiors are disjoint (separated or touching).
@@ -91,6 +132,10 @@ double convex_depth(const double *a, int na, const double *b, int nb);
 // reference point (object pieces are given relative to that point).
 double pose_depth(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
                   std::vector<double> &buf);
+
+// 1 where some piece pair overlaps (pose_depth > 0), else 0; stops at the first overlap.
+double pose_overlap(const PieceSet &obj, const PieceSet &grip, double x, double y, double th,
+                    std::vector<double> &buf);
 
 // Euclidean distance between two convex CCW polygons: 0 when they overlap or touch, else
 // the minimum over vertex-to-edge distances in both directions (exact up to rounding).

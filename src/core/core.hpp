@@ -83,4 +83,21 @@ Persistence void_persistence(const double *node_value, std::int64_t N, const std
 void witness_candidates(const double *xyz, const double *radius, const std::int32_t *tets, std::int64_t m,
                         double gx, double gy, double *out, int threads);
 
+// sums.cpp: Minkowski sums b - a of convex pieces b and point clouds a (their hull), batched.
+// Cloud a (vertices a_off[a] .. a_off[a + 1]) belongs to group a_group[a] < groups; per group
+// and per pair (a, b), the counter-clockwise convex hull of {b_i - a_j} (exact orientation
+// tests: its vertices are the rounded differences themselves), sums without interior left out.
+// With cull_tol >= 0, a sum whose vertices all lie within cull_tol of a larger kept sum of its
+// group is dropped too (its union with the others shrinks by at most that sliver).
+struct ConvexSums {
+  std::vector<double> xy;              // vertices of the kept sums, group by group
+  std::vector<std::int64_t> offsets;   // sums + 1
+  std::vector<std::int64_t> group;     // group of each sum
+  std::vector<std::int64_t> cloud;     // point cloud of each sum
+  std::int64_t culled = 0;             // sums dropped as lying inside another
+};
+
+ConvexSums convex_sums(const double *a_xy, const std::int64_t *a_off, std::int64_t na, const std::int64_t *a_group,
+                       std::int64_t groups, const PieceSet &b, double cull_tol, int threads);
+
 }  // namespace ebcage

@@ -125,6 +125,17 @@ NB_MODULE(_core, m) {
   "poses"_a, "threads"_a = 0,
   "Max over convex piece pairs of the exact translational penetration depth, per pose.");
 
+  m.def("overlapping", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
+                          In<std::int64_t> grip_off, In<double> poses, int threads) {
+    auto depth = per_pose(obj_xy, obj_off, grip_xy, grip_off, poses, threads, pose_overlap);
+    std::vector<std::uint8_t> out(depth.shape(0));
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = depth.data()[i] > 0;
+    return to_numpy(std::move(out), {out.size()});
+  }, "object_vertices"_a, "object_offsets"_a, "gripper_vertices"_a, "gripper_offsets"_a,
+  "poses"_a, "threads"_a = 0,
+  "1 where some convex piece pair overlaps (penetration_depth > 0: interiors meet), else 0, per\n"
+  "pose (uint8); stops at the first overlapping pair.");
+
   m.def("clearance", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
                         In<std::int64_t> grip_off, In<double> poses, int threads) {
     return per_pose(obj_xy, obj_off, grip_xy, grip_off, poses, threads, pose_clearance);
@@ -138,6 +149,48 @@ NB_MODULE(_core, m) {
             "polygons must have shape (n, 2)");
     return convex_depth(a.data(), int(a.shape(0)), b.data(), int(b.shape(0)));
   }, "a"_a, "b"_a, "Exact penetration depth of two convex counter-clockwise polygons.");
+
+  nb::class_<ConvexSums>(m, "ConvexSums",
+      "Minkowski sums of convex pieces per group (read-only views of the core's arrays).\n\n"
+      "vertices : float64 (v, 2), counter-clockwise vertices of each kept sum, group by group\n"
+      "offsets : int64 (sums + 1,), sum i is vertices[offsets[i]:offsets[i + 1]]\n"
+      "group : int64 (sums,), the group (slab) of each sum\n"
+      "cloud : int64 (sums,), the point cloud of each sum\n"
+      "culled : int, sums dropped as lying inside a larger one of their group")
+      .def_prop_ro("vertices", [](const ConvexSums &c) { return view(c.xy, {c.xy.size() / 2, 2}); },
+                   nb::rv_policy::reference_internal, "float64 (v, 2): vertices of the kept sums")
+      .def_prop_ro("offsets", [](const ConvexSums &c) { return view(c.offsets, {c.offsets.size()}); },
+                   nb::rv_policy::reference_internal, "int64 (sums + 1,): where each sum's vertices start")
+      .def_prop_ro("group", [](const ConvexSums &c) { return view(c.group, {c.group.size()}); },
+                   nb::rv_policy::reference_internal, "int64 (sums,): group of each sum")
+      .def_prop_ro("cloud", [](const ConvexSums &c) { return view(c.cloud, {c.cloud.size()}); },
+                   nb::rv_policy::reference_internal, "int64 (sums,): point cloud of each sum")
+      .def_ro("culled", &ConvexSums::culled, "sums dropped as lying inside a larger one");
+
+  m.def("convex_sums", [](In<double> cloud_xy, In<std::int64_t> cloud_off, In<std::int64_t> cloud_group,
+                          std::int64_t groups, In<double> piece_xy, In<std::int64_t> piece_off, double cull_tol,
+                          int threads) {
+    require(cloud_xy.ndim() == 2 && cloud_xy.shape(1) == 2, "cloud vertices must have shape (n, 2)");
+    require(cloud_off.ndim() == 1 && cloud_off.shape(0) >= 1, "cloud offsets must have at least 1 entry");
+    const std::int64_t na = std::int64_t(cloud_off.shape(0)) - 1, nv = std::int64_t(cloud_xy.shape(0));
+    require(cloud_group.ndim() == 1 && std::int64_t(cloud_group.shape(0)) == na, "need one group per cloud");
+    require(groups >= 0, "groups must be >= 0");
+    const std::int64_t *o = cloud_off.data(), *g = cloud_group.data();
+    require(o[0] == 0 && o[na] == nv, "cloud offsets must run from 0 to the vertex count");
+    for (std::int64_t a = 0; a < na; ++a) {
+      require(o[a] <= o[a + 1], "cloud offsets must not decrease");
+      require(g[a] >= 0 && g[a] < groups, "cloud group out of range");
+    }
+    PieceSet b = pieces(piece_xy, piece_off);
+    ConvexSums out;
+    without_gil([&] { out = convex_sums(cloud_xy.data(), o, na, g, groups, b, cull_tol, threads); });
+    return out;
+  }, "cloud_vertices"_a, "cloud_offsets"_a, "cloud_group"_a, "groups"_a, "piece_vertices"_a, "piece_offsets"_a,
+  "cull_tol"_a = -1.0, "threads"_a = 0,
+  "Per group and per pair (point cloud a of that group, convex piece b), the convex hull of\n"
+  "{b_i - a_j} (exact orientation tests; its vertices are the rounded differences), sums without\n"
+  "interior left out; with cull_tol >= 0 a sum lying within cull_tol of a larger kept sum of its\n"
+  "group is dropped.  A ConvexSums.");
 
   nb::class_<DualGraph>(m, "DualGraph",
       "Dual graph of the complement of the alpha complex (read-only views of the core's arrays).\n\n"

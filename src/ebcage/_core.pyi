@@ -23,6 +23,13 @@ def penetration_depth(object_vertices: _F64, object_offsets: _I64, gripper_verti
     poses: _F64, threads: int = 0) -> NDArray[numpy.float64]:
     """Max over convex piece pairs of the exact translational penetration depth, per pose."""
 
+def overlapping(object_vertices: _F64, object_offsets: _I64, gripper_vertices: _F64, gripper_offsets: _I64,
+    poses: _F64, threads: int = 0) -> NDArray[numpy.uint8]:
+    """
+    1 where some convex piece pair overlaps (penetration_depth > 0: interiors meet), else 0, per
+    pose (uint8); stops at the first overlapping pair.
+    """
+
 def clearance(object_vertices: _F64, object_offsets: _I64, gripper_vertices: _F64, gripper_offsets: _I64, poses: _F64,
     threads: int = 0) -> NDArray[numpy.float64]:
     """
@@ -32,6 +39,46 @@ def clearance(object_vertices: _F64, object_offsets: _I64, gripper_vertices: _F6
 
 def convex_depth(a: _F64, b: _F64) -> float:
     """Exact penetration depth of two convex counter-clockwise polygons."""
+
+class ConvexSums:
+    """
+    Minkowski sums of convex pieces per group (read-only views of the core's arrays).
+
+    vertices : float64 (v, 2), counter-clockwise vertices of each kept sum, group by group
+    offsets : int64 (sums + 1,), sum i is vertices[offsets[i]:offsets[i + 1]]
+    group : int64 (sums,), the group (slab) of each sum
+    cloud : int64 (sums,), the point cloud of each sum
+    culled : int, sums dropped as lying inside a larger one of their group
+    """
+
+    @property
+    def vertices(self) -> NDArray[numpy.float64]:
+        """float64 (v, 2): vertices of the kept sums"""
+
+    @property
+    def offsets(self) -> NDArray[numpy.int64]:
+        """int64 (sums + 1,): where each sum's vertices start"""
+
+    @property
+    def group(self) -> NDArray[numpy.int64]:
+        """int64 (sums,): group of each sum"""
+
+    @property
+    def cloud(self) -> NDArray[numpy.int64]:
+        """int64 (sums,): point cloud of each sum"""
+
+    @property
+    def culled(self) -> int:
+        """sums dropped as lying inside a larger one"""
+
+def convex_sums(cloud_vertices: _F64, cloud_offsets: _I64, cloud_group: _I64, groups: int, piece_vertices: _F64,
+    piece_offsets: _I64, cull_tol: float = -1.0, threads: int = 0) -> ConvexSums:
+    """
+    Per group and per pair (point cloud a of that group, convex piece b), the convex hull of
+    {b_i - a_j} (exact orientation tests; its vertices are the rounded differences), sums without
+    interior left out; with cull_tol >= 0 a sum lying within cull_tol of a larger kept sum of its
+    group is dropped.  A ConvexSums.
+    """
 
 class DualGraph:
     """

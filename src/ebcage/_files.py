@@ -34,7 +34,8 @@ from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequ
 from .errors import ParameterError, SceneError
 
 __all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "json_text", "check_output_path", "check_input_file",
-           "MAX_INPUT_BYTES", "tracking_inputs", "note_input", "inputs_read", "safe_name", "confined"]
+           "MAX_INPUT_BYTES", "tracking_inputs", "note_input", "inputs_read", "safe_name", "confined", "is_file",
+           "exists"]
 
 PathLike = Union[str, Path]
 _TEMP_MARK = ".ebcage-tmp-"
@@ -47,6 +48,31 @@ MAX_INPUT_BYTES = 1 << 30
 _READ: Optional[Tuple[Set[str], Set[Tuple[int, int]]]] = None
 #: A name taken from data (a job id, a file name in a table) that may become a file name.
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=,@-]{0,199}$")
+
+
+def is_file(path: Any) -> bool:
+    """Whether ``path`` names an existing regular file; False, not an error, for a name the
+    system cannot look up (a gripper spec with many joints can be longer than a file name may be).
+
+    Examples
+    --------
+    >>> is_file("robot.urdf:joints=" + "j:0.1;" * 60), is_file(__file__)
+    (False, True)
+    """
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):  # ENAMETOOLONG, a NUL byte
+        return False
+
+
+def exists(path: Any) -> bool:
+    """Whether ``path`` exists (anything: a file, a folder, ...); False for a name the system
+    cannot look up, as :func:`is_file`.
+    """
+    try:
+        return Path(path).exists()
+    except (OSError, ValueError):
+        return False
 
 
 @contextlib.contextmanager
@@ -247,8 +273,17 @@ def check_output_path(path: PathLike, what: str = "output", inputs: Iterable[Pat
     if not ancestor.is_dir():
         raise ParameterError(f"{what}: cannot create {str(p)!r}: {str(ancestor)!r} is not a directory")
     if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise ParameterError(f"{what}: cannot write {str(p)!r}: permission denied in {str(ancestor)!r}")
+        why = "a read-only file system" if _read_only(ancestor) else "permission denied"
+        raise ParameterError(f"{what}: cannot write {str(p)!r}: {why} in {str(ancestor)!r}")
     return target
+
+
+def _read_only(folder: Path) -> bool:
+    """``folder`` is on a file system mounted read-only."""
+    try:
+        return bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):  # pragma: no cover - no statvfs
+        return False
 
 
 def _remove_stale_temps(folder: Path, name: str) -> None:
@@ -303,11 +338,14 @@ def write_bytes_atomic(path: PathLike, data: bytes, follow_links: bool = True) -
             os.fchmod(f.fileno(), mode)
             os.fsync(f.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(e, OSError):  # a full disk, a quota, a folder made read-only meanwhile
+            kept = "the file there is unchanged" if target.exists() else "nothing written"
+            raise ParameterError(f"cannot write {str(path)!r}: {e.strerror or e}; {kept}") from None
         raise
     try:  # make the rename itself durable
         dfd = os.open(folder, os.O_RDONLY)

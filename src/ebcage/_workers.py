@@ -19,15 +19,30 @@ from __future__ import annotations
 import contextlib
 import signal
 from concurrent.futures import ProcessPoolExecutor
-from typing import Iterator
+from typing import Iterator, Tuple
 
-__all__ = ["Terminated", "worker_init", "process_pool", "signals_blocked"]
+__all__ = ["Terminated", "worker_init", "process_pool", "signals_blocked", "interrupt_status"]
 
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised like a Ctrl-C so that every clean-up path for an interrupt runs."""
+
+
+def interrupt_status(error: BaseException) -> Tuple[str, int]:
+    """How a run ended by ``error`` says so and exits, the shell's convention of 128 + the signal:
+    ``("terminated", 143)`` after SIGTERM (a :class:`Terminated`, or an error that wraps one and
+    says so by a true ``terminated`` attribute), ``("interrupted", 130)`` after a Ctrl-C.
+
+    Examples
+    --------
+    >>> interrupt_status(Terminated()), interrupt_status(KeyboardInterrupt())
+    (('terminated', 143), ('interrupted', 130))
+    """
+    if isinstance(error, Terminated) or getattr(error, "terminated", False) is True:
+        return "terminated", 128 + int(signal.SIGTERM)
+    return "interrupted", 128 + int(signal.SIGINT)
 
 
 def worker_init() -> None:
@@ -61,6 +76,15 @@ def signals_blocked() -> Iterator[None]:
 
 def end_workers(executor: ProcessPoolExecutor) -> None:
     """Terminate the processes of ``executor`` now and wait for them (queued work is dropped)."""
+    call_queue = getattr(executor, "_call_queue", None)
+    if call_queue is not None:  # its feeder thread may be blocked on a pipe no worker reads now:
+        call_queue.cancel_join_thread()   # exiting must not wait for it
+    # work that the caller's `map` cancelled as the interrupt went through it: once the workers
+    # end, CPython 3.11's pool would try to mark it broken and fail (InvalidStateError, a
+    # traceback on stderr); drop it first
+    pending = getattr(executor, "_pending_work_items", None) or {}
+    for key in [k for k, item in list(pending.items()) if item.future.cancelled()]:
+        pending.pop(key, None)
     processes = list((getattr(executor, "_processes", None) or {}).values())
     for p in processes:
         try:
@@ -75,7 +99,9 @@ def end_workers(executor: ProcessPoolExecutor) -> None:
                 p.join()
         except (OSError, AttributeError, ValueError):
             pass
-    executor.shutdown(wait=False, cancel_futures=True)
+    # not cancel_futures: the pool's manager thread marks the pending futures broken itself, and
+    # CPython 3.11 raises InvalidStateError there (a traceback on stderr) on a cancelled one
+    executor.shutdown(wait=False)
 
 
 @contextlib.contextmanager

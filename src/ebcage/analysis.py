@@ -27,11 +27,12 @@ import numpy as np
 from ._checks import check_bool, check_instance, check_pose
 from ._files import json_text
 from .errors import SoundnessError
-from .escape import EscapePath, escape_path
+from .escape.search import EscapePath, escape_path
 from .options import ComplexOptions
 from .results import Result
 from .scene import Scene
-from .synthesis import CageComplex, Progress
+from .synthesis.pipeline import CageComplex, Progress
+from .tolerances import SOUNDNESS_RTOL
 
 __all__ = ["Analysis", "analyze", "add_upper_bounds"]
 
@@ -98,7 +99,7 @@ class Analysis:
 
 
 def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOptions] = None, *,
-            upper: bool = True, time_limit: float = 60.0,
+            upper: bool = True, time_limit: Optional[float] = 60.0,
             resolution: Union[None, float, Sequence[float]] = None,
             cage_complex: Optional["CageComplex"] = None, progress: Optional[Progress] = None,
             **overrides: Any) -> Analysis:
@@ -122,8 +123,10 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     time_limit, resolution
         Budget and first lattice of the escape-path search (:func:`~ebcage.escape.escape_path`):
         the route along the free slices, refined until the upper bound is within 10 % of the
-        lower one; if it is not, lattices along the gripper's edges, one finer lattice and the
-        OMPL planner, within the budget.
+        lower one (through fine zones at the gates nearest the angles where the lower bound's
+        escape is decided, if needed); if it is not, lattices along the gripper's edges, one
+        finer lattice and the OMPL planner, within the budget.  ``time_limit=None``: no clock,
+        counts only (no OMPL), the same result on any machine.
     cage_complex : CageComplex, optional
         Reuse an already built complex (its parameters then apply).
 
@@ -156,7 +159,9 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
     if upper:
         t1 = time.perf_counter()
         esc = escape_path(scene, q, time_limit=time_limit, resolution=resolution, threads=threads,
-                          good_enough=_good_enough(lower), refinements=1, planner=_planner(lower), lower=lower)
+                          good_enough=_good_enough(lower), refinements=1, planner=_planner(lower, time_limit),
+                          lower=lower,
+                          focus=_decisive_angles(cc, scene, q) if math.isfinite(lower) else None)
         timings["upper"] = time.perf_counter() - t1
         if esc.found:
             up, path = esc.upper, esc.path
@@ -170,22 +175,34 @@ def analyze(scene: Scene, pose: Sequence[float], options: Optional[ComplexOption
 GOOD_ENOUGH = 1.0 / 0.9
 
 
+def _decisive_angles(cc: CageComplex, scene: Scene, pose: np.ndarray) -> Optional[np.ndarray]:
+    """The middle angles of the slabs where the slices' lower bound at ``pose`` is decided (None
+    without slices): where the escape path's gates are refined.
+    """
+    graph = cc.slice_graph(scene, pose[None])
+    if graph is None:
+        return None
+    k = graph.decisive_slabs(pose)
+    return 0.5 * (graph.edges[k] + graph.edges[k + 1]) if len(k) else None
+
+
 def _good_enough(lower: float) -> Optional[float]:
     return lower * GOOD_ENOUGH if math.isfinite(lower) and lower > 0 else None
 
 
-def _planner(lower: float) -> str:
+def _planner(lower: float, time_limit: Optional[float] = 60.0) -> str:
     """A complete cage has no escape: the lattices' exhaustive search is the cross-check (the
-    planner would only spend the time limit failing).
+    planner would only spend the time limit failing).  Without a clock, the deterministic
+    searches only (OMPL's budget is its time).
     """
-    return "lattice" if math.isinf(lower) else "auto"
+    return "lattice" if math.isinf(lower) else "auto" if time_limit is not None else "deterministic"
 
 
 def _check_bracket(lower: float, upper: Optional[float], pose: Any) -> None:
     """A certified escape path below the certified lower bound (or from a complete cage)
     would break the bound's promise (``upper`` None: no path, nothing to check).
     """
-    if upper is not None and upper < lower - 1e-9 * max(1.0, abs(upper)):
+    if upper is not None and upper < lower - SOUNDNESS_RTOL * max(1.0, abs(upper)):
         what = "a complete cage" if math.isinf(lower) else f"lower bound {lower}"
         raise SoundnessError(f"{what} at pose {list(map(float, pose))} is above the escape path's upper "
                              f"bound {upper}")

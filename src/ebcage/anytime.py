@@ -25,11 +25,12 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 from ._checks import check_choice, check_int, check_number, numbers_text
 from .errors import ParameterError, SoundnessError
-from .escape import PLANNERS, escape_path
+from .escape.search import PLANNERS, escape_path
 from .options import MAX_SAMPLES, ComplexOptions
-from .results import Result
+from .results import Cage, Result
 from .scene import Scene
-from .synthesis import CageComplex, Progress
+from .synthesis.pipeline import CageComplex, Progress
+from .tolerances import SOUNDNESS_RTOL
 
 __all__ = ["synthesize_to_gap", "STOPS", "DEFAULT_GROWTH"]
 
@@ -50,7 +51,7 @@ def _gap(lower: Optional[float], upper: Optional[float]) -> Optional[float]:
     return max(0.0, (upper - lower) / upper)
 
 
-def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *, target_gap: float,  # noqa: C901 (to split: the round loop)
+def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *, target_gap: float,
                       time_limit: Optional[float] = None, max_samples: Optional[int] = None,
                       threshold: float = 0.0, top: Optional[int] = None, escape_time_limit: float = 30.0,
                       escape_planner: str = "deterministic", progress: Optional[Progress] = None,
@@ -133,39 +134,13 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         if f is not None and not callable(f):
             raise ParameterError(f"{name} must be callable, got {type(f).__name__}")
     t0 = time.perf_counter()
+
     def left() -> float:
         return math.inf if time_limit is None else time_limit - (time.perf_counter() - t0)
-    uppers: Dict[Tuple[float, ...], Tuple[Optional[float], int]] = {}  # the upper bound depends on the pose only
-    search_seconds = 0.0
+
     memory = opts.memory_limit
-
-    def bracket(res: Result) -> Dict[str, Any]:
-        """The history row of a pass: the best cage's bounds (searching its escape path)."""
-        nonlocal search_seconds
-        best = res.best
-        lower = None if best is None else best.energy
-        upper = None
-        if best is not None and not best.complete:
-            key = tuple(float(v) for v in best.pose)
-            if key not in uppers and left() > 0:
-                t1 = time.perf_counter()
-                # stop refining the route once the path alone reaches the target
-                esc = escape_path(scene, best.pose, time_limit=min(escape_time_limit, left()),
-                                  good_enough=best.energy / (1.0 - g), threads=opts.threads, refinements=1,
-                                  planner=escape_planner)
-                search_seconds += time.perf_counter() - t1
-                if esc.found and esc.upper is not None and esc.upper < best.energy - 1e-9 * max(1.0, abs(best.energy)):
-                    raise SoundnessError(f"lower bound {best.energy} of the cage at {numbers_text(key)} is above the "
-                                         f"escape path's {esc.upper}")
-                uppers[key] = (esc.upper if esc.found else None, len(esc.path))
-            if key in uppers:  # not searched when the time was up
-                best.upper, best.path_length = uppers[key]
-                upper = best.upper
-        return {"round": len(cc.refinement), "samples": cc.samples, "colliding": cc.colliding, "lower": lower,
-                "upper": upper, "gap": _gap(lower, upper), "seconds": time.perf_counter() - t0,
-                "pose": None if best is None else best.pose.copy()}
-
     cc = CageComplex(scene, opts, progress=progress)
+    bracket = _Bracket(scene, cc, g, escape_time_limit, escape_planner, opts.threads, left, t0)
     res = cc.cages(threshold=threshold, top=top)
     # the first pass's own refinement rounds (options.refine), then one row per pass of the loop;
     # the last of those rows is the first pass's final state, which gets its upper bound here
@@ -176,30 +151,8 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
         on_round(row)
     last_build = cc.timings["build"]
     while True:
-        if row["lower"] is not None and math.isinf(row["lower"]):
-            stop = "complete"
-            break
-        if row["gap"] is not None and row["gap"] <= g:
-            stop = "target_gap"
-            break
-        n = min(cc.samples, budget - cc.samples)
-        if n <= 0:
-            stop = "max_samples"
-            break
-        # a round that would not fit in memory is halved, down to an eighth of a doubling (the
-        # estimate is refine_round's own check, which would refuse the round)
-        def fits(k: int) -> bool:
-            return cc.round_memory(k).total <= memory
-        while not fits(n) and n >= 2 * max(1, cc.samples // 8):
-            n //= 2
-        if not fits(n):
-            stop = "memory"
-            break
-        # a round rebuilds from all colliding samples, and its draws nearly all collide: its time
-        # grows with the colliding samples it will have
-        predicted = last_build * (cc.colliding + n) / max(1, cc.colliding)
-        if predicted > left():
-            stop = "time_limit"
+        stop, n = _next_round(cc, row, g, budget, memory, last_build, left)
+        if stop is not None:
             break
         cc.refine_round(n, progress)
         last_build = cc.timings["last_round"]
@@ -215,6 +168,76 @@ def synthesize_to_gap(scene: Scene, options: Optional[ComplexOptions] = None, *,
     res.history = history
     res.anytime = {"target_gap": g, "time_limit": time_limit, "max_samples": budget, "stopped_by": stop,
                    "gap": row["gap"], "rounds": len(history) - 1}
-    res.timings["upper_bound"] = search_seconds
+    res.timings["upper_bound"] = bracket.search_seconds
     res.timings["total"] = time.perf_counter() - t0
     return res
+
+
+class _Bracket:
+    """The history row of a pass: the best cage's bounds, its escape path searched once per pose
+    (the upper bound depends on the pose only) while time is left.
+    """
+
+    def __init__(self, scene: Scene, cc: CageComplex, target_gap: float, escape_time_limit: float, planner: str,
+                 threads: int, left: Callable[[], float], t0: float):
+        self.scene, self.cc, self.g, self.threads = scene, cc, target_gap, threads
+        self.escape_time_limit, self.planner, self.left, self.t0 = escape_time_limit, planner, left, t0
+        self.uppers: Dict[Tuple[float, ...], Tuple[Optional[float], int]] = {}
+        self.search_seconds = 0.0
+
+    def _search(self, best: Cage, key: Tuple[float, ...]) -> None:
+        t1 = time.perf_counter()
+        # stop refining the route once the path alone reaches the target
+        esc = escape_path(self.scene, best.pose, time_limit=min(self.escape_time_limit, self.left()),
+                          good_enough=best.energy / (1.0 - self.g), threads=self.threads, refinements=1,
+                          planner=self.planner)
+        self.search_seconds += time.perf_counter() - t1
+        slack = SOUNDNESS_RTOL * max(1.0, abs(best.energy))
+        if esc.found and esc.upper is not None and esc.upper < best.energy - slack:
+            raise SoundnessError(f"lower bound {best.energy} of the cage at {numbers_text(key)} is above the "
+                                 f"escape path's {esc.upper}")
+        self.uppers[key] = (esc.upper if esc.found else None, len(esc.path))
+
+    def __call__(self, res: Result) -> Dict[str, Any]:
+        best, cc = res.best, self.cc
+        lower = None if best is None else best.energy
+        upper = None
+        if best is not None and not best.complete:
+            key = tuple(float(v) for v in best.pose)
+            if key not in self.uppers and self.left() > 0:
+                self._search(best, key)
+            if key in self.uppers:  # not searched when the time was up
+                best.upper, best.path_length = self.uppers[key]
+                upper = best.upper
+        return {"round": len(cc.refinement), "samples": cc.samples, "colliding": cc.colliding, "lower": lower,
+                "upper": upper, "gap": _gap(lower, upper), "seconds": time.perf_counter() - self.t0,
+                "pose": None if best is None else best.pose.copy()}
+
+
+def _next_round(cc: CageComplex, row: Dict[str, Any], g: float, budget: int, memory: float, last_build: float,
+                left: Callable[[], float]) -> Tuple[Optional[str], int]:
+    """What ends the run after the pass of ``row`` (one of :data:`STOPS`), or None and the samples
+    of the next round.
+    """
+    if row["lower"] is not None and math.isinf(row["lower"]):
+        return "complete", 0
+    if row["gap"] is not None and row["gap"] <= g:
+        return "target_gap", 0
+    n = min(cc.samples, budget - cc.samples)
+    if n <= 0:
+        return "max_samples", 0
+
+    # a round that would not fit in memory is halved, down to an eighth of a doubling (the
+    # estimate is refine_round's own check, which would refuse the round)
+    def fits(k: int) -> bool:
+        return cc.round_memory(k).total <= memory
+    while not fits(n) and n >= 2 * max(1, cc.samples // 8):
+        n //= 2
+    if not fits(n):
+        return "memory", 0
+    # a round rebuilds from all colliding samples, and its draws nearly all collide: its time
+    # grows with the colliding samples it will have
+    predicted = last_build * (cc.colliding + n) / max(1, cc.colliding)
+    if predicted > left():
+        return "time_limit", 0
+    return None, n

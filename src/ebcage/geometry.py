@@ -21,6 +21,14 @@ from numpy.typing import ArrayLike
 from . import _core
 from ._checks import MAX_COORDINATE
 from .errors import GeometryError
+from .tolerances import (
+    COLLINEAR_RTOL,
+    CONVEX_AREA_RTOL,
+    INSCRIBED_AREA_RTOL,
+    INSCRIBED_SHRINK,
+    PARTITION_AREA_RTOL,
+    ZERO_AREA,
+)
 
 __all__ = [
     "convex_hull",
@@ -42,10 +50,6 @@ __all__ = [
     "convex_pieces_with_holes",
     "to_shapely",
 ]
-
-# Collinearity test relative to the edge lengths: removes only vertices that change
-# the polygon by a rounding error.
-_COLLINEAR_RTOL = 1e-12
 
 
 def regular_polygon(n: int, radius: float, center: Tuple[float, float] = (0.0, 0.0),
@@ -228,7 +232,7 @@ def validate_polygon(points: object, what: str = "polygon") -> np.ndarray:
     scale = float(np.ptp(arr, axis=0).max())
     # relative to a local origin and scale: no cancellation far from the origin, no overflow
     area = signed_area((arr - arr[0]) / scale) if scale > 0 else 0.0
-    if not abs(area) > 1e-12:
+    if not abs(area) > ZERO_AREA:
         raise GeometryError(f"{what}: polygon has zero area")
     if area < 0:
         arr = arr[::-1].copy()
@@ -379,7 +383,7 @@ def convex_pieces_with_holes(shell: np.ndarray, holes: Sequence[np.ndarray] = ()
             owner[(u, v)] = p
     out = [_drop_collinear(np.ascontiguousarray(xy[cyc])) for cyc in pieces.values()]
     total = sum(signed_area(c) for c in out)
-    if not abs(total - region.area) <= 1e-9 * region.area:
+    if not abs(total - region.area) <= PARTITION_AREA_RTOL * region.area:
         raise GeometryError(f"convex decomposition lost area ({total} of {region.area}); "
                             "the polygon is too degenerate")
     return out
@@ -392,7 +396,7 @@ def _drop_collinear(arr: np.ndarray) -> np.ndarray:
         cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
         la, lb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
         # collinear and continuing forward (a spike that reverses is kept: it is not simple)
-        drop = (np.abs(cross) <= _COLLINEAR_RTOL * la * lb) & ((a * b).sum(1) > 0)
+        drop = (np.abs(cross) <= COLLINEAR_RTOL * la * lb) & ((a * b).sum(1) > 0)
         if not drop.any():
             break
         # drop one of each run at a time so that neighbours are re-tested
@@ -454,7 +458,7 @@ def inscribed_convex(poly: np.ndarray) -> Optional[np.ndarray]:
     """
     outer = shapely.Polygon(poly)
     P = outer.convex_hull
-    if P.area <= outer.area * (1 + 1e-12):
+    if P.area <= outer.area * (1 + CONVEX_AREA_RTOL):
         return None  # already convex
     n = len(poly)
     big = 4.0 * float(np.ptp(poly, axis=0).max())
@@ -484,7 +488,7 @@ def inscribed_convex(poly: np.ndarray) -> Optional[np.ndarray]:
                 Q = P.intersection(left_of(a, b))
                 if Q.geom_type == "Polygon" and not Q.is_empty:
                     P = Q
-        if P.difference(outer).area <= 1e-12 * outer.area:
+        if P.difference(outer).area <= INSCRIBED_AREA_RTOL * outer.area:
             break
     if P.is_empty or P.geom_type != "Polygon":
         return None
@@ -541,7 +545,7 @@ def _shrunk_inside(P, outer) -> Optional[np.ndarray]:
     """
     c = np.array(P.centroid.coords[0])
     verts = np.asarray(shapely.geometry.polygon.orient(P, 1.0).exterior.coords)[:-1]
-    verts = c + (verts - c) * (1 - 1e-9)
+    verts = c + (verts - c) * (1 - INSCRIBED_SHRINK)
     try:
         verts = validate_polygon(verts, "inscribed convex piece")
     except GeometryError:

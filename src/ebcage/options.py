@@ -32,7 +32,7 @@ __all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREA
 
 #: Triangle-value rules of the filtration (see "What the numbers mean" in the docs).
 FILTRATIONS = ("sharp", "cone", "vertex")
-#: Where poses are drawn (see :mod:`ebcage.sampling`).
+#: Where poses are drawn (see :mod:`ebcage.synthesis.sampling`).
 REGIONS = ("reach", "workspace")
 MAX_REFINE = 20
 MAX_SAMPLES = 50_000_000
@@ -49,7 +49,9 @@ class ComplexOptions:
     Parameters
     ----------
     samples : int
-        Poses drawn in total (only those in collision are kept), refinement rounds included.
+        Poses drawn in total (only those in collision are kept), refinement rounds included;
+        the default, 50,000, was chosen by quality per second with the exact slices carrying
+        the bound (docs/guide/defaults.md).
     seed : int
         Random seed; the same seed gives the same result whatever the thread count.
     copies : int
@@ -69,7 +71,7 @@ class ComplexOptions:
         Refuse a run whose estimated memory exceeds this many bytes (default 75 % of RAM).
     region : {"reach", "workspace"}
         Draw (x, y) where the part can touch the gripper (``"reach"``: within rho of it,
-        the default) or in the whole workspace (the papers); see :mod:`ebcage.sampling`.
+        the default) or in the whole workspace (the papers); see :mod:`ebcage.synthesis.sampling`.
     refine : int
         Adaptive refinement rounds (0 to 20, default 0): the first pass draws part of
         ``samples``, each round draws more around the bottlenecks of the cages found and
@@ -85,7 +87,7 @@ class ComplexOptions:
         Rounds splitting the slabs where the best cages' escapes are decided (default 2).
     """
 
-    samples: int = 200_000
+    samples: int = 50_000
     seed: int = 0
     copies: int = 2
     lam: float = 1.0
@@ -277,6 +279,9 @@ def default_memory_limit() -> float:
 #: How a memory refusal says to raise the limit, in the API's name and unit (ComplexOptions'
 #: ``max_memory`` is in bytes); the command line's messages say ``--max-memory (GB)`` instead.
 RAISE_LIMIT = "raise max_memory (the limit in bytes)"
+#: How a memory refusal says to simplify imported files: the files' ``max_vertices`` option or
+#: compose_scene's (the command line says ``ebcage import --max-vertices N`` instead).
+SIMPLIFY_FILES = "the max_vertices=N option (of the file, or of compose_scene)"
 
 
 def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: str) -> None:
@@ -304,7 +309,7 @@ def check_memory(estimate: Union[float, MemoryEstimate], limit: float, stage: st
     if estimate.cause == "polygons":
         raise ParameterError(f"{head}: the polygons ({estimate.part_vertices:,} part and "
                              f"{estimate.gripper_vertices:,} gripper vertices) take {estimate.polygons / 1e9:.3g} GB; "
-                             "simplify them (ebcage.importing.simplify_inner; ebcage import --max-vertices N "
+                             f"simplify them (ebcage.importing.simplify_inner; {SIMPLIFY_FILES} "
                              f"for mesh, CAD and SVG files) or {RAISE_LIMIT}")
     counted = f" ({estimate.colliding:,} in collision)" if estimate.colliding else ""
     raise ParameterError(f"{head}: {estimate.sample_count:,} samples{counted} take {estimate.samples / 1e9:.3g} GB; "

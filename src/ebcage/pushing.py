@@ -19,14 +19,18 @@ from typing import Any, List, Optional
 import numpy as np
 
 from ._checks import check_instance, check_int, check_number
-from .clearance import translation_is_free
 from .errors import ParameterError
+from .escape.clearance import translation_is_free
 from .options import ComplexOptions
 from .results import Cage, PushCage, Result
 from .scene import Scene
-from .synthesis import CageComplex, Progress
+from .synthesis.pipeline import CageComplex, Progress
 
 __all__ = ["push_sweep", "approach_is_free"]
+
+#: How a push potential is shown, as the API writes it (the command line says
+#: ``--potential push:direction=0,1`` instead, see :func:`ebcage.cli.in_flags`).
+PUSH_POTENTIAL = "potential='push:direction=0,1'"
 
 MAX_DIRECTIONS = 10_000
 
@@ -66,7 +70,7 @@ def push_sweep(scene: Scene, directions: int = 5, angle_limit: float = math.pi /
     check_instance(scene, "scene", Scene, "an ebcage.Scene")
     if scene.potential.kind != "push":
         raise ParameterError("push synthesis needs a scene with a push potential "
-                             "(potential kind 'push', e.g. --potential push:direction=0,1)")
+                             f"(potential kind 'push', e.g. {PUSH_POTENTIAL})")
     directions = check_int(directions, "directions", 1, MAX_DIRECTIONS)
     angle_limit = check_number(angle_limit, "angle_limit", minimum=0.0, maximum=math.pi)
     t0 = time.perf_counter()

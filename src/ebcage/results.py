@@ -20,6 +20,7 @@ from ._version import __version__
 from .errors import EbcageError, SceneError
 from .persistence import VoidPairs
 from .scene import Scene
+from .tolerances import SYMMETRY_RTOL
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -349,7 +350,7 @@ def _cage_from_dict(c: Any, where: str, scene: Scene) -> Cage:
     return Cage(**fields)
 
 
-def symmetry_order(scene: Scene, rel_tol: float = 1e-6) -> int:
+def symmetry_order(scene: Scene, rel_tol: float = SYMMETRY_RTOL) -> int:
     """The order k of the part's rotational symmetry about its reference point: the largest k
     such that turning the part by 2 pi / k maps it onto itself (1 for an asymmetric part).
 

@@ -155,7 +155,7 @@ def run_job(job: Job, threads: int = 1, worker: str = "") -> Dict[str, Any]:
         p = settings["push"]
         res = push_sweep(scene, p["directions"], p["angle_limit"], opts, threshold=o["threshold"], top=o["top"])
     else:
-        from ..synthesis import synthesize
+        from ..synthesis.pipeline import synthesize
         res = synthesize(scene, opts, threshold=o["threshold"], top=o["top"])
     timings["synth"] = time.perf_counter() - t0
     if "upper" in settings and res.cages:

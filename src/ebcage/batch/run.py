@@ -28,10 +28,11 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
 
 from .._checks import check_int, check_number, need_extra
+from .._workers import Terminated
 from ..errors import ParameterError
 from .jobs import execute, failed_outcome, stamp, write_job_result
 from .spec import CLUSTER_KINDS, BatchSpec, Job, load_spec
-from .store import JOB_COLUMNS, Store, load, load_cages
+from .store import GIVE_OUT, JOB_COLUMNS, Store, load, load_cages
 
 __all__ = ["run", "Progress", "BatchRun", "BatchInterrupted", "summary", "summary_tables", "short_labels",
            "grid_columns", "grid_label", "dask_executor",
@@ -75,11 +76,16 @@ class BatchRun:
 
 
 class BatchInterrupted(KeyboardInterrupt):
-    """Ctrl-C during :func:`run`: the finished jobs are kept; ``run`` says how many."""
+    """Ctrl-C (or, with ``terminated``, the SIGTERM the command line raises as
+    :class:`~ebcage._workers.Terminated`) during :func:`run`: the finished jobs are kept;
+    ``run`` says how many.
+    """
 
-    def __init__(self, run: BatchRun) -> None:
-        super().__init__(f"batch interrupted: {run.done + run.failed} job(s) of this run kept in {run.out}")
+    def __init__(self, run: BatchRun, terminated: bool = False) -> None:
+        super().__init__(f"batch {'terminated' if terminated else 'interrupted'}: {run.done + run.failed} job(s) "
+                         f"of this run kept in {run.out}")
         self.run = run
+        self.terminated = terminated
 
 
 @contextlib.contextmanager
@@ -97,6 +103,11 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, old)
 
 
+#: How a scheduler address is named in messages: the API's parameter (the command line says
+#: ``--scheduler`` instead, see :func:`ebcage.cli.in_flags`).
+SCHEDULER = "scheduler="
+LOCAL_CLUSTER = "leave scheduler=None for a local cluster"
+TIMEOUT_NAME = "(connect_timeout)"
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?)"
                       r":(?P<port>[0-9]{1,5})$")
 
@@ -112,20 +123,94 @@ def check_scheduler_address(address: Any) -> str:
     >>> check_scheduler_address("http://example.org")
     Traceback (most recent call last):
     ...
-    ebcage.errors.ParameterError: --scheduler 'http://example.org': not a Dask scheduler address; give tcp://HOST:PORT
+    ebcage.errors.ParameterError: scheduler='http://example.org': not a Dask scheduler address; give tcp://HOST:PORT
     """
     m = _ADDRESS.match(address) if isinstance(address, str) else None
     if m is None or not 0 < int(m.group("port")) < 65536:
-        raise ParameterError(f"--scheduler {address!r}: not a Dask scheduler address; give tcp://HOST:PORT")
+        raise ParameterError(f"{SCHEDULER}{address!r}: not a Dask scheduler address; give tcp://HOST:PORT")
     return address
+
+
+#: Seconds a connection to a ``scheduler`` may take before the run gives up (``connect_timeout``).
+CONNECT_TIMEOUT = 15.0
+
+
+def _connect(client_class: Any, scheduler: str, timeout: float) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``scheduler``, or a one-line
+    :class:`ParameterError` naming the address and what to do: nothing answering within
+    ``timeout`` seconds, or something answering that is not a Dask scheduler.
+    """
+    what_to_do = ("check the address (the scheduler's port, 8786 by default, not its dashboard's) and that "
+                  f"'dask scheduler' runs there, or {LOCAL_CLUSTER}")
+    if _refused(scheduler, timeout):  # told at once: Dask's connect retries a refusal until its timeout
+        raise ParameterError(f"{SCHEDULER}{scheduler!r}: cannot connect to a Dask scheduler, nothing listens "
+                             f"there; {what_to_do}")
+    try:
+        _handshake(scheduler, timeout)
+        return client_class(scheduler, timeout=f"{timeout}s")
+    except (OSError, TimeoutError) as e:
+        cause: Optional[BaseException] = e
+        while cause is not None and not isinstance(cause, ConnectionRefusedError):
+            cause = cause.__cause__ or cause.__context__
+        why = "nothing listens there" if cause is not None else f"no answer within {timeout:g} s {TIMEOUT_NAME}"
+        raise ParameterError(f"{SCHEDULER}{scheduler!r}: cannot connect to a Dask scheduler, {why}; "
+                             f"{what_to_do}") from None
+    except Exception:  # a web server, say: its reply read as a Dask message (an absurd frame size, bad bytes)
+        raise ParameterError(f"{SCHEDULER}{scheduler!r}: what answers there is not a Dask scheduler; "
+                             f"{what_to_do}") from None
+
+
+def _refused(address: str, timeout: float) -> bool:
+    """Whether a TCP ``address`` refuses connections (nothing listens on its port); any other
+    outcome is left to Dask's own connect.
+    """
+    import socket
+    from urllib.parse import urlsplit
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        return False
+    if parts.scheme != "tcp" or not host or not port:
+        return False
+    try:
+        socket.create_connection((host, port), timeout).close()
+    except ConnectionRefusedError:
+        return True
+    except OSError:
+        pass
+    return False
+
+
+def _handshake(address: str, timeout: float) -> None:
+    """Dask's handshake with ``address``, all of it within ``timeout`` seconds (``Client`` bounds
+    the connection, but then waits for the far end's reply forever: a host that accepts and never
+    answers would hang the run).  In a thread of its own, so it runs under any event loop.
+    """
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.security import Security
+
+    async def shake() -> None:
+        # connect() gives up on its own after timeout (refused, unroutable: its OSError says why);
+        # the outer limit, a little later, bounds the reply it then waits for
+        comm = await asyncio.wait_for(connect(address, timeout=timeout,
+                                              **Security().get_connection_args("client")), 1.5 * timeout + 1)
+        await comm.close()
+    with cf.ThreadPoolExecutor(1) as thread:
+        thread.submit(asyncio.run, shake()).result()
 
 
 @contextlib.contextmanager
 def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None,
-                  cluster: Optional[Dict[str, Any]] = None) -> Iterator[Tuple[cf.Executor, int]]:
-    """A Dask executor and the core threads per job: ``scheduler`` (an address), the
-    dask-jobqueue ``cluster`` of a batch file, or a LocalCluster of ``workers`` (default: cores).
+                  cluster: Optional[Dict[str, Any]] = None,
+                  connect_timeout: float = CONNECT_TIMEOUT) -> Iterator[Tuple[cf.Executor, int]]:
+    """A Dask executor and the core threads per job: ``scheduler`` (an address, connected to
+    within ``connect_timeout`` seconds), the dask-jobqueue ``cluster`` of a batch file, or a
+    LocalCluster of ``workers`` (default: cores).
     """
+    check_number(connect_timeout, "connect_timeout", positive=True)
     dask = need_extra("dask", "batch", "batches")
     need_extra("distributed", "batch", "batches")
     from distributed import Client, LocalCluster
@@ -133,10 +218,7 @@ def dask_executor(scheduler: Optional[str] = None, workers: Optional[int] = None
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
             check_scheduler_address(scheduler)
-            try:
-                client = stack.enter_context(Client(scheduler, timeout="15s"))
-            except (OSError, TimeoutError, ValueError) as e:
-                raise ParameterError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e})") from None
+            client = stack.enter_context(_connect(Client, scheduler, connect_timeout))
             threads = _threads_on_cluster(client)
         elif cluster is not None:
             jq = stack.enter_context(jobqueue_cluster(cluster))
@@ -193,7 +275,8 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
         out: Union[str, Path, None] = None, workers: Optional[int] = None, scheduler: Optional[str] = None,
         job_timeout: Optional[float] = None, job_memory: Optional[float] = None, retry_failed: bool = False,
         threads: Optional[int] = None, isolate: bool = True,
-        progress: Optional[Callable[[Progress], None]] = None) -> BatchRun:
+        progress: Optional[Callable[[Progress], None]] = None,
+        connect_timeout: float = CONNECT_TIMEOUT) -> BatchRun:
     """Run a batch into the results folder ``out``, resuming what it already holds.
 
     Parameters
@@ -209,6 +292,8 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
         Workers of the default LocalCluster (default: cores).
     scheduler : str, optional
         Address of a running Dask scheduler, ``tcp://HOST:PORT``.
+    connect_timeout : float
+        Seconds the connection to ``scheduler`` may take (default :data:`CONNECT_TIMEOUT`).
     job_timeout, job_memory : float, optional
         Seconds and bytes (resident) a job may take; past them it is killed and recorded as
         failed (needs ``isolate``).  Default: the batch file's ``job_timeout``, no memory limit.
@@ -235,7 +320,7 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
     spec = load_spec(spec)
     out = out if out is not None else spec.data.get("out")
     if out is None:
-        raise ParameterError("no results folder: give out (--out)")
+        raise ParameterError(f"no results folder: {GIVE_OUT} (or 'out' in the batch file)")
     if job_timeout is None:
         job_timeout = spec.data.get("job_timeout")
     for name, value in (("job_timeout", job_timeout), ("job_memory", job_memory)):
@@ -245,6 +330,7 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
         check_int(threads, "threads", 1)
     if workers is not None:
         check_int(workers, "workers", 1)
+    check_number(connect_timeout, "connect_timeout", positive=True)
     jobs = spec.jobs()
     t0 = time.perf_counter()
     with Store(out, spec.data["grid"]) as store:
@@ -265,28 +351,28 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
                 eta = (time.perf_counter() - started[0]) / n * left if n else None
                 progress(Progress(counts["done"], counts["failed"], left, skipped, len(jobs), elapsed, eta))
 
-        interrupted = False
+        interrupted: Optional[KeyboardInterrupt] = None
         try:
             if todo:
                 with contextlib.ExitStack() as stack:
                     if executor is None:
                         ex, auto_threads = stack.enter_context(
-                            dask_executor(scheduler, workers, spec.data.get("cluster")))
+                            dask_executor(scheduler, workers, spec.data.get("cluster"), connect_timeout))
                     else:
                         ex, auto_threads = executor, 1
                     started[0] = time.perf_counter()
                     report()
                     _drive(ex, todo, store, counts, report, threads or auto_threads, job_timeout, job_memory,
                            isolate)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as e:
+            interrupted = e
         finally:
             with _sigint_ignored():
                 store.compact()
         result = BatchRun(Path(out), len(jobs), skipped, counts["done"], counts["failed"],
-                          time.perf_counter() - t0, interrupted)
-    if interrupted:
-        raise BatchInterrupted(result)
+                          time.perf_counter() - t0, interrupted is not None)
+    if interrupted is not None:
+        raise BatchInterrupted(result, terminated=isinstance(interrupted, Terminated))
     return result
 
 

@@ -301,7 +301,7 @@ class BatchSpec:
             raise ParameterError(f"{p.name}: {e}") from None
 
     @classmethod
-    def from_dict(cls, d: Any, base_dir: Union[str, Path] = ".", default_name: str = "batch") -> "BatchSpec":  # noqa: C901, PLR0912 (one check per key; to split by section)
+    def from_dict(cls, d: Any, base_dir: Union[str, Path] = ".", default_name: str = "batch") -> "BatchSpec":
         """Check a batch given as a dictionary (the shape of the batch file)."""
         if not isinstance(d, dict):
             raise ParameterError("batch: the batch file must be a mapping (YAML) or object (JSON)")
@@ -311,80 +311,16 @@ class BatchSpec:
             raise ParameterError(f"name must be a string, got {out['name']!r}")
         out["seed"] = check_int(d.get("seed", 0), "seed", 0)
         out["replicates"] = check_int(d.get("replicates", 1), "replicates", 1)
-        if "scenes" not in d and not ("parts" in d and "grippers" in d):
-            raise ParameterError("batch: give 'parts' and 'grippers' (and 'potentials'), or 'scenes'")
-        if ("parts" in d) != ("grippers" in d):
-            raise ParameterError(f"batch: 'parts' needs 'grippers' and back (missing "
-                                 f"{'grippers' if 'parts' in d else 'parts'!r})")
-        for key in ("parts", "grippers", "scenes"):
-            if key in d:
-                out[key] = _list_of_str(d[key], key)
-        out["potentials"] = _list_of_str(d.get("potentials", ["none"]), "potentials")
-        opts = d.get("options", {})
-        if not isinstance(opts, dict):
-            raise ParameterError(f"options must be a mapping, got {opts!r}")
-        check_keys(opts, "options", OPTION_KEYS)
-        out["options"] = {k: _check_option(k, v, f"options.{k}") for k, v in opts.items()}
-        analyses = d.get("analyses", ["synth"])
-        analyses = _list_of_str(analyses, "analyses")
-        for i, a in enumerate(analyses):
-            check_choice(a, f"analyses[{i}]", ANALYSES)
-        if "synth" in analyses and "push" in analyses:
-            raise ParameterError("analyses: give 'synth' or 'push' (a push sweep replaces synthesis), not both")
-        if "synth" not in analyses and "push" not in analyses:
-            analyses = ["synth"] + analyses
-        out["analyses"] = [a for a in ANALYSES if a in analyses]
+        out.update(_scene_lists(d))
+        out["options"] = _options(d.get("options", {}))
+        out["analyses"] = _analyses(d.get("analyses", ["synth"]))
         for a, defaults in ANALYSIS_SETTINGS.items():
             if a in d:
-                s = d[a]
-                if not isinstance(s, dict):
-                    raise ParameterError(f"{a} must be a mapping, got {s!r}")
-                check_keys(s, a, defaults)
-                out[a] = {k: _check_setting(a, k, v, f"{a}.{k}") for k, v in s.items()}
-        grid = d.get("grid", {})
-        if not isinstance(grid, dict):
-            raise ParameterError(f"grid must be a mapping of parameter -> list of values, got {grid!r}")
-        out["grid"] = {}
-        for key, values in grid.items():
-            name = f"grid.{key}"
-            if not isinstance(key, str):
-                raise ParameterError(f"grid: keys must be strings, got {key!r}")
-            if not isinstance(values, list) or not values:
-                raise ParameterError(f"{name} must be a non-empty list of values, got {values!r}")
-            prefix, dot, rest = key.partition(".")
-            if dot and prefix in ("part", "gripper"):
-                if not rest.isidentifier():
-                    raise ParameterError(f"{name}: {rest!r} is not a parameter name")
-                out["grid"][key] = [check_number(v, f"{name}[{i}]") for i, v in enumerate(values)]
-            elif dot and prefix in ANALYSIS_SETTINGS:
-                check_keys({rest: None}, f"grid.{prefix}", ANALYSIS_SETTINGS[prefix])
-                out["grid"][key] = [_check_setting(prefix, rest, v, f"{name}[{i}]") for i, v in enumerate(values)]
-            elif not dot:
-                check_keys({key: None}, "grid", [*OPTION_KEYS, "part.NAME", "gripper.NAME", "push.NAME",
-                                                 "upper.NAME", "simulate.NAME"])
-                out["grid"][key] = [_check_option(key, v, f"{name}[{i}]") for i, v in enumerate(values)]
-            else:
-                raise ParameterError(f"grid: unknown key {key!r}; keys are option names, part.NAME, "
-                                     "gripper.NAME or push./upper./simulate. settings")
+                out[a] = _settings(a, d[a], defaults)
+        out["grid"] = _grid(d.get("grid", {}))
         if "cluster" in d:
-            c = d["cluster"]
-            if not isinstance(c, dict):
-                raise ParameterError(f"cluster must be a mapping, got {c!r}")
-            check_keys(c, "cluster", ("kind", "jobs", "options"), required=("kind",))
-            check_choice(c["kind"], "cluster.kind", list(CLUSTER_KINDS))
-            cl = {"kind": c["kind"], "jobs": check_int(c.get("jobs", 1), "cluster.jobs", 1)}
-            if not isinstance(c.get("options", {}), dict):
-                raise ParameterError("cluster.options must be a mapping (arguments of the dask-jobqueue cluster)")
-            cl["options"] = dict(c.get("options", {}))
-            out["cluster"] = cl
-        if "out" in d:
-            if not isinstance(d["out"], str) or not d["out"]:
-                raise ParameterError(f"out must be a folder name, got {d['out']!r}")
-            out["out"] = d["out"]
-        if d.get("job_timeout") is not None:
-            out["job_timeout"] = check_number(d["job_timeout"], "job_timeout", positive=True)
-        if "max_jobs" in d:
-            out["max_jobs"] = check_int(d["max_jobs"], "max_jobs", 1)
+            out["cluster"] = _cluster(d["cluster"])
+        out.update(_outputs(d))
         spec = cls(out, base_dir)
         spec.jobs()  # file references and grid parameters are checked here, once
         return spec
@@ -505,3 +441,100 @@ def load_spec(spec: Union["BatchSpec", str, Path, Dict[str, Any]]) -> BatchSpec:
     if isinstance(spec, (str, Path)):
         return BatchSpec.from_file(spec)
     raise ParameterError(f"spec must be a BatchSpec, a batch file or a dict, got {type(spec).__name__}")
+
+
+# --- the sections of a batch file, each checked by its own function (in the file's order) -------
+
+def _scene_lists(d: Dict[str, Any]) -> Dict[str, List[str]]:
+    """``parts`` with ``grippers`` (and ``potentials``), or ``scenes``."""
+    if "scenes" not in d and not ("parts" in d and "grippers" in d):
+        raise ParameterError("batch: give 'parts' and 'grippers' (and 'potentials'), or 'scenes'")
+    if ("parts" in d) != ("grippers" in d):
+        raise ParameterError(f"batch: 'parts' needs 'grippers' and back (missing "
+                             f"{'grippers' if 'parts' in d else 'parts'!r})")
+    out: Dict[str, List[str]] = {key: _list_of_str(d[key], key) for key in ("parts", "grippers", "scenes") if key in d}
+    out["potentials"] = _list_of_str(d.get("potentials", ["none"]), "potentials")
+    return out
+
+
+def _options(opts: Any) -> Dict[str, Any]:
+    if not isinstance(opts, dict):
+        raise ParameterError(f"options must be a mapping, got {opts!r}")
+    check_keys(opts, "options", OPTION_KEYS)
+    return {k: _check_option(k, v, f"options.{k}") for k, v in opts.items()}
+
+
+def _analyses(value: Any) -> List[str]:
+    """The analyses in their order of :data:`ANALYSES`; ``synth`` unless a push sweep replaces it."""
+    analyses = _list_of_str(value, "analyses")
+    for i, a in enumerate(analyses):
+        check_choice(a, f"analyses[{i}]", ANALYSES)
+    if "synth" in analyses and "push" in analyses:
+        raise ParameterError("analyses: give 'synth' or 'push' (a push sweep replaces synthesis), not both")
+    if "synth" not in analyses and "push" not in analyses:
+        analyses = ["synth"] + analyses
+    return [a for a in ANALYSES if a in analyses]
+
+
+def _settings(analysis: str, s: Any, defaults: Any) -> Dict[str, Any]:
+    if not isinstance(s, dict):
+        raise ParameterError(f"{analysis} must be a mapping, got {s!r}")
+    check_keys(s, analysis, defaults)
+    return {k: _check_setting(analysis, k, v, f"{analysis}.{k}") for k, v in s.items()}
+
+
+def _grid(grid: Any) -> Dict[str, List[Any]]:
+    if not isinstance(grid, dict):
+        raise ParameterError(f"grid must be a mapping of parameter -> list of values, got {grid!r}")
+    return {key: _grid_values(key, values) for key, values in grid.items()}
+
+
+def _grid_values(key: Any, values: Any) -> List[Any]:
+    """The checked values of one grid entry: an option, a part's or gripper's parameter, or an
+    analysis setting.
+    """
+    name = f"grid.{key}"
+    if not isinstance(key, str):
+        raise ParameterError(f"grid: keys must be strings, got {key!r}")
+    if not isinstance(values, list) or not values:
+        raise ParameterError(f"{name} must be a non-empty list of values, got {values!r}")
+    prefix, dot, rest = key.partition(".")
+    if dot and prefix in ("part", "gripper"):
+        if not rest.isidentifier():
+            raise ParameterError(f"{name}: {rest!r} is not a parameter name")
+        return [check_number(v, f"{name}[{i}]") for i, v in enumerate(values)]
+    if dot and prefix in ANALYSIS_SETTINGS:
+        check_keys({rest: None}, f"grid.{prefix}", ANALYSIS_SETTINGS[prefix])
+        return [_check_setting(prefix, rest, v, f"{name}[{i}]") for i, v in enumerate(values)]
+    if not dot:
+        check_keys({key: None}, "grid", [*OPTION_KEYS, "part.NAME", "gripper.NAME", "push.NAME",
+                                         "upper.NAME", "simulate.NAME"])
+        return [_check_option(key, v, f"{name}[{i}]") for i, v in enumerate(values)]
+    raise ParameterError(f"grid: unknown key {key!r}; keys are option names, part.NAME, "
+                         "gripper.NAME or push./upper./simulate. settings")
+
+
+def _cluster(c: Any) -> Dict[str, Any]:
+    if not isinstance(c, dict):
+        raise ParameterError(f"cluster must be a mapping, got {c!r}")
+    check_keys(c, "cluster", ("kind", "jobs", "options"), required=("kind",))
+    check_choice(c["kind"], "cluster.kind", list(CLUSTER_KINDS))
+    cl = {"kind": c["kind"], "jobs": check_int(c.get("jobs", 1), "cluster.jobs", 1)}
+    if not isinstance(c.get("options", {}), dict):
+        raise ParameterError("cluster.options must be a mapping (arguments of the dask-jobqueue cluster)")
+    cl["options"] = dict(c.get("options", {}))
+    return cl
+
+
+def _outputs(d: Dict[str, Any]) -> Dict[str, Any]:
+    """``out``, ``job_timeout`` and ``max_jobs``, those given."""
+    out: Dict[str, Any] = {}
+    if "out" in d:
+        if not isinstance(d["out"], str) or not d["out"]:
+            raise ParameterError(f"out must be a folder name, got {d['out']!r}")
+        out["out"] = d["out"]
+    if d.get("job_timeout") is not None:
+        out["job_timeout"] = check_number(d["job_timeout"], "job_timeout", positive=True)
+    if "max_jobs" in d:
+        out["max_jobs"] = check_int(d["max_jobs"], "max_jobs", 1)
+    return out

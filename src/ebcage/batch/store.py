@@ -47,7 +47,8 @@ from .._files import read_json, write_bytes_atomic, write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
 
-__all__ = ["Store", "load", "load_cages", "JOB_COLUMNS", "CAGE_COLUMNS", "VOLATILE_COLUMNS", "pyarrow_modules"]
+__all__ = ["Store", "load", "load_cages", "folder_files", "JOB_COLUMNS", "CAGE_COLUMNS", "VOLATILE_COLUMNS",
+           "pyarrow_modules"]
 
 JOB_COLUMNS = {
     "job_id": "string", "status": "string", "reason": "string", "error": "string", "part": "string",
@@ -117,6 +118,12 @@ def _to_bytes(pa, pq, table) -> bytes:
     return sink.getvalue().to_pybytes()
 
 
+#: How the results folder is named in messages: the API's parameter ``out`` (the command line
+#: says ``--out`` instead, see :func:`ebcage.cli.in_flags`).
+RESULTS_FOLDER = "the results folder out="
+GIVE_OUT = "give out=FOLDER"
+
+
 class Store:
     """The results folder of one running batch (see the module docstring for the layout).
 
@@ -128,24 +135,24 @@ class Store:
         self.pa, self.pq, self.pd = pyarrow_modules()
         self.root = Path(root)
         if self.root.exists() and not self.root.is_dir():
-            raise ParameterError(f"--out {str(self.root)!r} is a file, not a folder")
+            raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r} is a file, not a folder")
         if self.root.is_dir() and any(self.root.iterdir()) and not (self.root / "batch.json").exists():
-            raise ParameterError(f"--out {str(self.root)!r} is not empty and holds no batch results "
+            raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r} is not empty and holds no batch results "
                                  "(batch.json); give a new or empty folder")
         try:
             self.root.mkdir(parents=True, exist_ok=True)
             for sub in ("parts", "jobs"):  # the folder's own: no link may lead the writes elsewhere
                 if (self.root / sub).is_symlink():
-                    raise ParameterError(f"--out: {str(self.root / sub)!r} is a symbolic link; refusing to write "
-                                         "through it")
+                    raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r}: {str(self.root / sub)!r} is a "
+                                         "symbolic link; refusing to write through it")
                 (self.root / sub).mkdir(exist_ok=True)
             # O_NOFOLLOW: a .lock that is a link is refused, never written through
             fd = os.open(self.root / ".lock", os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
         except OSError as e:
             if e.errno == errno.ELOOP:
-                raise ParameterError(f"--out: {str(self.root / '.lock')!r} is a symbolic link; refusing to write "
-                                     "through it") from None
-            raise ParameterError(f"--out: cannot write the results folder {str(self.root)!r}: {e.strerror}") from None
+                raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r}: {str(self.root / '.lock')!r} is a "
+                                     "symbolic link; refusing to write through it") from None
+            raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r}: cannot write it: {e.strerror}") from None
         self._lock = os.fdopen(fd, "w")
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -278,6 +285,26 @@ def _batch_order(root: Path) -> Dict[str, int]:
         return {j["id"]: i for i, j in enumerate(doc["jobs"])}
     except Exception:
         return {}
+
+
+def folder_files(results_dir: Union[str, Path]) -> List[Path]:
+    """The files a reader of the results folder reads (its tables and their parts, the manifest,
+    the jobs' results): what a command that only reads the folder (a summary, a report) must
+    never write over, by any name.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> _ = (folder / "batch.json").write_text("{}"); _ = (folder / "summary.png").write_bytes(b"")
+    >>> [p.name for p in folder_files(folder)]
+    ['batch.json']
+    """
+    root = Path(results_dir)
+    named = [root / n for n in ("batch.json", "jobs.parquet", "cages.parquet")]
+    globbed = [f for sub, pattern in (("parts", "*.parquet"), ("jobs", "*.json"))
+               for f in sorted((root / sub).glob(pattern))]
+    return [f for f in named + globbed if f.is_file()]
 
 
 def _check_root(results_dir: Union[str, Path]) -> Path:

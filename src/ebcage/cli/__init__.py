@@ -41,9 +41,23 @@ def in_flags(message: str) -> str:
     return message
 
 
-#: (module, the name of its phrase, the phrase said with the command line's flags)
+#: (module, the name of its phrase, the phrase said with the command line's flags), a phrase that
+#: holds another before that other
 _API_PHRASES = (("ebcage.options", "RAISE_LIMIT", "raise --max-memory (GB)"),
-                ("ebcage.report.reading", "GIVE_SCENE", "give the scene with --scene SCENE"))
+                ("ebcage.options", "SIMPLIFY_FILES", "ebcage import --max-vertices N"),
+                ("ebcage.report.reading", "GIVE_SCENE", "give the scene with --scene SCENE"),
+                ("ebcage.batch.store", "RESULTS_FOLDER", "the results folder --out "),
+                ("ebcage.batch.store", "GIVE_OUT", "give --out FOLDER"),
+                ("ebcage.batch.run", "LOCAL_CLUSTER", "leave out --scheduler for a local cluster"),
+                ("ebcage.batch.run", "SCHEDULER", "--scheduler "),
+                ("ebcage.batch.run", "TIMEOUT_NAME", "(--connect-timeout)"),
+                ("ebcage.sim.inputs", "BAD_RATIOS", "bad --energy-ratio"),
+                ("ebcage.sim.model", "GIVE_DIRECTION", "give the push direction (--direction VX,VY)"),
+                ("ebcage.pushing", "PUSH_POTENTIAL", "--potential push:direction=0,1"),
+                ("ebcage.importing.ros", "GIVE_PACKAGE_PATH", "give package_path=DIR or --package-path DIR"),
+                ("ebcage.importing.ros", "PACKAGE_PATH_ENV", "--package-path"),  # the flag sets it
+                ("ebcage.optimize.study", "OTHER_STUDY", "use another --study-name"),
+                ("ebcage.studio.server", "PORT", "--port "))
 
 
 def build_parser() -> "Parser":
@@ -63,6 +77,26 @@ def build_parser() -> "Parser":
 def _terminate(signum: int, frame: object) -> None:
     from .._workers import Terminated
     raise Terminated()
+
+
+#: The Ctrl-Cs of the running command (noted by its SIGINT handler).
+_CTRL_C: List[int] = []
+
+
+def _ctrl_c(signum: int, frame: object) -> None:
+    # raised as Python's own handler does, and noted: a library may turn a Ctrl-C that lands in
+    # its import into another error (numpy: an ImportError naming a module it could not load),
+    # or into one it takes for an optional module's absence and goes on
+    _CTRL_C.append(signum)
+    raise KeyboardInterrupt
+
+
+def _interrupted(error: BaseException, written: List[str]) -> int:
+    from .._workers import interrupt_status
+    kept = f"kept {', '.join(written)} (complete); nothing else written" if written else "no result written"
+    word, status = interrupt_status(error)  # SIGTERM 143, Ctrl-C 130, in every command
+    print(f"ebcage: {word}; {kept}", file=sys.stderr)
+    return status
 
 
 @contextlib.contextmanager
@@ -87,13 +121,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     # everything, the imports of the commands included, runs inside the handlers below
     WRITTEN: List[str] = []
     # SIGTERM ends the run as a Ctrl-C does: workers ended and waited for, outputs complete or absent
-    previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() \
-        else None
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    previous_int = signal.signal(signal.SIGINT, _ctrl_c) if in_main_thread and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler else None
+    _CTRL_C.clear()
     try:
         from .._files import tracking_inputs
         from ._common import WRITTEN, check_outputs
         ap = build_parser()
         args = ap.parse_args(argv)
+        if _CTRL_C:  # the commands' modules are loaded: a Ctrl-C one of them swallowed stops here
+            raise KeyboardInterrupt
         if not getattr(args, "func", None):
             ap.print_help()
             return EXIT_USAGE
@@ -113,13 +152,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt as e:
-        kept = f"kept {', '.join(WRITTEN)} (complete); nothing else written" if WRITTEN else "no result written"
-        terminated = type(e).__name__ == "Terminated"
-        print(f"ebcage: {'terminated' if terminated else 'interrupted'}; {kept}", file=sys.stderr)
-        return 143 if terminated else 130
+        return _interrupted(e, WRITTEN)
     except MemoryError:
         print("ebcage: error: out of memory; take fewer samples", file=sys.stderr)
         return 1
+    except Exception:
+        if not _CTRL_C:
+            raise
+        return _interrupted(KeyboardInterrupt(), WRITTEN)  # an error a Ctrl-C caused
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if previous_int is not None:
+            signal.signal(signal.SIGINT, previous_int)

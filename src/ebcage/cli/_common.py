@@ -11,7 +11,7 @@ import types
 from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
-from .._files import check_output_path, json_text, note_input
+from .._files import check_output_path, exists, is_file, json_text, note_input
 from ..errors import EbcageError, ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
@@ -71,14 +71,16 @@ def finite_float(text: str) -> float:
     return v
 
 
-def add_run_options(p: argparse.ArgumentParser, samples: int, cage_options: bool = True) -> None:
+def add_run_options(p: argparse.ArgumentParser, samples: Optional[int] = None, cage_options: bool = True) -> None:
     """The options of the complex (:class:`~ebcage.options.ComplexOptions`) and --quiet;
     with ``cage_options`` also --threshold and --top (which choose the cages reported).
+    ``samples`` replaces the options' default sample count (a sweep's, which runs many).
     """
-    p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
-                   help=f"poses drawn in total, refinement included (default {samples})")
     # the defaults are ComplexOptions' own (one source), and so is every "(default ...)" in the help
     o = ComplexOptions
+    samples = o.samples if samples is None else samples
+    p.add_argument("--samples", type=positive_int, default=samples, metavar="N",
+                   help=f"poses drawn in total, refinement included (default {samples})")
     p.add_argument("--copies", type=nonneg_int, default=o.copies, metavar="R",
                    help=f"copies of the samples above and below along theta (default {o.copies})")
     p.add_argument("--seed", type=nonneg_int, default=o.seed, metavar="S", help=f"random seed (default {o.seed})")
@@ -161,9 +163,8 @@ def load_scene(spec: str) -> Scene:
     of a built-in scene.
     """
     from ..importing.compose import load_scene as load_scene_file
-    p = Path(spec)
-    if p.exists() or spec.endswith(".json"):
-        return load_scene_file(p)
+    if exists(spec) or spec.endswith(".json"):
+        return load_scene_file(Path(spec))
     if spec in scenes.names():
         return scenes.load(spec)
     raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
@@ -220,11 +221,18 @@ def input_files(args: argparse.Namespace) -> List[str]:
                 continue
             specs = [v] + v.split("+")
             for name in dict.fromkeys(specs + [spec_file(x) for x in specs]):  # a whole name first
-                if name and Path(name).is_file():
+                if name and is_file(name):
                     out.append(name)
                     note_input(name)
             if key in ("object", "gripper"):  # a URDF's includes and meshes, found as the import finds them
                 out += _referenced(v)
+    for key in ("summary", "result"):  # a batch results folder that is only read: its tables and results
+        folder = getattr(args, key, None)
+        if isinstance(folder, str) and Path(folder).is_dir():
+            from ..batch.store import folder_files
+            for f in folder_files(folder):
+                out.append(str(f))
+                note_input(f)
     return out
 
 
@@ -275,6 +283,21 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
             raise ParameterError(f"--{key.replace('_', '-')}: empty folder name")
         if value and Path(value).exists() and not Path(value).is_dir():
             raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
+
+
+def add_connect_timeout_option(p: argparse.ArgumentParser) -> None:
+    """--connect-timeout: the seconds a connection to --scheduler may take."""
+    from ..batch.run import CONNECT_TIMEOUT
+    p.add_argument("--connect-timeout", type=finite_float, default=CONNECT_TIMEOUT, metavar="SEC",
+                   help=f"give up connecting to --scheduler after SEC seconds (default {CONNECT_TIMEOUT:g})")
+
+
+def positive_options(args: argparse.Namespace, *names: str) -> None:
+    """Refuse a value of the options ``names`` (attribute names) that is given and not positive."""
+    for name in names:
+        v = getattr(args, name, None)
+        if v is not None and v <= 0:
+            raise ParameterError(f"--{name.replace('_', '-')} must be positive, got {v:g}")
 
 
 def size_pair(text: str) -> Union[str, Tuple[float, float]]:

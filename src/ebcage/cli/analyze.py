@@ -32,7 +32,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
                    help="the pose to analyse (x, y in the scene's units, theta in radians)")
     a.add_argument("--cage", type=positive_int, metavar="K",
                    help="with a result file: analyse its K-th cage (as numbered in its summary), at full precision")
-    add_run_options(a, 200_000, cage_options=False)
+    add_run_options(a, cage_options=False)
     a.add_argument("--no-upper", action="store_true", help="skip the escape-path search")
     a.add_argument("--time-limit", type=finite_float, default=60.0, metavar="SEC",
                    help="budget of the escape-path search (default 60 s)")

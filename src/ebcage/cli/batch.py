@@ -6,11 +6,19 @@ import argparse
 import sys
 from typing import Callable, Optional
 
+from .._workers import interrupt_status
 from ..batch.run import BatchInterrupted, Progress, check_scheduler_address, run, summary
 from ..batch.spec import BatchSpec
 from ..batch.store import load
 from ..errors import ParameterError
-from ._common import add_figure_options, figure_options, finite_float, positive_int
+from ._common import (
+    add_connect_timeout_option,
+    add_figure_options,
+    figure_options,
+    finite_float,
+    positive_int,
+    positive_options,
+)
 
 #: --out names the results folder
 OUTPUT_FOLDERS = ("out",)
@@ -22,6 +30,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--out", metavar="DIR", help="results folder (default: the batch file's 'out')")
     p.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, tcp://HOST:PORT "
                    "(default: a local cluster, or the batch file's 'cluster')")
+    add_connect_timeout_option(p)
     p.add_argument("--workers", type=positive_int, default=None, metavar="N",
                    help="workers of the local cluster (default: cores)")
     p.add_argument("--threads", type=positive_int, default=None, metavar="T",
@@ -86,10 +95,7 @@ def run_command(args: argparse.Namespace) -> int:
         raise ParameterError("--plot goes with --summary DIR")
     if not args.batch:
         raise ParameterError("no batch file: ebcage batch BATCH.yaml --out DIR, or ebcage batch --summary DIR")
-    for flag in ("job_timeout", "job_memory"):
-        v = getattr(args, flag)
-        if v is not None and v <= 0:
-            raise ParameterError(f"--{flag.replace('_', '-')} must be positive, got {v:g}")
+    positive_options(args, "job_timeout", "job_memory", "connect_timeout")
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
     spec = BatchSpec.from_file(args.batch)
@@ -99,12 +105,14 @@ def run_command(args: argparse.Namespace) -> int:
     try:
         res = run(spec, out=out, workers=args.workers, scheduler=args.scheduler, job_timeout=args.job_timeout,
                   job_memory=None if args.job_memory is None else args.job_memory * 1e9,
-                  retry_failed=args.retry_failed, threads=args.threads, progress=progress_bar(args.quiet))
+                  retry_failed=args.retry_failed, threads=args.threads, progress=progress_bar(args.quiet),
+                  connect_timeout=args.connect_timeout)
     except BatchInterrupted as e:
         r = e.run
-        print(f"\nebcage: interrupted; {r.done + r.failed} job(s) finished in this run are kept in {r.out} "
+        word, status = interrupt_status(e)  # SIGTERM 143, Ctrl-C 130, as every command
+        print(f"\nebcage: {word}; {r.done + r.failed} job(s) finished in this run are kept in {r.out} "
               "(run the same command again to resume)", file=sys.stderr)
-        return 130
+        return status
     jobs = load(out)
     failed = int((jobs["status"] != "done").sum())
     print(f"ebcage batch: {res.total} job(s): {res.done + res.failed} run ({res.done} done, {res.failed} failed), "

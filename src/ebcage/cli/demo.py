@@ -15,7 +15,7 @@ OUTPUT_FOLDERS = ("out",)
 
 def register(sub: "argparse._SubParsersAction") -> None:
     d = sub.add_parser("demo", help="run the built-in cup scene and write a result and a figure")
-    add_run_options(d, 200_000)
+    add_run_options(d)
     d.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (default demo-output)")
     d.set_defaults(func=run)
 

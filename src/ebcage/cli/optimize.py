@@ -15,7 +15,15 @@ from ..optimize.robustness import DEFAULT_SIGMA
 from ..optimize.space import parse_ranges
 from ..optimize.study import AGGREGATES, OBJECTIVES, SAMPLERS, Problem, run_study
 from ..optimize.winner import bracket, write_outputs
-from ._common import add_style_option, finite_float, nonneg_int, note_written, positive_int
+from ._common import (
+    add_connect_timeout_option,
+    add_style_option,
+    finite_float,
+    nonneg_int,
+    note_written,
+    positive_int,
+    positive_options,
+)
 
 #: --out is a folder (the output check of every command reads this)
 OUTPUT_FOLDERS = ("out",)
@@ -101,6 +109,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDR|local",
                    help="run evaluations on this Dask scheduler (tcp://HOST:PORT), or 'local': a Dask "
                         "LocalCluster of --jobs workers (the batch executor)")
+    add_connect_timeout_option(p)
     p.add_argument("--threads", type=nonneg_int, default=0, help="core threads per evaluation (0: all)")
     p.add_argument("--out", default=None, metavar="DIR", help="write spec, scene, trials, report and figures")
     p.add_argument("--no-bracket", action="store_true", help="skip upper bounds and simulation of the winner")
@@ -142,8 +151,10 @@ def run(args: argparse.Namespace) -> int:
             local = args.scheduler == "local"
             if not local:
                 check_scheduler_address(args.scheduler)
+            positive_options(args, "connect_timeout")
             executor, cluster_threads = stack.enter_context(dask_executor(
-                scheduler=None if local else args.scheduler, workers=args.jobs if local else None))
+                scheduler=None if local else args.scheduler, workers=args.jobs if local else None,
+                connect_timeout=args.connect_timeout))
             threads = args.threads or cluster_threads
         result = run_study(problem, args.trials, sampler=args.sampler, seed=args.seed, storage=args.storage,
                            study_name=args.study_name, executor=executor,

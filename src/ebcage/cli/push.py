@@ -30,7 +30,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
                     help="push directions in [nominal - PHI, nominal + PHI] (default 5)")
     pp.add_argument("--angle-limit", type=finite_float, default=0.7853981633974483, metavar="PHI",
                     help="half-width of the sweep in radians (default pi/4)")
-    add_run_options(pp, 200_000)
+    add_run_options(pp)
     pp.add_argument("--out", metavar="RESULT.json")
     pp.add_argument("--plot", metavar="FIG.png")
     pp.add_argument("--show", type=positive_int, default=5, help="cages printed (default 5)")

@@ -12,7 +12,7 @@ import numpy as np
 from .._files import write_text_atomic
 from ..errors import ParameterError
 from ..optimize.robustness import DEFAULT_SIGMA, simulate_pushes, success_probability
-from ..synthesis import CageComplex
+from ..synthesis.pipeline import CageComplex
 from ._common import (
     add_run_options,
     add_scene_options,

@@ -12,6 +12,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 from .._files import check_output_path, write_text_atomic
 from .._version import __version__
+from .._workers import interrupt_status
 from ..errors import ParameterError
 from ..plotting.simulation import VIDEO_FORMATS, check_figure_path, check_video_path, plot_retention, save_video
 from ..sim import (
@@ -25,8 +26,6 @@ from ..sim import (
     replay_trial,
 )
 from ._common import count_printer, nonneg_int, positive_int
-
-EXIT_INTERRUPTED = 130
 
 
 def register(subparsers: "argparse._SubParsersAction") -> argparse.ArgumentParser:
@@ -104,7 +103,7 @@ def _outputs(args: argparse.Namespace) -> Dict[str, Path]:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``ebcage simulate``; returns the exit code (0; 1 when a certified bound was
-    contradicted; 130 when interrupted).
+    contradicted; 130 after a Ctrl-C, 143 after SIGTERM).
     """
     ratios = parse_ratios(args.energy_ratio) if args.mode == "perturb" else []
     direction: Optional[Tuple[float, float]] = parse_direction(args.direction) if args.direction else None
@@ -129,10 +128,11 @@ def run(args: argparse.Namespace) -> int:
     written: List[str] = []
     try:
         _write(args, outputs, scene, cages, rows, written)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         what = f"wrote {', '.join(written)} only" if written else "no output file written"
-        print(f"ebcage: interrupted; {what}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        word, status = interrupt_status(e)
+        print(f"ebcage: {word}; {what}", file=sys.stderr)
+        return status
     return 1 if any(r.get("contradictions") for r in rows) else 0
 
 

@@ -18,6 +18,7 @@ from ..library.sweep import (
     parameter_sweep,
     parse_sweep_param,
 )
+from ..options import ComplexOptions
 from ._common import (
     add_figure_options,
     add_run_options,
@@ -30,7 +31,7 @@ from ._common import (
     positive_int,
 )
 
-DEFAULT_SAMPLES = 100_000
+DEFAULT_SAMPLES = ComplexOptions.samples   # synth's: chosen by quality per second (docs/guide/defaults.md)
 
 EPILOG = f"""\
 The swept parameter: --param [gripper.|part.]NAME=START:STOP:COUNT takes COUNT evenly spaced
@@ -54,7 +55,7 @@ Under a push potential a cage counts only if the gripper can arrive there, as in
 push': the part's straight approach along the push direction must be collision-free; the
 unreachable cages are dropped and counted.
 
-Samples: {DEFAULT_SAMPLES} per synthesis by default (synth's is 200000: a sweep runs many).
+Samples: {DEFAULT_SAMPLES} per synthesis by default, as synth's.
 """
 
 
@@ -117,7 +118,7 @@ def print_table(result: SweepResult) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    param = parse_sweep_param(args.param)
+    param = parse_sweep_param(args.param, "--param")
     if args.seeds > MAX_SWEEP_SEEDS:
         raise ParameterError(f"--seeds must be at most {MAX_SWEEP_SEEDS}, got {args.seeds}")
     if args.scene and args.object and args.gripper:

@@ -11,7 +11,7 @@ from ..analysis import add_upper_bounds
 from ..errors import ParameterError
 from ..results import Result
 from ..scene import Scene
-from ..synthesis import synthesize
+from ..synthesis.pipeline import synthesize
 from ._common import (
     add_figure_options,
     add_run_options,
@@ -35,7 +35,7 @@ def register(sub: "argparse._SubParsersAction") -> None:
     add_scene_options(p)
     p.add_argument("--scene-only", action="store_true",
                    help="with --save-scene: write the scene and exit without synthesising")
-    add_run_options(p, 200_000)
+    add_run_options(p)
     p.add_argument("--out", metavar="RESULT.json", help="write the result as JSON")
     p.add_argument("--plot", metavar="FIG.png", help="write a figure of the cages and the diagram")
     p.add_argument("--show", type=positive_int, default=5, help="cages printed (default 5)")

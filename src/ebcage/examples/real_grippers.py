@@ -2,10 +2,11 @@
 gripper's own meshes rendered in the same plane, and a certified cage of a library part in the
 Franka hand.
 
-The files come from PyPI packages (``pip install example-robot-data airo-models rtb-data``, in
-the ``test`` extra): the Franka hand of ``example-robot-data`` (ROS layout, ``package://``
-meshes), the Robotiq 2F-85 of ``airo-models`` (a linkage opened by width), the xacro Franka hand
-of ``rtb-data`` and the Allegro hand of ``example-robot-data`` (closure).
+The files come from PyPI packages (``pip install example-robot-data airo-models rtb-data
+robot-properties-fingers``, in the ``test`` extra): the Franka hand of ``example-robot-data``
+(ROS layout, ``package://`` meshes), the Robotiq 2F-85 of ``airo-models`` (a linkage opened by
+width), the xacro Franka hand of ``rtb-data``, the Allegro hand of ``example-robot-data``
+(closure) and the three-finger TriFinger Pro of ``robot-properties-fingers`` (joints set by name).
 
 Run: ``python -m ebcage.examples.real_grippers [OUT_DIR]``; writes ``real-NAME.png`` per gripper
 and ``real-franka-cage.png``.  ``python -m ebcage.examples.real_grippers --path NAME`` prints the
@@ -21,6 +22,22 @@ from typing import Any, Dict, Tuple
 
 import numpy as np
 
+from ..tolerances import NORMAL_LENGTH_FLOOR
+
+
+def _trifinger_joints(radii: Dict[int, Tuple[float, float, float]]) -> str:
+    """``joints=`` of the TriFinger Pro: (base-to-upper, upper-to-middle, middle-to-lower) per
+    finger (named by its angle 0, 120, 240).
+    """
+    names = ("base_to_upper", "upper_to_middle", "middle_to_lower")
+    return ";".join(f"finger_{n}_joint_{f}:{q:g}" for f, qs in radii.items() for n, q in zip(names, qs))
+
+
+#: Joint values (solved by inverse kinematics) that put the fingertips 5 cm above the stage:
+#: fingers 0 and 240 at 6.5 cm from the centre, finger 120 at 10 cm.
+TRIFINGER_JOINTS = _trifinger_joints({0: (0.126, 0.683, -1.522), 120: (-0.003, 0.72, -1.443),
+                                      240: (0.126, 0.683, -1.522)})
+
 #: name -> (PyPI distribution, file inside it, the spec's options, what it shows)
 REAL_GRIPPERS: Dict[str, Tuple[str, str, str, str]] = {
     "franka": ("example-robot-data", "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf",
@@ -35,6 +52,9 @@ REAL_GRIPPERS: Dict[str, Tuple[str, str, str, str]] = {
     "allegro": ("example-robot-data", "cmeel.prefix/share/example-robot-data/robots/allegro_hand_description/"
                 "urdf/allegro_right_hand.urdf", "plane=x,z,closure=0.6,joints=joint_0.0:0;joint_4.0:0;joint_8.0:0",
                 "Allegro hand (four fingers), closure 0.6, abduction joints at 0"),
+    "trifinger": ("robot-properties-fingers", "robot_properties_fingers/urdf/pro/trifingerpro.urdf",
+                  f"plane=-x,-y,offset=0.055,joints={TRIFINGER_JOINTS}",
+                  "TriFinger Pro (three fingers), section 5.5 cm above the stage through the fingertips"),
 }
 
 
@@ -90,7 +110,7 @@ def render(gripper_spec: str, ax: Any) -> None:
     t = np.concatenate(tris)
     z = np.concatenate(depth)
     n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-    shade = np.abs(n[:, 2]) / np.maximum(np.linalg.norm(n, axis=1), 1e-30)
+    shade = np.abs(n[:, 2]) / np.maximum(np.linalg.norm(n, axis=1), NORMAL_LENGTH_FLOOR)
     order = np.argsort(z)  # the plane's normal points at the viewer: far (low) faces first
     colors = np.clip(0.35 + 0.6 * shade[order], 0, 1)[:, None] * np.array([[0.55, 0.6, 0.7]])
     ax.add_collection(PolyCollection(list(t[order][:, :, :2]), facecolors=colors, edgecolors="none"))

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union, overload
 
 from .._checks import check_choice, check_int, check_keys, check_number_text, split_key_values
-from .._files import check_input_file, note_input
+from .._files import check_input_file, is_file, note_input
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
@@ -41,7 +41,7 @@ def split_file_spec(spec: str) -> Optional[Tuple[str, Dict[str, str]]]:
     >>> split_file_spec("parallel-jaw:opening=0.1") is None
     True
     """
-    if Path(spec).suffix.lower() in FILE_SUFFIXES and Path(spec).is_file():
+    if Path(spec).suffix.lower() in FILE_SUFFIXES and is_file(spec):
         return spec, {}  # an existing file's name wins over a NAME:options reading
     m = _SPEC.match(spec.strip())
     if not m:
@@ -65,7 +65,7 @@ def spec_file(spec: Any) -> Optional[str]:
     """
     if not isinstance(spec, str) or not spec.strip():
         return None
-    if Path(spec).is_file() or spec.strip().lower().endswith(".json"):
+    if is_file(spec) or spec.strip().lower().endswith(".json"):
         return spec.strip()
     ref = split_file_spec(spec)
     return None if ref is None else ref[0]

@@ -40,6 +40,7 @@ import numpy as np
 
 from .._checks import need_extra
 from ..errors import GeometryError, SceneError
+from ..tolerances import ELLIPSE_CLOSED_RAD
 from ._options import UNITS
 
 __all__ = ["dxf_rings", "MAX_ENTITIES", "MAX_SEGMENTS", "arc_steps", "wang_steps"]
@@ -217,7 +218,7 @@ def _is_closed(e: Any, kind: str) -> bool:
     if kind == "CIRCLE":
         return True
     if kind == "ELLIPSE":
-        return abs((e.dxf.end_param - e.dxf.start_param) % (2 * math.pi)) < 1e-12
+        return abs((e.dxf.end_param - e.dxf.start_param) % (2 * math.pi)) < ELLIPSE_CLOSED_RAD
     if kind == "LWPOLYLINE":
         return bool(e.closed)
     if kind == "POLYLINE":

@@ -16,7 +16,7 @@ Examples
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -74,9 +74,54 @@ def with_file_param(spec: str, key: str, value: float) -> str:
 
 
 class FileSpecs(LibrarySpecs):
-    """The sweep's spec reader for library specs and file specs alike (files are read exactly:
-    no simplification, so the sweep's scenes are the files' own polygons).
+    """The sweep's spec reader for library specs and file specs alike.
+
+    Each spec is read once (the side that is not swept, a value met twice), and a scene with an
+    imported side is made as every import makes it (:func:`~ebcage.importing.compose.scene_from_parts`):
+    polygons above their vertex budget (the file's ``max_vertices`` option, else
+    ``max_vertices`` here, else the default) are simplified soundly, to inner approximations,
+    with the exact geometry kept for the collision tests, so each point of the sweep runs at
+    the resolution a single ``synth`` of it would.
     """
+
+    def __init__(self, max_vertices: Optional[int] = None) -> None:
+        self.max_vertices = max_vertices
+        self._parts: Dict[str, Any] = {}
+        self._grippers: Dict[str, Any] = {}
+
+    def _part(self, spec: str) -> Any:
+        if spec not in self._parts:
+            from .compose import load_part
+            self._parts[spec] = load_part(spec)
+        return self._parts[spec]
+
+    def _gripper(self, spec: str) -> Any:
+        if spec not in self._grippers:
+            from .compose import load_gripper
+            self._grippers[spec] = load_gripper(spec)
+        return self._grippers[spec]
+
+    def scene(self, part: Optional[str], gripper: Optional[str], base: Optional[Any],
+              potential: Callable[[float], Any], name: str) -> Any:
+        """The scene of one point of a sweep (see :meth:`LibrarySpecs.scene`), simplified like an import."""
+        if all(s is None or split_file_spec(s) is None for s in (part, gripper)):
+            return super().scene(part, gripper, base, potential, name)
+        from ._types import PlanarGripper, PlanarPart
+        from .compose import scene_from_parts
+        if part and gripper:
+            p, g = self._part(part), self._gripper(gripper)
+        else:
+            if base is None:
+                raise ParameterError("a sweep side without a spec needs the base scene")
+            # a side from the base scene: its exact geometry, simplified again only if it was before
+            exact = base.original or base
+            kept: Dict[str, Any] = {"scene": base.name, **({} if base.original is not None else {"max_vertices": 0})}
+            p = self._part(part) if part else PlanarPart(np.asarray(exact.polygon, float), tuple(exact.holes),
+                                                         float(exact.mass), source=kept)
+            holes = list(exact.gripper_holes) or [()] * len(exact.gripper)
+            g = self._gripper(gripper) if gripper else PlanarGripper(
+                [(np.asarray(s, float), tuple(h)) for s, h in zip(exact.gripper, holes)], source=kept)
+        return scene_from_parts(p, g, potential(p.mass), name=name, max_vertices=self.max_vertices)
 
     def params(self, spec: str, kind: str) -> Tuple[str, Dict[str, Any]]:
         """The name of a spec and its sweepable parameters."""
@@ -90,19 +135,17 @@ class FileSpecs(LibrarySpecs):
         return with_file_param(spec, key, value)
 
     def part(self, spec: str) -> Tuple[Any, Tuple[Any, ...], float]:
-        """``(polygon, holes, mass)`` of a part spec or file."""
+        """``(polygon, holes, mass)`` of a part spec or file (as read, not simplified)."""
         if split_file_spec(spec) is None:
             return super().part(spec)
-        from .compose import load_part
-        p = load_part(spec)
+        p = self._part(spec)
         return p.polygon, p.holes, p.mass
 
     def gripper(self, spec: str) -> Tuple[Any, Optional[Tuple[Any, ...]]]:
-        """``(polygons, holes)`` of a gripper spec or file."""
+        """``(polygons, holes)`` of a gripper spec or file (as read, not simplified)."""
         if split_file_spec(spec) is None:
             return super().gripper(spec)
-        from .compose import load_gripper
-        g = load_gripper(spec)
+        g = self._gripper(spec)
         return tuple(s for s, _ in g.shapes), tuple(h for _, h in g.shapes)
 
 

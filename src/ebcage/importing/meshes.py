@@ -36,6 +36,13 @@ from .._checks import need_extra
 from .._files import check_input_file, note_input
 from ..errors import EbcageError, GeometryError, SceneError
 from ..geometry import area_centroid_with_holes, area_with_holes
+from ..tolerances import (
+    FACE_AREA_FRACTION,
+    FLAT_VOLUME_FRACTION,
+    PINHOLE_AREA_FRACTION,
+    PREVIEW_SIMPLIFY_FRACTION,
+    SLIVER_AREA_FRACTION,
+)
 from ._options import Options, resolve_path
 from ._types import PlanarGripper, PlanarPart, Shape, shapes_from_rings, shapes_from_shapely
 
@@ -200,7 +207,7 @@ def silhouette(mesh: Any, what: str = "mesh") -> List[Shape]:
     tri = mesh.vertices[mesh.faces][:, :, :2]
     a = 0.5 * np.abs((tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1])
                      - (tri[:, 1, 1] - tri[:, 0, 1]) * (tri[:, 2, 0] - tri[:, 0, 0]))
-    tri = tri[a > 1e-14 * float(np.ptp(mesh.vertices[:, :2], axis=0).max()) ** 2]
+    tri = tri[a > FACE_AREA_FRACTION * float(np.ptp(mesh.vertices[:, :2], axis=0).max()) ** 2]
     if len(tri) == 0:
         raise GeometryError(f"{what}: the mesh projects to nothing (it is flat and vertical)")
     union = shapely.union_all(shapely.polygons(tri))
@@ -210,10 +217,11 @@ def silhouette(mesh: Any, what: str = "mesh") -> List[Shape]:
 
 def _clean(geom: Any) -> Any:
     import shapely
-    parts = [p for p in shapely.get_parts(geom) if p.geom_type == "Polygon" and p.area > 1e-12 * geom.area]
+    parts = [p for p in shapely.get_parts(geom)
+             if p.geom_type == "Polygon" and p.area > SLIVER_AREA_FRACTION * geom.area]
     out = []
     for p in parts:
-        holes = [r for r in p.interiors if shapely.Polygon(r).area > 1e-9 * p.area]
+        holes = [r for r in p.interiors if shapely.Polygon(r).area > PINHOLE_AREA_FRACTION * p.area]
         out.append(shapely.Polygon(p.exterior, holes))
     return shapely.MultiPolygon(out) if len(out) > 1 else out[0]
 
@@ -240,7 +248,7 @@ def _footprint_record(shapes: List[Shape]) -> List[Dict[str, Any]]:
     import shapely
     out = []
     for shell, holes in shapes:
-        p = shapely.Polygon(shell, holes).simplify(0.002 * float(np.ptp(shell, axis=0).max()))
+        p = shapely.Polygon(shell, holes).simplify(PREVIEW_SIMPLIFY_FRACTION * float(np.ptp(shell, axis=0).max()))
         ring = lambda r: np.round(np.asarray(r.coords)[:-1], 6).tolist()  # noqa: E731
         out.append({"polygon": ring(p.exterior), "holes": [ring(r) for r in p.interiors]})
     return out
@@ -271,7 +279,7 @@ def part_from_mesh(path: Any, base_dir: Any = None, **options: Any) -> PlanarPar
     what = f"object {p.name}"
     mesh = load_mesh(p, units, what, max_faces)
     extent = float(np.ptp(mesh.vertices, axis=0).max())
-    if mesh.is_watertight and not abs(float(mesh.volume)) > 1e-9 * extent ** 3:
+    if mesh.is_watertight and not abs(float(mesh.volume)) > FLAT_VOLUME_FRACTION * extent ** 3:
         raise GeometryError(f"{what}: the mesh encloses no volume (it is flat), so it has no stable pose; "
                             "give the part as an outline")
     T, prob = stable_poses(mesh, what)

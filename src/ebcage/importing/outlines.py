@@ -39,15 +39,16 @@ from .. import library
 from .._checks import need_extra
 from ..errors import GeometryError, SceneError
 from ..geometry import area_centroid_with_holes, area_with_holes
+from ..tolerances import CURVE_FLATNESS, ENDPOINT_GAP, OUTLINE_CLOSE_RTOL
 from ._options import UNITS, Options, resolve_path
 from ._types import PlanarGripper, PlanarPart, Shape, shapes_from_rings, shapes_from_shapely
 
 __all__ = ["read_outline", "part_from_outline", "gripper_from_outline", "DEFAULT_TOLERANCE", "DEFAULT_GAP"]
 
 #: curve flattening tolerance in metres
-DEFAULT_TOLERANCE = 1e-4
+DEFAULT_TOLERANCE = CURVE_FLATNESS
 #: largest distance (metres) between DXF end points joined into one outline
-DEFAULT_GAP = 1e-6
+DEFAULT_GAP = ENDPOINT_GAP
 #: metres per SVG user unit where the file gives no physical size (CSS px by default)
 SVG_UNITS = {"px": 0.0254 / 96.0, **UNITS}
 
@@ -108,7 +109,8 @@ def _svg_rings(path: Path, tol_px: float, ppi: float, what: str) -> Tuple[List[n
             continue
         pts = np.concatenate(pieces)
         end = segs[-1].end
-        if end is not None and math.hypot(end.x - pts[0, 0], end.y - pts[0, 1]) <= 1e-9 * max(1.0, abs(pts[0]).max()):
+        near = OUTLINE_CLOSE_RTOL * max(1.0, abs(pts[0]).max())
+        if end is not None and math.hypot(end.x - pts[0, 0], end.y - pts[0, 1]) <= near:
             closed = True
         if not closed:
             opened += 1

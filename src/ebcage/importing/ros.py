@@ -29,6 +29,7 @@ True
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import logging
 import os
@@ -40,7 +41,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import need_extra
-from .._files import note_input
+from .._files import check_input_file, note_input
 from ..errors import EbcageError, SceneError
 
 __all__ = ["PACKAGE_PATH_ENV", "PackageFinder", "parse_xacro_args", "read_robot",
@@ -49,6 +50,9 @@ __all__ = ["PACKAGE_PATH_ENV", "PackageFinder", "parse_xacro_args", "read_robot"
 #: the environment variable behind ``--package-path`` (searched after the ``package_path`` option)
 PACKAGE_PATH_ENV = "EBCAGE_PACKAGE_PATH"
 XACRO_SUFFIXES = (".xacro",)
+#: How a missing package asks for its folder, in the API's terms (the command line says
+#: ``--package-path DIR`` instead, see :func:`ebcage.cli.in_flags`).
+GIVE_PACKAGE_PATH = f"give package_path=DIR or set {PACKAGE_PATH_ENV}=DIR"
 #: how deep a package-path folder is searched for a package (ROS searches without a limit)
 _SEARCH_DEPTH = 6
 #: and how many folders at most, per package path entry
@@ -126,7 +130,7 @@ class PackageFinder:
         """``(label, folders, how)`` in search order; how is "tree" or "share"."""
         env = os.environ
         return [("package_path", self.package_path, "tree"),
-                ("--package-path", _split_dirs(env.get(PACKAGE_PATH_ENV), os.pathsep + ";"), "tree"),
+                (PACKAGE_PATH_ENV, _split_dirs(env.get(PACKAGE_PATH_ENV), os.pathsep + ";"), "tree"),
                 ("ROS_PACKAGE_PATH", _split_dirs(env.get("ROS_PACKAGE_PATH"), os.pathsep), "tree"),
                 ("AMENT_PREFIX_PATH", _split_dirs(env.get("AMENT_PREFIX_PATH"), os.pathsep), "share"),
                 ("folders above the URDF", [], "above")]
@@ -164,7 +168,7 @@ class PackageFinder:
                 shown = f"{here} and up"
             searched.append(f"{label} ({shown})")
         raise SceneError(f"{self.what}: ROS package {name!r} not found; searched {'; '.join(searched)}; "
-                         "give package_path=DIR or --package-path DIR")
+                         f"{GIVE_PACKAGE_PATH}")
 
     def resolve_uri(self, uri: str, link: str) -> Path:
         """The file a mesh URI names: ``package://NAME/rest``, ``file://path`` or a path relative to
@@ -264,6 +268,10 @@ def _expand_xacro(path: Path, args: Dict[str, str], finder: PackageFinder) -> Tu
         saved = substitution_args._eval_find, substitution_args._eval_dict.get("find")
         substitution_args._eval_find = find
         substitution_args._eval_dict["find"] = find
+        # every file xacro opens (includes, $(load_yaml)) through the module's name `open`: a
+        # regular file of a description's size, as for meshes (a FIFO or a device would block)
+        saved_open = xacro.__dict__.get("open")
+        xacro.open = functools.partial(_open_description, finder.what)
         try:
             with _quiet() as said:
                 doc = xacro.process_file(str(path), mappings=dict(args))
@@ -282,7 +290,21 @@ def _expand_xacro(path: Path, args: Dict[str, str], finder: PackageFinder) -> Tu
             raise SceneError(f"{finder.what}: cannot expand xacro {path.name!r}: {msg}") from None
         finally:
             substitution_args._eval_find, substitution_args._eval_dict["find"] = saved[0], saved[1]
+            if saved_open is None:
+                del xacro.open
+            else:  # pragma: no cover - a xacro with an open of its own
+                xacro.open = saved_open
     return text, includes
+
+
+def _open_description(what: str, file: Any, mode: str = "r", *args: Any, **kwargs: Any) -> Any:
+    """``open`` for xacro: a file it reads must be a regular file of at most :data:`_MAX_XML_BYTES`."""
+    if "r" in mode:
+        p = check_input_file(file, f"{what}: xacro include")
+        if p.stat().st_size > _MAX_XML_BYTES:
+            raise SceneError(f"{what}: xacro include {p.name!r} is {p.stat().st_size / 2**20:.0f} MB, too large for "
+                             f"a description file (at most {_MAX_XML_BYTES // 2**20} MB)")
+    return open(file, mode, *args, **kwargs)
 
 
 def read_robot(path: Path, what: str, finder: PackageFinder, xacro_args: Optional[Dict[str, str]] = None

@@ -35,6 +35,7 @@ import shapely
 from ..errors import GeometryError
 from ..geometry import to_shapely, validate_polygon_with_holes
 from ..scene import Scene
+from ..tolerances import CORNER_NUDGE_FRACTION, EROSION_START_FRACTION
 
 __all__ = ["DEFAULT_MAX_VERTICES", "simplify_inner", "simplify_scene_geometry"]
 
@@ -59,7 +60,7 @@ def _pre_reduce(shell: np.ndarray, holes: Sequence[np.ndarray]) -> Tuple[np.ndar
     """
     region = to_shapely(shell, holes)
     size = float(np.ptp(np.asarray(shell, float), axis=0).max())
-    d = 1e-5 * size
+    d = EROSION_START_FRACTION * size
     for _ in range(16):
         copy = shapely.simplify(region.buffer(-d, quad_segs=2, join_style="mitre"), 0.45 * d,
                                 preserve_topology=True)
@@ -104,7 +105,202 @@ class _Near:
         return idx
 
 
-def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,  # noqa: C901, PLR0912, PLR0915 (soundness-critical; to split with its tests)
+class _InnerSimplifier:
+    """The rings of a region as linked vertices, and the two moves that shrink it (see the module
+    docstring): a heap of candidate triangles, smallest first, each applied only when the region
+    keeps it outside (no vertex inside, no edge across the new segments).
+    """
+
+    def __init__(self, rings: List[np.ndarray], tolerance: Optional[float]):
+        n0 = sum(len(r) for r in rings)
+        cap = 2 * n0  # edge collapses add one vertex and remove two
+        self.pts = np.zeros((cap, 2))
+        self.pts[:n0] = np.concatenate(rings)
+        self.ring_of = np.zeros(cap, int)
+        self.ring_of[:n0] = np.concatenate([np.full(len(r), k) for k, r in enumerate(rings)])
+        start = np.cumsum([0] + [len(r) for r in rings])
+        self.nxt = np.arange(cap) + 1
+        self.prv = np.arange(cap) - 1
+        for k in range(len(rings)):
+            self.nxt[start[k + 1] - 1] = start[k]
+            self.prv[start[k]] = start[k + 1] - 1
+        self.alive = np.zeros(cap, bool)
+        self.alive[:n0] = True
+        self.rings, self.n0, self.count = len(rings), n0, n0
+        self.size = np.diff(start).copy()
+        self.total = int(self.size.sum())
+        self.version = np.zeros(cap, int)
+        self.tol = np.inf if tolerance is None else float(tolerance)
+        self.scale = float(np.ptp(self.pts[:n0], axis=0).max())
+        self.near = _Near(self.pts, n0)
+        edge = np.hypot(*(self.pts[self.nxt[:n0]] - self.pts[:n0]).T)
+        self.longest = float(edge.max()) if n0 else 0.0  # an upper bound on every edge's length
+
+    def turn(self, v: int) -> float:
+        return _cross(self.pts[self.prv[v]], self.pts[v], self.pts[self.nxt[v]])
+
+    def collapse_point(self, b: int) -> Optional[np.ndarray]:
+        """x for collapsing the edge b -> nxt[b], or None."""
+        pts = self.pts
+        a, c = self.prv[b], self.nxt[b]
+        d = self.nxt[c]
+        if d == a or self.turn(b) >= 0 or self.turn(c) >= 0:
+            return None
+        u, w = pts[b] - pts[a], pts[c] - pts[d]
+        den = u[0] * w[1] - u[1] * w[0]
+        if den == 0:
+            return None
+        r = pts[c] - pts[b]
+        s_ = (r[0] * w[1] - r[1] * w[0]) / den   # x = b + s u = c + t w
+        t_ = (r[0] * u[1] - r[1] * u[0]) / den
+        if not (s_ > 0 and t_ > 0):
+            return None
+        x = pts[b] + s_ * u
+        nu = np.array([-u[1], u[0]]) / np.hypot(*u)          # left of a -> b
+        nw = np.array([w[1], -w[0]]) / np.hypot(*w)          # left of c -> d
+        return x + CORNER_NUDGE_FRACTION * self.scale * (nu + nw)
+
+    def candidates(self, v: int) -> List[Tuple[float, int, int]]:
+        """(area, vertex, move) for removing v (move 0) or collapsing the edge v -> next (move 1)."""
+        out = []
+        c = self.turn(v)
+        if c > 0:
+            out.append((0.5 * c, 0))
+        x = self.collapse_point(v)
+        if x is not None:
+            out.append((0.5 * abs(_cross(self.pts[v], x, self.pts[self.nxt[v]])), 1))
+        return [(area, v, move) for area, move in out]
+
+    def _alive_near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        idx = self.near.query(lo, hi, self.count)
+        return idx[self.alive[idx]]
+
+    def _crossed(self, lo: np.ndarray, hi: np.ndarray, cuts: Sequence[Tuple[np.ndarray, np.ndarray]]) -> bool:
+        """Whether a boundary edge crosses one of the segments ``cuts`` (inside the box lo, hi)."""
+        # an edge crossing a cut has its start within the longest edge's length of the cut's box
+        idx = self._alive_near(lo - self.longest, hi + self.longest)
+        p, r = self.pts[idx], self.pts[self.nxt[idx]]
+        for s0, s1 in cuts:
+            e = s1 - s0
+            o1 = e[0] * (p[:, 1] - s0[1]) - e[1] * (p[:, 0] - s0[0])
+            o2 = e[0] * (r[:, 1] - s0[1]) - e[1] * (r[:, 0] - s0[0])
+            f = r - p
+            o3 = f[:, 0] * (s0[1] - p[:, 1]) - f[:, 1] * (s0[0] - p[:, 0])
+            o4 = f[:, 0] * (s1[1] - p[:, 1]) - f[:, 1] * (s1[0] - p[:, 0])
+            hit = (o1 * o2 < 0) & (o3 * o4 < 0)
+            if hit.any():
+                return True
+        return False
+
+    def clear(self, tri: np.ndarray, skip: Sequence[int], cuts: Sequence[Tuple[np.ndarray, np.ndarray]]) -> bool:
+        """Whether the closed triangle holds no vertex but ``skip`` and no edge crosses ``cuts``."""
+        lo, hi = tri.min(axis=0), tri.max(axis=0)
+        idx = self._alive_near(lo, hi)
+        q = self.pts[idx]
+        a, b, c = tri
+        d1 = (b[0] - a[0]) * (q[:, 1] - a[1]) - (b[1] - a[1]) * (q[:, 0] - a[0])
+        d2 = (c[0] - b[0]) * (q[:, 1] - b[1]) - (c[1] - b[1]) * (q[:, 0] - b[0])
+        d3 = (a[0] - c[0]) * (q[:, 1] - c[1]) - (a[1] - c[1]) * (q[:, 0] - c[0])
+        sgn = 1.0 if _cross(a, b, c) > 0 else -1.0
+        inside = (sgn * d1 >= 0) & (sgn * d2 >= 0) & (sgn * d3 >= 0)
+        if inside.any() and not set(idx[inside].tolist()) <= set(skip):
+            return False
+        # no boundary edge may cross the new segments
+        return not (cuts and self._crossed(lo, hi, cuts))
+
+    def remove_vertex(self, v: int) -> Optional[List[int]]:
+        """Ear removal at v: the vertices whose moves changed, [] when v is no longer convex, or
+        None when the ear is blocked (too deep for the tolerance, or not clear).
+        """
+        pts, prv, nxt = self.pts, self.prv, self.nxt
+        u, w = prv[v], nxt[v]
+        if self.turn(v) <= 0:
+            return []
+        chord = float(np.hypot(*(pts[w] - pts[u])))
+        if chord == 0 or self.turn(v) / chord > self.tol or not self.clear(pts[[u, v, w]], [u, v, w], []):
+            return None
+        self.alive[v] = False
+        nxt[u], prv[w] = w, u
+        self.longest = max(self.longest, chord)
+        self.size[self.ring_of[v]] -= 1
+        self.total -= 1
+        return [u, w]
+
+    def collapse_edge(self, v: int) -> Optional[List[int]]:
+        """Edge collapse of v -> nxt[v]: as :meth:`remove_vertex`."""
+        pts, prv, nxt = self.pts, self.prv, self.nxt
+        b, c = v, nxt[v]
+        a, d = prv[b], nxt[c]
+        x = self.collapse_point(b)
+        if x is None or self.size[self.ring_of[b]] <= 3:
+            return []
+        bc = float(np.hypot(*(pts[c] - pts[b])))
+        if bc == 0 or abs(_cross(pts[b], pts[c], x)) / bc > self.tol \
+                or not self.clear(np.array([pts[b], x, pts[c]]), [a, b, c, d], [(pts[b], x), (x, pts[c])]):
+            return None
+        k = self.count
+        self.count += 1
+        pts[k], self.ring_of[k], self.alive[k] = x, self.ring_of[b], True
+        self.alive[b] = self.alive[c] = False
+        nxt[a], prv[k], nxt[k], prv[d] = k, a, d, k
+        self.longest = max(self.longest, float(np.hypot(*(x - pts[a]))), float(np.hypot(*(x - pts[d]))))
+        self.size[self.ring_of[k]] -= 1
+        self.total -= 1
+        return [a, k, d]
+
+    def _push(self, heap: List[Tuple[float, int, int, int]], v: int) -> None:
+        for area, _, move in self.candidates(v):
+            heapq.heappush(heap, (area, v, move, self.version[v]))
+
+    def run(self, max_vertices: int) -> None:
+        """Apply the smallest clear moves until the rings have ``max_vertices`` in all, or no move
+        is left; a blocked move is tried again once another move has changed the rings.
+        """
+        heap: List[Tuple[float, int, int, int]] = []
+        for v in range(self.n0):
+            for area, _, move in self.candidates(v):
+                heap.append((area, v, move, 0))
+        heapq.heapify(heap)
+        blocked: List[int] = []
+        removed_since = 0
+        while self.total > max_vertices:
+            if not heap:
+                if not blocked or removed_since == 0:
+                    break
+                for v in set(blocked):
+                    if self.alive[v]:
+                        self._push(heap, v)
+                blocked, removed_since = [], 0
+                continue
+            _, v, move, ver = heapq.heappop(heap)
+            if not self.alive[v] or ver != self.version[v] or self.size[self.ring_of[v]] <= 3:
+                continue
+            touched = self.remove_vertex(v) if move == 0 else self.collapse_edge(v)
+            if touched is None:
+                blocked.append(v)
+                continue
+            if not touched:
+                continue
+            removed_since += 1
+            for y in touched:
+                self.version[y] += 1
+                for z in (y, self.prv[y]):  # the moves at y and the edge collapse ending at y
+                    self._push(heap, z)
+
+    def rings_left(self) -> List[np.ndarray]:
+        """The rings as they are now, in the order and orientation they were given."""
+        out = []
+        for k in range(self.rings):
+            v0 = int(np.flatnonzero(self.alive & (self.ring_of == k))[0])
+            ring, v = [v0], self.nxt[v0]
+            while v != v0:
+                ring.append(v)
+                v = self.nxt[v]
+            out.append(self.pts[ring])
+        return out
+
+
+def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vertices: int = 64,
                    tolerance: Optional[float] = None) -> Tuple[np.ndarray, Tuple[np.ndarray, ...], float]:
     """An inner approximation of a validated polygon with holes, with at most ``max_vertices``
     vertices in all (if reachable: every ring keeps at least 3), or fewer when every further
@@ -133,164 +329,10 @@ def simplify_inner(shell: np.ndarray, holes: Sequence[np.ndarray] = (), max_vert
         shell, holes = _pre_reduce(shell, holes)
     # rings oriented with the region on their left: shell CCW, holes CW
     rings = [np.asarray(shell, float)] + [np.asarray(h, float)[::-1] for h in holes]
-    n0 = sum(len(r) for r in rings)
-    cap = 2 * n0  # edge collapses add one vertex and remove two
-    pts = np.zeros((cap, 2))
-    pts[:n0] = np.concatenate(rings)
-    ring_of = np.zeros(cap, int)
-    ring_of[:n0] = np.concatenate([np.full(len(r), k) for k, r in enumerate(rings)])
-    start = np.cumsum([0] + [len(r) for r in rings])
-    nxt = np.arange(cap) + 1
-    prv = np.arange(cap) - 1
-    for k in range(len(rings)):
-        nxt[start[k + 1] - 1] = start[k]
-        prv[start[k]] = start[k + 1] - 1
-    alive = np.zeros(cap, bool)
-    alive[:n0] = True
-    count = n0
-    size = np.diff(start).copy()
-    total = int(size.sum())
-    version = np.zeros(cap, int)
-    tol = np.inf if tolerance is None else float(tolerance)
-    scale = float(np.ptp(pts[:n0], axis=0).max())
-
-    def turn(v: int) -> float:
-        return _cross(pts[prv[v]], pts[v], pts[nxt[v]])
-
-    def collapse_point(b: int) -> Optional[np.ndarray]:
-        """x for collapsing the edge b -> nxt[b], or None."""
-        a, c = prv[b], nxt[b]
-        d = nxt[c]
-        if d == a or turn(b) >= 0 or turn(c) >= 0:
-            return None
-        u, w = pts[b] - pts[a], pts[c] - pts[d]
-        den = u[0] * w[1] - u[1] * w[0]
-        if den == 0:
-            return None
-        r = pts[c] - pts[b]
-        s_ = (r[0] * w[1] - r[1] * w[0]) / den   # x = b + s u = c + t w
-        t_ = (r[0] * u[1] - r[1] * u[0]) / den
-        if not (s_ > 0 and t_ > 0):
-            return None
-        x = pts[b] + s_ * u
-        nu = np.array([-u[1], u[0]]) / np.hypot(*u)          # left of a -> b
-        nw = np.array([w[1], -w[0]]) / np.hypot(*w)          # left of c -> d
-        return x + 1e-12 * scale * (nu + nw)
-
-    def candidates(v: int) -> List[Tuple[float, int, int]]:
-        """(area, vertex, move) for removing v (move 0) or collapsing the edge v -> next (move 1)."""
-        out = []
-        c = turn(v)
-        if c > 0:
-            out.append((0.5 * c, 0))
-        x = collapse_point(v)
-        if x is not None:
-            out.append((0.5 * abs(_cross(pts[v], x, pts[nxt[v]])), 1))
-        return [(area, v, move) for area, move in out]
-
-    near = _Near(pts, n0)
-    edge = np.hypot(*(pts[nxt[:n0]] - pts[:n0]).T)
-    longest = [float(edge.max()) if n0 else 0.0]  # an upper bound on every edge's length
-
-    def clear(tri: np.ndarray, skip: Sequence[int], cuts: Sequence[Tuple[np.ndarray, np.ndarray]]) -> bool:
-        lo, hi = tri.min(axis=0), tri.max(axis=0)
-        idx = near.query(lo, hi, count)
-        idx = idx[alive[idx]]
-        q = pts[idx]
-        a, b, c = tri
-        d1 = (b[0] - a[0]) * (q[:, 1] - a[1]) - (b[1] - a[1]) * (q[:, 0] - a[0])
-        d2 = (c[0] - b[0]) * (q[:, 1] - b[1]) - (c[1] - b[1]) * (q[:, 0] - b[0])
-        d3 = (a[0] - c[0]) * (q[:, 1] - c[1]) - (a[1] - c[1]) * (q[:, 0] - c[0])
-        sgn = 1.0 if _cross(a, b, c) > 0 else -1.0
-        inside = (sgn * d1 >= 0) & (sgn * d2 >= 0) & (sgn * d3 >= 0)
-        if inside.any() and not set(idx[inside].tolist()) <= set(skip):
-            return False
-        if cuts:  # no boundary edge may cross the new segments
-            # an edge crossing a cut has its start within the longest edge's length of the cut's box
-            idx = near.query(lo - longest[0], hi + longest[0], count)
-            idx = idx[alive[idx]]
-            p, r = pts[idx], pts[nxt[idx]]
-            for s0, s1 in cuts:
-                e = s1 - s0
-                o1 = e[0] * (p[:, 1] - s0[1]) - e[1] * (p[:, 0] - s0[0])
-                o2 = e[0] * (r[:, 1] - s0[1]) - e[1] * (r[:, 0] - s0[0])
-                f = r - p
-                o3 = f[:, 0] * (s0[1] - p[:, 1]) - f[:, 1] * (s0[0] - p[:, 0])
-                o4 = f[:, 0] * (s1[1] - p[:, 1]) - f[:, 1] * (s1[0] - p[:, 0])
-                hit = (o1 * o2 < 0) & (o3 * o4 < 0)
-                if hit.any():
-                    return False
-        return True
-
-    heap: List[Tuple[float, int, int, int]] = []
-    for v in range(n0):
-        for area, _, move in candidates(v):
-            heap.append((area, v, move, 0))
-    heapq.heapify(heap)
-    blocked: List[int] = []
-    removed_since = 0
-    while total > max_vertices:
-        if not heap:
-            if not blocked or removed_since == 0:
-                break
-            for v in set(blocked):
-                if alive[v]:
-                    for area, _, move in candidates(v):
-                        heapq.heappush(heap, (area, v, move, version[v]))
-            blocked, removed_since = [], 0
-            continue
-        _, v, move, ver = heapq.heappop(heap)
-        if not alive[v] or ver != version[v] or size[ring_of[v]] <= 3 + move * 0:
-            continue
-        if move == 0:
-            u, w = prv[v], nxt[v]
-            if turn(v) <= 0:
-                continue
-            chord = float(np.hypot(*(pts[w] - pts[u])))
-            if chord == 0 or turn(v) / chord > tol or not clear(pts[[u, v, w]], [u, v, w], []):
-                blocked.append(v)
-                continue
-            alive[v] = False
-            nxt[u], prv[w] = w, u
-            longest[0] = max(longest[0], chord)
-            size[ring_of[v]] -= 1
-            total -= 1
-            touched = [u, w]
-        else:
-            b, c = v, nxt[v]
-            a, d = prv[b], nxt[c]
-            x = collapse_point(b)
-            if x is None or size[ring_of[b]] <= 3:
-                continue
-            bc = float(np.hypot(*(pts[c] - pts[b])))
-            if bc == 0 or abs(_cross(pts[b], pts[c], x)) / bc > tol \
-                    or not clear(np.array([pts[b], x, pts[c]]), [a, b, c, d], [(pts[b], x), (x, pts[c])]):
-                blocked.append(v)
-                continue
-            k = count
-            count += 1
-            pts[k], ring_of[k], alive[k] = x, ring_of[b], True
-            alive[b] = alive[c] = False
-            nxt[a], prv[k], nxt[k], prv[d] = k, a, d, k
-            longest[0] = max(longest[0], float(np.hypot(*(x - pts[a]))), float(np.hypot(*(x - pts[d]))))
-            size[ring_of[k]] -= 1
-            total -= 1
-            touched = [a, k, d]
-        removed_since += 1
-        for y in touched:
-            version[y] += 1
-            for z in (y, prv[y]):  # the moves at y and the edge collapse ending at y
-                for area, _, mv in candidates(z):
-                    heapq.heappush(heap, (area, z, mv, version[z]))
-    out = []
-    for k in range(len(rings)):
-        v0 = int(np.flatnonzero(alive & (ring_of == k))[0])
-        ring, v = [v0], nxt[v0]
-        while v != v0:
-            ring.append(v)
-            v = nxt[v]
-        out.append(pts[ring] if k == 0 else pts[ring][::-1])
-    new_shell, new_holes = validate_polygon_with_holes(out[0], out[1:], "simplified polygon")
+    work = _InnerSimplifier(rings, tolerance)
+    work.run(max_vertices)
+    out = work.rings_left()
+    new_shell, new_holes = validate_polygon_with_holes(out[0], [h[::-1] for h in out[1:]], "simplified polygon")
     before, after = to_shapely(*original), to_shapely(new_shell, new_holes)
     if not before.covers(after):
         raise GeometryError("simplified polygon is not inside the original (a bug; simplify with max_vertices=0)")

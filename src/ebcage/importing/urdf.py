@@ -58,6 +58,14 @@ import numpy as np
 
 from .._checks import check_number_text, did_you_mean
 from ..errors import GeometryError, ParameterError
+from ..tolerances import (
+    AFFINE_OPENING_RTOL,
+    JOINT_BISECTION_WIDTH,
+    ON_AXIS_LENGTH_FLOOR,
+    ON_AXIS_RTOL,
+    OPENING_BRACKET_SLACK,
+    OPENING_MATCH,
+)
 from ._options import Options, resolve_path
 from ._types import PlanarGripper, Shape
 from .plane import PLANE_OPTIONS, GraspPlane, grasp_plane
@@ -341,7 +349,7 @@ def _solve_opening(hand: UrdfGripper, values: Dict[str, float], opening: float, 
             if fp is None:
                 continue
             x = fp.centroid.x
-            if abs(x) <= 1e-9 * max(1e-3, fp.length):
+            if abs(x) <= ON_AXIS_RTOL * max(ON_AXIS_LENGTH_FLOOR, fp.length):
                 raise ParameterError(f"{label}: a finger ({group[0]!r}) lies on the closing axis x = 0; opening "
                                      "needs fingers on the two sides of the plane's first axis (check plane and "
                                      "frame), or use closure / joints")
@@ -367,7 +375,7 @@ def _solve_opening(hand: UrdfGripper, values: Dict[str, float], opening: float, 
     gs = np.array([gap(q) for q in qs])
     bracket = None
     for k in range(len(qs) - 1):
-        if min(gs[k], gs[k + 1]) - 1e-12 <= opening <= max(gs[k], gs[k + 1]) + 1e-12:
+        if min(gs[k], gs[k + 1]) - OPENING_BRACKET_SLACK <= opening <= max(gs[k], gs[k + 1]) + OPENING_BRACKET_SLACK:
             bracket = k
             break
     if bracket is None:
@@ -377,11 +385,11 @@ def _solve_opening(hand: UrdfGripper, values: Dict[str, float], opening: float, 
     span = gs[bracket + 1] - gs[bracket]
     q = a if span == 0 else a + (opening - gs[bracket]) * (b - a) / span
     # the opening is affine in q for parallel prismatic fingers: try that first, else bisect
-    affine = abs(gap(q) - opening) <= 1e-12 * opening
+    affine = abs(gap(q) - opening) <= AFFINE_OPENING_RTOL * opening
     for _ in range(0 if affine else _BISECTIONS):
         q = 0.5 * (a + b)
         fq = gap(q) - opening
-        if abs(fq) <= 1e-13 or b - a <= 1e-15:
+        if abs(fq) <= OPENING_MATCH or b - a <= JOINT_BISECTION_WIDTH:
             break
         if (fq < 0) == (fa < 0):
             a, fa = q, fq

@@ -35,7 +35,7 @@ from ..errors import ParameterError
 from ..options import ComplexOptions
 from ..pushing import approach_is_free
 from ..scene import Potential, Scene
-from ..synthesis import synthesize
+from ..synthesis.pipeline import synthesize
 from .specs import parse_gripper_spec, parse_part_spec, parse_potential_spec, spec_params, with_param
 
 __all__ = ["LibrarySpecs", "MAX_SWEEP_VALUES", "MAX_SWEEP_SEEDS", "MAX_SWEEP_RUNS", "SweepParam", "SweepResult",
@@ -65,7 +65,7 @@ class SweepParam:
         return f"{self.target}.{self.name}"
 
 
-def parse_sweep_param(text: Any, what: str = "--param") -> SweepParam:
+def parse_sweep_param(text: Any, what: str = "param") -> SweepParam:
     """``[gripper.|part.]NAME=START:STOP:COUNT`` -> :class:`SweepParam` (COUNT evenly spaced
     values from START to STOP; a plain NAME is the gripper's).  COUNT is capped at
     :data:`MAX_SWEEP_VALUES` before anything is allocated.
@@ -162,9 +162,20 @@ def _summary(energies: Sequence[float]) -> Dict[str, Any]:
 
 class LibrarySpecs:
     """How a sweep reads its specs: library specs (:mod:`ebcage.library.specs`).  A room above may
-    pass another reader with the same four methods (``ebcage.importing.FileSpecs`` reads file specs
-    too) as ``parameter_sweep(..., specs=...)``.
+    pass another reader with the same methods (``ebcage.importing.FileSpecs`` reads file specs
+    too, each file once, and simplifies them as every import does) as ``parameter_sweep(..., specs=...)``.
     """
+
+    def scene(self, part: Optional[str], gripper: Optional[str], base: Optional[Scene],
+              potential: Callable[[float], Potential], name: str) -> Scene:
+        """The scene of one point of a sweep: the ``part`` and ``gripper`` specs, a side that is
+        None taken from ``base`` (with its holes), and ``potential(mass)`` of the part's mass.
+        """
+        polygon, holes, mass = self.part(part) if part else (_base(base).polygon, _base(base).holes,
+                                                             _base(base).mass)
+        grip, grip_holes = self.gripper(gripper) if gripper else (_base(base).gripper, _base(base).gripper_holes)
+        return Scene(polygon=polygon, gripper=grip, potential=potential(mass), mass=mass, holes=holes,
+                     gripper_holes=grip_holes or (), name=name)
 
     def params(self, spec: str, kind: str) -> Tuple[str, Dict[str, Any]]:
         """The name of a spec and its parameters (:class:`~ebcage.library._params.Param` by name)."""
@@ -245,23 +256,19 @@ def parameter_sweep(param: SweepParam, part: Optional[str] = None, gripper: Opti
     # every scene first: a bad value fails now, not after hours of synthesis
     scenes: List[Scene] = []
     labels: List[Dict[str, str]] = []
+    def potential_of(mass: float) -> Potential:
+        if isinstance(potential, Potential):
+            return _for_mass(potential, mass)
+        if potential is not None:
+            return parse_potential_spec(potential, object_mass=mass)
+        return _for_mass(base.potential, mass) if base is not None else Potential("none")
+
     for v in param.values:
         chosen = dict(spec)
         chosen[param.target] = reader.with_param(swept, param.name, v, param.target)
-        # the side taken from the scene keeps its holes
-        polygon, holes, mass = reader.part(chosen["part"]) if chosen["part"] else (
-            _base(base).polygon, _base(base).holes, _base(base).mass)
-        grip, grip_holes = reader.gripper(chosen["gripper"]) if chosen["gripper"] else (
-            _base(base).gripper, _base(base).gripper_holes)
-        if isinstance(potential, Potential):
-            pot = _for_mass(potential, mass)
-        elif potential is not None:
-            pot = parse_potential_spec(potential, object_mass=mass)
-        else:
-            pot = _for_mass(base.potential, mass) if base is not None else Potential("none")
         shown = {k: chosen[k] or f"{k} of {_base(base).name}" for k in TARGETS}
-        scenes.append(Scene(polygon=polygon, gripper=grip, potential=pot, mass=mass, holes=holes,
-                            gripper_holes=grip_holes or (), name=f"{shown['part']} in {shown['gripper']}"))
+        scenes.append(reader.scene(chosen["part"], chosen["gripper"], base, potential_of,
+                                   f"{shown['part']} in {shown['gripper']}"))
         labels.append(shown)
 
     t0 = time.perf_counter()

@@ -42,7 +42,7 @@ from .._files import json_text
 from ..errors import ParameterError
 from ..options import ComplexOptions
 from ..scene import Scene
-from ..synthesis import CageComplex
+from ..synthesis.pipeline import CageComplex
 
 __all__ = ["GraspSuccess", "success_probability", "sample_poses", "lower_bounds", "approach_free_many",
            "back_off", "region_grid", "simulate_pushes", "wilson_interval"]

@@ -29,6 +29,7 @@ import numpy as np
 
 from .._checks import did_you_mean
 from ..errors import ParameterError
+from ..tolerances import TOUCHING_DISTANCE
 
 __all__ = ["Range", "register_gripper", "registered_grippers", "gripper_function", "default_ranges",
            "parse_ranges", "build_gripper", "gripper_spec", "gap_and_opening"]
@@ -208,5 +209,5 @@ def gap_and_opening(polygons: Sequence[np.ndarray]) -> Tuple[float, float]:
     shapes = [shapely.Polygon(p) for p in polygons]
     dist = [shapes[i].distance(shapes[j]) for i in range(len(shapes)) for j in range(i + 1, len(shapes))]
     # touching links (palm and finger, knuckle and link) are one body: no gap between them
-    apart = [d for d in dist if d > 1e-9]
+    apart = [d for d in dist if d > TOUCHING_DISTANCE]
     return (min(apart), max(apart)) if apart else (math.inf, 0.0)

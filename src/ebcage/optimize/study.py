@@ -41,11 +41,15 @@ from .._checks import check_choice, check_int, check_number, did_you_mean, need_
 from .._workers import process_pool
 from ..errors import ParameterError
 from ..scene import Scene
-from ..synthesis import CageComplex
+from ..synthesis.pipeline import CageComplex
 from .robustness import DEFAULT_SIGMA, success_probability
 from .space import Range, build_gripper, default_ranges, gap_and_opening, gripper_function, gripper_spec
 
 __all__ = ["Problem", "StudyResult", "evaluate", "run_study", "SAMPLERS", "OBJECTIVES", "AGGREGATES"]
+
+#: How a study of another problem asks for a new name: the API's ``study_name`` (the command line
+#: says ``--study-name`` instead, see :func:`ebcage.cli.in_flags`).
+OTHER_STUDY = "use another study_name"
 
 SAMPLERS = ("tpe", "random", "grid")
 OBJECTIVES = ("energy", "success")
@@ -383,7 +387,7 @@ def run_study(problem: Problem, trials: int = 50, *, sampler: str = "tpe", seed:
     old = study.user_attrs.get("problem")
     if old is not None and old != key:
         raise ParameterError(f"study {study.study_name!r} in {storage} was made for another problem "
-                             "(gripper, ranges, parts or objective differ); use another --study-name")
+                             f"(gripper, ranges, parts or objective differ); {OTHER_STUDY}")
     study.set_user_attr("problem", key)
     study.set_user_attr("sampler", sampler)
     finished = sum(1 for t in study.trials if t.state.name in ("COMPLETE", "FAIL"))

@@ -35,7 +35,7 @@ def bracket(problem: Problem, params: Dict[str, Any], *, ratios: Sequence[float]
     from ..analysis import add_upper_bounds
     from ..pushing import push_sweep
     from ..sim import perturb_trials
-    from ..synthesis import synthesize
+    from ..synthesis.pipeline import synthesize
     trials = check_int(trials, "trials", 1)
     duration = check_number(duration, "duration", positive=True)
     out = []

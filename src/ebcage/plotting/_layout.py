@@ -31,6 +31,8 @@ from typing import TYPE_CHECKING, Any, Callable, List, Optional, Tuple
 
 import numpy as np
 
+from ..tolerances import TICK_RTOL
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -149,7 +151,7 @@ def _shown_ticklabels(axis, renderer) -> list:
     out = []
     for tick in axis.get_major_ticks():
         loc = tick.get_loc()
-        if loc is None or not (lo - 1e-9 * span <= loc <= hi + 1e-9 * span):
+        if loc is None or not (lo - TICK_RTOL * span <= loc <= hi + TICK_RTOL * span):
             continue
         for lab in (tick.label1, tick.label2):
             if lab.get_visible() and lab.get_text():

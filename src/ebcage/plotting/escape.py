@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Optional, Union
 import numpy as np
 
 from .._files import write_bytes_atomic
+from ..tolerances import TURNING_RAD
 from ._common import Size, figure, force_arrow, label_axes, pyplot, save_figure, styled, tidy
 from .scene import draw_scene, region_patch
 
@@ -96,7 +97,7 @@ def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, 
     cax.plot(analysis.pose[0], analysis.pose[1], "o", color="tab:blue", ms=5)
     if len(track) > 1:
         dense = _frames(scene, track, 400)
-        turns = float(np.ptp(dense[:, 2])) > 1e-9
+        turns = float(np.ptp(dense[:, 2])) > TURNING_RAD
         if turns:
             sc = cax.scatter(dense[:, 0], dense[:, 1], c=dense[:, 2], s=3, cmap="viridis", zorder=4)
             fig.colorbar(sc, ax=cax, label="theta along the path (rad)", pad=0.01)

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Optional, Union
 
 import numpy as np
 
+from ..tolerances import PLOT_RANGE_FLOOR, TINY_POSITIVE
 from ._common import figure, label_axes, save_figure, styled, tidy
 from .scene import plot_scene
 
@@ -14,7 +15,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
     from ..optimize.robustness import GraspSuccess
-    from ..synthesis import CageComplex
+    from ..synthesis.pipeline import CageComplex
 
 __all__ = ["plot_success"]
 
@@ -33,7 +34,7 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
     from matplotlib.colors import ListedColormap
 
     from ..optimize.robustness import region_grid
-    from ..synthesis import CageComplex
+    from ..synthesis.pipeline import CageComplex
     scene = grasp.scene
     cc = cage_complex or grasp.cage_complex
     if cc is None:
@@ -45,9 +46,9 @@ def plot_success(grasp: "GraspSuccess", path: Union[str, Path, None] = None,
     lo, hi = pts.min(0) - 0.3 * scene.rho, pts.max(0) + 0.3 * scene.rho
     xs, ys, low = region_grid(cc, float(grasp.nominal[2]), (lo[0], hi[0], lo[1], hi[1]), resolution, scene)
     finite = low[np.isfinite(low) & (low > 0)]
-    top = max(float(finite.max()) if finite.size else 0.0, 2.0 * grasp.threshold, 1e-12)
+    top = max(float(finite.max()) if finite.size else 0.0, 2.0 * grasp.threshold, PLOT_RANGE_FLOOR)
     shown = np.where(np.isinf(low), top, low)
-    caged = np.where(shown >= max(grasp.threshold, 1e-300), shown, np.nan)
+    caged = np.where(shown >= max(grasp.threshold, TINY_POSITIVE), shown, np.nan)
     below = np.where((shown > 0) & (shown < grasp.threshold), 1.0, np.nan)
     ext = (xs[0], xs[-1], ys[0], ys[-1])
     ax.imshow(below, origin="lower", extent=ext, cmap=ListedColormap(["#f3e3c3"]), zorder=0)

@@ -23,6 +23,7 @@ from .._checks import need_extra
 from .._files import write_bytes_atomic
 from ..errors import ParameterError
 from ..geometry import transform_polygon
+from ..tolerances import NICE_STEP_RTOL, PLOT_RANGE_FLOOR
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -208,7 +209,7 @@ def _nice_length(span: float) -> float:
     k = math.floor(math.log10(target))
     best = 10.0 ** k
     for m in (2.0, 5.0):
-        if m * 10.0 ** k <= target * (1 + 1e-12):
+        if m * 10.0 ** k <= target * (1 + NICE_STEP_RTOL):
             best = m * 10.0 ** k
     return float(f"{best:.12g}")
 
@@ -273,7 +274,7 @@ class _TrialDrawing:
         pts = np.concatenate(allpts)
         pad = scene.object_diameter * 0.7
         lo, hi = pts.min(0) - pad, pts.max(0) + pad
-        self.fig = Figure(figsize=(4.5, 4.5 * (hi[1] - lo[1]) / max(hi[0] - lo[0], 1e-12) + 0.4))
+        self.fig = Figure(figsize=(4.5, 4.5 * (hi[1] - lo[1]) / max(hi[0] - lo[0], PLOT_RANGE_FLOOR) + 0.4))
         ax = self.fig.subplots()
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])

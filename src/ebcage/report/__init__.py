@@ -41,7 +41,7 @@ def escape_paths_of(result: Result, count: int, time_limit: float = 10.0) -> Dic
     """Certified escape paths (:func:`ebcage.escape.escape_path`) from the ``count`` best
     non-complete cages, keyed by cage index; cages without a path found are left out.
     """
-    from ..escape import escape_path
+    from ..escape.search import escape_path
     out: Dict[int, Any] = {}
     for i, c in enumerate(result.cages):
         if len(out) >= count:

@@ -23,7 +23,7 @@ from typing import Any, Callable, Dict, List, Optional
 from .._checks import check_int
 from ..options import ComplexOptions
 from ..scene import Scene
-from ..synthesis import synthesize
+from ..synthesis.pipeline import synthesize
 
 __all__ = ["convergence_rows", "sample_counts", "MIN_SAMPLES"]
 

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 from shapely.geometry.polygon import orient
 
 from ..scene import Scene
+from ..tolerances import PAGE_QUANTUM_DIVISOR
 
 __all__ = ["collision_region", "collision_regions", "view_box", "encode_region"]
 
@@ -92,7 +93,7 @@ def encode_region(region: shapely.Geometry, box: Tuple[float, float, float, floa
 def slices(scene: Scene, count: int = 72) -> Dict[str, object]:
     """The ``count`` slices theta = 2 pi k / count, encoded for the page."""
     box = view_box(scene)
-    quantum = max(box[2] - box[0], box[3] - box[1]) / 20000.0
+    quantum = max(box[2] - box[0], box[3] - box[1]) / PAGE_QUANTUM_DIVISOR
     thetas = 2 * np.pi * np.arange(count) / count
     regions = collision_regions(scene, thetas)
     return {"thetas": thetas.tolist(), "quantum": quantum, "box": list(box),

@@ -33,6 +33,7 @@ from .._version import __version__
 from ..persistence import VoidPairs
 from ..results import Result
 from ..scene import Scene
+from ..tolerances import LEVEL_LINE_SLACK
 from . import cspace
 
 __all__ = ["run_data", "scene_only_data", "scene_data", "provenance", "sha256_text", "SHOWN_OUTLINES", "NO_HISTORY"]
@@ -196,7 +197,8 @@ def _levels(scene: Scene, cages: List[Dict[str, Any]], box: Sequence[float]) -> 
             pts += [(x, (level - a * x) / b) for x in (x0, x1)]
         if a != 0:
             pts += [((level - b * y) / a, y) for y in (y0, y1)]
-        pts = [p for p in pts if x0 - 1e-12 <= p[0] <= x1 + 1e-12 and y0 - 1e-12 <= p[1] <= y1 + 1e-12]
+        slack = LEVEL_LINE_SLACK
+        pts = [p for p in pts if x0 - slack <= p[0] <= x1 + slack and y0 - slack <= p[1] <= y1 + slack]
         if len(pts) >= 2:
             pts.sort()
             out.append({"rank": c["rank"], "level": _r(level), "x": [_r(pts[0][0]), _r(pts[-1][0])],

@@ -33,7 +33,8 @@ from ..errors import SceneError, SoundnessError
 from ..options import ComplexOptions
 from ..results import Cage, Result
 from ..scene import Scene
-from ..synthesis import CageComplex, synthesize
+from ..synthesis.pipeline import CageComplex, synthesize
+from ..tolerances import SAME_RESULT_ATOL, SAME_RESULT_RTOL
 from .data import sha256_text
 
 __all__ = ["ReadResult", "read_result", "result_from_doc", "file_hash", "read_simulation", "load_scene_spec",
@@ -74,10 +75,10 @@ def _same_cages(a: List[Dict[str, Any]], b: List[Cage]) -> bool:
     if len(a) != len(b):
         return False
     for x, y in zip(a, b):
-        if not np.allclose(x["pose"], y.pose, rtol=1e-9, atol=1e-12):
+        if not np.allclose(x["pose"], y.pose, rtol=SAME_RESULT_RTOL, atol=SAME_RESULT_ATOL):
             return False
         ex = math.inf if x.get("energy") is None else x["energy"]
-        if not (ex == y.energy or math.isclose(ex, y.energy, rel_tol=1e-9, abs_tol=1e-12)):
+        if not (ex == y.energy or math.isclose(ex, y.energy, rel_tol=SAME_RESULT_RTOL, abs_tol=SAME_RESULT_ATOL)):
             return False
     return True
 

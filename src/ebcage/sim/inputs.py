@@ -14,6 +14,10 @@ from ..scene import Scene
 
 __all__ = ["parse_ratios", "load_result"]
 
+#: How a bad ratio text is named in messages (the command line says ``--energy-ratio`` instead,
+#: see :func:`ebcage.cli.in_flags`).
+BAD_RATIOS = "bad energy ratios"
+
 
 def parse_ratios(text: str) -> List[float]:
     """Energy ratios from ``a:b:k`` (k values evenly spaced from a to b), a comma list or a
@@ -34,16 +38,16 @@ def parse_ratios(text: str) -> List[float]:
                 raise ValueError
             a, b, k = float(parts[0]), float(parts[1]), int(parts[2])
             if k < 1 or (k == 1 and a != b):
-                raise ParameterError(f"bad --energy-ratio {text!r}: k must be >= 1 (and a = b when k = 1)")
+                raise ParameterError(f"{BAD_RATIOS} {text!r}: k must be >= 1 (and a = b when k = 1)")
             vals = [float(v) for v in np.round(np.linspace(a, b, k), 12)]
         else:
             vals = [float(v) for v in text.split(",")]
     except ValueError:
-        raise ParameterError(f"bad --energy-ratio {text!r}: expected a:b:k (e.g. 0.25:3:6), "
+        raise ParameterError(f"{BAD_RATIOS} {text!r}: expected a:b:k (e.g. 0.25:3:6), "
                              "a comma list or a number") from None
     for v in vals:
         if not (math.isfinite(v) and v > 0):
-            raise ParameterError(f"bad --energy-ratio {text!r}: ratios must be positive and finite")
+            raise ParameterError(f"{BAD_RATIOS} {text!r}: ratios must be positive and finite")
     return vals
 
 

@@ -19,6 +19,7 @@ from .._checks import check_choice, check_int, check_number
 from ..errors import ParameterError
 from ..geometry import polar_moment
 from ..scene import Scene
+from ..tolerances import SIM_SLOP_FRACTION
 
 __all__ = ["Model", "scene_model", "scene_json", "model_from_json", "physics_settings", "push_direction",
            "trial_rng", "PERTURB_DEFAULTS", "PUSH_DEFAULTS", "MODES"]
@@ -32,7 +33,7 @@ PUSH_DEFAULTS: Dict[str, Any] = {"dt": 1e-3, "iterations": 30, "slop": None, "sp
 #: The trial modes and their tags in the random streams.
 MODES: Dict[str, int] = {"perturb": 1, "push": 2, "push-baseline": 3}
 
-SLOP_FRACTION = 1e-4     # collision slop as a fraction of the part's diameter
+SLOP_FRACTION = SIM_SLOP_FRACTION     # collision slop as a fraction of the part's diameter
 
 Pieces = Tuple[Tuple[Tuple[float, float], ...], ...]
 
@@ -173,6 +174,11 @@ def physics_settings(scene: Scene, mode: str = "perturb", **options: Any) -> Dic
     return s
 
 
+#: How a missing push direction is asked for: the API's ``direction`` (the command line says
+#: ``--direction VX,VY`` instead, see :func:`ebcage.cli.in_flags`).
+GIVE_DIRECTION = "give the push direction (direction=(VX, VY))"
+
+
 def push_direction(scene: Scene) -> Tuple[float, float]:
     """The push direction of a scene with a push potential (else a ParameterError).
 
@@ -184,7 +190,7 @@ def push_direction(scene: Scene) -> Tuple[float, float]:
     """
     if scene.potential.kind != "push":
         raise ParameterError(f"scene {scene.name!r} has a {scene.potential.kind} potential: "
-                             "give the push direction (--direction VX,VY)")
+                             f"{GIVE_DIRECTION}")
     return tuple(float(v) for v in scene.potential.direction)  # type: ignore[return-value]
 
 

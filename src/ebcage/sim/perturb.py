@@ -62,6 +62,7 @@ from numpy.typing import ArrayLike
 from .._checks import check_int, check_number, check_pose, numbers_text
 from ..errors import ParameterError
 from ..scene import Scene
+from ..tolerances import SIM_MARKER_FRACTION
 from .chipmunk import load_pymunk, stepper
 from .model import Model, model_from_json, physics_settings, scene_json, scene_model, trial_rng
 from .pool import MAX_TRIALS, Progress, run_chunks
@@ -101,7 +102,7 @@ def _escape_detector(pymunk: Any, space: Any, body: Any, box: Tuple[float, float
     """
     x0, y0, x1, y1 = box
     big = 1e3 * max(x1 - x0, y1 - y0)
-    marker = pymunk.Circle(body, 1e-12 * big)
+    marker = pymunk.Circle(body, SIM_MARKER_FRACTION * big)
     slabs = [pymunk.Poly(space.static_body, v) for v in (
         [(x0 - big, y0 - big), (x0, y0 - big), (x0, y1 + big), (x0 - big, y1 + big)],
         [(x1, y0 - big), (x1 + big, y0 - big), (x1 + big, y1 + big), (x1, y1 + big)],

@@ -25,11 +25,18 @@ near the walls.  Slices certify the same quantity from the exact polygons, whate
    lowest-potential collision-free witness (candidate poses inside its triangles, each tested
    exactly).
 
+5. **Resting poses.** At one angle the exact free translations are a polygon; its vertices
+   that are local minima of the potential are where the part comes to rest.  Pulled into the
+   polygon and tested exactly, they are cage candidates of the voids that hold none
+   (:func:`rest_cages`), each worth the graph's certified bound at that pose.
+
 A pose's bound is the escape level of the nodes of the triangles that hold it, minus P(pose).
 Sound because F only grows (cores, erosion margins, point location within a tolerance, values
 lowered by rounding margins): every collision-free escape path is a path in the slices' union.
-Tight as the slabs narrow; :meth:`SliceGraph.refined` splits the slabs where a pose's escape is
-decided.
+Tight as the slabs narrow.  A count of slabs is placed by :func:`slab_plan`: equal for a
+compact part; for a part long over its thickness, fine ones (keeping its cores near its whole
+length) at the angles where its edges lie parallel to the gripper's, widening away from them.
+:meth:`SliceGraph.refined` splits the slabs where a pose's escape is decided.
 
 Examples
 --------
@@ -47,6 +54,9 @@ import numpy as np  # noqa: F401 - the example above
 
 from ._free import FreeSliceGraph, SliceRoute, alignment_angles
 from ._graph import DEFAULT_SLABS, DEFAULT_SUB, MAX_PART_VERTICES, MAX_PIECE_PAIRS, SliceGraph
+from ._plan import fine_width, part_thickness, slab_plan
+from ._rest import boundary_vertices, free_vertex_poses, rest_cages, resting_poses
 
 __all__ = ["SliceGraph", "FreeSliceGraph", "SliceRoute", "alignment_angles", "DEFAULT_SLABS", "DEFAULT_SUB",
-           "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
+           "MAX_PART_VERTICES", "MAX_PIECE_PAIRS", "slab_plan", "fine_width", "part_thickness", "rest_cages",
+           "resting_poses", "boundary_vertices", "free_vertex_poses"]

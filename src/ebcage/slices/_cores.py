@@ -7,6 +7,8 @@ from typing import List, Tuple
 
 import numpy as np
 
+from ..tolerances import SIMPLIFY_START_FRACTION
+
 __all__ = ["rotate_copies", "convex_cores", "eroded", "polygon_rings", "is_convex", "inner_polygon", "vertex_count"]
 
 # Chord sagitta of GEOS's round joins (16 segments a quarter circle): eroding by r / cos(pi / 64)
@@ -141,7 +143,7 @@ def inner_polygon(poly, budget: int):
     if vertex_count(poly) <= budget:
         return poly
     x0, y0, x1, y1 = poly.bounds
-    tol = 1e-3 * max(x1 - x0, y1 - y0)
+    tol = SIMPLIFY_START_FRACTION * max(x1 - x0, y1 - y0)
     for _ in range(24):
         inner = shapely.simplify(shapely.buffer(poly, -tol, join_style="mitre", mitre_limit=2.0), tol,
                                  preserve_topology=True)

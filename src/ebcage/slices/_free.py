@@ -12,7 +12,7 @@ Slabs of zero width (an edge repeated) are the exact translation spaces at one a
 angle and the angles at which an edge of the part lies parallel to an edge of the gripper, where
 narrow slots open.
 
-The route found is only a candidate: :func:`ebcage.escape_slices.slice_escape` certifies every
+The route found is only a candidate: :func:`ebcage.escape.slice_route.slice_escape` certifies every
 segment of it with the clearance rule before it counts as an upper bound.
 """
 
@@ -27,7 +27,14 @@ from numpy.typing import ArrayLike
 
 from .._checks import check_number
 from ..errors import ParameterError
-from ._graph import SliceGraph, _Shapes, _Slab, convex_hulls
+from ..tolerances import (
+    ANGLE_KEY_QUANTUM,
+    ENERGY_RTOL,
+    ROUTE_EDGE_FLOOR_FRACTION,
+    SWEEP_GROWTH_INFLATION,
+    TURN_SNAP_FRACTION,
+)
+from ._graph import SliceGraph, _Shapes, _Slab, minkowski_sums
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
@@ -70,6 +77,7 @@ class FreeSliceGraph(SliceGraph):
     """
 
     _zero_width = True
+    _planned = False                    # its callers place the slabs (zero-width ones included)
     _exact_search = False               # no voids are read from these
 
     def __init__(self, scene: "Scene", slabs: "int | ArrayLike", clearance: float,
@@ -128,14 +136,12 @@ class FreeSliceGraph(SliceGraph):
             angles = [a] if b == a else [a, b]
             rot = [np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]]) for t in angles]
             for p, r in zip(pieces, radius):
-                copies = np.concatenate([p @ m.T for m in rot])
-                for g in self._gripper:
-                    clouds.append((g[None, :, :] - copies[:, None, :]).reshape(-1, 2))
-                    owner.append(j)
-                    grow.append(r * (1.0 - math.cos(0.5 * (b - a))) * (1.0 + 1e-9) + self.clearance)
-        hulls = convex_hulls(clouds)
-        return shapely.buffer(hulls, np.asarray(grow), join_style="mitre", mitre_limit=4.0), \
-            np.asarray(owner, np.int64)
+                clouds.append(np.concatenate([p @ m.T for m in rot]))
+                owner.append(j)
+                grow.append(r * (1.0 - math.cos(0.5 * (b - a))) * (1.0 + SWEEP_GROWTH_INFLATION) + self.clearance)
+        # every sum is kept (no culling): these obstacles must cover the true ones
+        hulls, group, cloud = minkowski_sums(clouds, owner, len(lo), self._gripper)
+        return shapely.buffer(hulls, np.asarray(grow)[cloud], join_style="mitre", mitre_limit=4.0), group
 
     # ------------------------------------------------------------------ routes
     @property
@@ -149,7 +155,7 @@ class FreeSliceGraph(SliceGraph):
         """The slab of zero width at ``theta`` (mod 2 pi) if there is one, else the slab holding it."""
         t = float(np.mod(theta, 2.0 * math.pi))
         zero = np.flatnonzero((self.edges[:-1] == self.edges[1:]) &
-                              (np.abs(self.edges[:-1] - t) <= 1e-12 * 2.0 * math.pi))
+                              (np.abs(self.edges[:-1] - t) <= TURN_SNAP_FRACTION * 2.0 * math.pi))
         return int(zero[0]) if len(zero) else int(self.slab_of(np.array([t]))[0])
 
     def route(self, start: np.ndarray) -> Optional[SliceRoute]:
@@ -173,7 +179,7 @@ class FreeSliceGraph(SliceGraph):
         u = self._edge_node.astype(np.int64)
         v = np.where(self._edge_other < 0, outside, self._edge_other).astype(np.int64)
         value = np.append(self.node_value, -np.inf)
-        open_ = np.maximum(value[u], value[v]) <= top + 1e-12 * max(1.0, abs(top))
+        open_ = np.maximum(value[u], value[v]) <= top + ENERGY_RTOL * max(1.0, abs(top))
         u, v = u[open_], v[open_]
         # the shortest route of the sublevel set (edges weighted by the distance moved; a tiny
         # floor keeps zero-length edges, which the sparse graph would drop)
@@ -181,7 +187,7 @@ class FreeSliceGraph(SliceGraph):
         length = np.hypot(*(xy[u] - xy[v]).T)
         length[v == outside] = 0.0
         n = outside + 1
-        graph = coo_matrix((length + 1e-12 * self._box_size, (u, v)), shape=(n, n)).tocsr()
+        graph = coo_matrix((length + ROUTE_EDGE_FLOOR_FRACTION * self._box_size, (u, v)), shape=(n, n)).tocsr()
         _, pred = dijkstra(graph, directed=False, indices=first, return_predecessors=True)
         if pred[outside] < 0:
             return None
@@ -240,8 +246,9 @@ def alignment_angles(scene: "Scene", most: int = 32) -> np.ndarray:
     weight = np.minimum(grip_len[:, None], part_len[None, :]).ravel()
     turn = np.concatenate([turn, turn + math.pi])
     weight = np.concatenate([weight, weight])
-    key = np.round(np.mod(turn, 2.0 * math.pi) / 1e-9).astype(np.int64) % int(round(2.0 * math.pi / 1e-9))
+    key = np.round(np.mod(turn, 2.0 * math.pi) / ANGLE_KEY_QUANTUM).astype(np.int64) % \
+        int(round(2.0 * math.pi / ANGLE_KEY_QUANTUM))
     order = np.lexsort((-weight, key))
     first = order[np.unique(key[order], return_index=True)[1]]      # the heaviest pair per angle
     best = first[np.argsort(-weight[first], kind="stable")[:most]]
-    return np.sort(key[best] * 1e-9)
+    return np.sort(key[best] * ANGLE_KEY_QUANTUM)

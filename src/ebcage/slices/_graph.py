@@ -8,7 +8,7 @@ import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Tuple, TypeVar
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -19,12 +19,21 @@ from ..errors import ParameterError, SoundnessError
 from ..geometry import convex_pieces_with_holes, pack_pieces
 from ..options import MAX_SLABS, ComplexOptions
 from ..persistence import VoidPairs, extract
+from ..tolerances import (
+    COORDINATE_RTOL,
+    PARTITION_AREA_RTOL,
+    SLICE_BOX_PAD_FRACTION,
+    SLICE_MARGIN_FRACTION,
+    SUM_CULL_FRACTION,
+    TURN_SNAP_FRACTION,
+)
 from ._cores import convex_cores, eroded, inner_polygon, is_convex, polygon_rings, rotate_copies, vertex_count
+from ._plan import slab_plan
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
 
-__all__ = ["SliceGraph", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
+__all__ = ["SliceGraph", "minkowski_sums", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
 
 #: Slabs over the full turn (the synthesis's default) and rotated copies per slab of a convex part
 #: and of any other (the copies' intersection of a non-convex part has many reflex vertices, so
@@ -56,6 +65,32 @@ class _Shapes:
     simplified: Optional[str] = None
 
 
+#: Polygons without holes of up to this many vertices are tiled for the slices by CGAL's optimal
+#: convex partition (O(n^4): about 0.1 s at 100 vertices, once per scene; the scene's own tilings
+#: use it up to 40): the sums per slab grow with the product of the pieces, and a 50-vertex
+#: sawtooth has 46 pieces by Hertel-Mehlhorn, 25 optimal.
+OPTIMAL_VERTICES = 100
+
+
+def fewest_pieces(shell: np.ndarray, holes: Sequence[np.ndarray], tiling: List[np.ndarray]) -> List[np.ndarray]:
+    """``tiling`` of the polygon, or CGAL's optimal convex partition where it has fewer pieces
+    (polygons without holes of 41 to :data:`OPTIMAL_VERTICES` vertices).
+
+    Examples
+    --------
+    >>> from ebcage.geometry import convex_pieces
+    >>> t = np.linspace(0.0, 2.0 * np.pi, 60, endpoint=False)
+    >>> star = np.column_stack([np.cos(t), np.sin(t)]) * (1.0 - 0.3 * (np.arange(60) % 2))[:, None]
+    >>> len(fewest_pieces(star, [], convex_pieces(star, "hertel-mehlhorn"))) <= len(convex_pieces(star, "optimal"))
+    True
+    """
+    from ..geometry import convex_pieces
+    if len(holes) or len(tiling) <= 2 or not 40 < len(shell) <= OPTIMAL_VERTICES:
+        return tiling
+    best = convex_pieces(shell, "optimal")
+    return best if len(best) < len(tiling) else tiling
+
+
 def slice_shapes(scene: "Scene") -> _Shapes:
     """The scene's own polygons, or inner approximations of them beyond the limits above (sound:
     a part and a gripper inside the real ones only add free space; cached for the last few).
@@ -67,7 +102,7 @@ def slice_shapes(scene: "Scene") -> _Shapes:
         if key in _SHAPES:
             return _SHAPES[key]
     part = shapely.Polygon(scene.local_polygon, list(scene.local_holes))
-    part_pieces, notes = scene._own_object_pieces, []
+    part_pieces, notes = fewest_pieces(scene.local_polygon, scene.local_holes, scene._own_object_pieces), []
     n = vertex_count(part)
     if n > MAX_PART_VERTICES:
         inner = inner_polygon(part, PART_BUDGET)
@@ -75,7 +110,8 @@ def slice_shapes(scene: "Scene") -> _Shapes:
             part = inner
             part_pieces = [p for shell, holes in polygon_rings(inner) for p in convex_pieces_with_holes(shell, holes)]
             notes.append(f"part {n} -> {vertex_count(inner)} vertices")
-    grip = scene._own_gripper_pieces
+    grip = [p for g, gh, tiling in zip(scene.gripper, scene.gripper_holes, scene._own_gripper_tilings)
+            for p in fewest_pieces(g, gh, tiling)]
     if len(part_pieces) * len(grip) > MAX_PIECE_PAIRS:
         grip = []
         for i, (g, gh, tiling) in enumerate(zip(scene.gripper, scene.gripper_holes, scene._own_gripper_tilings)):
@@ -197,14 +233,35 @@ def _witnesses(slabs: List[_Slab], collision_free: Callable[[np.ndarray], np.nda
         sl.witness, sl.witness_triangle = q[mine], t[mine] - start[k]
 
 
-def convex_hulls(clouds: List[np.ndarray]) -> np.ndarray:
-    """GEOS convex hulls of point clouds (one array of polygons)."""
+def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, pieces: List[np.ndarray],
+                   cull_tol: float = -1.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sums ``g - a`` of every convex piece g and every point cloud a (their convex hull),
+    cloud by cloud in its group (slab), computed by the core in one call: (shapely polygons, the
+    group of each, the cloud of each).  Their vertices are the rounded differences themselves
+    (exact orientation tests, as GEOS's hulls of the same clouds), so the union covers no more.
+    With ``cull_tol >= 0`` sums within ``cull_tol`` of a larger one of their group are left
+    out (the union loses at most that sliver: the obstacles only shrink).
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> polys, group, cloud = minkowski_sums([sq, 0.5 * sq], [0, 0], 1, [sq], cull_tol=0.0)
+    >>> [round(p.area, 3) for p in polys], group.tolist(), cloud.tolist()    # the smaller sum lies inside
+    ([4.0], [0], [0])
+    """
     import shapely
-    if not clouds:
-        return np.zeros(0, dtype=object)
-    counts = np.array([len(c) for c in clouds])
-    return shapely.convex_hull(shapely.multipoints(np.concatenate(clouds),
-                                                   indices=np.repeat(np.arange(len(clouds)), counts)))
+    if not clouds or not pieces:
+        empty = np.zeros(0, np.int64)
+        return np.zeros(0, dtype=object), empty, empty
+    xy, off = pack_pieces(clouds)
+    pxy, poff = pack_pieces(pieces)
+    out = _core.convex_sums(xy, off, np.ascontiguousarray(group, np.int64), int(groups), pxy, poff, float(cull_tol))
+    start = np.asarray(out.offsets)
+    if len(start) < 2:
+        empty = np.zeros(0, np.int64)
+        return np.zeros(0, dtype=object), empty, empty
+    rings = shapely.linearrings(np.asarray(out.vertices), indices=np.repeat(np.arange(len(start) - 1), np.diff(start)))
+    return shapely.polygons(rings), np.array(out.group), np.array(out.cloud)
 
 
 @dataclass
@@ -228,8 +285,9 @@ class SliceGraph:
     ----------
     scene : Scene
     slabs : int or array_like
-        The number of equal slabs over [0, 2 pi), or the increasing slab edges (first 0,
-        last 2 pi).
+        The number of slabs over [0, 2 pi), placed by :func:`~ebcage.slices.slab_plan` (equal
+        for a compact part; for a long thin one, more: fine ones where its edges lie parallel
+        to the gripper's), or the increasing slab edges (first 0, last 2 pi).
     sub : int
         Rotated copies per slab (the erosion is rho (b - a) / (2 sub)); default
         :data:`DEFAULT_SUB` (8) for a convex part, :data:`NONCONVEX_SUB` (2) otherwise.
@@ -245,6 +303,7 @@ class SliceGraph:
         shapes = self._shapes_of(scene)
         self.simplified = shapes.simplified
         self._packed_inner: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
+        self._packed_outer: Optional[Tuple[np.ndarray, ...]] = None   # () once known to be none
         self._part_list = shapes.part_pieces
         convex_part = shapes.part.geom_type == "Polygon" and not len(shapes.part.interiors) \
             and len(shapes.part_pieces) == 1
@@ -253,7 +312,7 @@ class SliceGraph:
         self.sub = (DEFAULT_SUB if convex_part else NONCONVEX_SUB) if sub is None else check_int(sub, "sub", 1, 64)
         if np.ndim(slabs) == 0:
             k = check_int(slabs, "slabs", 1, MAX_SLABS)
-            edges = np.linspace(0.0, 2.0 * math.pi, k + 1)
+            edges = slab_plan(scene, k) if self._planned else np.linspace(0.0, 2.0 * math.pi, k + 1)
         else:
             edges = np.asarray(slabs, float)
             if edges.ndim != 1 or len(edges) < 2 or edges[0] != 0.0 or edges[-1] != 2.0 * math.pi \
@@ -268,10 +327,10 @@ class SliceGraph:
         self._gripper = [np.asarray(p, float) for p in shapes.gripper_pieces]
         true = scene.original if scene.original is not None else scene
         pts = np.concatenate(true.gripper + scene.gripper)
-        grow = 2.0 * self._rho + 1e-3 * float(np.ptp(pts, axis=0).max())
+        grow = 2.0 * self._rho + SLICE_BOX_PAD_FRACTION * float(np.ptp(pts, axis=0).max())
         self.box_lo, self.box_hi = pts.min(0) - grow, pts.max(0) + grow
         size = float(np.max(self.box_hi - self.box_lo))
-        self.margin = 1e-9 * size if margin is None else float(margin)
+        self.margin = SLICE_MARGIN_FRACTION * size if margin is None else float(margin)
         self._box = shapely.box(*self.box_lo, *self.box_hi)
         self._cache = _geometry_cache(self._cache_key()) if _cache is None else _cache
         self._build_slabs()
@@ -279,6 +338,9 @@ class SliceGraph:
 
     #: Whether slabs of zero width (repeated edges) are allowed.
     _zero_width = False
+    #: Whether a count of slabs is placed by :func:`~ebcage.slices.slab_plan` (finer at the
+    #: alignment angles for a part long over its thickness) rather than cut equal.
+    _planned = True
 
     @staticmethod
     def _gripper_pieces(scene: "Scene") -> List[np.ndarray]:
@@ -355,21 +417,23 @@ class SliceGraph:
         """
         import shapely
         cores, erosion = self.cores(lo, hi)
-        coords: List[np.ndarray] = []
+        pieces: List[np.ndarray] = []
         owner: List[int] = []
         for j, core in enumerate(cores):
             for shell, holes in polygon_rings(core):
                 if not holes and is_convex(shell):
                     # Douglas-Peucker keeps a subset of the vertices: inside a convex core
                     kept = shapely.simplify(shapely.Polygon(shell), 0.5 * erosion[j], preserve_topology=False)
-                    pieces = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
+                    mine = [np.asarray(kept.exterior.coords)[:-1]] if kept.area > 0 else [shell]
                 else:
-                    pieces = convex_pieces_with_holes(shell, holes)
-                for p in pieces:
-                    for g in self._gripper:   # vertices of g + (-p): their hull is the sum
-                        coords.append((g[None, :, :] - p[:, None, :]).reshape(-1, 2))
-                        owner.append(j)
-        return convex_hulls(coords), np.asarray(owner, np.int64)
+                    mine = convex_pieces_with_holes(shell, holes)
+                pieces += mine
+                owner += [j] * len(mine)
+        # sums inside another one of their slab add nothing to the union; leaving out those
+        # within a sliver far below the margin only shrinks the obstacles
+        hulls, group, _ = minkowski_sums(pieces, owner, len(lo), self._gripper,
+                                         cull_tol=SUM_CULL_FRACTION * self.margin)
+        return hulls, group
 
     def _check_outside(self, made: List[_Slab]) -> None:
         """The outside is reached only through vertices exactly on the box: if GEOS moved the
@@ -398,11 +462,33 @@ class SliceGraph:
             return self.scene.collision_free(q)
         if self._packed_inner is None:
             self._packed_inner = pack_pieces(self._part_list) + pack_pieces(self._gripper)
-        free = _core.penetration_depth(*self._packed_inner, np.ascontiguousarray(q, float), 0) <= 0.0
+        free = _core.overlapping(*self._packed_inner, np.ascontiguousarray(q, float), 0) == 0
         idx = np.flatnonzero(free)
+        outer = self._outer_part() if len(idx) else None
+        if outer is not None:   # free for a part that covers the real one: free
+            idx = idx[_core.overlapping(*outer, np.ascontiguousarray(q[idx], float), 0) == 1]
         if len(idx):
             free[idx] = self.scene.collision_free(q[idx])
         return free
+
+    def _outer_part(self) -> Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Tilings of an outer approximation of the real part (of about :data:`PART_BUDGET`
+        vertices, checked to cover it) and of the real gripper, for a scene whose part the slices
+        simplified (None otherwise: a simplified scene's own test has its outer tilings).  A
+        many-vertex part's tiling has long slivers that meet most gripper pieces: the smaller
+        tiling settles most candidate poses.
+        """
+        if self._packed_outer is None:
+            from ..scene.collision import outer_approximation, packed
+            approx = None
+            if self.scene.original is None and vertex_count(self._part) < len(self.scene.local_polygon):
+                approx = outer_approximation(self.scene.local_polygon, self.scene.local_holes, PART_BUDGET)
+            self._packed_outer = (packed(convex_pieces_with_holes(*approx), self.scene.gripper_pieces)
+                                  if approx is not None else ())
+        if not self._packed_outer:
+            return None
+        xy, off, gxy, goff = self._packed_outer
+        return xy, off, gxy, goff
 
     def _build_seams(self) -> List[Optional[_Seam]]:
         """The seam after each slab (None for a single slab: it meets itself)."""
@@ -448,7 +534,7 @@ class SliceGraph:
         d1, d2 = tc[:, 1] - tc[:, 0], tc[:, 2] - tc[:, 0]
         area = np.bincount(index, np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / 2.0, minlength=len(free))
         want = shapely.area(free)
-        bad = np.flatnonzero(np.abs(area - want) > 1e-9 * self._box.area)
+        bad = np.flatnonzero(np.abs(area - want) > PARTITION_AREA_RTOL * self._box.area)
         if len(bad):
             free[bad] = self._fallback()
             return self._triangulated(free)
@@ -584,9 +670,10 @@ class SliceGraph:
         if key not in self._cache:
             c, s_ = math.cos(theta), math.sin(theta)
             rot = np.array([[c, -s_], [s_, c]])
-            clouds = [(g[None, :, :] - (np.asarray(p, float) @ rot.T)[:, None, :]).reshape(-1, 2)
-                      for p in self._part_list for g in self._gripper]
-            self._cache[key] = shapely.difference(self._box, shapely.union_all(convex_hulls(clouds)))
+            placed = [np.asarray(p, float) @ rot.T for p in self._part_list]
+            sums, _, _ = minkowski_sums(placed, np.zeros(len(placed), np.int64), 1, self._gripper,
+                                        cull_tol=SUM_CULL_FRACTION * self.margin)
+            self._cache[key] = shapely.difference(self._box, shapely.union_all(sums))
         return self._cache[key]
 
     def _add_exact_witnesses(self, k: int, tri: np.ndarray) -> int:
@@ -627,7 +714,7 @@ class SliceGraph:
     def _value_margin(self) -> float:
         a, b = self.scene.gradient()
         scale = float(np.max(np.abs(np.concatenate([self.box_lo, self.box_hi]))))
-        return (abs(a) + abs(b)) * (self.margin + 1e-12 * scale)
+        return (abs(a) + abs(b)) * (self.margin + COORDINATE_RTOL * scale)
 
     # ------------------------------------------------------------------ queries
     def slab_of(self, theta: np.ndarray) -> np.ndarray:
@@ -644,9 +731,9 @@ class SliceGraph:
         n = len(self.edges) - 1
         idx = [np.arange(len(poses))]
         slab = [k]
-        near_lo = np.abs(t - self.edges[k]) <= 1e-12 * 2 * math.pi
-        near_hi = np.abs(self.edges[k + 1] - t) <= 1e-12 * 2 * math.pi
-        near_hi |= np.abs(t - 2 * math.pi) <= 1e-12 * 2 * math.pi   # 2 pi - tiny is also 0
+        near_lo = np.abs(t - self.edges[k]) <= TURN_SNAP_FRACTION * 2 * math.pi
+        near_hi = np.abs(self.edges[k + 1] - t) <= TURN_SNAP_FRACTION * 2 * math.pi
+        near_hi |= np.abs(t - 2 * math.pi) <= TURN_SNAP_FRACTION * 2 * math.pi   # 2 pi - tiny is also 0
         idx += [np.flatnonzero(near_lo), np.flatnonzero(near_hi)]
         slab += [(k[near_lo] - 1) % n, (k[near_hi] + 1) % n]
         pi, si = np.concatenate(idx), np.concatenate(slab)

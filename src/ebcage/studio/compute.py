@@ -39,14 +39,15 @@ import numpy as np
 
 from ..analysis import _good_enough, _planner
 from ..errors import EbcageError
-from ..escape import EscapePath, escape_path
+from ..escape.search import EscapePath, escape_path
 from ..optimize.robustness import success_probability
 from ..report import cspace
 from ..report.data import _cage_rows, _escape_paths, run_data, scene_data
 from ..results import Cage, Result, symmetric_duplicates_dropped
 from ..scene import Scene
 from ..slices import SliceGraph
-from ..synthesis import CageComplex
+from ..synthesis.pipeline import CageComplex
+from ..tolerances import PAGE_QUANTUM_DIVISOR
 from .state import RunOptions, StudioState
 
 __all__ = ["Engine", "slice_at"]
@@ -59,7 +60,7 @@ def slice_at(scene: Scene, theta: float) -> Dict[str, Any]:
     report's slices are (:func:`ebcage.report.cspace.encode_region`).
     """
     box = cspace.view_box(scene)
-    quantum = max(box[2] - box[0], box[3] - box[1]) / 20000.0
+    quantum = max(box[2] - box[0], box[3] - box[1]) / PAGE_QUANTUM_DIVISOR
     region = cspace.collision_region(scene, theta)
     return {"theta": float(theta), "quantum": quantum, "box": list(box),
             "rings": cspace.encode_region(region, box, quantum)}

@@ -42,7 +42,7 @@ import traceback
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence, Set
 from urllib.parse import urlparse
 
 from .._files import check_input_file, check_output_path, json_text, write_bytes_atomic, write_text_atomic
@@ -213,7 +213,83 @@ def load(msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
     return {"type": "loaded", "as": kind, "state": state}
 
 
-def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None,  # noqa: C901, PLR0915 (routes as closures; to split)
+class _Session:
+    """One page's WebSocket: its requests are read here, and every answer (the worker thread's
+    too) goes out through one queue, in order.
+    """
+
+    def __init__(self, websocket: Any, engine: Engine, worker: Worker, io: ThreadPoolExecutor, base: Path) -> None:
+        self.websocket, self.engine, self.worker, self.io, self.base = websocket, engine, worker, io, base
+        self.loop = asyncio.get_running_loop()
+        self.queue: "asyncio.Queue[Dict[str, Any]]" = asyncio.Queue()
+        self.closed = threading.Event()
+        self.pending: "Set[asyncio.Task[None]]" = set()
+
+    async def _sender(self) -> None:
+        while True:
+            await self.websocket.send_text(data_json(await self.queue.get()))
+
+    def post(self, msg: Dict[str, Any]) -> None:  # from the worker thread
+        if not self.closed.is_set():
+            try:
+                self.loop.call_soon_threadsafe(self.queue.put_nowait, msg)
+            except RuntimeError:  # the loop has stopped
+                pass
+
+    async def _answer(self, fn: Callable[..., Dict[str, Any]], msg: Dict[str, Any], failed: str) -> None:
+        try:
+            out = await self.loop.run_in_executor(self.io, fn, msg)
+        except EbcageError as e:
+            out = {"type": failed, "message": str(e)}
+        except Exception as e:  # noqa: BLE001 - the server must go on
+            traceback.print_exc(file=sys.stderr)
+            out = {"type": failed, "message": f"internal error ({type(e).__name__}: {e})"}
+        out["what"] = msg.get("what", out.get("what"))
+        self.queue.put_nowait(out)
+
+    def _request(self, text: str) -> None:
+        """Start what one message asks for: a run on the worker, a save or a load on the I/O thread."""
+        try:
+            msg = json.loads(text)
+            if not isinstance(msg, dict):
+                raise ValueError("not an object")
+        except (ValueError, RecursionError) as e:
+            self.queue.put_nowait({"type": "error", "message": f"not a JSON object: {e}"})
+            return
+        kind = msg.get("type")
+        if kind == "run":
+            rid = msg.get("id")
+            state: Dict[str, Any] = msg["state"] if isinstance(msg.get("state"), dict) else {}
+
+            def reply(m: Dict[str, Any], rid: Any = rid) -> None:
+                self.post(dict(m, id=rid))
+            self.worker.submit(state, reply)
+        elif kind == "save":
+            self.pending.add(asyncio.create_task(
+                self._answer(lambda m: save(self.engine, m, self.base), msg, "save-error")))
+        elif kind == "load":
+            self.pending.add(asyncio.create_task(self._answer(lambda m: load(m, self.base), msg, "load-error")))
+        else:
+            self.queue.put_nowait({"type": "error", "message": f"unknown request type {kind!r}; "
+                                   "expected run, save or load"})
+        self.pending = {t for t in self.pending if not t.done()}
+
+    async def run(self) -> None:
+        """Read requests until the page goes away."""
+        from starlette.websockets import WebSocketDisconnect
+
+        send_task = asyncio.create_task(self._sender())
+        try:
+            while True:
+                self._request(await self.websocket.receive_text())
+        except WebSocketDisconnect:
+            pass
+        finally:
+            self.closed.set()
+            send_task.cancel()
+
+
+def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = None,
                allowed_hosts: Sequence[str] = ("127.0.0.1", "localhost")) -> Any:
     """The studio's Starlette app; ``initial`` is the state the page starts with, ``root`` the
     folder relative save and load paths are taken from (default: the working directory),
@@ -224,7 +300,7 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
     from starlette.middleware.trustedhost import TrustedHostMiddleware
     from starlette.responses import HTMLResponse, Response
     from starlette.routing import Route, WebSocketRoute
-    from starlette.websockets import WebSocket, WebSocketDisconnect
+    from starlette.websockets import WebSocket
 
     initial = dict(initial or {})
     base = Path(root or os.getcwd())
@@ -252,64 +328,7 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
             await websocket.close(code=1008)
             return
         await websocket.accept()
-        loop = asyncio.get_running_loop()
-        queue: "asyncio.Queue[Dict[str, Any]]" = asyncio.Queue()
-        closed = threading.Event()
-
-        async def sender() -> None:
-            while True:
-                await websocket.send_text(data_json(await queue.get()))
-
-        def post(msg: Dict[str, Any]) -> None:  # from the worker thread
-            if not closed.is_set():
-                try:
-                    loop.call_soon_threadsafe(queue.put_nowait, msg)
-                except RuntimeError:  # the loop has stopped
-                    pass
-
-        async def answer(fn: Callable[..., Dict[str, Any]], msg: Dict[str, Any], failed: str) -> None:
-            try:
-                out = await loop.run_in_executor(io, fn, msg)
-            except EbcageError as e:
-                out = {"type": failed, "message": str(e)}
-            except Exception as e:  # noqa: BLE001 - the server must go on
-                traceback.print_exc(file=sys.stderr)
-                out = {"type": failed, "message": f"internal error ({type(e).__name__}: {e})"}
-            out["what"] = msg.get("what", out.get("what"))
-            queue.put_nowait(out)
-
-        send_task = asyncio.create_task(sender())
-        pending = set()
-        try:
-            while True:
-                text = await websocket.receive_text()
-                try:
-                    msg = json.loads(text)
-                    if not isinstance(msg, dict):
-                        raise ValueError("not an object")
-                except (ValueError, RecursionError) as e:
-                    queue.put_nowait({"type": "error", "message": f"not a JSON object: {e}"})
-                    continue
-                kind = msg.get("type")
-                if kind == "run":
-                    rid = msg.get("id")
-                    state: Dict[str, Any] = msg["state"] if isinstance(msg.get("state"), dict) else {}
-                    def reply(m: Dict[str, Any], rid: Any = rid) -> None:
-                        post(dict(m, id=rid))
-                    worker.submit(state, reply)
-                elif kind == "save":
-                    pending.add(asyncio.create_task(answer(lambda m: save(engine, m, base), msg, "save-error")))
-                elif kind == "load":
-                    pending.add(asyncio.create_task(answer(lambda m: load(m, base), msg, "load-error")))
-                else:
-                    queue.put_nowait({"type": "error", "message": f"unknown request type {kind!r}; "
-                                      "expected run, save or load"})
-                pending = {t for t in pending if not t.done()}
-        except WebSocketDisconnect:
-            pass
-        finally:
-            closed.set()
-            send_task.cancel()
+        await _Session(websocket, engine, worker, io, base).run()
 
     @contextlib.asynccontextmanager
     async def lifespan(app: Any) -> Any:
@@ -327,6 +346,10 @@ def create_app(initial: Optional[Dict[str, Any]] = None, root: Optional[Path] = 
     return app
 
 
+#: How the port is named in messages: the API's ``port`` (the command line says ``--port``).
+PORT = "port="
+
+
 def free_socket(port: int = 0) -> socket.socket:
     """A listening TCP socket on 127.0.0.1 (``port`` 0: a free one the system picks)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -335,7 +358,7 @@ def free_socket(port: int = 0) -> socket.socket:
         sock.bind(("127.0.0.1", port))
     except OSError as e:
         sock.close()
-        raise ParameterError(f"--port {port}: cannot listen on 127.0.0.1:{port} ({e.strerror})") from None
+        raise ParameterError(f"{PORT}{port}: cannot listen on 127.0.0.1:{port} ({e.strerror})") from None
     sock.listen(64)
     return sock
 

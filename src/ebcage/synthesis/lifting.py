@@ -18,8 +18,8 @@ from typing import Tuple
 
 import numpy as np
 
-from . import _core
-from .errors import ParameterError
+from .. import _core
+from ..errors import ParameterError
 
 __all__ = ["LiftedSamples", "sound_radius", "lift", "lifted_to_pose", "witness_points"]
 

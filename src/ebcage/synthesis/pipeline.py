@@ -10,22 +10,24 @@ from __future__ import annotations
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Set, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _core
-from ._checks import check_choice, check_int, check_number, check_pose
+from .. import _core
+from .._checks import check_choice, check_int, check_number, check_pose
+from ..errors import ParameterError
+from ..options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate
+from ..persistence import VoidPairs, extract
+from ..results import Cage, Result, refinement_history, symmetric_duplicates_dropped
+from ..scene import Scene
+from ..slices import SliceGraph, alignment_angles, boundary_vertices, free_vertex_poses, rest_cages
+from ..tolerances import COORDINATE_RTOL, DEPTH_EPS_FRACTION
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
-from .errors import ParameterError
+from .filtration import _FACE_ROWS, Filtration, filtration_values, void_pairs
 from .lifting import LiftedSamples, lift, lifted_to_pose, witness_points
-from .options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate
-from .persistence import _FACE_ROWS, Filtration, VoidPairs, extract, filtration_values, void_pairs
-from .results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from .sampling import CollisionSamples, region_draws, sample_collisions, sample_near
-from .scene import Scene
-from .slices import SliceGraph
 
 __all__ = ["CageComplex", "synthesize"]
 
@@ -59,7 +61,7 @@ class CageComplex:
         self.lam, self.nu, self.periodic, self.threads = opts.lam, opts.nu, opts.periodic, opts.threads
         # rounding of depths grows with the coordinates' magnitude, not only the scene's size
         far = float(np.abs(np.concatenate([scene.polygon, *scene.gripper])).max())
-        self.eps = 1e-9 * scene.half_width + 1e-12 * far if opts.eps is None else opts.eps
+        self.eps = DEPTH_EPS_FRACTION * scene.half_width + COORDINATE_RTOL * far if opts.eps is None else opts.eps
         if self.eps >= scene.object_diameter:  # no penetration depth exceeds the part's diameter
             raise ParameterError(f"eps ({self.eps:g}) is too large: at least the largest possible penetration "
                                  f"depth (the part's diameter, {scene.object_diameter:g}); take eps far smaller "
@@ -251,6 +253,7 @@ class CageComplex:
         self.node_poses = lifted_to_pose(self.centroids, self.lam, scene.rho)
         self.node_free = np.zeros(len(node_tets), dtype=bool)
         self.node_free[pick] = scene.collision_free(self.node_poses[pick], self.threads)
+        self._constructed: Set[int] = set()    # nodes whose point _constructed_witnesses built
         self.witnesses = self._find_witnesses(pick[~self.node_free[pick]], node_tets)
         self.timings["centroids"] = time.perf_counter() - t2
         self._node_lookup: Optional[Tuple[np.ndarray, np.ndarray]] = None  # for nodes_at
@@ -304,14 +307,90 @@ class CageComplex:
         t0 = time.perf_counter()
         filt = filtration_values(self.graph, self.complex, self.lifted, gradient, rule, self.threads)
         t1 = time.perf_counter()
+        pairs = self._void_pairs(filt, gradient)
+        t2 = time.perf_counter()
+        return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
+
+    def _void_pairs(self, filt: Filtration, gradient: Tuple[float, float]) -> VoidPairs:
+        """The H2 pairs of a filtration, with the node points' potentials as candidates."""
         a, b = gradient
         # a centroid is a candidate only in a tetrahedron certified to belong to the periodic
         # triangulation: elsewhere its node need not be the pose's true cell
         ok = self.node_free & self.graph.node_certified
         cand = np.where(ok, a * self.centroids[:, 0] + b * self.centroids[:, 1], np.inf)
-        pairs = void_pairs(self.graph, filt, cand)
-        t2 = time.perf_counter()
-        return filt, pairs, {"filtration": t1 - t0, "persistence": t2 - t1}
+        return void_pairs(self.graph, filt, cand)
+
+    def _constructed_witnesses(self, first: SliceGraph, pairs: VoidPairs, filt: Filtration, threshold: float,
+                               most: int = 8, most_angles: int = 12) -> int:
+        """Witnesses for the complex's voids that hold no collision-free node point (the
+        ``most`` most persistent), constructed from the exact free translations: at the slice
+        graph's slab edges and alignment angles within the theta range of the void's lowest
+        tetrahedra (or, if none falls there, at their middles), the vertices of the free polygon
+        inside the tetrahedra's xy extent, pulled in and tested exactly, become the node points
+        of the void's tetrahedra that hold them.  Node points do not depend on the potential, so
+        they stay; returns how many nodes got one.
+        """
+        import shapely
+
+        lacking = np.flatnonzero((pairs.best < 0) & (pairs.persistence > threshold))
+        if not len(lacking):
+            return 0
+        # each node's outermost void (the root it hangs below until its escape level); the
+        # largest voids first: pockets of collision space between the balls are small
+        root = _outermost(pairs)
+        size = np.bincount(root, minlength=len(root))
+        lacking = lacking[root[pairs.node[lacking]] == pairs.node[lacking]]
+        lacking = lacking[np.argsort(-size[pairs.node[lacking]], kind="stable")][:most]
+        value = filt.node_value
+        grid = np.unique(np.concatenate([first.edges[:-1], alignment_angles(self.scene)]))
+        turn, lam_rho = 2.0 * np.pi, self.lam * self.scene.rho
+        node_tets = self.complex.tets[self.graph.node_tet]
+        scale = float(np.max(first.box_hi - first.box_lo))
+        open_ = ~self.node_free & self.graph.node_certified
+        poses, nodes = [np.zeros((0, 3))], [np.zeros(0, np.int64)]
+        for i in lacking:
+            members = np.flatnonzero((root == pairs.node[i]) & open_)
+            members = members[np.argsort(value[members], kind="stable")][:4000]
+            if not len(members):
+                continue
+            corners = self.lifted.points[node_tets[members]]                 # (m, 4, 3), lowest first
+            lo, hi = corners[:, :, 2].min(axis=1) / lam_rho, corners[:, :, 2].max(axis=1) / lam_rho
+            shifted = grid[None, :] + turn * np.ceil((lo[:, None] - grid[None, :]) / turn)
+            inside = shifted <= hi[:, None]                                  # (m, angles)
+            hit = np.flatnonzero(inside.any(axis=0))
+            if len(hit):
+                first_member = np.argmax(inside[:, hit], axis=0)
+                angles = grid[hit[np.argsort(first_member, kind="stable")][:most_angles]]
+            else:
+                angles = np.unique(np.mod(0.5 * (lo + hi), turn)[:most_angles // 3])
+            xy_lo, xy_hi = corners[:, :, :2].min(axis=1), corners[:, :, :2].max(axis=1)
+            for theta in angles:
+                at = inside[:, np.searchsorted(grid, theta)] if len(hit) else np.ones(len(members), bool)
+                region = shapely.box(*xy_lo[at].min(axis=0), *xy_hi[at].max(axis=0))
+                free = shapely.intersection(first.exact_free(float(theta)), region)
+                if free.is_empty:
+                    continue
+                xy, inward = boundary_vertices(free, self.scene.gradient(), False, first.box_lo, first.box_hi)
+                inner = shapely.get_coordinates(shapely.point_on_surface(shapely.get_parts(free)))
+                xy = np.concatenate([xy, inner])
+                inward = np.concatenate([inward, np.zeros_like(inner)])
+                q, _ = free_vertex_poses(xy, inward, float(theta), scale, first._collision_free)
+                where, certified = self.nodes_at(q) if len(q) else (np.zeros(0, np.int64), np.zeros(0, bool))
+                ok = certified & np.isin(where, members)
+                poses.append(q[ok])
+                nodes.append(where[ok])
+        q, where = np.concatenate(poses), np.concatenate(nodes)
+        if not len(q):
+            return 0
+        a, b = self.scene.gradient()
+        order = np.lexsort((a * q[:, 0] + b * q[:, 1], where))        # per node its lowest pose
+        first_row = order[np.unique(where[order], return_index=True)[1]]
+        hit = where[first_row]
+        self.node_poses[hit] = q[first_row]
+        self.centroids[hit] = np.column_stack([q[first_row, :2], lam_rho * np.mod(q[first_row, 2], turn)])
+        self.node_free[hit] = True
+        self._constructed.update(hit.tolist())
+        return int(len(hit))
 
     def node_at(self, pose: ArrayLike) -> Tuple[int, bool]:
         """Dual-graph node whose tetrahedron contains the lifted ``pose``, and whether that
@@ -416,8 +495,8 @@ class CageComplex:
             graph = graph.refined_for(poses, self.options.slice_rounds)
         return graph
 
-    def _sliced(self, cages: List[Cage], idx: np.ndarray, scene: Scene, threshold: float
-                ) -> Tuple[List[Cage], np.ndarray, Dict[str, Any]]:
+    def _sliced(self, cages: List[Cage], idx: np.ndarray, scene: Scene, threshold: float,
+                first: Optional[SliceGraph] = None) -> Tuple[List[Cage], np.ndarray, Dict[str, Any]]:
         """The complex's cages with the slice certificate: each energy raised to the slices'
         bound at its pose, and the best cage of each outermost void of the slices that holds no
         reported cage added (pair index -1).  Sorted by energy, highest first.
@@ -425,16 +504,19 @@ class CageComplex:
         why = SliceGraph.too_large(scene) if self.options.slices else None
         if why:
             return cages, idx, {"slices_skipped": why}
-        first = self.slice_graph(scene)
+        first = self.slice_graph(scene) if first is None else first
         if first is None:
             return cages, idx, {}
         own_poses, own_energy, _ = first.cages(threshold)
         known = np.array([c.pose for c in cages], float).reshape(-1, 3)
         bound = first.lower_bound(known) if len(known) else np.zeros(0)
-        # split the slabs where the best few escapes (of either list) are decided
-        every = np.concatenate([known, own_poses])
-        best = np.concatenate([np.maximum([c.energy for c in cages], bound) if cages else np.zeros(0),
-                               own_energy])
+        raised = np.maximum([c.energy for c in cages], bound) if cages else np.zeros(0)
+        # resting poses of the deepest voids (most useful where they hold no cage yet), on the first graph
+        rest_poses, rest_energy, _ = rest_cages(first, _held(first, np.concatenate([known, own_poses]),
+                                                             np.concatenate([raised, own_energy])), threshold)
+        # split the slabs where the best few escapes (of any list) are decided
+        every = np.concatenate([known, own_poses, rest_poses])
+        best = np.concatenate([raised, own_energy, rest_energy])
         focus = every[np.argsort(-best, kind="stable")[:3]]
         graph = first.refined_for(focus, self.options.slice_rounds) if len(focus) else first
         if graph is not first:
@@ -445,22 +527,49 @@ class CageComplex:
             if u > c.energy:
                 c = replace(c, energy=float(u), certified_by="slices")
             out.append(c)
-        voids = set(graph.voids_of(known).tolist()) if len(known) else set()
+        known_voids = graph.voids_of(known) if len(known) else np.zeros(0, np.int64)
         own_voids = graph.voids_of(own_poses) if len(own_poses) else np.zeros(0, np.int64)
+        # a witness constructed for a void of the complex yields to the slices' own cage of the
+        # same void where that one is at least as good (it was built for voids nothing else found)
+        own_best = _held(graph, own_poses, own_energy, own_voids)
+        keep = [k for k, c in enumerate(out)
+                if c.node not in self._constructed or own_best.get(int(known_voids[k]), -1.0) < c.energy]
+        if len(keep) < len(out):
+            out, known_voids = [out[k] for k in keep], known_voids[keep]
+            idx = np.asarray(idx)[keep]
+        voids = set(known_voids.tolist())
         pair = graph.pairs
         birth_of = dict(zip(pair.node.tolist(), pair.birth.tolist()))
-        added = 0
+        added: Dict[int, int] = {}       # void -> its slice cage's row in out
         for q, u, v in zip(own_poses, own_energy, own_voids):  # highest energy first
             if v < 0 or v in voids:
                 continue
             voids.add(int(v))
+            added[int(v)] = len(out)
             out.append(Cage(pose=np.asarray(q, float), energy=float(u), birth=float(birth_of.get(int(v), np.inf)),
                             death=float(graph.node_value[v]), certified_by="slices", found_by="slices"))
-            added += 1
-        rows = np.concatenate([np.asarray(idx, dtype=int), np.full(added, -1, dtype=int)])
+        # a resting pose replaces a void's slice cage it beats, and joins a void's complex cages it
+        # beats by more than 1 %
+        held = _held(graph, np.array([c.pose for c in out], float).reshape(-1, 3), np.array([c.energy for c in out]),
+                     np.concatenate([known_voids, np.fromiter(added, np.int64, len(added))]))
+        rested = 0
+        for q, u, v in zip(*rest_cages(graph, held, threshold)):
+            cage = Cage(pose=np.asarray(q, float), energy=float(u), birth=float(birth_of.get(int(v), np.inf)),
+                        death=float(graph.node_value[v]), certified_by="slices", found_by="slices")
+            if int(v) in added:
+                out[added[int(v)]] = cage
+            elif u <= 1.01 * held.get(int(v), -1.0):
+                continue      # the complex's cages of this void are nearly as good: no near-duplicate
+            else:
+                added[int(v)] = len(out)
+                out.append(cage)
+            rested += 1
+        added_count = len(added)
+        rows = np.concatenate([np.asarray(idx, dtype=int), np.full(added_count, -1, dtype=int)])
         order = sorted(range(len(out)), key=lambda k: (-out[k].energy, k))
         stats: Dict[str, Any] = {
-            "slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added,
+            "slabs": graph.slabs, "slice_triangles": graph.triangles, "slice_cages_added": added_count,
+            "rest_cages": rested,
             "slice_raised": int(sum(c.certified_by == "slices" for c in out[:len(cages)]))}
         if graph.simplified:   # inner approximations beyond the size limits (sound)
             stats["slices_simplified"] = graph.simplified
@@ -476,14 +585,24 @@ class CageComplex:
         rule = self.options.filtration if rule is None else check_choice(rule, "filtration", FILTRATIONS)
         gradient = scene.gradient()
         filt, pairs, times = self.persistence(gradient, rule)
+        t_ahead = time.perf_counter()
+        # the slices' first graph (waited for here), and with it witnesses constructed for the
+        # complex's voids that hold no free node point
+        first = self.slice_graph(scene) if self.options.slices and not SliceGraph.too_large(scene) else None
+        constructed = self._constructed_witnesses(first, pairs, filt, threshold) if first is not None else 0
+        if constructed:
+            pairs = self._void_pairs(filt, gradient)
         t0 = time.perf_counter()
+        t_ahead = t0 - t_ahead
         idx, energy = extract(pairs, self.centroids, gradient, threshold)
         cages = [Cage(pose=self.node_poses[pairs.best[i]], energy=float(energy[k]),
                       birth=float(pairs.birth[i]), death=float(pairs.death[i]), node=int(pairs.best[i]))
                  for k, i in enumerate(idx)]
         t_slices = time.perf_counter()
-        cages, idx, slice_stats = self._sliced(cages, idx, scene, threshold)
+        cages, idx, slice_stats = self._sliced(cages, idx, scene, threshold, first)
         t_slices = time.perf_counter() - t_slices
+        if first is not None:
+            slice_stats["constructed_witnesses"] = constructed
         # one report per physical grasp: poses a symmetry of the part maps onto each other
         keep = symmetric_duplicates_dropped(cages, scene)
         cages, idx = [cages[k] for k in keep], np.asarray(idx)[keep]
@@ -497,10 +616,11 @@ class CageComplex:
         if "refinement" in self.timings:  # the earlier passes and rounds, rebuilds included
             timings["refinement"] = self.timings["refinement"]
         if self.options.slices:
-            timings["slices"] = t_slices      # what the slices added after the complex (waiting included)
+            timings["slices"] = t_ahead + t_slices      # what the slices added after the complex (waiting included)
             if "slices_ahead" in self.timings:   # the first graph's own seconds, in its thread
                 timings["slices_thread"] = self.timings["slices_ahead"]
-        timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction + t_slices
+        timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction + \
+            t_ahead + t_slices
         stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
                      complete_voids=int(np.count_nonzero(pairs.complete)), **slice_stats)
         params = {"samples": self.samples, "seed": self.seed, "copies": self.copies, "lam": self.lam,
@@ -512,6 +632,33 @@ class CageComplex:
             if self.refinement and scene is self.scene and rule == self.options.filtration else []
         return Result(scene=scene, cages=cages, parameters=params, stats=stats, timings=timings,
                       pairs=pairs, reported_pairs=np.asarray(idx, dtype=int), history=history)
+
+
+def _outermost(pairs: VoidPairs) -> np.ndarray:
+    """Per node of the merge forest, the root of the component it belongs to just before that
+    component joins the outside (its outermost void; a complete void's own root).
+    """
+    parent, merge, level = pairs.parent, pairs.merge_level, pairs.escape_level
+    assert parent is not None and merge is not None  # the core's union-find gives its merge forest
+    n = len(level)
+    at = np.arange(n)
+    while True:
+        up = parent[at]
+        move = (up >= 0) & (up < n) & (merge[at] < level)
+        if not move.any():
+            return at
+        at = np.where(move, up, at)
+
+
+def _held(graph: SliceGraph, poses: np.ndarray, energy: np.ndarray, voids: Optional[np.ndarray] = None
+          ) -> Dict[int, float]:
+    """The best energy reported in each outermost void of the slice graph (its elder node)."""
+    held: Dict[int, float] = {}
+    of = (graph.voids_of(poses) if len(poses) else np.zeros(0, np.int64)) if voids is None else voids
+    for v, u in zip(of.tolist(), np.asarray(energy, float).tolist()):
+        if v >= 0 and u > held.get(v, -1.0):
+            held[v] = u
+    return held
 
 
 def _timed_slices(scene: Scene, slabs: int) -> Tuple[SliceGraph, float]:

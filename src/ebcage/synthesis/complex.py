@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
-from .errors import ParameterError
+from .. import _core
+from ..errors import ParameterError
 from .lifting import LiftedSamples
 
 __all__ = ["WeightedComplex", "DualGraph", "build_complex", "dual_graph"]

@@ -2,9 +2,9 @@
 
 :func:`plan_escape` searches a path from a pose to a pose *beyond the gripper's reach*
 with a sampling-based planner of OMPL (``pip install ebcage[planning]``), by bisection on
-the energy level ``E``: a pose is valid when its clearance (:func:`ebcage.clearance.clearance`,
+the energy level ``E``: a pose is valid when its clearance (:func:`ebcage.escape.clearance.clearance`,
 a lower bound on the part-gripper distance) is at least ``margin`` and ``P(q) <= P(pose) + E``.
-OMPL's motion validator is ebcage's :class:`~ebcage.escape_lattice.SegmentCertifier` (the clearance
+OMPL's motion validator is ebcage's :class:`~ebcage.escape.certificate.SegmentCertifier` (the clearance
 sum rule with bisection, see :mod:`ebcage.escape`), not a discrete check, so every motion
 the planner uses is certified collision-free over its whole length; the returned path is
 certified once more, segment by segment, and rejected if any segment fails.  A start pose
@@ -40,18 +40,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import check_choice, check_instance, check_int, check_number, check_pose, need_extra
-from .errors import ParameterError
-from .escape_lattice import LatticeEscapeSearch, SegmentCertifier, certify_path
-from .scene import Scene
+from .._checks import check_choice, check_instance, check_int, check_number, check_pose, need_extra
+from ..errors import ParameterError
+from ..scene import Scene
+from ..tolerances import PLANNER_MARGIN_DIVISOR, ROADMAP_EDGE_FLOOR
+from .certificate import SegmentCertifier, certify_path
+from .lattice import LatticeEscapeSearch
+from .start import PlannedEscape, SearchStart
 
-__all__ = ["PlannedEscape", "plan_escape", "narrow_gaps", "Gap", "certify_path", "PLANNERS", "SearchStart"]
+__all__ = ["plan_escape", "narrow_gaps", "Gap", "PLANNERS"]
 
 #: OMPL planners :func:`plan_escape` accepts ("auto": PRM with gap sampling, else RRTConnect).
 PLANNERS = ("auto", "RRTConnect", "PRM", "RRTstar", "BITstar")
@@ -79,45 +82,6 @@ class Gap:
     angles: np.ndarray
     offsets: np.ndarray
     span: Tuple[float, float] = (0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class PlannedEscape:
-    """Result of :func:`plan_escape` (fields as in :class:`~ebcage.escape.EscapePath`).
-
-    ``levels`` lists ``(E, found, seconds)`` per planning attempt (``E`` the level above
-    ``P(pose)``); ``method`` names the planner, e.g. ``"ompl(PRM+gaps, level bisection)"``.
-    """
-
-    found: bool
-    upper: Optional[float]
-    path: np.ndarray
-    method: str
-    seconds: float
-    exit_direction: Optional[np.ndarray] = None
-    evaluated: int = 0
-    levels: List[Tuple[float, bool, float]] = field(default_factory=list)
-
-
-class SearchStart:
-    """The checked start of an escape-path search: the pose (collision-free, else a
-    ParameterError naming ``caller``), its certifier, the potential's gradient and value there,
-    and a lattice search of spacing ``spacing`` that says what is beyond the reach.
-    """
-
-    def __init__(self, scene: Scene, q0: np.ndarray, caller: str, spacing: float, cert: SegmentCertifier):
-        if cert.depth(q0[None])[0] > 0:
-            raise ParameterError(f"{caller}: the start pose {q0.tolist()} is in collision")
-        self.q0, self.cert = q0, cert
-        self.grad = scene.gradient()
-        self.p0 = self.grad[0] * q0[0] + self.grad[1] * q0[1]
-        self.search = LatticeEscapeSearch(scene, q0, spacing, spacing / scene.rho, 0.0, cert)
-        self.beyond = bool(self.search.beyond(np.array(q0[0]), np.array(q0[1])))
-
-    def beyond_result(self, t0: float) -> "PlannedEscape":
-        """The answer for a start already beyond the reach: itself, at no energy."""
-        return PlannedEscape(True, 0.0, self.q0[None].copy(), "start is beyond reach", time.perf_counter() - t0,
-                             self.search.exit_direction(self.q0[0], self.q0[1]))
 
 
 def _ompl() -> Tuple[Any, Any, Any]:
@@ -387,7 +351,7 @@ def _roadmap_path(ob: Any, si: Any, planner: Any, problem: _Problem, start: np.n
         if not rows:
             continue
         u, v = np.array(rows).T
-        length = problem.cert.length(q[u], _unwrapped(q[u], q[v])) + 1e-12
+        length = problem.cert.length(q[u], _unwrapped(q[u], q[v])) + ROADMAP_EDGE_FLOOR
         graph = coo_matrix((length, (u, v)), shape=(n, n)).tocsr()
         first, goal = int(data.getStartIndex(0)), int(data.getGoalIndex(0))
         _, pred = dijkstra(graph, directed=False, indices=first, return_predecessors=True)
@@ -486,7 +450,8 @@ def plan_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 20.
     seed = check_int(seed, "seed", 0)
     threads = check_int(threads, "threads", 0)
     tolerance = check_number(tolerance, "tolerance", positive=True, maximum=1.0)
-    margin = scene.object_diameter / 1000.0 if margin is None else check_number(margin, "margin", positive=True)
+    margin = scene.object_diameter / PLANNER_MARGIN_DIVISOR if margin is None else \
+        check_number(margin, "margin", positive=True)
     _, _, ou = _ompl()
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(seed + 1)  # (OMPL refuses 0; honoured only before its first draw in the process)

@@ -33,13 +33,14 @@ from typing import List, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import check_instance, check_int, check_number, check_pose
-from .escape_lattice import SegmentCertifier, certify_path
-from .escape_planner import PlannedEscape, SearchStart
-from .scene import Scene
-from .slices import FreeSliceGraph, alignment_angles
+from .._checks import check_instance, check_int, check_number, check_pose
+from ..scene import Scene
+from ..slices import FreeSliceGraph, alignment_angles, part_thickness
+from ..tolerances import ENERGY_RTOL, SLAB_EDGE_SNAP, SLICE_ROUTE_CLEARANCE_DIVISOR, TINY_POSITIVE
+from .certificate import SegmentCertifier, certify_path
+from .start import PlannedEscape, SearchStart
 
-__all__ = ["slice_escape", "slab_edges"]
+__all__ = ["slice_escape", "slab_edges", "gate_edges"]
 
 #: Equal slabs of the first route, the most zero-width slabs at alignment angles, the most slabs
 #: the rounds may reach, and how often every slab is halved when there is no route.
@@ -50,24 +51,67 @@ MAX_HALVINGS = 2
 #: The rounds stop after STALL_ROUNDS of them without lowering the bound by a fraction STALL, or
 #: SAME_ROUNDS whose route reaches the same level (its highest point is where no slab is).
 STALL, STALL_ROUNDS, SAME_ROUNDS = 1e-3, 16, 4
+#: A gate the part barely fits (say 1 % of its thickness t wider than it) is passed only over
+#: slabs across which its far end (at the reach rho) moves less than the slack: fine slabs of
+#: GATE_FINE t / rho, GATE_HALF t / rho either side of the gate's critical angle (where the
+#: part's extent across the gate changes by less than t), at a clearance of at most
+#: GATE_CLEARANCE t; at most GATE_ZONES such zones.
+GATE_FINE, GATE_HALF, GATE_CLEARANCE, GATE_ZONES = 0.005, 1.25, 0.001, 4
 
 
-def slab_edges(slabs: int, zero: ArrayLike) -> np.ndarray:
-    """Edges of ``slabs`` equal slabs of [0, 2 pi] with a slab of zero width at each of ``zero``."""
-    edges = np.linspace(0.0, 2.0 * math.pi, slabs + 1)
+def slab_edges(slabs: "int | np.ndarray", zero: ArrayLike) -> np.ndarray:
+    """Edges of ``slabs`` equal slabs of [0, 2 pi] (or the given increasing edges) with a slab of
+    zero width at each of ``zero``.
+    """
+    edges = np.linspace(0.0, 2.0 * math.pi, slabs + 1) if np.ndim(slabs) == 0 else np.asarray(slabs, float)
     z = np.mod(np.asarray(zero, float), 2.0 * math.pi)
-    z[z >= 2.0 * math.pi - 1e-12] = 0.0
-    near = np.abs(z[:, None] - edges[None, :]) <= 1e-12
+    z[z >= 2.0 * math.pi - SLAB_EDGE_SNAP] = 0.0
+    near = np.abs(z[:, None] - edges[None, :]) <= SLAB_EDGE_SNAP
     z = np.where(near.any(axis=1), edges[np.argmax(near, axis=1)], z)   # onto an equal slab's edge
     z = np.unique(z)
     out = np.sort(np.concatenate([edges, z, z[~np.isin(z, edges)]]))
     return out
 
 
+def gate_edges(scene: Scene, edges: np.ndarray, centres: ArrayLike, zero: ArrayLike) -> np.ndarray:
+    """``edges`` with fine slabs (:data:`GATE_FINE`) over :data:`GATE_HALF` either side of each
+    of ``centres``, and slabs of zero width at ``centres`` and ``zero``: where a gate the part
+    barely fits opens.
+    """
+    fine, half = _gate_scale(scene)
+    c = np.mod(np.asarray(centres, float), 2.0 * math.pi)
+    zones = [np.mod(a + np.arange(-half, half + 0.5 * fine, fine), 2.0 * math.pi) for a in c]
+    inner = np.unique(np.concatenate([np.asarray(edges, float)[1:-1]] + zones))
+    inner = inner[(inner > SLAB_EDGE_SNAP) & (inner < 2.0 * math.pi - SLAB_EDGE_SNAP)]
+    return slab_edges(np.concatenate([[0.0], inner, [2.0 * math.pi]]), np.concatenate([c, np.asarray(zero, float)]))
+
+
+def _gate_scale(scene: Scene) -> Tuple[float, float]:
+    """The gate zones' slab width and half width (radians)."""
+    turn = part_thickness(scene) / max(float(scene.rho), TINY_POSITIVE)
+    return GATE_FINE * turn, min(GATE_HALF * turn, 0.25)
+
+
+def gate_centres(scene: Scene, focus: ArrayLike) -> np.ndarray:
+    """The critical angles to refine: per ``focus`` angle (where the lower bound's escape is
+    decided), the nearest alignment angle within two zones' half width, else the angle itself;
+    at most :data:`GATE_ZONES`.
+    """
+    aligned = alignment_angles(scene, ALIGNMENTS)
+    _, half = _gate_scale(scene)
+    out: List[float] = []
+    for f in np.mod(np.atleast_1d(np.asarray(focus, float)), 2.0 * math.pi):
+        d = np.abs((aligned - f + math.pi) % (2.0 * math.pi) - math.pi) if len(aligned) else np.zeros(0)
+        c = float(aligned[np.argmin(d)]) if len(d) and d.min() <= 2.0 * half else float(f)
+        if all(abs((c - o + math.pi) % (2.0 * math.pi) - math.pi) > half for o in out):
+            out.append(c)
+    return np.asarray(out[:GATE_ZONES])
+
+
 def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10.0, *, slabs: int = DEFAULT_SLABS,
                  rounds: int = 64, clearance: Optional[float] = None, threads: int = 0,
-                 good_enough: Optional[float] = None, certifier: Optional[SegmentCertifier] = None
-                 ) -> PlannedEscape:
+                 good_enough: Optional[float] = None, certifier: Optional[SegmentCertifier] = None,
+                 focus: Optional[ArrayLike] = None) -> PlannedEscape:
     """Certified escape path along the free slices (see the module docstring).
 
     Parameters
@@ -90,6 +134,13 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
         Stop once the upper bound is at most this.
     certifier : SegmentCertifier, optional
         Share a certifier (and its evaluation count) with a caller.
+    focus : array_like, optional
+        Angles where the pose's escape is decided (for example the lower bound's decisive
+        slabs, as :func:`ebcage.analyze` gives them).  With them, when the first graph has no
+        route or none ``good_enough``, a graph with fine zones at the gates' critical angles
+        nearest them (:func:`gate_edges`, :func:`gate_centres`), at a clearance of at most
+        ``GATE_CLEARANCE`` times the part's thickness, is tried once: how a part passes a gate
+        it barely fits.  If it has no route either, the search ends.
 
     Returns
     -------
@@ -109,8 +160,8 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
     slabs = check_int(slabs, "slabs", 8, 20_000)
     rounds = check_int(rounds, "rounds", 0, 256)
     threads = check_int(threads, "threads", 0)
-    delta = scene.object_diameter / 4000.0 if clearance is None else check_number(clearance, "clearance",
-                                                                                positive=True)
+    delta = scene.object_diameter / SLICE_ROUTE_CLEARANCE_DIVISOR if clearance is None else \
+        check_number(clearance, "clearance", positive=True)
     st = SearchStart(scene, q0, "slice_escape", delta, certifier or SegmentCertifier(scene, threads))
     if st.beyond:
         return st.beyond_result(t0)
@@ -125,6 +176,7 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
     best: Optional[np.ndarray] = None
     upper, used = math.inf, graph.slabs
     levels: List[Tuple[float, bool, float]] = []
+    gated = False                   # whether the gates' fine zones were added
     stalled = same = halvings = 0   # rounds since the bound fell by STALL; at one level; without a route
     last = math.nan
     for r in range(rounds + 1):
@@ -139,7 +191,7 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
             u = max(0.0, float(np.max(grad[0] * path[:, 0] + grad[1] * path[:, 1]) - p0))
             ok = u < upper and bool(certify_path(cert, path, 0.25 * delta).all())   # only a better one counts
             levels.append((u, ok, time.perf_counter() - t_round))
-            same = same + 1 if abs(u - last) <= 1e-12 * max(1.0, abs(u)) else 0
+            same = same + 1 if abs(u - last) <= ENERGY_RTOL * max(1.0, abs(u)) else 0
             last = u
             if ok:
                 stalled = 0 if u < (1.0 - STALL) * upper else stalled + 1
@@ -151,6 +203,17 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
         if r == rounds or stalled >= STALL_ROUNDS or same >= SAME_ROUNDS or halvings > MAX_HALVINGS or \
                 left <= 2.0 * (time.perf_counter() - t_round) or (good_enough is not None and upper <= good_enough):
             break
+        if gated and route is None:
+            break                       # not even through the gates' fine zones
+        if focus is not None and r == 0 and (best is None or good_enough is not None):
+            # no route, or none good enough: once, fine zones at the gates' critical angles
+            delta = min(delta, GATE_CLEARANCE * part_thickness(scene))
+            centres = gate_centres(scene, focus)
+            if len(centres):
+                graph = FreeSliceGraph(scene, gate_edges(scene, graph.edges, centres, zero), delta)
+                stalled = same = halvings = 0
+                gated = True
+                continue
         if parts == 4:   # and their neighbours, through which the route turns to them
             decisive = np.unique(np.concatenate([decisive - 1, decisive, decisive + 1]) % graph.slabs)
         decisive = decisive[np.diff(graph.edges)[decisive] > 0]

@@ -42,22 +42,23 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import check_choice, check_instance, check_int, check_number, check_pose
-from .errors import ParameterError
-from .escape_lattice import (
+from .._checks import check_choice, check_instance, check_int, check_number, check_pose
+from ..errors import ParameterError
+from ..scene import Scene
+from ..slices import FreeSliceGraph
+from ..tolerances import CEIL_SLACK, ENERGY_RTOL
+from .certificate import SegmentCertifier
+from .lattice import (
     MAX_LATTICE,
     MAX_REFINED_LATTICE,
     Lattice,
     LatticeEscapeSearch,
     LevelQueue,
-    SegmentCertifier,
     lattice_angles,
     lattice_resolution,
 )
-from .escape_planner import plan_escape
-from .escape_slices import slice_escape
-from .scene import Scene
-from .slices import FreeSliceGraph
+from .planner import plan_escape
+from .slice_route import slice_escape
 
 # the lattice search's pieces are part of this room's interface
 #: The searches :func:`escape_path` can run (its ``planner``).
@@ -125,11 +126,12 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
                 time_limit: Optional[float] = 60.0, resolution: Union[None, float, Sequence[float]] = None,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
                 angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
-                lower: Optional[float] = None, iterations: Optional[int] = None) -> EscapePath:
+                lower: Optional[float] = None, iterations: Optional[int] = None,
+                focus: Optional[ArrayLike] = None) -> EscapePath:
     """Certified escape path of least maximal potential: along the free slices, then on
     lattices of poses, then planned.
 
-    First takes the route along the free slices (:func:`ebcage.escape_slices.slice_escape`,
+    First takes the route along the free slices (:func:`ebcage.escape.slice_route.slice_escape`,
     exact Minkowski sums; refined where its highest potential is reached) in up to half the
     time limit; if it is ``good_enough`` (or found, without ``good_enough``) it is returned.
     Otherwise runs :class:`LatticeEscapeSearch` on a lattice with axes at each of ``angles`` (default
@@ -138,7 +140,7 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
     ``good_enough``, on lattices of half the spacing (``refinements`` times, as long as the
     lattice fits in memory), so that exits narrower than the first spacing are found.
     Then, if no lattice path is ``good_enough`` (or none was found), an OMPL planner searches
-    in the time left (:func:`ebcage.escape_planner.plan_escape`).  The path of lowest maximal
+    in the time left (:func:`ebcage.escape.planner.plan_escape`).  The path of lowest maximal
     potential is returned; each of its segments is certified free (see the module docstring).
 
     Parameters
@@ -175,7 +177,11 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
         A certified lower bound on u* at ``pose``: the planner's level bisection starts there.
     iterations : int, optional
         The OMPL planner's count budget (roadmap milestones per level, see
-        :func:`~ebcage.escape_planner.plan_escape`); needed without ``time_limit``.
+        :func:`~ebcage.escape.planner.plan_escape`); needed without ``time_limit``.
+    focus : array_like, optional
+        Angles where the pose's escape is decided (the lower bound's decisive slabs): the
+        slices' route refines the gates nearest them when its first graph has no route or
+        none ``good_enough`` (:func:`~ebcage.escape.slice_route.slice_escape`).
 
     Returns
     -------
@@ -223,11 +229,11 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
     angles = lattice_angles(scene) if angles is None else [float(a) for a in angles]
     deadline = t_start + time_limit
     best = EscapePath(upper=None, path=q0.reshape(1, 3).copy(), found=False, expanded=0, seconds=0.0,
-                      resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - 1e-9)))))
+                      resolution=(h, 2.0 * math.pi / max(8, int(math.ceil(2.0 * math.pi / dth - CEIL_SLACK)))))
     if planner in ("auto", "deterministic", "slices") and FreeSliceGraph.too_large(scene) is None:
         budget = time_limit if planner == "slices" else 0.5 * time_limit
         routed = slice_escape(scene, q0, None if math.isinf(budget) else budget, threads=threads,
-                              good_enough=good_enough, certifier=cert)
+                              good_enough=good_enough, certifier=cert, focus=focus)
         if routed.found:
             best = replace(best, upper=routed.upper, path=routed.path, found=True, method=routed.method,
                            exit_direction=routed.exit_direction)
@@ -258,7 +264,7 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
             exhausted &= done
             if path is not None:
                 upper = max(0.0, float(np.max(search.a * path[:, 0] + search.b * path[:, 1]) - search.p0))
-                if not best.found or best.upper is None or upper < best.upper - 1e-12 * max(1.0, abs(upper)):
+                if not best.found or best.upper is None or upper < best.upper - ENERGY_RTOL * max(1.0, abs(upper)):
                     best = replace(best, upper=upper, path=path, found=True,
                                    exit_direction=search.exit_direction(path[-1, 0], path[-1, 1]),
                                    resolution=(search.lattice.h, search.lattice.dth),

@@ -17,9 +17,10 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ._checks import check_choice, check_int
-from .options import MAX_SAMPLES, REGIONS
-from .scene import Scene
+from .._checks import check_choice, check_int
+from ..options import MAX_SAMPLES, REGIONS
+from ..scene import Scene
+from ..tolerances import TINY_POSITIVE
 
 __all__ = ["CollisionSamples", "REGIONS", "sample_poses", "sample_collisions", "reach_region", "region_draws",
            "sample_near"]
@@ -136,7 +137,7 @@ def _draw(scene: Scene, samples: int, seed: int, region: str) -> Tuple[np.ndarra
     else:
         shape, fraction, box = _reach(scene)
         x0, y0, x1, y1 = _workspace(scene)
-        rate = fraction * (x1 - x0) * (y1 - y0) / max((box[2] - box[0]) * (box[3] - box[1]), 1e-300)
+        rate = fraction * (x1 - x0) * (y1 - y0) / max((box[2] - box[0]) * (box[3] - box[1]), TINY_POSITIVE)
     out, have = [], 0
     while have < n:
         m = int(np.ceil((n - have) / max(rate, 1e-3) * 1.05)) + 64

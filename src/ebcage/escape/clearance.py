@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from . import _core
-from .geometry import convex_hull, pack_pieces
-from .scene import Scene
+from .. import _core
+from ..geometry import convex_hull, pack_pieces
+from ..scene import Scene
 
 __all__ = ["clearance", "translation_is_free"]
 
