@@ -35,7 +35,7 @@ from .errors import ParameterError, SceneError
 
 __all__ = ["write_text_atomic", "write_bytes_atomic", "read_json", "json_text", "check_output_path", "check_input_file",
            "MAX_INPUT_BYTES", "tracking_inputs", "note_input", "inputs_read", "safe_name", "confined", "is_file",
-           "exists"]
+           "exists", "is_dir", "lookup_error"]
 
 PathLike = Union[str, Path]
 _TEMP_MARK = ".ebcage-tmp-"
@@ -71,6 +71,38 @@ def exists(path: Any) -> bool:
     """
     try:
         return Path(path).exists()
+    except (OSError, ValueError):
+        return False
+
+
+def lookup_error(path: Any) -> Optional[str]:
+    """Why the system cannot look ``path`` up (``"File name too long"``, a NUL byte, ...), or None
+    when it can (whether or not anything is there): a name to refuse before any work is done.
+
+    Examples
+    --------
+    >>> lookup_error("a" * 5000), lookup_error("no-such-file.json")
+    ('File name too long', None)
+    """
+    try:
+        os.lstat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except ValueError:
+        return "a NUL byte in the name"
+    except OSError as e:
+        return e.strerror or str(e)
+    except TypeError:
+        return None  # not a path at all: the caller's own check names it
+    return None
+
+
+def is_dir(path: Any) -> bool:
+    """Whether ``path`` names an existing folder; False for a name the system cannot look up, as
+    :func:`is_file`.
+    """
+    try:
+        return Path(path).is_dir()
     except (OSError, ValueError):
         return False
 
@@ -258,8 +290,11 @@ def check_output_path(path: PathLike, what: str = "output", inputs: Iterable[Pat
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise ParameterError(f"{what}: {str(p)!r} has an unsupported format {p.suffix or '(none)'!r}; "
                              f"use one of {', '.join(suffixes)}")
+    why = lookup_error(p)
+    if why is not None:
+        raise ParameterError(f"{what}: cannot write {str(p)!r}: {why}")
     target = Path(os.path.realpath(p))
-    if target.exists():
+    if exists(target):
         st = target.stat()
         if stat.S_ISDIR(st.st_mode):
             raise ParameterError(f"{what}: {str(p)!r} is a directory, not a file")

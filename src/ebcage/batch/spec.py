@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .._checks import check_choice, check_int, check_keys, check_number, need_extra
-from .._files import check_input_file, note_input, read_json
+from .._files import check_input_file, exists, note_input, read_json
 from ..errors import EbcageError, ParameterError, SceneError
 from ..options import ComplexOptions
 
@@ -333,7 +333,7 @@ class BatchSpec:
             if not is_file_ref(e):
                 out.append(e)
                 continue
-            path_part, sep, params = e.partition(":") if not Path(e).exists() else (e, "", "")
+            path_part, sep, params = e.partition(":") if not exists(e) else (e, "", "")
             if any(c in path_part for c in _GLOB_CHARS):
                 pattern = path_part if Path(path_part).is_absolute() else str(self.base_dir / path_part)
                 matches = sorted(glob.glob(pattern, recursive=True))
@@ -341,7 +341,7 @@ class BatchSpec:
                     raise ParameterError(f"{key}[{i}]: no file matches {path_part!r}")
                 out += [self._relative(m) + (sep + params) for m in matches]
             else:
-                if not (self.base_dir / path_part).exists():
+                if not exists(self.base_dir / path_part):
                     raise ParameterError(f"{key}[{i}]: no file {path_part!r} (relative to {str(self.base_dir)!r})")
                 out.append(e)
         return out
@@ -357,7 +357,7 @@ class BatchSpec:
         out: Dict[str, Optional[str]] = {}
         for e in entries:
             if e is not None and is_file_ref(e):
-                path = e if (self.base_dir / e).exists() else e.split(":", 1)[0]
+                path = e if exists(self.base_dir / e) else e.split(":", 1)[0]
                 if path not in self._digests:  # each file read once per expansion
                     self._digests[path] = _digest(self.base_dir / path, "batch entry")
                 out[path] = self._digests[path]

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Union
 
 from .._checks import need_extra
-from .._files import read_json, write_bytes_atomic, write_text_atomic
+from .._files import is_file, lookup_error, read_json, write_bytes_atomic, write_text_atomic
 from .._version import __version__
 from ..errors import ParameterError
 
@@ -134,6 +134,9 @@ class Store:
     def __init__(self, root: Union[str, Path], grid: Optional[Dict[str, List[Any]]] = None) -> None:
         self.pa, self.pq, self.pd = pyarrow_modules()
         self.root = Path(root)
+        why = lookup_error(self.root)
+        if why is not None:
+            raise ParameterError(f"{RESULTS_FOLDER}cannot write {str(self.root)!r}: {why}")
         if self.root.exists() and not self.root.is_dir():
             raise ParameterError(f"{RESULTS_FOLDER}{str(self.root)!r} is a file, not a folder")
         if self.root.is_dir() and any(self.root.iterdir()) and not (self.root / "batch.json").exists():
@@ -309,7 +312,7 @@ def folder_files(results_dir: Union[str, Path]) -> List[Path]:
 
 def _check_root(results_dir: Union[str, Path]) -> Path:
     root = Path(results_dir)
-    if not (root / "batch.json").exists():
+    if not is_file(root / "batch.json"):
         raise ParameterError(f"{str(root)!r} is not a batch results folder (no batch.json)")
     return root
 

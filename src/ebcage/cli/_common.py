@@ -11,7 +11,7 @@ import types
 from pathlib import Path
 from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
-from .._files import check_output_path, exists, is_file, json_text, note_input
+from .._files import check_output_path, exists, is_dir, is_file, json_text, lookup_error, note_input
 from ..errors import EbcageError, ParameterError, SceneError
 from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
@@ -228,7 +228,7 @@ def input_files(args: argparse.Namespace) -> List[str]:
                 out += _referenced(v)
     for key in ("summary", "result"):  # a batch results folder that is only read: its tables and results
         folder = getattr(args, key, None)
-        if isinstance(folder, str) and Path(folder).is_dir():
+        if isinstance(folder, str) and is_dir(folder):
             from ..batch.store import folder_files
             for f in folder_files(folder):
                 out.append(str(f))
@@ -275,13 +275,15 @@ def check_outputs(args: argparse.Namespace, command: types.ModuleType) -> None:
         if value is None or key in folders:
             continue
         check_output_path(value, "--" + key.replace("_", "-"), inputs=inputs, suffixes=suffixes)
-    if not _OUTPUT_CHECK:
-        _OUTPUT_CHECK.append(lambda: check_outputs(args, command))
+    _OUTPUT_CHECK[:] = [lambda: check_outputs(args, command)]  # this run's (main may run again in one process)
     for key in folders:
         value = getattr(args, key, None)
         if value == "":
             raise ParameterError(f"--{key.replace('_', '-')}: empty folder name")
-        if value and Path(value).exists() and not Path(value).is_dir():
+        why = lookup_error(value) if value else None
+        if why is not None:
+            raise ParameterError(f"--{key.replace('_', '-')}: cannot write {value!r}: {why}")
+        if value and exists(value) and not is_dir(value):
             raise ParameterError(f"--{key.replace('_', '-')}: {value!r} is a file, not a folder")
 
 

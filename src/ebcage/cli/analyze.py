@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Sequence, Tuple
 
 from .._checks import numbers_text
+from .._files import is_file
 from ..analysis import analyze
 from ..errors import ParameterError
 from ..results import Result
@@ -51,7 +52,7 @@ def scene_and_pose(args: argparse.Namespace) -> Tuple[Scene, Sequence[float]]:
         return scene_from_args(args), args.pose
     if args.pose is not None:
         raise ParameterError("give either --pose or --cage, not both")
-    if not args.scene or not Path(args.scene).is_file():
+    if not args.scene or not is_file(args.scene):
         raise ParameterError("--cage K needs a result file (written by 'ebcage synth --out')")
     result = Result.from_json(args.scene)
     if args.cage > len(result.cages):

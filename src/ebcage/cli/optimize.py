@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List
 
+from .._files import is_file
 from ..errors import ParameterError
 from ..optimize.robustness import DEFAULT_SIGMA
 from ..optimize.space import parse_ranges
@@ -53,7 +54,7 @@ def _load_module(spec: str) -> None:
     """Import a Python module (a name, or a .py file) that registers parametric grippers."""
     if spec.endswith(".py"):
         path = Path(spec)
-        if not path.is_file():
+        if not is_file(path):
             raise ParameterError(f"--register {spec}: no such file")
         mod_spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(mod_spec)  # type: ignore[arg-type]

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .._files import check_output_path
+from .._files import check_output_path, exists, is_dir
 from ..errors import ParameterError
 from ._common import nonneg_int, positive_int
 
@@ -61,13 +61,13 @@ def _rerun_printer(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     """Handler of ``ebcage report``; returns the exit code."""
     src, out = Path(args.result), Path(args.out)
-    if not src.exists():
+    if not exists(src):
         raise ParameterError(f"no result file or batch folder {str(src)!r}")
     _check_output(out, [args.result, args.scene, args.simulation])
     if not (args.time_limit > 0):
         raise ParameterError(f"--time-limit must be positive, got {args.time_limit}")
     command = ["ebcage", *sys.argv[1:]] if sys.argv and "ebcage" in Path(sys.argv[0]).name else None
-    if src.is_dir():
+    if is_dir(src):
         from ..report.batch import batch_report
         written = batch_report(src, out, job_reports=args.job_reports, command=command)
         print(f"wrote {out}" + (f" and {len(written) - 1} job report(s)" if len(written) > 1 else ""))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._files import write_text_atomic
+from .._files import is_file, write_text_atomic
 from ..errors import ParameterError
 from ..optimize.robustness import DEFAULT_SIGMA, simulate_pushes, success_probability
 from ..synthesis.pipeline import CageComplex
@@ -39,7 +39,7 @@ def _numbers(text: str, count: int, what: str) -> np.ndarray:
 def _read_poses(path: str) -> np.ndarray:
     """Poses from a .npy file or a comma-separated text file (one x, y, theta row per pose)."""
     p = Path(path)
-    if not p.is_file():
+    if not is_file(p):
         raise ParameterError(f"--poses-file: no such file {path!r}")
     try:
         q = np.load(p) if p.suffix == ".npy" else np.loadtxt(p, delimiter=",", ndmin=2)
@@ -86,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--sigma must be non-negative, got {args.sigma}")
     if args.simulate and scene.potential.kind != "push":
         raise ParameterError("--simulate compares with pushing trials: the scene needs a push potential")
+    initial = _read_poses(args.poses_file) if args.poses_file else None  # before any work
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.poses} noisy poses, {args.samples} samples", file=sys.stderr)
     cc = CageComplex(scene, complex_options(args), progress=progress_printer(args.quiet))
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         nominal = _numbers(args.pose, 3, "--pose")
     g = success_probability(scene, nominal, sigma, args.threshold, args.poses, args.seed, cage_complex=cc,
-                            initial_poses=_read_poses(args.poses_file) if args.poses_file else None,
+                            initial_poses=initial,
                             reach=not args.no_reach, backoff=args.backoff)
     print(g.summary())
     out = g.to_dict()

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Tuple, Union, overload
 
 from .._checks import check_choice, check_int, check_keys, check_number_text, split_key_values
-from .._files import check_input_file, is_file, note_input
+from .._files import check_input_file, exists, is_file, note_input
 from ..errors import ParameterError, SceneError
 
 __all__ = ["MESH_SUFFIXES", "OUTLINE_SUFFIXES", "URDF_SUFFIXES", "FILE_SUFFIXES", "split_file_spec",
@@ -79,7 +79,7 @@ def resolve_path(path: Union[str, Path], base_dir: Optional[Union[str, Path]], w
     p = Path(path).expanduser()
     if not p.is_absolute() and base_dir is not None:
         p = Path(base_dir) / p
-    if not p.exists():
+    if not exists(p):
         raise SceneError(f"{what}: no such file {str(p)!r}")
     check_input_file(p, f"{what} file")
     note_input(p)

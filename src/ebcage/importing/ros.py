@@ -41,7 +41,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import need_extra
-from .._files import check_input_file, note_input
+from .._files import check_input_file, is_dir, is_file, note_input
 from ..errors import EbcageError, SceneError
 
 __all__ = ["PACKAGE_PATH_ENV", "PackageFinder", "parse_xacro_args", "read_robot",
@@ -81,7 +81,7 @@ def _package_name(folder: Path) -> Optional[str]:
 
 
 def _is_package(folder: Path, name: str) -> bool:
-    return folder.is_dir() and (folder.name == name or _package_name(folder) == name)
+    return is_dir(folder) and (folder.name == name or _package_name(folder) == name)
 
 
 def _search_tree(top: Path, name: str) -> Optional[Path]:
@@ -95,7 +95,7 @@ def _search_tree(top: Path, name: str) -> Optional[Path]:
                 return None
             if _is_package(d, name):
                 return d
-            if (d / "package.xml").is_file() and d != top:
+            if is_file(d / "package.xml") and d != top:
                 continue  # ROS does not look inside another package
             try:
                 nxt += sorted(c for c in d.iterdir() if c.is_dir() and not c.name.startswith("."))
@@ -155,10 +155,10 @@ class PackageFinder:
             for d in dirs:
                 hit: Optional[Path] = None
                 if how == "share":
-                    hit = d / "share" / name if (d / "share" / name).is_dir() else None
+                    hit = d / "share" / name if is_dir(d / "share" / name) else None
                 elif how == "above":
                     hit = d if _is_package(d, name) else (d / name if _is_package(d / name, name) else None)
-                elif d.is_dir():
+                elif is_dir(d):
                     hit = _search_tree(d, name)
                 if hit is not None:
                     self.found[name] = (hit, label)
@@ -186,11 +186,11 @@ class PackageFinder:
                 root = self.find(name)
             except SceneError:
                 legacy = self.source.parent / rest  # package://pkg/meshes/x.stl beside the URDF
-                if rest and legacy.is_file():
+                if rest and is_file(legacy):
                     return legacy
                 raise
             p = root / rest
-            if not p.is_file():
+            if not is_file(p):
                 raise SceneError(f"{self.what}: link {link!r} refers to a missing mesh {uri!r}: package {name!r} is "
                                  f"{root} (from {self.found[name][1]}), which has no {rest!r}")
             return p
@@ -199,7 +199,7 @@ class PackageFinder:
         p = Path(text).expanduser()
         if not p.is_absolute():
             p = self.source.parent / p
-        if not p.is_file():
+        if not is_file(p):
             raise SceneError(f"{self.what}: link {link!r} refers to a missing mesh {uri!r} (looked for {p})")
         return p
 
@@ -319,7 +319,7 @@ def read_robot(path: Path, what: str, finder: PackageFinder, xacro_args: Optiona
     yourdfpy = need_extra("yourdfpy", "urdf", "reading URDF files")
     from lxml import etree
     files = [path]
-    if not path.is_file():
+    if not is_file(path):
         raise SceneError(f"{what}: no such file {str(path)!r}")
     if path.stat().st_size > _MAX_XML_BYTES:
         raise SceneError(f"{what}: {path.name!r} is {path.stat().st_size / 2**20:.0f} MB, too large for a "

@@ -37,7 +37,7 @@ def names() -> List[str]:
 def load(name: str) -> Scene:
     """A built-in scene by name (see :func:`names`)."""
     path = resources.files("ebcage") / "data" / "scenes" / f"{name}.json"
-    if not path.is_file():
+    if name not in names() or not path.is_file():  # a name checked first: a long one is no look-up
         raise SceneError(f"no built-in scene {name!r}; choose one of: {', '.join(names())}")
     return Scene.from_dict(json.loads(path.read_text()))
 

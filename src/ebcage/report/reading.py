@@ -27,7 +27,7 @@ from typing import Any, Dict, List, Optional, Union
 
 import numpy as np
 
-from .._files import located_sources, read_json
+from .._files import exists, located_sources, read_json
 from .._version import __version__
 from ..errors import SceneError, SoundnessError
 from ..options import ComplexOptions
@@ -64,7 +64,7 @@ def load_scene_spec(spec: Union[str, Path]) -> Scene:
     """A scene file, or the name of a built-in scene."""
     from ..library import scenes
     p = Path(spec)
-    if p.exists() or str(spec).endswith(".json"):
+    if exists(p) or str(spec).endswith(".json"):
         return Scene.from_json(p)
     if str(spec) in scenes.names():
         return scenes.load(str(spec))
@@ -140,7 +140,7 @@ def result_from_doc(doc: Any, name: str, scene: Union[None, str, Path, Scene] = 
     elif scene is not None:
         given = load_scene_spec(scene)
         sp = Path(scene)
-        if sp.exists():
+        if exists(sp):
             inputs[f"scene file {sp.name} sha256"] = file_hash(sp)
     else:
         given = None

@@ -45,7 +45,15 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Set
 from urllib.parse import urlparse
 
-from .._files import check_input_file, check_output_path, json_text, write_bytes_atomic, write_text_atomic
+from .._files import (
+    check_input_file,
+    check_output_path,
+    exists,
+    is_file,
+    json_text,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from .._version import __version__
 from ..errors import EbcageError, ParameterError
 from ..importing._options import split_file_spec
@@ -144,7 +152,7 @@ def _inputs(state: Dict[str, Any]) -> List[str]:
         if isinstance(v, str) and v:
             ref = split_file_spec(v)
             path = ref[0] if ref else v
-            if Path(path).is_file():
+            if is_file(path):
                 out.append(path)
     return out
 
@@ -203,11 +211,11 @@ def load(msg: Dict[str, Any], root: Path) -> Dict[str, Any]:
     if kind != "scene":
         check_input_file(p, f"{kind} file")
         return {"type": "loaded", "as": kind, "state": {"object" if kind == "part" else "gripper": full}}
-    if text in scenes.names() and not p.exists():
+    if text in scenes.names() and not exists(p):
         full = text
     scene = load_any_scene(full)
     state: Dict[str, Any] = {"scene": full, **specs_of(scene), "potential": None, "pose": None}
-    doc = json.loads(Path(full).read_text(encoding="utf-8")) if Path(full).is_file() else {}
+    doc = json.loads(Path(full).read_text(encoding="utf-8")) if is_file(full) else {}
     if isinstance(doc, dict) and "cages" in doc:  # a result: its run's options
         state["options"] = {k: doc[k] for k in ("samples", "seed", "slices", "threshold") if doc.get(k) is not None}
     return {"type": "loaded", "as": kind, "state": state}

@@ -34,7 +34,7 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple
 import numpy as np
 
 from .._checks import check_number_text, split_key_values
-from .._files import located_sources, read_json
+from .._files import exists, located_sources, read_json
 from ..errors import EbcageError, SceneError
 from ..importing._options import split_file_spec
 from ..importing.compose import compose_scene, load_gripper, load_part
@@ -263,10 +263,10 @@ def _check_library_params(spec: str, kind: str, desc: Dict[str, Any], errors: Di
 
 def load_any_scene(spec: str) -> Scene:
     """A built-in scene's name, a scene file (file references allowed) or a result file (its scene)."""
-    if spec in scenes.names() and not Path(spec).exists():
+    if spec in scenes.names() and not exists(spec):
         return scenes.load(spec)
     p = Path(spec)
-    if p.suffix.lower() != ".json" and not p.exists():
+    if p.suffix.lower() != ".json" and not exists(p):
         raise SceneError(f"no scene file {spec!r} and no built-in scene of that name "
                          f"(built-ins: {', '.join(scenes.names())})")
     data = located_sources(read_json(p, "scene or result file"), p)
