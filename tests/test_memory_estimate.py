@@ -200,3 +200,26 @@ print(status("VmHWM") - before)
                        timeout=120)
     assert p.returncode == 0, p.stderr
     assert int(p.stdout.split()[-1]) < 20e6
+
+
+def test_estimate_counts_the_planned_slabs_of_a_thin_part():
+    """A long thin part's slab plan has more than the default 90 slabs (fine ones at its
+    alignment angles); the synthesis's memory check counts those it will hold, and none when
+    the slices are off."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    import _scenes_quality as Q
+
+    import ebcage
+    from ebcage.slices import SliceGraph, slab_plan
+    needle, _ = Q.needle_slot()
+    planned = SliceGraph.slab_count(needle, 90)
+    assert planned == len(slab_plan(needle, 90)) - 1 > 90
+    assert SliceGraph.slab_count(needle, 0) == 0 and SliceGraph.slab_count(scenes.load("cup"), 90) == 90
+    ninety = memory_estimate(1_000, 0, 2, needle, slabs=90).total
+    full = memory_estimate(1_000, 0, 2, needle, slabs=planned).total
+    assert full > ninety
+    with pytest.raises(ParameterError, match="estimated memory"):   # fits 90 slabs, not the plan
+        ebcage.synthesize(needle, samples=1_000, max_memory=0.5 * (ninety + full))
+    # without the slices nothing of theirs is counted: the same limit lets the run through
+    res = ebcage.synthesize(needle, samples=1_000, slices=0, max_memory=0.5 * (ninety + full))
+    assert res.stats["colliding"] > 0

@@ -374,6 +374,23 @@ class SliceGraph:
                     f"{', after inner approximation' if shapes.simplified else ''}): simplify it")
         return None
 
+    @classmethod
+    def slab_count(cls, scene: "Scene", slabs: int) -> int:
+        """How many slabs a graph of ``slabs`` builds on ``scene``: 0 when ``slabs`` is 0 or the
+        scene is :meth:`too_large`; otherwise the count :func:`~ebcage.slices.slab_plan` places
+        (more than ``slabs`` for a part long over its thickness), what the memory estimate counts.
+
+        Examples
+        --------
+        >>> from ebcage.library.scenes import cup_scene
+        >>> SliceGraph.slab_count(cup_scene(), 90), SliceGraph.slab_count(cup_scene(), 0)
+        (90, 0)
+        """
+        k = check_int(slabs, "slabs", 0, MAX_SLABS)
+        if k == 0 or cls.too_large(scene) is not None:
+            return 0
+        return len(slab_plan(scene, k)) - 1 if cls._planned else k
+
     def _cache_key(self) -> Tuple:
         """What the slabs' geometry depends on (not the potential)."""
         return (self._part.wkb, tuple(g.tobytes() for g in self._gripper), self._rho, self.sub, self.margin,

@@ -44,6 +44,7 @@ from ..library._params import GRIPPERS, PARTS, SUMMARIES
 from ..library.specs import spec_params
 from ..options import ComplexOptions, check_memory, memory_estimate
 from ..results import Result
+from ..slices import SliceGraph
 from ..scene import Scene
 
 __all__ = ["StudioState", "RunOptions", "describe_spec", "describe_potential", "file_options", "load_any_scene",
@@ -404,8 +405,9 @@ class StudioState:
             return None
         o = self.run_options.complex
         try:
-            check_memory(memory_estimate(o.samples, 0, o.copies, scene, o.periodic, o.refine), o.memory_limit,
-                         "sampling")
+            slabs = SliceGraph.slab_count(scene, o.slices)
+            check_memory(memory_estimate(o.samples, 0, o.copies, scene, o.periodic, o.refine, slabs),
+                         o.memory_limit, "sampling")
         except EbcageError as e:
             return str(e)
         return None

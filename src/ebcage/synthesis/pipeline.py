@@ -72,14 +72,17 @@ class CageComplex:
         # the slices do not depend on the samples: build them in a thread while the complex is
         # sampled and triangulated (GEOS and the core release the GIL)
         self._slices_ahead: "Optional[Future[Tuple[SliceGraph, float]]]" = None
-        if opts.slices and SliceGraph.too_large(scene) is None:
-            pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
-            self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices)
-            pool.shutdown(wait=False)
+        # the slabs the slices will hold at the complex's peak (a thin part's plan has more)
+        self.slab_count = SliceGraph.slab_count(scene, opts.slices)
         say = progress or (lambda stage, seconds: None)
         limit = opts.memory_limit
         copies = self.copies
-        check_memory(memory_estimate(self.samples, 0, copies, scene, opts.periodic, opts.refine), limit, "sampling")
+        check_memory(memory_estimate(self.samples, 0, copies, scene, opts.periodic, opts.refine, self.slab_count),
+                     limit, "sampling")
+        if self.slab_count:
+            pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
+            self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices)
+            pool.shutdown(wait=False)
         t0 = time.perf_counter()
         self.region, self.refine_rounds = opts.region, opts.refine
         first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
@@ -110,7 +113,7 @@ class CageComplex:
         against the memory limit; its draws are counted as colliding, as nearly all are).
         """
         return memory_estimate(self.samples + samples, self.colliding + samples, self.copies, self.scene,
-                               self.periodic, 1)
+                               self.periodic, 1, self.slab_count)
 
     def refine_round(self, samples: int, progress: Optional[Progress] = None) -> Dict[str, Any]:
         """One more refinement round of ``samples`` draws beyond the budget (anytime use, e.g.
@@ -222,7 +225,7 @@ class CageComplex:
         self.colliding = len(hits.poses)
         self.lifted: LiftedSamples = lift(hits.poses, hits.depth, scene.rho, self.lam, copies, self.eps, self.nu)
         check_memory(memory_estimate(self.samples, self.lifted.samples, copies, scene, self.periodic,
-                                     len(self.refinement)), limit, "triangulation")
+                                     len(self.refinement), self.slab_count), limit, "triangulation")
         self.timings["sampling"] = time.perf_counter() - t0
         say("sampling", self.timings["sampling"])
 
