@@ -135,3 +135,25 @@ def test_analyze_brackets_a_bar_in_a_c_ring_with_a_1_percent_gap():
     # upright, its centroid 20 mm above that end, which must reach the ring's outer circle at
     # the gap's edges (y = 0.0598): the bound is near m g (0.0598 + 0.0199 - y_rest)
     assert a.lower >= 0.9 * scene.mass * 9.81 * (0.0598 + 0.0199 - rest[1])
+
+
+def test_escape_path_finds_the_gate_by_itself():
+    """Without a focus from ``analyze`` (as ``add_upper_bounds``, the report, the anytime loop and
+    the studio call it), the route reads the decisive angles off the slices' lower bound: the
+    needle leaves through its 1 % floor slot; without gate zones no route is found at all."""
+    from ebcage.escape import escape_path
+    from ebcage.escape.slice_route import decisive_angles
+    scene, _ = Q.needle_slot()
+    rest = (0.0, 0.0005, 0.0)
+    angles = decisive_angles(scene, rest)
+    assert len(angles) and np.all(np.abs(np.sin(angles)) > 0.99)     # the needle upright, in the slot
+    plain = escape_path(scene, rest, time_limit=None, planner="slices", focus=None)
+    auto = escape_path(scene, rest, time_limit=None, planner="slices")
+    assert not plain.found
+    assert auto.found and auto.path[-1][1] < -0.01                   # out through the floor
+    assert_certified(scene, auto.path, depth=24)
+    p = scene.potential_at(auto.path)
+    assert auto.upper == pytest.approx(float(p.max() - p[0]), abs=1e-12)
+    assert 0.475 <= auto.upper <= 1.02 * 0.486                       # u* in [0.475, 0.486] J
+    with pytest.raises(ebcage.errors.ParameterError, match="focus"):
+        escape_path(scene, rest, time_limit=None, planner="slices", focus="everywhere")

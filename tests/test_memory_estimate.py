@@ -208,7 +208,6 @@ def test_estimate_counts_the_planned_slabs_of_a_thin_part():
     the slices are off."""
     sys.path.insert(0, str(Path(__file__).parent))
     import _scenes_quality as Q
-
     import ebcage
     from ebcage.slices import SliceGraph, slab_plan
     needle, _ = Q.needle_slot()

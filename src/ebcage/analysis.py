@@ -182,8 +182,8 @@ def _decisive_angles(cc: CageComplex, scene: Scene, pose: np.ndarray) -> Optiona
     graph = cc.slice_graph(scene, pose[None])
     if graph is None:
         return None
-    k = graph.decisive_slabs(pose)
-    return 0.5 * (graph.edges[k] + graph.edges[k + 1]) if len(k) else None
+    angles = graph.decisive_angles(pose)
+    return angles if len(angles) else None
 
 
 def _good_enough(lower: float) -> Optional[float]:

@@ -127,7 +127,7 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
                 threads: int = 0, min_fraction: float = 1.0 / 64.0, good_enough: Optional[float] = None,
                 angles: Optional[Sequence[float]] = None, refinements: int = 2, planner: str = "auto",
                 lower: Optional[float] = None, iterations: Optional[int] = None,
-                focus: Optional[ArrayLike] = None) -> EscapePath:
+                focus: Union[None, str, ArrayLike] = "auto") -> EscapePath:
     """Certified escape path of least maximal potential: along the free slices, then on
     lattices of poses, then planned.
 
@@ -178,10 +178,12 @@ def escape_path(scene: Scene, pose: ArrayLike, max_nodes: int = 2_000_000,
     iterations : int, optional
         The OMPL planner's count budget (roadmap milestones per level, see
         :func:`~ebcage.escape.planner.plan_escape`); needed without ``time_limit``.
-    focus : array_like, optional
+    focus : "auto", array_like or None
         Angles where the pose's escape is decided (the lower bound's decisive slabs): the
         slices' route refines the gates nearest them when its first graph has no route or
-        none ``good_enough`` (:func:`~ebcage.escape.slice_route.slice_escape`).
+        none ``good_enough`` (:func:`~ebcage.escape.slice_route.slice_escape`).  ``"auto"``
+        (default): read off the slices' lower bound at the pose when needed
+        (:func:`~ebcage.escape.slice_route.decisive_angles`); None: no gate zones.
 
     Returns
     -------

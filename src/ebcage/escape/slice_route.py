@@ -28,19 +28,19 @@ from __future__ import annotations
 
 import math
 import time
-from typing import List, Optional, Tuple
+from typing import List, Optional, Tuple, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._checks import check_instance, check_int, check_number, check_pose
+from .._checks import check_choice, check_instance, check_int, check_number, check_pose
 from ..scene import Scene
-from ..slices import FreeSliceGraph, alignment_angles, part_thickness
+from ..slices import FreeSliceGraph, SliceGraph, alignment_angles, part_thickness
 from ..tolerances import ENERGY_RTOL, SLAB_EDGE_SNAP, SLICE_ROUTE_CLEARANCE_DIVISOR, TINY_POSITIVE
 from .certificate import SegmentCertifier, certify_path
 from .start import PlannedEscape, SearchStart
 
-__all__ = ["slice_escape", "slab_edges", "gate_edges"]
+__all__ = ["slice_escape", "slab_edges", "gate_edges", "decisive_angles"]
 
 #: Equal slabs of the first route, the most zero-width slabs at alignment angles, the most slabs
 #: the rounds may reach, and how often every slab is halved when there is no route.
@@ -92,6 +92,31 @@ def _gate_scale(scene: Scene) -> Tuple[float, float]:
     return GATE_FINE * turn, min(GATE_HALF * turn, 0.25)
 
 
+def decisive_angles(scene: Scene, pose: ArrayLike) -> np.ndarray:
+    """The angles where the slices' lower bound at ``pose`` is decided (the middle angles of
+    its :meth:`~ebcage.slices.SliceGraph.decisive_slabs`; empty when the pose's component of the
+    slices does not join the outside or the scene is too large for them): the gates an escape
+    route should be refined at.  The slabs' geometry is shared with a synthesis of the scene.
+
+    Examples
+    --------
+    >>> import ebcage
+    >>> cup = ebcage.library.scenes.load("cup")
+    >>> len(decisive_angles(cup, (0.0, 0.05, 0.0))) > 0
+    True
+    """
+    if SliceGraph.too_large(scene) is not None:
+        return np.zeros(0)
+    return SliceGraph(scene).decisive_angles(check_pose(pose))
+
+
+def _focus_of(scene: Scene, pose: np.ndarray, focus: Union[None, str, ArrayLike]) -> np.ndarray:
+    """``focus`` as angles: ``"auto"`` reads them off the slices' lower bound (:func:`decisive_angles`)."""
+    if isinstance(focus, str):
+        return decisive_angles(scene, pose)
+    return np.zeros(0) if focus is None else np.atleast_1d(np.asarray(focus, float))
+
+
 def gate_centres(scene: Scene, focus: ArrayLike) -> np.ndarray:
     """The critical angles to refine: per ``focus`` angle (where the lower bound's escape is
     decided), the nearest alignment angle within two zones' half width, else the angle itself;
@@ -111,7 +136,7 @@ def gate_centres(scene: Scene, focus: ArrayLike) -> np.ndarray:
 def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10.0, *, slabs: int = DEFAULT_SLABS,
                  rounds: int = 64, clearance: Optional[float] = None, threads: int = 0,
                  good_enough: Optional[float] = None, certifier: Optional[SegmentCertifier] = None,
-                 focus: Optional[ArrayLike] = None) -> PlannedEscape:
+                 focus: Union[None, str, ArrayLike] = "auto") -> PlannedEscape:
     """Certified escape path along the free slices (see the module docstring).
 
     Parameters
@@ -134,9 +159,11 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
         Stop once the upper bound is at most this.
     certifier : SegmentCertifier, optional
         Share a certifier (and its evaluation count) with a caller.
-    focus : array_like, optional
+    focus : "auto", array_like or None
         Angles where the pose's escape is decided (for example the lower bound's decisive
-        slabs, as :func:`ebcage.analyze` gives them).  With them, when the first graph has no
+        slabs, as :func:`ebcage.analyze` gives them); ``"auto"`` (default): read off the slices'
+        lower bound at the pose (:func:`decisive_angles`) when needed; None: no gate zones.
+        With them, when the first graph has no
         route or none ``good_enough``, a graph with fine zones at the gates' critical angles
         nearest them (:func:`gate_edges`, :func:`gate_centres`), at a clearance of at most
         ``GATE_CLEARANCE`` times the part's thickness, is tried once: how a part passes a gate
@@ -160,6 +187,8 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
     slabs = check_int(slabs, "slabs", 8, 20_000)
     rounds = check_int(rounds, "rounds", 0, 256)
     threads = check_int(threads, "threads", 0)
+    if isinstance(focus, str):
+        check_choice(focus, "focus", ("auto",))
     delta = scene.object_diameter / SLICE_ROUTE_CLEARANCE_DIVISOR if clearance is None else \
         check_number(clearance, "clearance", positive=True)
     st = SearchStart(scene, q0, "slice_escape", delta, certifier or SegmentCertifier(scene, threads))
@@ -208,7 +237,7 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
         if focus is not None and r == 0 and (best is None or good_enough is not None):
             # no route, or none good enough: once, fine zones at the gates' critical angles
             delta = min(delta, GATE_CLEARANCE * part_thickness(scene))
-            centres = gate_centres(scene, focus)
+            centres = gate_centres(scene, _focus_of(scene, q0, focus))
             if len(centres):
                 graph = FreeSliceGraph(scene, gate_edges(scene, graph.edges, centres, zero), delta)
                 stalled = same = halvings = 0

@@ -851,6 +851,13 @@ class SliceGraph:
                     slabs += [int(self.node_slab[w]) for w in nb if 0 <= w < self.n_vertex_nodes]
         return np.unique(np.asarray(slabs, np.int64))
 
+    def decisive_angles(self, pose: np.ndarray) -> np.ndarray:
+        """The middle angles of the :meth:`decisive_slabs` of ``pose`` (empty if none): where
+        an escape route's gates are worth refining.
+        """
+        k = self.decisive_slabs(pose)
+        return 0.5 * (self.edges[k] + self.edges[k + 1])
+
     def refined(self: _G, slabs: np.ndarray, parts: int = 4) -> _G:
         """A new graph with the given slabs split into ``parts`` equal slabs (others reused)."""
         edges = [self.edges[:1]]

@@ -44,8 +44,8 @@ from ..library._params import GRIPPERS, PARTS, SUMMARIES
 from ..library.specs import spec_params
 from ..options import ComplexOptions, check_memory, memory_estimate
 from ..results import Result
-from ..slices import SliceGraph
 from ..scene import Scene
+from ..slices import SliceGraph
 
 __all__ = ["StudioState", "RunOptions", "describe_spec", "describe_potential", "file_options", "load_any_scene",
            "library_specs"]
