@@ -129,6 +129,7 @@ def test_a_scheduler_address_without_a_scheduler_is_one_line(tmp_path, kind, wor
         err = _refused(_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--scheduler", address,
                             "--connect-timeout", "3", "--quiet"), address, "leave out --scheduler", *words)
     assert "memory" not in err
+    assert not (tmp_path / "r").exists()    # no empty results folder left behind
     if kind == "http":  # optimize connects through the same code
         pytest.importorskip("optuna")
         with _server(kind) as address:

@@ -140,6 +140,13 @@ def _connect(client_class: Any, scheduler: str, timeout: float) -> Any:
     :class:`ParameterError` naming the address and what to do: nothing answering within
     ``timeout`` seconds, or something answering that is not a Dask scheduler.
     """
+    return _reached(scheduler, timeout, lambda: client_class(scheduler, timeout=f"{timeout}s"))
+
+
+def _reached(scheduler: str, timeout: float, then: Callable[[], Any] = lambda: None) -> Any:
+    """``then()`` once a Dask scheduler answers at ``scheduler`` within ``timeout`` seconds, or
+    the one-line :class:`ParameterError` of :func:`_connect`.
+    """
     what_to_do = ("check the address (the scheduler's port, 8786 by default, not its dashboard's) and that "
                   f"'dask scheduler' runs there, or {LOCAL_CLUSTER}")
     if _refused(scheduler, timeout):  # told at once: Dask's connect retries a refusal until its timeout
@@ -147,7 +154,7 @@ def _connect(client_class: Any, scheduler: str, timeout: float) -> Any:
                              f"there; {what_to_do}")
     try:
         _handshake(scheduler, timeout)
-        return client_class(scheduler, timeout=f"{timeout}s")
+        return then()
     except (OSError, TimeoutError) as e:
         cause: Optional[BaseException] = e
         while cause is not None and not isinstance(cause, ConnectionRefusedError):
@@ -332,6 +339,8 @@ def run(spec: Union[BatchSpec, str, Path, Dict[str, Any]], executor: Optional[cf
         check_int(workers, "workers", 1)
     check_number(connect_timeout, "connect_timeout", positive=True)
     jobs = spec.jobs()
+    if scheduler is not None and executor is None and not os.path.lexists(out):
+        _reached(check_scheduler_address(scheduler), connect_timeout)   # before the results folder is made
     t0 = time.perf_counter()
     with Store(out, spec.data["grid"]) as store:
         have = store.finished()
