@@ -27,6 +27,12 @@ Options (lengths in metres, angles in radians):
   farther from the middle of the hand, for hands of three or more fingers;
 - ``max_vertices`` as for every file.
 
+A file is parsed (and its meshes loaded) once per process for each choice of the options that
+do not move joints (files, plane, links, geometry): a sweep or a study over ``opening``,
+``closure`` or joint values re-poses the parsed model (:func:`clear_cache`, :data:`CACHE_SIZE`).
+The cached model is used only while the file, its xacro includes and its meshes keep their
+size, modification time and content, and the package search's environment is unchanged.
+
 Examples
 --------
 >>> import tempfile, pathlib
@@ -50,13 +56,19 @@ Examples
 
 from __future__ import annotations
 
+import copy
 import fnmatch
+import hashlib
+import os
+import threading
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .._checks import check_number_text, did_you_mean
+from .._files import note_input
 from ..errors import GeometryError, ParameterError
 from ..tolerances import (
     AFFINE_OPENING_RTOL,
@@ -69,9 +81,9 @@ from ..tolerances import (
 from ._options import Options, resolve_path
 from ._types import PlanarGripper, Shape
 from .plane import PLANE_OPTIONS, GraspPlane, grasp_plane
-from .ros import PackageFinder, RobotGraph, parse_xacro_args, read_robot
+from .ros import PACKAGE_PATH_ENV, PackageFinder, RobotGraph, parse_xacro_args, read_robot
 
-__all__ = ["gripper_from_urdf", "UrdfGripper", "urdf_files", "DEFAULT_EXCLUDE"]
+__all__ = ["gripper_from_urdf", "UrdfGripper", "urdf_files", "DEFAULT_EXCLUDE", "clear_cache", "CACHE_SIZE"]
 
 #: links left out unless ``exclude`` says otherwise: Franka's inflated self-collision capsules
 DEFAULT_EXCLUDE = ("*_sc",)
@@ -79,6 +91,84 @@ DEFAULT_EXCLUDE = ("*_sc",)
 #: linkage need not be monotonic in the joint)
 _OPENING_SAMPLES = 9
 _BISECTIONS = 60
+
+
+#: How many parsed robots (and, separately, posable grippers) a process keeps, least recently used first out.
+CACHE_SIZE = 8
+_CACHE_LOCK = threading.Lock()
+_ROBOTS: "OrderedDict[Tuple[Any, ...], Tuple[Any, Any, List[Path]]]" = OrderedDict()
+_HANDS: "OrderedDict[Tuple[Any, ...], Tuple[Any, UrdfGripper]]" = OrderedDict()
+#: the environment variables the package search reads (a change is another model)
+_SEARCH_ENV = (PACKAGE_PATH_ENV, "ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH")
+
+
+def clear_cache() -> None:
+    """Forget every parsed URDF/xacro model (the next import reads the files again)."""
+    with _CACHE_LOCK:
+        _ROBOTS.clear()
+        _HANDS.clear()
+
+
+#: files up to this size are told apart by their content too (a rewrite within the clock's tick)
+_HASHED_BYTES = 8 * 2**20
+
+
+def _stamps(files: Sequence[Path]) -> Optional[Tuple[Tuple[str, int, int, str], ...]]:
+    """``(path, mtime_ns, size, digest)`` of each file (the digest of its bytes up to
+    :data:`_HASHED_BYTES`, reading which costs far less than parsing it), or None when one cannot
+    be read.
+    """
+    out = []
+    for f in files:
+        try:
+            st = os.stat(f)
+            digest = hashlib.blake2b(Path(f).read_bytes()).hexdigest() if st.st_size <= _HASHED_BYTES else ""
+        except (OSError, ValueError):
+            return None
+        out.append((str(f), st.st_mtime_ns, st.st_size, digest))
+    return tuple(out)
+
+
+def _cached(table: "OrderedDict[Tuple[Any, ...], Any]", key: Tuple[Any, ...], files: Any) -> Any:
+    """The entry at ``key`` if its files are unchanged (it becomes the most recent), else None."""
+    with _CACHE_LOCK:
+        entry = table.get(key)
+        if entry is None:
+            return None
+        if _stamps(files(entry)) != entry[0]:
+            del table[key]
+            return None
+        table.move_to_end(key)
+    return entry
+
+
+def _keep(table: "OrderedDict[Tuple[Any, ...], Any]", key: Tuple[Any, ...], entry: Any) -> None:
+    if entry[0] is None:
+        return  # a file vanished while it was read: nothing to keep
+    with _CACHE_LOCK:
+        table[key] = entry
+        table.move_to_end(key)
+        while len(table) > CACHE_SIZE:
+            table.popitem(last=False)
+
+
+def _robot_key(path: Path, finder: PackageFinder, xacro_args: Optional[Dict[str, str]]) -> Tuple[Any, ...]:
+    return (os.path.realpath(path), tuple(sorted((xacro_args or {}).items())),
+            tuple(str(d) for d in finder.package_path), tuple(os.environ.get(v) for v in _SEARCH_ENV))
+
+
+def _read_robot(path: Path, what: str, finder: PackageFinder, xacro_args: Optional[Dict[str, str]]
+                ) -> Tuple[Any, List[Path]]:
+    """:func:`~ebcage.importing.ros.read_robot`, once per file, arguments and package search."""
+    key = _robot_key(path, finder, xacro_args)
+    hit = _cached(_ROBOTS, key, lambda e: e[2])
+    if hit is not None:
+        for f in hit[2]:
+            note_input(f)
+        return hit[1], list(hit[2])
+    robot, files = read_robot(path, what, finder, xacro_args)
+    _keep(_ROBOTS, key, (_stamps(files), robot, list(files)))
+    return robot, files
 
 
 def _list(value: Any, label: str, key: str) -> List[str]:
@@ -125,7 +215,7 @@ class UrdfGripper:
         self.what = what
         self.plane = plane if plane is not None else GraspPlane("x,y", np.eye(3), "silhouette", 0.0)
         self.finder = PackageFinder(path, what, package_path)
-        robot, self.files = read_robot(path, what, self.finder, xacro_args)
+        robot, self.files = _read_robot(path, what, self.finder, xacro_args)
         self.graph = RobotGraph(robot, what)
         links = {link.name: link for link in robot.links}
         for key, name in (("root", root), ("frame", frame)):
@@ -456,9 +546,28 @@ def _open(p: Path, opts: Options, load: bool = True) -> UrdfGripper:
     geometry = opts.choice("geometry", ("collision", "visual"), "collision")
     plane = grasp_plane(v, label)
     opts.known += list(_OPTIONS)
-    return UrdfGripper(p, label, plane, package_path=_list(v.get("package_path"), label, "package_path"),
-                       xacro_args=parse_xacro_args(v.get("xacro_args"), label), geometry=geometry,
-                       root=opts.text("root"), frame=opts.text("frame"), exclude=exclude, load=load)
+    package_path = _list(v.get("package_path"), label, "package_path")
+    xacro_args = parse_xacro_args(v.get("xacro_args"), label)
+    root, frame = opts.text("root"), opts.text("frame")
+    # the model is posed by every use (UrdfGripper.set): one parsed per file and non-joint options
+    key = (_robot_key(p, PackageFinder(p, label, package_path), xacro_args), label, geometry, root, frame,
+           tuple(exclude), plane.axes, plane.rotation.tobytes(), plane.cut, plane.offset, load)
+    hit = _cached(_HANDS, key, lambda e: e[1].files)
+    if hit is None and not load:  # the joints and files only: a loaded model has them too
+        hit = _cached(_HANDS, key[:-1] + (True,), lambda e: e[1].files)
+    if hit is not None:
+        hand = copy.copy(hit[1])
+        hand.files = list(hand.files)
+        hand.set({})
+        for f in hand.files:
+            note_input(f)
+        return hand
+    hand = UrdfGripper(p, label, plane, package_path=package_path, xacro_args=xacro_args, geometry=geometry,
+                       root=root, frame=frame, exclude=exclude, load=load)
+    kept = copy.copy(hand)
+    kept.files = list(hand.files)
+    _keep(_HANDS, key, (_stamps(hand.files), kept))
+    return hand
 
 
 def urdf_files(path: Any, base_dir: Any = None, **options: Any) -> List[Path]:
