@@ -2,7 +2,9 @@
 caged: the three-finger TriFinger Pro of robot-properties-fingers and the Robotiq 2F-85 linkage of
 airo-models, each with a certified cage of a library part checked against an independent
 reference (shapely's exact geometry, tests/_certify.py), and a real part (the YuMi finger's
-profile, ../shared/data) caged in the Franka hand and the 2F-85 below a certified escape."""
+profile, ../shared/data) caged in the Franka hand and the 2F-85 below a certified escape, and a
+real object mesh (robosuite's cereal box, downloaded once from PyPI by ebcage.examples.real_parts)
+caged among the TriFinger's three fingertips below a certified escape."""
 
 import subprocess
 import sys
@@ -300,3 +302,52 @@ def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(h
     route = escape_path(scene, best.pose, time_limit=None, planner="deterministic")
     check_escape(scene, best.pose, route)
     assert 0 < best.energy <= route.upper
+
+
+# ---------------------------------- a real part mesh (robosuite's wheel on PyPI) in a real three-finger hand
+def _real_part(name):
+    """A real object mesh of robosuite's wheel (ebcage.examples.real_parts: pip downloads it once into a
+    cache); skips where pip cannot reach the registry."""
+    from ebcage.examples import real_parts
+    try:
+        return real_parts.path(name)
+    except SystemExit as e:
+        pytest.skip(str(e))
+
+
+def test_robosuite_cereal_box_imports_at_its_size():
+    from ebcage.importing import load_part
+    p = load_part(f"{_real_part('cereal')}:stable_pose=0")
+    assert p.source["kind"] == "mesh" and p.source["footprint"] == "silhouette"
+    w, h = sorted(np.ptp(p.polygon, axis=0))
+    assert w == pytest.approx(0.10, abs=1e-6) and h == pytest.approx(0.15, abs=1e-6)  # lying on its 10 x 15 cm face
+    assert p.mass == pytest.approx(0.10 * 0.03 * 0.15 * 1000, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_a_real_cereal_box_caged_in_the_trifinger_below_a_certified_escape(trifinger):
+    """robosuite's cereal box (MIT; a 10 x 15 cm box lying flat, its real mesh) among the TriFinger
+    Pro's three fingertips (robot-properties-fingers' URDF, sectioned 5.5 cm above the stage): the
+    synthesis finds a cage around the box's middle whose certified energy is at most that of an
+    escape path tests/_certify.py re-certifies with shapely alone (so at most the exact minimum
+    escape energy), and analyze's lower bound at that pose agrees."""
+    from ebcage.escape import escape_path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _certify import check_escape
+    scene = compose_scene(f"{_real_part('cereal')}:stable_pose=0,max_vertices=24", trifinger, "gravity")
+    assert len(scene.gripper) == 3
+    budget = dict(samples=3_000, seed=0, slices=24)
+    res = ebcage.synthesize(scene, **budget)
+    finite = [c for c in res.cages if np.isfinite(c.energy)]
+    assert finite, res.cages
+    best = max(finite, key=lambda c: c.energy)
+    # held among the three fingertips, well above nothing: about 1.7 cm of lift for its 0.45 kg
+    tips = shapely.MultiPoint([shapely.Polygon(s).centroid for s in scene.gripper]).convex_hull
+    assert tips.contains(shapely.Point(best.pose[:2]))
+    assert 0.01 < best.energy / (scene.mass * scene.potential.g) < 0.05
+    assert scene.collision_free(best.pose[None])[0]
+    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
+    check_escape(scene, best.pose, route)
+    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
+    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
+    assert best.energy <= a.lower <= route.upper

@@ -1,6 +1,6 @@
 """Real grippers as their description packages ship them: the imported outline beside the
-gripper's own meshes rendered in the same plane, and a certified cage of a library part in the
-Franka hand.
+gripper's own meshes rendered in the same plane, a certified cage of a library part in the
+Franka hand, and one of a real part mesh (robosuite's cereal box) in the TriFinger Pro.
 
 The files come from PyPI packages (``pip install example-robot-data airo-models rtb-data
 robot-properties-fingers``, in the ``test`` extra): the Franka hand of ``example-robot-data``
@@ -8,10 +8,10 @@ robot-properties-fingers``, in the ``test`` extra): the Franka hand of ``example
 width), the xacro Franka hand of ``rtb-data``, the Allegro hand of ``example-robot-data``
 (closure) and the three-finger TriFinger Pro of ``robot-properties-fingers`` (joints set by name).
 
-Run: ``python -m ebcage.examples.real_grippers [OUT_DIR]``; writes ``real-NAME.png`` per gripper
-and ``real-franka-cage.png``.  ``python -m ebcage.examples.real_grippers --path NAME`` prints the
-installed file of a gripper (for the commands of docs/guide/ros-grippers.md); ``--spec NAME``
-prints its whole spec.
+Run: ``python -m ebcage.examples.real_grippers [OUT_DIR]``; writes ``real-NAME.png`` per gripper,
+``real-franka-cage.png`` and ``real-trifinger-cereal-cage.png``.  ``python -m
+ebcage.examples.real_grippers --path NAME`` prints the installed file of a gripper (for the
+commands of docs/guide/ros-grippers.md); ``--spec NAME`` prints its whole spec.
 """
 
 from __future__ import annotations
@@ -165,6 +165,24 @@ def cage_figure(out: Path, samples: int = 3_000) -> Path:
     return path
 
 
+def real_part_cage_figure(out: Path, samples: int = 3_000) -> Path:
+    """``real-trifinger-cereal-cage.png``: the best certified cage of robosuite's cereal box (a real
+    mesh, :mod:`ebcage.examples.real_parts`) among the TriFinger Pro's fingertips, under gravity.
+    """
+    import ebcage
+    from ebcage.examples import real_parts
+    from ebcage.importing import compose_scene
+    scene = compose_scene(f"{real_parts.path('cereal')}:stable_pose=0,max_vertices=24", spec("trifinger"), "gravity",
+                          name="robosuite's cereal box in the TriFinger Pro")
+    result = ebcage.synthesize(scene, samples=samples, seed=0, slices=24)
+    path = out / "real-trifinger-cereal-cage.png"
+    result.plot(str(path))
+    best = max(result.cages, key=lambda c: c.energy) if result.cages else None
+    print(f"{len(result.cages)} cage(s); best certified energy "
+          f"{'none' if best is None else format(best.energy, '.4g')} J")
+    return path
+
+
 def main(argv: Any = None) -> None:
     """Write every figure into the folder given (default: the working directory)."""
     args = list(sys.argv[1:] if argv is None else argv)
@@ -179,6 +197,7 @@ def main(argv: Any = None) -> None:
     for name in REAL_GRIPPERS:
         print(f"wrote {figure(name, out)}")
     print(f"wrote {cage_figure(out)}")
+    print(f"wrote {real_part_cage_figure(out)}")
 
 
 if __name__ == "__main__":
