@@ -142,3 +142,15 @@ def test_another_package_search_is_another_model(hand, monkeypatch, tmp_path):
     urdf.clear_cache()
     load_gripper(spec)
     assert counts["parses"] == 3
+
+
+def test_a_xacro_document_is_one_per_environment(hand, monkeypatch):
+    """xacro's $(optenv NAME) reads any variable: another value is another document."""
+    pkg, counts = hand
+    f = pkg / "urdf" / "hand.urdf.xacro"
+    f.write_text(f.read_text().replace('default="0.05"', 'default="$(optenv CACHED_HAND_STROKE 0.05)"'))
+    spec = f"{pkg}/urdf/hand.urdf.xacro:closure=0"  # every slide at its open limit: the stroke
+    assert load_gripper(spec).source["joints"]["left_slide"] == pytest.approx(0.05)
+    monkeypatch.setenv("CACHED_HAND_STROKE", "0.03")
+    assert load_gripper(spec).source["joints"]["left_slide"] == pytest.approx(0.03)
+    assert counts["parses"] == 2

@@ -31,7 +31,8 @@ A file is parsed (and its meshes loaded) once per process for each choice of the
 do not move joints (files, plane, links, geometry): a sweep or a study over ``opening``,
 ``closure`` or joint values re-poses the parsed model (:func:`clear_cache`, :data:`CACHE_SIZE`).
 The cached model is used only while the file, its xacro includes and its meshes keep their
-size, modification time and content, and the package search's environment is unchanged.
+size, modification time and content, and the package search's environment (a xacro file's: the
+whole environment, which ``$(env NAME)`` reads) is unchanged.
 
 Examples
 --------
@@ -81,7 +82,7 @@ from ..tolerances import (
 from ._options import Options, resolve_path
 from ._types import PlanarGripper, Shape
 from .plane import PLANE_OPTIONS, GraspPlane, grasp_plane
-from .ros import PACKAGE_PATH_ENV, PackageFinder, RobotGraph, parse_xacro_args, read_robot
+from .ros import PACKAGE_PATH_ENV, XACRO_SUFFIXES, PackageFinder, RobotGraph, parse_xacro_args, read_robot
 
 __all__ = ["gripper_from_urdf", "UrdfGripper", "urdf_files", "DEFAULT_EXCLUDE", "clear_cache", "CACHE_SIZE"]
 
@@ -153,8 +154,11 @@ def _keep(table: "OrderedDict[Tuple[Any, ...], Any]", key: Tuple[Any, ...], entr
 
 
 def _robot_key(path: Path, finder: PackageFinder, xacro_args: Optional[Dict[str, str]]) -> Tuple[Any, ...]:
+    # xacro's $(env NAME) and $(optenv NAME) read any variable: a xacro document is one per environment
+    env = tuple(sorted(os.environ.items())) if Path(path).suffix.lower() in XACRO_SUFFIXES else \
+        tuple(os.environ.get(v) for v in _SEARCH_ENV)
     return (os.path.realpath(path), tuple(sorted((xacro_args or {}).items())),
-            tuple(str(d) for d in finder.package_path), tuple(os.environ.get(v) for v in _SEARCH_ENV))
+            tuple(str(d) for d in finder.package_path), env)
 
 
 def _read_robot(path: Path, what: str, finder: PackageFinder, xacro_args: Optional[Dict[str, str]]
