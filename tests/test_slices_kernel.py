@@ -127,14 +127,12 @@ def test_bounds_with_the_compiled_sums_are_the_old_ones_or_lower(seed, monkeypat
     new = SliceGraph(s, 30)
     with monkeypatch.context() as m:
         m.setattr(SliceGraph, "_obstacles", _old_obstacles)
-        m.setattr(SliceGraph, "_free_slices", SliceGraph._geos_free)    # and GEOS's union of them, as before
         old = SliceGraph(s, 30, _cache={})
     q = _free_poses(s, 3000, np.random.default_rng(300 + seed))
     a, b = new.lower_bound(q), old.lower_bound(q)
     finite = np.isfinite(b)
     assert np.array_equal(np.isfinite(a), finite)
-    # the kept sums are a subset of the old ones, shrunk on the core's grid: the free slices only
-    # grow, the bounds only fall ...
+    # the kept sums are a subset of the old ones: the free slices only grow, the bounds only fall ...
     assert np.all(a[finite] <= b[finite] + 1e-9 * np.abs(b[finite]) + 1e-12)
-    # ... and only by the culling's and the shrinking's slivers
+    # ... and only by the culling's sliver
     assert np.all(a[finite] >= b[finite] - 1e-6 * np.maximum(1.0, np.abs(b[finite])))

@@ -100,32 +100,4 @@ struct ConvexSums {
 ConvexSums convex_sums(const double *a_xy, const std::int64_t *a_off, std::int64_t na, const std::int64_t *a_group,
                        std::int64_t groups, const PieceSet &b, double cull_tol, int threads);
 
-// The kept sums of one group (its clouds), as convex_sums computes them: vertices (2 per
-// vertex, counter-clockwise) and offsets (sums + 1); `culled` the sums dropped.
-void kept_sums(const std::vector<std::int64_t> &clouds, const double *a_xy, const std::int64_t *a_off,
-               const PieceSet &b, double cull_tol, std::vector<double> &xy, std::vector<std::int64_t> &off,
-               std::int64_t &culled);
-
-// slices.cpp: the free slices of the exact slices, per group (slab): the box minus the union of
-// the group's kept sums (as convex_sums), computed on an integer grid by Boost.Polygon's exact
-// scanline (method "boost") or exactly by CGAL's Polygon_set_2 on the lazy exact kernel ("cgal").
-// On the grid (unit = the box's larger side / 2^grid_bits, origin box_lo) every sum is first
-// shrunk: clipped by its own edges moved `shrink` units inwards and by the box less `shrink`
-// units, then its vertices rounded to the grid; what vanishes is left out.  Both only shrink the
-// obstacles when shrink covers the rounding (0.71 unit) and the scanline's snapping of
-// intersection points (floored: under 1.42 units).  Grid coordinates 0 and the box's last are
-// given back as box_lo and box_hi exactly, others as box_lo + i unit.
-struct FreeSlices {
-  std::vector<double> xy;                  // ring vertices (not closed)
-  std::vector<std::int64_t> ring_offsets;  // rings + 1
-  std::vector<std::int64_t> ring_polygon;  // polygon of each ring; a polygon's first ring is its shell
-  std::vector<std::int64_t> polygon_group; // group of each polygon
-  std::int64_t sums = 0, culled = 0, vanished = 0;  // sums in the unions, culled, vanished on shrinking
-  double unit = 0;                         // grid unit (0 for "cgal")
-};
-
-FreeSlices free_slices(const double *a_xy, const std::int64_t *a_off, std::int64_t na, const std::int64_t *a_group,
-                       std::int64_t groups, const PieceSet &b, double cull_tol, const double *box_lo,
-                       const double *box_hi, int grid_bits, double shrink, const std::string &method, int threads);
-
 }  // namespace ebcage

@@ -192,59 +192,6 @@ NB_MODULE(_core, m) {
   "interior left out; with cull_tol >= 0 a sum lying within cull_tol of a larger kept sum of its\n"
   "group is dropped.  A ConvexSums.");
 
-  nb::class_<FreeSlices>(m, "FreeSlices",
-      "Free slices per group: the box minus the union of the group's sums (read-only views).\n\n"
-      "vertices : float64 (v, 2), the rings' vertices (not closed), ring by ring\n"
-      "ring_offsets : int64 (rings + 1,), ring i is vertices[ring_offsets[i]:ring_offsets[i + 1]]\n"
-      "ring_polygon : int64 (rings,), the polygon of each ring (its first ring is its shell)\n"
-      "polygon_group : int64 (polygons,), the group (slab) of each polygon\n"
-      "sums, culled, vanished : int, sums in the unions, dropped inside another, vanished on shrinking\n"
-      "unit : float, the grid unit (0: exact, CGAL)")
-      .def_prop_ro("vertices", [](const FreeSlices &c) { return view(c.xy, {c.xy.size() / 2, 2}); },
-                   nb::rv_policy::reference_internal, "float64 (v, 2): vertices of the rings")
-      .def_prop_ro("ring_offsets", [](const FreeSlices &c) { return view(c.ring_offsets, {c.ring_offsets.size()}); },
-                   nb::rv_policy::reference_internal, "int64 (rings + 1,): where each ring's vertices start")
-      .def_prop_ro("ring_polygon", [](const FreeSlices &c) { return view(c.ring_polygon, {c.ring_polygon.size()}); },
-                   nb::rv_policy::reference_internal, "int64 (rings,): polygon of each ring")
-      .def_prop_ro("polygon_group", [](const FreeSlices &c) { return view(c.polygon_group, {c.polygon_group.size()}); },
-                   nb::rv_policy::reference_internal, "int64 (polygons,): group of each polygon")
-      .def_ro("sums", &FreeSlices::sums, "sums in the unions")
-      .def_ro("culled", &FreeSlices::culled, "sums dropped as lying inside a larger one")
-      .def_ro("vanished", &FreeSlices::vanished, "sums that vanished on shrinking")
-      .def_ro("unit", &FreeSlices::unit, "grid unit (0: exact)");
-
-  m.def("free_slices", [](In<double> cloud_xy, In<std::int64_t> cloud_off, In<std::int64_t> cloud_group,
-                          std::int64_t groups, In<double> piece_xy, In<std::int64_t> piece_off, double cull_tol,
-                          In<double> box_lo, In<double> box_hi, int grid_bits, double shrink,
-                          const std::string &method, int threads) {
-    require(cloud_xy.ndim() == 2 && cloud_xy.shape(1) == 2, "cloud vertices must have shape (n, 2)");
-    require(cloud_off.ndim() == 1 && cloud_off.shape(0) >= 1, "cloud offsets must have at least 1 entry");
-    const std::int64_t na = std::int64_t(cloud_off.shape(0)) - 1, nv = std::int64_t(cloud_xy.shape(0));
-    require(cloud_group.ndim() == 1 && std::int64_t(cloud_group.shape(0)) == na, "need one group per cloud");
-    require(groups >= 0, "groups must be >= 0");
-    require(box_lo.ndim() == 1 && box_lo.shape(0) == 2 && box_hi.ndim() == 1 && box_hi.shape(0) == 2,
-            "box corners must have shape (2,)");
-    require(shrink >= 0, "shrink must be >= 0");
-    const std::int64_t *o = cloud_off.data(), *g = cloud_group.data();
-    require(o[0] == 0 && o[na] == nv, "cloud offsets must run from 0 to the vertex count");
-    for (std::int64_t a = 0; a < na; ++a) {
-      require(o[a] <= o[a + 1], "cloud offsets must not decrease");
-      require(g[a] >= 0 && g[a] < groups, "cloud group out of range");
-    }
-    PieceSet b = pieces(piece_xy, piece_off);
-    FreeSlices out;
-    without_gil([&] {
-      out = free_slices(cloud_xy.data(), o, na, g, groups, b, cull_tol, box_lo.data(), box_hi.data(), grid_bits,
-                        shrink, method, threads);
-    });
-    return out;
-  }, "cloud_vertices"_a, "cloud_offsets"_a, "cloud_group"_a, "groups"_a, "piece_vertices"_a, "piece_offsets"_a,
-  "cull_tol"_a, "box_lo"_a, "box_hi"_a, "grid_bits"_a = 29, "shrink"_a = 4.0, "method"_a = "boost", "threads"_a = 0,
-  "Per group, the box minus the union of its kept sums (as convex_sums), by Boost.Polygon's\n"
-  "integer scanline (method 'boost': a grid of unit the box's larger side / 2^grid_bits, each sum\n"
-  "shrunk by `shrink` units and kept as far inside the box first; the box's corners exact) or\n"
-  "exactly by CGAL's Polygon_set_2 ('cgal').  A FreeSlices.");
-
   nb::class_<DualGraph>(m, "DualGraph",
       "Dual graph of the complement of the alpha complex (read-only views of the core's arrays).\n\n"
       "node_tet : int32 (nodes,), the tetrahedron of each node\n"

@@ -104,21 +104,6 @@ void group_sums(const std::vector<std::int64_t> &clouds, const double *a_xy, con
 
 }  // namespace
 
-void kept_sums(const std::vector<std::int64_t> &clouds, const double *a_xy, const std::int64_t *a_off,
-               const PieceSet &b, double cull_tol, std::vector<double> &xy, std::vector<std::int64_t> &off,
-               std::int64_t &culled) {
-  GroupSums g;
-  group_sums(clouds, a_xy, a_off, b, cull_tol, g);
-  xy.clear();
-  off.assign(1, 0);
-  for (std::int64_t i : g.kept) {
-    const Sum &s = g.sums[i];
-    xy.insert(xy.end(), g.xy.begin() + 2 * s.begin, g.xy.begin() + 2 * s.end);
-    off.push_back(std::int64_t(xy.size() / 2));
-  }
-  culled = std::int64_t(g.sums.size() - g.kept.size());
-}
-
 ConvexSums convex_sums(const double *a_xy, const std::int64_t *a_off, std::int64_t na, const std::int64_t *a_group,
                        std::int64_t groups, const PieceSet &b, double cull_tol, int threads) {
   std::vector<std::vector<std::int64_t>> members(groups);

@@ -80,60 +80,6 @@ def convex_sums(cloud_vertices: _F64, cloud_offsets: _I64, cloud_group: _I64, gr
     group is dropped.  A ConvexSums.
     """
 
-class FreeSlices:
-    """
-    Free slices per group: the box minus the union of the group's sums (read-only views).
-
-    vertices : float64 (v, 2), the rings' vertices (not closed), ring by ring
-    ring_offsets : int64 (rings + 1,), ring i is vertices[ring_offsets[i]:ring_offsets[i + 1]]
-    ring_polygon : int64 (rings,), the polygon of each ring (its first ring is its shell)
-    polygon_group : int64 (polygons,), the group (slab) of each polygon
-    sums, culled, vanished : int, sums in the unions, dropped inside another, vanished on shrinking
-    unit : float, the grid unit (0: exact, CGAL)
-    """
-
-    @property
-    def vertices(self) -> NDArray[numpy.float64]:
-        """float64 (v, 2): vertices of the rings"""
-
-    @property
-    def ring_offsets(self) -> NDArray[numpy.int64]:
-        """int64 (rings + 1,): where each ring's vertices start"""
-
-    @property
-    def ring_polygon(self) -> NDArray[numpy.int64]:
-        """int64 (rings,): polygon of each ring"""
-
-    @property
-    def polygon_group(self) -> NDArray[numpy.int64]:
-        """int64 (polygons,): group of each polygon"""
-
-    @property
-    def sums(self) -> int:
-        """sums in the unions"""
-
-    @property
-    def culled(self) -> int:
-        """sums dropped as lying inside a larger one"""
-
-    @property
-    def vanished(self) -> int:
-        """sums that vanished on shrinking"""
-
-    @property
-    def unit(self) -> float:
-        """grid unit (0: exact)"""
-
-def free_slices(cloud_vertices: _F64, cloud_offsets: _I64, cloud_group: _I64, groups: int, piece_vertices: _F64,
-    piece_offsets: _I64, cull_tol: float, box_lo: _F64, box_hi: _F64, grid_bits: int = 29, shrink: float = 4.0,
-    method: str = 'boost', threads: int = 0) -> FreeSlices:
-    """
-    Per group, the box minus the union of its kept sums (as convex_sums), by Boost.Polygon's
-    integer scanline (method 'boost': a grid of unit the box's larger side / 2^grid_bits, each sum
-    shrunk by `shrink` units and kept as far inside the box first; the box's corners exact) or
-    exactly by CGAL's Polygon_set_2 ('cgal').  A FreeSlices.
-    """
-
 class DualGraph:
     """
     Dual graph of the complement of the alpha complex (read-only views of the core's arrays).

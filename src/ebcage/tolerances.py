@@ -27,7 +27,7 @@ __all__ = [
     "CLEARANCE_BISECTIONS", "SLICE_ROUTE_CLEARANCE_DIVISOR", "PLANNER_MARGIN_DIVISOR", "ROADMAP_EDGE_FLOOR",
     "ROUTE_EDGE_FLOOR_FRACTION", "SWEEP_GROWTH_INFLATION", "SLICE_MARGIN_FRACTION", "PARTITION_AREA_RTOL",
     "REST_PULL_FRACTIONS", "DEGENERATE_BISECTOR", "SIMPLIFY_START_FRACTION", "SUM_CULL_FRACTION",
-    "SLICE_BOX_PAD_FRACTION", "SLICE_GRID_BITS", "SLICE_GRID_SHRINK", "INSCRIBED_CIRCLE_FRACTION", "SLAB_MERGE_FRACTION", "PREVIEW_SIMPLIFY_FRACTION",
+    "SLICE_BOX_PAD_FRACTION", "INSCRIBED_CIRCLE_FRACTION", "SLAB_MERGE_FRACTION", "PREVIEW_SIMPLIFY_FRACTION",
     "COLLINEAR_RTOL", "ZERO_AREA", "CONVEX_AREA_RTOL", "INSCRIBED_AREA_RTOL", "INSCRIBED_SHRINK",
     "OUTER_OFFSET_FLOOR_FRACTION", "FORCE_RTOL", "SYMMETRY_RTOL",
     "CURVE_FLATNESS", "ENDPOINT_GAP", "OUTLINE_CLOSE_RTOL", "ELLIPSE_CLOSED_RAD",
@@ -162,19 +162,6 @@ the count fits, so it starts below any feature a budget of tens of vertices can 
 SUM_CULL_FRACTION = 1e-3
 """Minkowski sums within this fraction of the slices' margin (metres) of a larger sum of their slab are
 left out: far below the margin, leaving them out only shrinks the obstacles (the sound side).
-"""
-
-SLICE_GRID_BITS = 29
-"""The lower-bound slices' union runs on an integer grid whose unit is the box's larger side / 2**this
-(about 1.9e-9 of it): Boost.Polygon's scanline is exact on 32-bit integers, and coordinates below 2**29
-keep its products of two coordinates far from overflow.
-"""
-
-SLICE_GRID_SHRINK = 4.0
-"""Grid units (see SLICE_GRID_BITS) every Minkowski sum is shrunk by before its union: rounding a vertex to
-the grid moves it at most 0.71 unit and the scanline floors each intersection point into the unit cell below
-it (under 1.42 units), so the union on the grid lies inside the true one with more than a unit to spare.  The
-obstacles only shrink (the sound side of a lower bound), by about 8e-9 of the box size.
 """
 
 SLICE_BOX_PAD_FRACTION = 1e-3

@@ -122,10 +122,6 @@ class FreeSliceGraph(SliceGraph):
     def _with_edges(self, edges: np.ndarray) -> "FreeSliceGraph":
         return FreeSliceGraph(self.scene, edges, self.clearance, _cache=self._cache)
 
-    def _free_slices(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        # GEOS's union: these grown obstacles must cover the true ones (no shrinking grid)
-        return self._geos_free(lo, hi)
-
     def _obstacles(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Per slab and pair of convex pieces, the hull of g - (p at a and at b), grown by p's
         sagitta over the slab and the clearance: translations where the part comes closer.

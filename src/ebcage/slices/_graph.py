@@ -23,8 +23,6 @@ from ..tolerances import (
     COORDINATE_RTOL,
     PARTITION_AREA_RTOL,
     SLICE_BOX_PAD_FRACTION,
-    SLICE_GRID_BITS,
-    SLICE_GRID_SHRINK,
     SLICE_MARGIN_FRACTION,
     SUM_CULL_FRACTION,
     TURN_SNAP_FRACTION,
@@ -35,7 +33,7 @@ from ._plan import slab_plan
 if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
 
-__all__ = ["SliceGraph", "minkowski_sums", "free_slices", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
+__all__ = ["SliceGraph", "minkowski_sums", "DEFAULT_SLABS", "DEFAULT_SUB", "MAX_PART_VERTICES", "MAX_PIECE_PAIRS"]
 
 #: Slabs over the full turn (the synthesis's default) and rotated copies per slab of a convex part
 #: and of any other (the copies' intersection of a non-convex part has many reflex vertices, so
@@ -266,47 +264,6 @@ def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, piec
     return shapely.polygons(rings), np.array(out.group), np.array(out.cloud)
 
 
-def free_slices(clouds: List[np.ndarray], group: ArrayLike, groups: int, pieces: List[np.ndarray],
-                box_lo: ArrayLike, box_hi: ArrayLike, cull_tol: float = -1.0, method: str = "boost") -> np.ndarray:
-    """Per group (slab), the box minus the union of the sums of :func:`minkowski_sums` (shapely,
-    an object array), computed by the core in one call without the GIL.
-
-    ``method="boost"``: Boost.Polygon's exact integer scanline on a grid of unit the box's larger
-    side / 2**:data:`~ebcage.tolerances.SLICE_GRID_BITS`, each sum first shrunk by
-    :data:`~ebcage.tolerances.SLICE_GRID_SHRINK` units (more than the rounding to the grid and the
-    scanline's snapping of crossings can move an edge), so the obstacles lie inside the true union
-    and the free slices only grow; the box's corners are kept exact (they are the outside).
-    ``method="cgal"``: CGAL's exact Polygon_set_2 (slower; coordinates rounded once at the end).
-
-    Examples
-    --------
-    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    >>> free = free_slices([sq], [0], 1, [sq], [-2.0, -2.0], [2.0, 2.0])
-    >>> round(free[0].area, 6), len(free[0].interiors)      # the box less the sum [-1, 1]^2
-    (12.0, 1)
-    """
-    import shapely
-    lo, hi = np.asarray(box_lo, float), np.asarray(box_hi, float)
-    box = shapely.box(*lo, *hi)
-    if not clouds or not pieces:
-        return np.array([box] * groups + [None], dtype=object)[:groups]
-    xy, off = pack_pieces(clouds)
-    pxy, poff = pack_pieces(pieces)
-    out = _core.free_slices(xy, off, np.ascontiguousarray(group, np.int64), int(groups), pxy, poff, float(cull_tol),
-                            np.ascontiguousarray(lo), np.ascontiguousarray(hi), SLICE_GRID_BITS, SLICE_GRID_SHRINK,
-                            method)
-    ro = np.asarray(out.ring_offsets)
-    rings = shapely.linearrings(np.asarray(out.vertices), indices=np.repeat(np.arange(len(ro) - 1), np.diff(ro)))
-    polys = shapely.polygons(rings, indices=np.asarray(out.ring_polygon))
-    which = np.asarray(out.polygon_group)
-    split = np.searchsorted(which, np.arange(groups + 1))
-    result = np.empty(groups, dtype=object)
-    for k in range(groups):
-        mine = polys[split[k]:split[k + 1]]
-        result[k] = mine[0] if len(mine) == 1 else shapely.MultiPolygon(list(mine)) if len(mine) else box
-    return result
-
-
 @dataclass
 class _Seam:
     """Where two consecutive slabs meet: the vertices of F_a & F_b, and the triangles of each
@@ -445,7 +402,17 @@ class SliceGraph:
         lo, hi = self.edges[:-1], self.edges[1:]
         todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
         if todo:
-            free = self._free_slices(lo[todo], hi[todo])
+            hulls, owner_a = self._obstacles(lo[todo], hi[todo])
+            union = np.full(len(todo), None, dtype=object)
+            if len(hulls):
+                order = np.argsort(owner_a, kind="stable")
+                per = np.bincount(owner_a, minlength=len(todo))
+                grid = np.full((len(todo), max(1, int(per.max()))), None, dtype=object)
+                col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
+                grid[owner_a[order], col] = hulls[order]
+                union = shapely.union_all(grid, axis=1)
+            free = np.array([self._box if u is None or u.is_empty else shapely.difference(self._box, u)
+                             for u in union], dtype=object)
             tc, index = self._triangulated(free)
             split = np.searchsorted(index, np.arange(len(todo) + 1))
             made = []
@@ -460,46 +427,11 @@ class SliceGraph:
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
 
-    def _free_slices(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """The free slice of each slab [lo_i, hi_i] (shapely): the box minus the union of the sums
-        g + (-p) of the cores' convex pieces p and the gripper's g, by the core on an integer grid,
-        each sum shrunk first by more than the grid's rounding (:func:`free_slices`).
-        """
-        pieces, owner = self._core_pieces(lo, hi)
-        return free_slices(pieces, owner, len(lo), self._gripper, self.box_lo, self.box_hi,
-                           cull_tol=SUM_CULL_FRACTION * self.margin)
-
-    def _geos_free(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """:meth:`_free_slices` by GEOS: the box minus the union of :meth:`_obstacles` (the
-        upper-bound routes' grown obstacles; the reference the tests compare the core's with).
-        """
-        import shapely
-        hulls, owner_a = self._obstacles(lo, hi)
-        union = np.full(len(lo), None, dtype=object)
-        if len(hulls):
-            order = np.argsort(owner_a, kind="stable")
-            per = np.bincount(owner_a, minlength=len(lo))
-            grid = np.full((len(lo), max(1, int(per.max()))), None, dtype=object)
-            col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
-            grid[owner_a[order], col] = hulls[order]
-            union = shapely.union_all(grid, axis=1)
-        return np.array([self._box if u is None or u.is_empty else shapely.difference(self._box, u)
-                         for u in union], dtype=object)
-
     def _obstacles(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Convex polygons (shapely) whose union is where the part collides at every angle of
         each slab (the sums g + (-p) of the cores' convex pieces p and the gripper's g), and the
         slab (row of ``lo``) of each.
         """
-        pieces, owner = self._core_pieces(lo, hi)
-        # sums inside another one of their slab add nothing to the union; leaving out those
-        # within a sliver far below the margin only shrinks the obstacles
-        hulls, group, _ = minkowski_sums(pieces, owner, len(lo), self._gripper,
-                                         cull_tol=SUM_CULL_FRACTION * self.margin)
-        return hulls, group
-
-    def _core_pieces(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[List[np.ndarray], List[int]]:
-        """The convex pieces of the cores of each slab [lo_i, hi_i], and the slab of each."""
         import shapely
         cores, erosion = self.cores(lo, hi)
         pieces: List[np.ndarray] = []
@@ -514,7 +446,11 @@ class SliceGraph:
                     mine = convex_pieces_with_holes(shell, holes)
                 pieces += mine
                 owner += [j] * len(mine)
-        return pieces, owner
+        # sums inside another one of their slab add nothing to the union; leaving out those
+        # within a sliver far below the margin only shrinks the obstacles
+        hulls, group, _ = minkowski_sums(pieces, owner, len(lo), self._gripper,
+                                         cull_tol=SUM_CULL_FRACTION * self.margin)
+        return hulls, group
 
     def _check_outside(self, made: List[_Slab]) -> None:
         """The outside is reached only through vertices exactly on the box: if GEOS moved the
@@ -752,8 +688,9 @@ class SliceGraph:
             c, s_ = math.cos(theta), math.sin(theta)
             rot = np.array([[c, -s_], [s_, c]])
             placed = [np.asarray(p, float) @ rot.T for p in self._part_list]
-            self._cache[key] = free_slices(placed, np.zeros(len(placed), np.int64), 1, self._gripper, self.box_lo,
-                                           self.box_hi, cull_tol=SUM_CULL_FRACTION * self.margin)[0]
+            sums, _, _ = minkowski_sums(placed, np.zeros(len(placed), np.int64), 1, self._gripper,
+                                        cull_tol=SUM_CULL_FRACTION * self.margin)
+            self._cache[key] = shapely.difference(self._box, shapely.union_all(sums))
         return self._cache[key]
 
     def _add_exact_witnesses(self, k: int, tri: np.ndarray) -> int:
