@@ -2,9 +2,10 @@
 caged: the three-finger TriFinger Pro of robot-properties-fingers and the Robotiq 2F-85 linkage of
 airo-models, each with a certified cage of a library part checked against an independent
 reference (shapely's exact geometry, tests/_certify.py), and a real part (the YuMi finger's
-profile, ../shared/data) caged in the Franka hand and the 2F-85 below a certified escape, and a
-real object mesh (robosuite's cereal box, downloaded once from PyPI by ebcage.examples.real_parts)
-caged among the TriFinger's three fingertips below a certified escape."""
+profile, ../shared/data) caged in the Franka hand, the 2F-85 and the xacro Franka hand below a
+certified escape, and real object meshes (robosuite's, downloaded once from PyPI by
+ebcage.examples.real_parts) caged below a certified escape: the cereal box among the TriFinger's
+three fingertips, the lemon in the four-finger Allegro hand."""
 
 import subprocess
 import sys
@@ -275,12 +276,17 @@ YUMI = Path(__file__).resolve().parents[2] / "shared" / "data" / "yumi-finger.js
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("hand, opening", [("franka", "opening=0.03"), ("robotiq-2f85", "opening=0.04")])
-def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(hand, opening, tmp_path):
+@pytest.mark.parametrize("hand, options", [("franka", "opening=0.03,max_vertices=16"),
+                                           ("robotiq-2f85", "opening=0.04,max_vertices=16"),
+                                           ("xacro-hand", "opening=0.03,max_vertices=32")])
+def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(hand, options, tmp_path):
     """The ABB YuMi finger's side profile (its BSD-2 mesh projected, ../shared/data) held between
-    the pads of the Franka hand and of the Robotiq 2F-85 (each opened by width): synthesis finds a
-    cage whose certified energy is at most that of an escape path tests/_certify.py re-certifies
-    with shapely alone, so at most the exact minimum escape energy."""
+    the pads of the Franka hand, of the Robotiq 2F-85 and of rtb-data's xacro Franka hand (each
+    opened by width): synthesis finds a cage whose certified energy is at most that of an escape
+    path tests/_certify.py re-certifies with shapely alone, so at most the exact minimum escape
+    energy; analyze's lower bound at that pose lies below the path too.  (The xacro hand's
+    silhouette of visual meshes keeps 32 vertices a polygon: at 16 its palm's inner
+    approximation shrinks to a corner and nothing holds the part.)"""
     import json
 
     from ebcage.escape import escape_path
@@ -292,16 +298,19 @@ def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(h
     part = tmp_path / "yumi-finger.geojson"
     part.write_text(json.dumps({"type": "Polygon", "coordinates": [profile + profile[:1]]}))
     spec = real_grippers.spec(hand)
-    spec = spec.replace(spec[spec.index("opening="):], opening + ",max_vertices=16")
+    spec = spec.replace(spec[spec.index("opening="):], options)
     scene = compose_scene(str(part), spec, "gravity")
-    res = ebcage.synthesize(scene, samples=5_000, seed=0, slices=24)
+    budget = dict(samples=5_000, seed=0, slices=24)
+    res = ebcage.synthesize(scene, **budget)
     finite = [c for c in res.cages if np.isfinite(c.energy)]
     assert finite, res.cages
     best = max(finite, key=lambda c: c.energy)
     assert scene.collision_free(best.pose[None])[0]
-    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic")
+    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
     check_escape(scene, best.pose, route)
-    assert 0 < best.energy <= route.upper
+    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
+    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
+    assert 0 < a.lower <= route.upper
 
 
 # ---------------------------------- a real part mesh (robosuite's wheel on PyPI) in a real three-finger hand
@@ -351,3 +360,41 @@ def test_a_real_cereal_box_caged_in_the_trifinger_below_a_certified_escape(trifi
     assert 0 < best.energy <= route.upper <= 1.1 * best.energy
     a = ebcage.analyze(scene, best.pose, upper=False, **budget)
     assert best.energy <= a.lower <= route.upper
+
+
+# ------------------------------------------- a real part mesh (robosuite's lemon) in the four-finger hand
+ALLEGRO = ("example-robot-data", "cmeel.prefix/share/example-robot-data/robots/allegro_hand_description/"
+           "urdf/allegro_right_hand.urdf")
+
+
+@pytest.mark.slow
+def test_a_real_lemon_caged_in_the_allegro_hand_below_a_certified_escape():
+    """robosuite's lemon (MIT; its 45 x 40 x 40 mm mesh, not scaled) in the Allegro hand
+    (example-robot-data's URDF, seen in the palm's x, z plane, all fingers curled by closure=0.4,
+    abduction joints at 0): synthesis finds a cage of the lemon resting in the crook between the
+    palm and the thumb, under the three fingers, whose certified energy (about 3.8 cm of lift) is
+    at most that of an escape path over the thumb's tip that tests/_certify.py re-certifies with
+    shapely alone, so at most the exact minimum escape energy; analyze's lower bound at that pose
+    lies between them."""
+    from ebcage.escape import escape_path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _certify import check_escape
+    grip = f"{_real(*ALLEGRO)}:plane=x,z,closure=0.4,joints=joint_0.0:0;joint_4.0:0;joint_8.0:0"
+    scene = compose_scene(f"{_real_part('lemon')}:stable_pose=0,max_vertices=24", grip, "gravity")
+    w, h = sorted(np.ptp(scene.local_polygon, axis=0))
+    assert 0.035 < w <= h < 0.046  # its real size: a lemon seen from its side
+    budget = dict(samples=3_000, seed=0, slices=24)
+    res = ebcage.synthesize(scene, **budget)
+    finite = [c for c in res.cages if np.isfinite(c.energy)]
+    assert finite, res.cages
+    best = max(finite, key=lambda c: c.energy)
+    # in the hand: right of the palm (x > 0.011 m), below the fingers' base (z < 0), above the thumb
+    palm = shapely.Polygon(scene.gripper[0])
+    assert palm.bounds[2] < best.pose[0] < 0.07 and -0.06 < best.pose[1] < 0.0
+    assert 0.02 < best.energy / (scene.mass * scene.potential.g) < 0.06
+    assert scene.collision_free(best.pose[None])[0]
+    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
+    check_escape(scene, best.pose, route)
+    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
+    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
+    assert 0 < a.lower <= route.upper
