@@ -60,12 +60,24 @@ _API_PHRASES = (("ebcage.options", "RAISE_LIMIT", "raise --max-memory (GB)"),
                 ("ebcage.studio.server", "PORT", "--port "))
 
 
-def build_parser() -> "Parser":
+def _command_module(argv: Optional[List[str]]) -> Optional[str]:
+    """The module of the command ``argv`` runs (its first word), or None: no command, an option
+    first (``--help``, ``--version``) or an unknown word, which the whole parser answers.
+    """
+    names = {module.rstrip("_"): module for module in COMMANDS}  # the command import is the module import_
+    return names.get(argv[0]) if argv else None
+
+
+def build_parser(argv: Optional[List[str]] = None) -> "Parser":
+    """The parser of every command; given the command line ``argv``, of only the command it runs
+    (so that a command imports only its own modules), unless it names none.
+    """
     from ._common import Parser
     ap = Parser(prog="ebcage", description="Energy-bounded caging grasps for planar grippers (EBCS-2D).")
     ap.add_argument("--version", action="version", version=f"ebcage {__version__}")
     sub = ap.add_subparsers(dest="command", parser_class=Parser)
-    for name in COMMANDS:
+    only = _command_module(argv)
+    for name in COMMANDS if only is None else (only,):
         importlib.import_module(f".{name}", __name__).register(sub)
     for command in sub.choices.values():  # every command may read ROS description packages
         command.add_argument("--package-path", metavar="DIR[:DIR]", default=None,
@@ -129,8 +141,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         from .._files import tracking_inputs
         from ._common import WRITTEN, check_outputs
-        ap = build_parser()
-        args = ap.parse_args(argv)
+        words = sys.argv[1:] if argv is None else list(argv)
+        ap = build_parser(words)
+        args = ap.parse_args(words)
         if _CTRL_C:  # the commands' modules are loaded: a Ctrl-C one of them swallowed stops here
             raise KeyboardInterrupt
         if not getattr(args, "func", None):
@@ -141,6 +154,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             check_outputs(args, sys.modules[args.func.__module__])
             return args.func(args)
     except EbcageError as e:
+        if _CTRL_C:  # a Ctrl-C in a command's own (late) import, taken for a missing optional module
+            return _interrupted(KeyboardInterrupt(), WRITTEN)
         # text from a file (a name, a value) may hold undecodable bytes: shown escaped, on one line
         message = in_flags(str(e)).encode("utf-8", "backslashreplace").decode("utf-8").replace("\n", " ")
         print(f"ebcage: error: {message}", file=sys.stderr)

@@ -9,13 +9,14 @@ import re
 import sys
 import types
 from pathlib import Path
-from typing import Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Callable, List, NoReturn, Optional, Sequence, Tuple, Union
 
 from .._files import check_output_path, exists, is_dir, is_file, json_text, lookup_error, note_input
 from ..errors import EbcageError, ParameterError, SceneError
-from ..library import parse_potential_spec, scenes
 from ..options import FILTRATIONS, REGIONS, ComplexOptions
-from ..scene import Scene
+
+if TYPE_CHECKING:  # pragma: no cover - a command imports the library when it reads a scene
+    from ..scene import Scene
 
 EXIT_USAGE = 2
 
@@ -158,11 +159,12 @@ def count_printer(label: str, quiet: bool) -> Optional[Callable[[int, int], None
     return say
 
 
-def load_scene(spec: str) -> Scene:
+def load_scene(spec: str) -> "Scene":
     """A scene file (whose part and gripper may reference mesh, CAD or URDF files), or the name
     of a built-in scene.
     """
     from ..importing.compose import load_scene as load_scene_file
+    from ..library import scenes
     if exists(spec) or spec.endswith(".json"):
         return load_scene_file(Path(spec))
     if spec in scenes.names():
@@ -171,11 +173,12 @@ def load_scene(spec: str) -> Scene:
                      f"(built-ins: {', '.join(scenes.names())})")
 
 
-def scene_from_args(args: argparse.Namespace) -> Scene:
+def scene_from_args(args: argparse.Namespace) -> "Scene":
     """The scene of a command: a file or built-in name, or --object/--gripper/--potential specs
     (library specs or files with options, e.g. ``--gripper hand.urdf:opening=0.06,height=0.01``).
     """
     from ..importing.compose import compose_scene as compose_any
+    from ..library import parse_potential_spec
     specs = [getattr(args, k, None) for k in ("object", "gripper", "potential")]
     if any(specs) and getattr(args, "scene", None):
         # a scene with some of its parts replaced: --potential, --object or --gripper override it
@@ -212,13 +215,13 @@ def input_files(args: argparse.Namespace) -> List[str]:
     clobber check; each is also recorded as an input of the run (see :func:`ebcage._files.note_input`).
     """
     out = []
-    from ..importing._options import spec_file
     for key in ("scene", "result", "object", "gripper", "part", "batch", "file", "files", "poses_file", "simulation",
                 "register"):
         for v in (getattr(args, key, None) or []) if isinstance(getattr(args, key, None), list) \
                 else [getattr(args, key, None)]:
             if not isinstance(v, str):
                 continue
+            from ..importing._options import spec_file
             specs = [v] + v.split("+")
             for name in dict.fromkeys(specs + [spec_file(x) for x in specs]):  # a whole name first
                 if name and is_file(name):

@@ -5,14 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Sequence, Tuple
+from typing import TYPE_CHECKING, Sequence, Tuple
 
 from .._checks import numbers_text
 from .._files import is_file
-from ..analysis import analyze
 from ..errors import ParameterError
-from ..results import Result
-from ..scene import Scene
 from ._common import (
     add_figure_options,
     add_run_options,
@@ -24,6 +21,9 @@ from ._common import (
     scene_from_args,
     write_outputs,
 )
+
+if TYPE_CHECKING:  # pragma: no cover - the analysis is imported when a run needs it
+    from ..scene import Scene
 
 
 def register(sub: "argparse._SubParsersAction") -> None:
@@ -54,6 +54,7 @@ def scene_and_pose(args: argparse.Namespace) -> Tuple[Scene, Sequence[float]]:
         raise ParameterError("give either --pose or --cage, not both")
     if not args.scene or not is_file(args.scene):
         raise ParameterError("--cage K needs a result file (written by 'ebcage synth --out')")
+    from ..results import Result
     result = Result.from_json(args.scene)
     if args.cage > len(result.cages):
         raise ParameterError(f"--cage {args.cage}: {Path(args.scene).name} has {len(result.cages)} cage(s)")
@@ -61,6 +62,7 @@ def scene_and_pose(args: argparse.Namespace) -> Tuple[Scene, Sequence[float]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..analysis import analyze
     scene, pose = scene_and_pose(args)
     if not args.quiet:
         print(f"ebcage: {scene.name}: analysing pose {numbers_text(pose, 6)} with {args.samples} samples",

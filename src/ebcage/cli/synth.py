@@ -5,13 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Any, Callable, Dict, Optional
+from typing import TYPE_CHECKING, Any, Callable, Dict, Optional
 
-from ..analysis import add_upper_bounds
 from ..errors import ParameterError
-from ..results import Result
-from ..scene import Scene
-from ..synthesis.pipeline import synthesize
 from ._common import (
     add_figure_options,
     add_run_options,
@@ -24,6 +20,10 @@ from ._common import (
     scene_from_args,
     write_outputs,
 )
+
+if TYPE_CHECKING:  # pragma: no cover - the synthesis is imported when a run needs it
+    from ..results import Result
+    from ..scene import Scene
 
 
 def register(sub: "argparse._SubParsersAction") -> None:
@@ -85,6 +85,7 @@ def round_printer(quiet: bool) -> Optional[Callable[[Dict[str, Any]], None]]:
 
 def run_synthesis(args: argparse.Namespace, scene: Scene) -> Result:
     """Synthesis with a command's options (shared by synth and demo)."""
+    from ..synthesis.pipeline import synthesize
     options = complex_options(args)  # the synthesis checks the memory estimate before any work
     if not args.quiet:
         print(f"ebcage: {scene.name}: {args.samples} samples, seed {args.seed}", file=sys.stderr)
@@ -119,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
     if args.upper_bound:
         best = res.best
         kept = None if best is None or best.upper is None else (best.upper, best.path_length)
+        from ..analysis import add_upper_bounds
         add_upper_bounds(res, progress=count_printer("escape paths", args.quiet))
         # the anytime search's tighter path
         if best is not None and kept and (best.upper is None or kept[0] < best.upper):
