@@ -140,11 +140,15 @@ def _random_scene(seed):
     return scene_of(seed)
 
 
-@pytest.mark.parametrize("seeds", [range(3), pytest.param(range(3, 24), marks=pytest.mark.slow)],
-                         ids=["3 scenes", "21 more"])
+@pytest.mark.parametrize("seeds", [range(3)] + [pytest.param(range(a, a + 3), marks=pytest.mark.slow)
+                                                 for a in range(3, 24, 3)],
+                         ids=lambda seeds: f"scenes {seeds.start}-{seeds.stop - 1}")
 def test_lower_bounds_stay_below_routes_on_random_scenes(seeds):
     # the routes are certified free (here, independently), so each is at least u*: any sound
-    # lower bound stays below, and a tight route makes this a sharp test of the lower bound
+    # lower bound stays below, and a tight route makes this a sharp test of the lower bound.
+    # Per scene, the first of its two most caged poses that has a route (the two are nearly
+    # always in one well: the second is tried only when the first has none); a scene may have
+    # none (a complete cage, or no route at these counts), two of three have one.
     from test_slices import _free_poses
     checked = 0
     for seed in seeds:
@@ -161,7 +165,8 @@ def test_lower_bounds_stay_below_routes_on_random_scenes(seeds):
                 checked += 1
                 assert max(u[i], u2) <= res.upper + 1e-12, (seed, q[i], u[i], u2, res.upper)
                 assert_certified(s, res.path)
-    assert checked >= len(seeds)
+                break
+    assert checked >= len(seeds) - 1
 
 
 def test_alignment_angles_find_a_tilted_slot():

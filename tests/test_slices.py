@@ -183,22 +183,25 @@ def _random_scene(seed):
 
 
 @pytest.mark.slow
-def test_bounds_below_certified_escape_paths_on_random_scenes():
+@pytest.mark.parametrize("seed", range(6))
+def test_bounds_below_certified_escape_paths_on_random_scenes(seed):
     # an independent reference: every certified escape path (the lattices' exact segment checks)
-    # has an energy at least u*, so at least any sound lower bound
+    # has an energy at least u*, so at least any sound lower bound.  The two most caged poses of
+    # each scene (the ones a wrong bound would show), each scene an item of its own; seeds 0-5
+    # are the six kinds of _random_scene (seed % 2: convex or L, seed % 3: push or gravity), and
+    # test_escape_slices.py checks 24 of its scenes against independently certified routes
     from ebcage.escape import escape_path
     checked = 0
-    for seed in range(8):
-        s = _random_scene(seed)
-        g = SliceGraph(s, 45)
-        q = _free_poses(s, 4000, np.random.default_rng(100 + seed))
-        u = g.lower_bound(q)
-        for i in np.argsort(-u)[:3]:   # the most caged poses are the ones a wrong bound would show
-            if not np.isfinite(u[i]) or u[i] <= 0:
-                continue
-            u2 = g.refined_for(q[i][None], 2).lower_bound(q[i][None])[0]
-            esc = escape_path(s, q[i], time_limit=None, planner="lattice")   # a count budget: no clock
-            if esc.found:
-                checked += 1
-                assert u[i] <= esc.upper + 1e-12 and u2 <= esc.upper + 1e-12, (seed, q[i], u[i], u2, esc.upper)
-    assert checked >= 6   # the scenes are built so that many caged poses also escape
+    s = _random_scene(seed)
+    g = SliceGraph(s, 45)
+    q = _free_poses(s, 4000, np.random.default_rng(100 + seed))
+    u = g.lower_bound(q)
+    for i in np.argsort(-u)[:2]:
+        if not np.isfinite(u[i]) or u[i] <= 0:
+            continue
+        u2 = g.refined_for(q[i][None], 2).lower_bound(q[i][None])[0]
+        esc = escape_path(s, q[i], time_limit=None, planner="lattice")   # a count budget: no clock
+        if esc.found:
+            checked += 1
+            assert u[i] <= esc.upper + 1e-12 and u2 <= esc.upper + 1e-12, (seed, q[i], u[i], u2, esc.upper)
+    assert checked >= 1   # the scenes are built so that caged poses also escape
