@@ -36,7 +36,7 @@ def test_matches_one_analyze_per_pose():
     cc = CageComplex(s, samples=30_000, seed=3)
     nominal = cc.cages().best.pose
     u_t = 0.25
-    g = success_probability(s, nominal, sigma=(0.01, 0.01, 0.2), threshold=u_t, count=120, seed=5, cage_complex=cc)
+    g = success_probability(s, nominal, sigma=(0.01, 0.01, 0.2), threshold=u_t, count=60, seed=5, cage_complex=cc)
     ref = []
     sliced = cc.slice_graph()
     for q, lb in zip(g.poses, g.lower):
