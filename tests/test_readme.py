@@ -8,20 +8,32 @@ environment's ``bin`` first on ``PATH``, as a user who ran ``source .venv/bin/ac
 A shell line ending in ``# exits N`` must exit with status N; any other line must exit 0.  A
 fenced block whose first line is ``# NAME.EXT: ...`` (the batch file) is written to NAME.EXT
 before the blocks after it run.
+
+Several pages show the same command on the same files (the cup's synthesis opens four of them):
+a command or block that already ran in the session on the same inputs is not run again, its exit
+status and the files it wrote are taken from that run (see :class:`Runs`).  Its inputs are its
+text and every file of the directory but the figures and pages it does not name (no command
+reads a figure it does not name); the runs are deterministic (seeded, counts not clocks).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
+import hashlib
+import json
 import os
 import re
 import resource
+import shlex
+import shutil
 import subprocess
 import sys
 import time
 import unicodedata
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Callable, Dict, Iterator, List, Optional, Tuple
 
 import pytest
 
@@ -288,10 +300,119 @@ def test_the_pages_blocks_are_found() -> None:
     assert counts["README.md"] >= 3 and counts["docs/getting-started.md"] >= 10, counts
 
 
+#: Files no command reads unless it names them: figures, animations and HTML pages.
+UNREAD_SUFFIXES = (".png", ".gif", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".mp4",
+                   ".html", ".htm")
+
+
+def _files(folder: Path) -> Dict[str, Tuple[int, int]]:
+    """Every file under ``folder``: relative path -> (size, modification time in ns)."""
+    out = {}
+    for f in sorted(folder.rglob("*")):
+        if f.is_file():
+            st = f.stat()
+            out[f.relative_to(folder).as_posix()] = (st.st_size, st.st_mtime_ns)
+    return out
+
+
+class Runs:
+    """The commands and blocks the pages ran in this session (shared by the xdist workers of the
+    session through a folder, one lock per run): a run is known by its text and its inputs, the
+    contents of the directory's files but the figures and pages its text does not name; what is
+    kept is its outcome (an exit status, or a Python block's error) and the files it wrote."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        folder.mkdir(parents=True, exist_ok=True)
+
+    @staticmethod
+    def key(text: str, cwd: Path, shell: bool = False) -> str:
+        if shell:  # a command's words: its comment (which differs between the pages) dropped
+            with contextlib.suppress(ValueError):
+                text = "\0".join(shlex.split(text, comments=True))
+        h = hashlib.sha256(text.encode())
+        for rel in _files(cwd):
+            if rel.lower().endswith(UNREAD_SUFFIXES) and Path(rel).name not in text:
+                continue
+            h.update(b"\0" + rel.encode() + b"\0" + hashlib.sha256((cwd / rel).read_bytes()).digest())
+        return h.hexdigest()[:32]
+
+    @contextlib.contextmanager
+    def _locked(self, key: str) -> Iterator[None]:
+        with open(self.folder / f"{key}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # another worker running the same command: wait for it
+            try:
+                yield
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    def run(self, text: str, cwd: Path, execute: Callable[[], object], shell: bool = False) -> Tuple[object, bool]:
+        """``execute()``'s outcome (JSON-able), run in ``cwd`` unless it ran on the same inputs before
+        (then its files are copied into ``cwd``); and whether it was run now.  ``shell``: ``text``
+        is a shell command, known by its words."""
+        key = self.key(text, cwd, shell)
+        done = self.folder / key
+        with self._locked(key):
+            if not done.is_dir():
+                before = _files(cwd)
+                outcome = execute()
+                after = _files(cwd)
+                staging = self.folder / f"{key}.partial"
+                shutil.rmtree(staging, ignore_errors=True)
+                for rel, stamp in after.items():
+                    if before.get(rel) != stamp:
+                        (staging / "files" / rel).parent.mkdir(parents=True, exist_ok=True)
+                        shutil.copy2(cwd / rel, staging / "files" / rel)
+                staging.mkdir(exist_ok=True)
+                (staging / "outcome.json").write_text(json.dumps(
+                    {"outcome": outcome, "deleted": sorted(set(before) - set(after))}))
+                staging.rename(done)
+                return outcome, True
+        kept = json.loads((done / "outcome.json").read_text())
+        for rel in kept["deleted"]:
+            (cwd / rel).unlink(missing_ok=True)
+        if (done / "files").is_dir():
+            shutil.copytree(done / "files", cwd, dirs_exist_ok=True)
+        return kept["outcome"], False
+
+
+@pytest.fixture(scope="session")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> Runs:
+    base = tmp_path_factory.getbasetemp()
+    # the workers of one xdist session share their base's parent (a later session has another)
+    return Runs((base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "doc-runs")
+
+
+def test_a_run_is_taken_again_only_on_the_same_inputs(tmp_path: Path) -> None:
+    runs, calls = Runs(tmp_path / "runs"), []
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        d.mkdir()
+        (d / "in.json").write_text("1")
+
+    def write_out(d: Path) -> Callable[[], object]:
+        def execute() -> object:
+            calls.append(d)
+            (d / "out.json").write_text(f"from {d.name}")
+            (d / "fig.png").write_text("figure")
+            return 0
+        return execute
+    assert runs.run("make out", a, write_out(a)) == (0, True)
+    (b / "other.png").write_text("a figure the command does not name")
+    assert runs.run("make out", b, write_out(b)) == (0, False)  # the same inputs: a's files copied
+    assert (b / "out.json").read_text() == "from a" and (b / "fig.png").exists() and calls == [a]
+    (b / "in.json").write_text("2")  # another input: run again
+    assert runs.run("make out", b, write_out(b)) == (0, True) and (b / "out.json").read_text() == "from b"
+    assert runs.run("make out other.png", b, write_out(b))[1]  # a figure it names is an input
+    assert runs.key("ebcage x 'a b'  # one page", a, shell=True) == runs.key("ebcage x 'a b' # another", a, shell=True)
+    assert runs.key("ebcage x 'a b'", a, shell=True) != runs.key("ebcage x a b", a, shell=True)
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize("page", PAGES, ids=name)
-def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                        runs: Runs) -> None:
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
     env.pop("PYTHONPATH", None)
     monkeypatch.chdir(tmp_path)
@@ -309,22 +430,33 @@ def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch:
                 if exemption(cmd):
                     continue
                 t0, c0 = time.perf_counter(), cpu_seconds()
-                p = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True,
-                                   text=True, stdin=subprocess.DEVNULL, timeout=600)
-                timings.append((time.perf_counter() - t0, cpu_seconds() - c0, cmd))
+
+                def execute(cmd: str = cmd) -> object:
+                    p = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True,
+                                       text=True, stdin=subprocess.DEVNULL, timeout=600)
+                    return [p.returncode, p.stderr[-1500:]]
+                outcome, now = runs.run(cmd, tmp_path, execute, shell=True)
+                code, err = outcome  # type: ignore[misc]
+                timings.append((time.perf_counter() - t0, cpu_seconds() - c0, cmd if now else f"(ran before) {cmd}"))
                 ran += 1
-                if p.returncode != status:
-                    failures.append(f"{where} line {line}: `{cmd}` exited {p.returncode}, not {status}:\n"
-                                    f"{p.stderr[-1500:]}")
+                if code != status:
+                    failures.append(f"{where} line {line}: `{cmd}` exited {code}, not {status}:\n{err}")
         elif lang == "python":
             if any(s in text for s in EXEMPT_PYTHON):
                 continue
             t0, c0 = time.perf_counter(), cpu_seconds()
-            try:
-                exec(compile(text, f"{where}:{line}", "exec"), {"__name__": "__readme__"})
-            except Exception as e:  # noqa: BLE001 - every failure is reported with its block
-                failures.append(f"{where} line {line}: python block raised {type(e).__name__}: {e}")
-            timings.append((time.perf_counter() - t0, cpu_seconds() - c0, f"python block at line {line}"))
+
+            def execute(text: str = text, line: int = line) -> object:
+                try:
+                    exec(compile(text, f"{where}:{line}", "exec"), {"__name__": "__readme__"})
+                except Exception as e:  # noqa: BLE001 - every failure is reported with its block
+                    return f"{type(e).__name__}: {e}"
+                return None
+            error, now = runs.run(text, tmp_path, execute)
+            if error is not None:
+                failures.append(f"{where} line {line}: python block raised {error}")
+            timings.append((time.perf_counter() - t0, cpu_seconds() - c0,
+                            f"python block at line {line}" + ("" if now else " (ran before)")))
             ran += 1
     print(f"{where}: {len(timings)} commands and blocks, {sum(w for w, _, _ in timings):.1f} s wall, "
           f"{sum(c for _, c, _ in timings):.1f} s CPU; the longest (wall, CPU):")
