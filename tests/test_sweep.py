@@ -140,6 +140,45 @@ def test_cli_bad_sweeps_give_one_line(extra, message, capsys, tmp_path, monkeypa
     assert list(tmp_path.iterdir()) == []  # nothing written
 
 
+@pytest.mark.parametrize("part, gripper, param", [
+    ("star", "parallel-jaw:opening=0.1,xyz", "opening=0.1:0.2:3"),
+    ("star", "parallel-jaw:opening=abc", "opening=0.1:0.2:3"),
+    ("L:size=0.08,x", "parallel-jaw", "part.size=0.07:0.09:2"),
+])
+def test_cli_a_malformed_base_value_is_refused_as_synth_refuses_it(part, gripper, param, capsys, tmp_path,
+                                                                   monkeypatch):
+    """The swept parameter's value in the base spec is replaced, but a malformed one is still an
+    error (it was silently dropped): the sweep's one line is synth's."""
+    monkeypatch.chdir(tmp_path)
+    err = _one_line_error(["sweep", "--object", part, "--gripper", gripper, "--param", param, "--quiet",
+                           "--samples", "2000"], capsys)
+    assert err == _one_line_error(["synth", "--object", part, "--gripper", gripper, "--quiet",
+                                   "--samples", "2000"], capsys)
+    assert "takes one number" in err or "must be a number" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_malformed_base_value_of_a_file_spec_is_refused():
+    from ebcage.importing import FileSpecs
+    from ebcage.importing.file_params import with_file_param
+    with pytest.raises(ParameterError, match=r"^gripper hand.urdf: opening must be a number, got '0.1,xyz'$"):
+        FileSpecs().with_param("hand.urdf:plane=y,z,opening=0.1,xyz", "opening", 0.2, "gripper")
+    with pytest.raises(ParameterError, match=r"^object cup.stl: density must be a number, got 'heavy'$"):
+        with_file_param("cup.stl:density=heavy", "density", 900.0, "part")
+    assert with_file_param("hand.urdf:plane=y,z,opening=0.05", "opening", 0.07) == "hand.urdf:plane=y,z,opening=0.07"
+
+
+def test_cli_a_valid_base_value_is_replaced_by_the_sweep(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert main(["sweep", "--object", "star", "--gripper", "parallel-jaw:opening=0.12,finger_length=0.05",
+                 "--param", "opening=0.1:0.2:2", "--samples", "2000", "--slices", "0", "--quiet",
+                 "--out", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["value"] for r in rows] == [0.1, 0.2]
+    assert [r["gripper"] for r in rows] == ["parallel-jaw:opening=0.1,finger_length=0.05",
+                                            "parallel-jaw:opening=0.2,finger_length=0.05"]
+
+
 @pytest.mark.parametrize("args, message", [
     (["sweep", "--object", "nope", "--gripper", "yumi", "--param", "travel=0:0.01:2"], "unknown part 'nope'"),
     (["sweep", "--object", "hex", "--param", "opening=0.1:0.2:2"], "gripper spec or a base scene"),

@@ -20,6 +20,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
+from .._checks import check_number_text
 from ..errors import ParameterError
 from ..library._params import Param
 from ..library.specs import spec_params, with_param
@@ -63,12 +64,16 @@ def file_spec_params(spec: str, kind: str) -> Optional[Tuple[str, Dict[str, Para
     return Path(path).name, params
 
 
-def with_file_param(spec: str, key: str, value: float) -> str:
-    """A file spec with option ``key`` set to ``value`` (replaced, or appended)."""
+def with_file_param(spec: str, key: str, value: float, kind: str = "gripper") -> str:
+    """A file spec with option ``key`` set to ``value`` (replaced, or appended).  A value given
+    for ``key`` must be a number even though it is replaced (as loading the file requires).
+    """
     ref = split_file_spec(spec)
     if ref is None:
         raise ParameterError(f"{spec!r} is not a file spec")
     path, options = ref
+    if key in options:
+        check_number_text(options[key], f"{'object' if kind == 'part' else 'gripper'} {Path(path).name}: {key}")
     options[key] = format(float(value), ".12g")
     return path + ":" + ",".join(f"{k}={v}" for k, v in options.items())
 
@@ -132,7 +137,7 @@ class FileSpecs(LibrarySpecs):
         """``spec`` with parameter ``key`` set to ``value``."""
         if split_file_spec(spec) is None:
             return with_param(spec, key, value, kind)
-        return with_file_param(spec, key, value)
+        return with_file_param(spec, key, value, kind)
 
     def part(self, spec: str) -> Tuple[Any, Tuple[Any, ...], float]:
         """``(polygon, holes, mass)`` of a part spec or file (as read, not simplified)."""

@@ -92,8 +92,17 @@ def _call_spec(spec: Any, kind: str, registry: Mapping[str, Generator[Any]]) -> 
 
 
 def with_param(spec: str, key: str, value: Union[int, float], kind: str = "gripper") -> str:
-    """``spec`` with parameter ``key`` set to ``value`` (replaced if present, else appended)."""
+    """``spec`` with parameter ``key`` set to ``value`` (replaced if present, else appended).
+
+    A value given for ``key`` must be one number even though it is replaced (as the spec's own
+    parse requires): a sweep refuses ``opening=0.1,xyz`` as ``synth`` does.
+    """
     name, items = _split_spec(spec, kind)
+    for k, values in items:
+        if k == key:
+            if len(values) != 1:
+                raise ParameterError(f"{kind} {name!r}: {key} takes one number, got {','.join(values)!r}")
+            check_number_text(values[0], f"{kind} {name!r}: {key}")
     text = format(float(value), ".12g")
     items = [(k, [text] if k == key else v) for k, v in items]
     if not any(k == key for k, _ in items):
