@@ -75,11 +75,13 @@ def test_geometric_constraints_skip_the_evaluation():
 
 @pytest.mark.slow
 def test_deterministic_and_resumable(tmp_path):
-    p = Problem("parallel-jaw", {"opening": (0.11, 0.16), "finger_length": (0.04, 0.1)}, **SMALL)
+    # 8,000 samples: 13 evaluations, each a certified cage (0.048-0.083 J, as at 24,000)
+    p = Problem("parallel-jaw", {"opening": (0.11, 0.16), "finger_length": (0.04, 0.1)}, **dict(SMALL, samples=8_000))
     a = run_study(p, 4, seed=7, threads=1)
     b = run_study(p, 4, seed=7, threads=1)
     assert [t.params for t in a.study.trials] == [t.params for t in b.study.trials]
     assert [t.value for t in a.study.trials] == [t.value for t in b.study.trials]
+    assert all(t.value > 0 for t in a.study.trials)  # the values compared are not all the same 0
     url = f"sqlite:///{tmp_path / 'study.db'}"
     first = run_study(p, 3, seed=7, storage=url, study_name="pj", threads=1)
     assert len(first.study.trials) == 3 and first.evaluated == 3
@@ -90,7 +92,7 @@ def test_deterministic_and_resumable(tmp_path):
     assert again.best_value == max(t.value for t in again.study.trials)
     done = run_study(p, 5, seed=7, storage=url, study_name="pj", threads=1)
     assert done.evaluated == 0
-    other = Problem("parallel-jaw", {"opening": (0.11, 0.15)}, **SMALL)
+    other = Problem("parallel-jaw", {"opening": (0.11, 0.15)}, **dict(SMALL, samples=8_000))
     with pytest.raises(ParameterError, match="another problem"):
         run_study(other, 5, storage=url, study_name="pj")
 
