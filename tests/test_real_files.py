@@ -379,7 +379,7 @@ def test_a_real_lemon_caged_in_the_allegro_hand_below_a_certified_escape():
     from ebcage.escape import escape_path
     sys.path.insert(0, str(Path(__file__).parent))
     from _certify import check_escape
-    grip = f"{_real(*ALLEGRO)}:plane=x,z,closure=0.4,joints=joint_0.0:0;joint_4.0:0;joint_8.0:0"
+    grip = f"{_real(*ALLEGRO)}:{real_grippers.ALLEGRO_LEMON}"  # closure=0.4, abduction at 0
     scene = compose_scene(f"{_real_part('lemon')}:stable_pose=0,max_vertices=24", grip, "gravity")
     w, h = sorted(np.ptp(scene.local_polygon, axis=0))
     assert 0.035 < w <= h < 0.046  # its real size: a lemon seen from its side

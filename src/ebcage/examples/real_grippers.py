@@ -1,6 +1,7 @@
 """Real grippers as their description packages ship them: the imported outline beside the
 gripper's own meshes rendered in the same plane, a certified cage of a library part in the
-Franka hand, and one of a real part mesh (robosuite's cereal box) in the TriFinger Pro.
+Franka hand, and ones of real part meshes (robosuite's cereal box in the TriFinger Pro, its lemon
+in the Allegro hand).
 
 The files come from PyPI packages (``pip install example-robot-data airo-models rtb-data
 robot-properties-fingers``, in the ``test`` extra): the Franka hand of ``example-robot-data``
@@ -9,7 +10,7 @@ width), the xacro Franka hand of ``rtb-data``, the Allegro hand of ``example-rob
 (closure) and the three-finger TriFinger Pro of ``robot-properties-fingers`` (joints set by name).
 
 Run: ``python -m ebcage.examples.real_grippers [OUT_DIR]``; writes ``real-NAME.png`` per gripper,
-``real-franka-cage.png`` and ``real-trifinger-cereal-cage.png``.  ``python -m
+``real-franka-cage.png``, ``real-trifinger-cereal-cage.png`` and ``real-allegro-lemon-cage.png``.  ``python -m
 ebcage.examples.real_grippers --path NAME`` prints the installed file of a gripper (for the
 commands of docs/guide/ros-grippers.md); ``--spec NAME`` prints its whole spec.
 """
@@ -165,22 +166,42 @@ def cage_figure(out: Path, samples: int = 3_000) -> Path:
     return path
 
 
-def real_part_cage_figure(out: Path, samples: int = 3_000) -> Path:
-    """``real-trifinger-cereal-cage.png``: the best certified cage of robosuite's cereal box (a real
-    mesh, :mod:`ebcage.examples.real_parts`) among the TriFinger Pro's fingertips, under gravity.
-    """
+def _best_cage_figure(scene: Any, path: Path, samples: int) -> Path:
+    """Synthesise ``scene`` (seed 0, 24 slabs), plot its cages into ``path`` and print the best."""
     import ebcage
-    from ebcage.examples import real_parts
-    from ebcage.importing import compose_scene
-    scene = compose_scene(f"{real_parts.path('cereal')}:stable_pose=0,max_vertices=24", spec("trifinger"), "gravity",
-                          name="robosuite's cereal box in the TriFinger Pro")
     result = ebcage.synthesize(scene, samples=samples, seed=0, slices=24)
-    path = out / "real-trifinger-cereal-cage.png"
     result.plot(str(path))
     best = max(result.cages, key=lambda c: c.energy) if result.cages else None
     print(f"{len(result.cages)} cage(s); best certified energy "
           f"{'none' if best is None else format(best.energy, '.4g')} J")
     return path
+
+
+def real_part_cage_figure(out: Path, samples: int = 3_000) -> Path:
+    """``real-trifinger-cereal-cage.png``: the best certified cage of robosuite's cereal box (a real
+    mesh, :mod:`ebcage.examples.real_parts`) among the TriFinger Pro's fingertips, under gravity.
+    """
+    from ebcage.examples import real_parts
+    from ebcage.importing import compose_scene
+    scene = compose_scene(f"{real_parts.path('cereal')}:stable_pose=0,max_vertices=24", spec("trifinger"), "gravity",
+                          name="robosuite's cereal box in the TriFinger Pro")
+    return _best_cage_figure(scene, out / "real-trifinger-cereal-cage.png", samples)
+
+
+#: The Allegro hand's options for the lemon: every finger joint curled by closure 0.4, abduction at 0.
+ALLEGRO_LEMON = "plane=x,z,closure=0.4,joints=joint_0.0:0;joint_4.0:0;joint_8.0:0"
+
+
+def lemon_cage_figure(out: Path, samples: int = 3_000) -> Path:
+    """``real-allegro-lemon-cage.png``: the best certified cage of robosuite's lemon (a real mesh,
+    not scaled) in the Allegro hand curled by ``closure=0.4``, under gravity.
+    """
+    from ebcage.examples import real_parts
+    from ebcage.importing import compose_scene
+    scene = compose_scene(f"{real_parts.path('lemon')}:stable_pose=0,max_vertices=24",
+                          f"{installed_path('allegro')}:{ALLEGRO_LEMON}", "gravity",
+                          name="robosuite's lemon in the Allegro hand")
+    return _best_cage_figure(scene, out / "real-allegro-lemon-cage.png", samples)
 
 
 def main(argv: Any = None) -> None:
@@ -198,6 +219,7 @@ def main(argv: Any = None) -> None:
         print(f"wrote {figure(name, out)}")
     print(f"wrote {cage_figure(out)}")
     print(f"wrote {real_part_cage_figure(out)}")
+    print(f"wrote {lemon_cage_figure(out)}")
 
 
 if __name__ == "__main__":
