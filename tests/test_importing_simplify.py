@@ -97,3 +97,26 @@ def test_bounds_stay_below_the_real_u_star_on_far_fewer_vertices(scenes, rng):
     for c in ref.cages:  # the unsimplified bounds obey the same u* bound
         if abs(c.pose[0]) < HALF_OPENING and c.pose[1] < TIP:
             assert c.energy <= _u_star_upper(full, c.pose) + 1e-12
+
+
+def test_a_budget_too_small_to_hold_a_polygon_is_one_warning_line(tmp_path, capsys):
+    """Sound but useless: a budget its holes eat up leaves the shell a sliver (the xacro Franka
+    hand's palm at max_vertices=16 kept 8 % of its area); the import says so in one line, with
+    the measured fraction, and a budget that keeps most of it says nothing."""
+    t = np.linspace(0, 2 * np.pi, 120, endpoint=False)
+    r = 0.05 * (1 + 0.45 * np.cos(12 * t))                            # a 12-pointed star
+    star = shapely.Polygon(np.column_stack([r * np.cos(t), r * np.sin(t)]))
+    holes = [shapely.Point(0.012 * np.cos(a), 0.012 * np.sin(a)).buffer(0.003, 2) for a in (0, 2.1, 4.2)]
+    path = tmp_path / "star.wkt"
+    path.write_text(star.difference(shapely.union_all(holes)).wkt)
+    tight = compose_scene("hex", f"{path}:max_vertices=12", "gravity")
+    err = capsys.readouterr().err.strip().splitlines()
+    kept = tight.source["simplification"]["gripper"]["0"]["area_kept"]
+    exact = shapely.Polygon(tight.original.gripper[0], tight.original.gripper_holes[0]).area
+    approx = shapely.Polygon(tight.gripper[0], tight.gripper_holes[0]).area
+    assert kept == pytest.approx(approx / exact) and kept < 0.5
+    assert len(err) == 1 and err[0].startswith("ebcage: warning: max_vertices=12 keeps ")
+    assert f"{100 * kept:.0f} % of gripper polygon 0's area" in err[0]
+    roomy = compose_scene("hex", f"{path}:max_vertices=100", "gravity")
+    assert roomy.source["simplification"]["gripper"]["0"]["area_kept"] >= 0.5
+    assert capsys.readouterr().err == ""

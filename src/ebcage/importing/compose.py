@@ -226,7 +226,7 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
     every vertex.  Library parts and grippers are never simplified (a gripper that mixes library
     and imported pieces is treated as library).
     """
-    from .simplify import DEFAULT_MAX_VERTICES, simplify_scene_geometry
+    from .simplify import DEFAULT_MAX_VERTICES, shrink_warnings, simplify_scene_geometry
     if max_vertices is not None:
         check_int(max_vertices, "max_vertices", 0)
     pot = _potential(potential, part.mass)
@@ -252,6 +252,8 @@ def scene_from_parts(part: PlanarPart, gripper: PlanarGripper, potential: Any = 
                      source=source or None)
     (shell, holes), shapes, record = simple
     source["simplification"] = record
+    for line in shrink_warnings(record):
+        print(f"ebcage: warning: {line}", file=sys.stderr, flush=True)
     return Scene(polygon=shell, holes=holes, gripper=tuple(s for s, _ in shapes),
                  gripper_holes=tuple(h for _, h in shapes), potential=pot, mass=part.mass, name=name,
                  reference=area_centroid_with_holes(exact.polygon, exact.holes), original=exact, source=source)

@@ -37,7 +37,7 @@ from ..geometry import to_shapely, validate_polygon_with_holes
 from ..scene import Scene
 from ..tolerances import CORNER_NUDGE_FRACTION, EROSION_START_FRACTION
 
-__all__ = ["DEFAULT_MAX_VERTICES", "simplify_inner", "simplify_scene_geometry"]
+__all__ = ["DEFAULT_MAX_VERTICES", "simplify_inner", "simplify_scene_geometry", "shrink_warnings"]
 
 #: vertices per polygon (shell and holes together) above which imported polygons are simplified
 DEFAULT_MAX_VERTICES = 120
@@ -343,6 +343,38 @@ def _count(shell: np.ndarray, holes: Sequence[np.ndarray]) -> int:
     return len(shell) + sum(len(h) for h in holes)
 
 
+def _area_kept(before: Tuple[np.ndarray, Sequence[np.ndarray]], after: Tuple[np.ndarray, Sequence[np.ndarray]]
+               ) -> float:
+    """The fraction of a polygon's area its inner approximation keeps."""
+    return float(to_shapely(*after).area / max(to_shapely(*before).area, np.finfo(float).tiny))
+
+
+#: An inner approximation keeping less of a polygon's area than this gets a warning line: the
+#: bounds stay sound but the polygon no longer holds much (a budget too small for its holes, say).
+AREA_KEPT_WARNING = 0.5
+
+
+def shrink_warnings(record: Dict[str, Any]) -> List[str]:
+    """The warning lines of a simplification ``record`` (:func:`simplify_scene_geometry`'s): one
+    per polygon whose inner approximation keeps less than :data:`AREA_KEPT_WARNING` of its area.
+
+    Examples
+    --------
+    >>> shrink_warnings({"max_vertices": {"object": 0, "gripper": 16},
+    ...                  "gripper": {"0": {"vertices": [226, 18], "area_kept": 0.085}}})
+    ["max_vertices=16 keeps 8 % of gripper polygon 0's area (226 -> 18 vertices): raise max_vertices"]
+    """
+    lines = []
+    entries = [("object", "the part", record.get("object"))]
+    entries += [("gripper", f"gripper polygon {i}", e) for i, e in record.get("gripper", {}).items()]
+    for key, what, entry in entries:
+        if entry is not None and entry.get("area_kept", 1.0) < AREA_KEPT_WARNING:
+            n, m = entry["vertices"]
+            lines.append(f"max_vertices={record['max_vertices'][key]} keeps {100 * entry['area_kept']:.0f} % of "
+                         f"{what}'s area ({n} -> {m} vertices): raise max_vertices")
+    return lines
+
+
 def simplify_scene_geometry(exact: Scene, part_budget: int, gripper_budget: int
                             ) -> Optional[Tuple[Tuple[np.ndarray, Tuple[np.ndarray, ...]],
                                                 List[Tuple[np.ndarray, Tuple[np.ndarray, ...]]], Dict[str, Any]]]:
@@ -355,14 +387,16 @@ def simplify_scene_geometry(exact: Scene, part_budget: int, gripper_budget: int
     part = (exact.polygon, exact.holes)
     if part_budget and _count(*part) > part_budget:
         shell, holes, h = simplify_inner(*part, part_budget)
-        record["object"] = {"vertices": [_count(*part), _count(shell, holes)], "hausdorff": h}
+        record["object"] = {"vertices": [_count(*part), _count(shell, holes)], "hausdorff": h,
+                            "area_kept": _area_kept(part, (shell, holes))}
         part, changed = (shell, holes), True
     shapes = []
     for i, (g, gh) in enumerate(zip(exact.gripper, exact.gripper_holes)):
         if gripper_budget and _count(g, gh) > gripper_budget:
             shell, holes, h = simplify_inner(g, gh, gripper_budget)
             record.setdefault("gripper", {})[str(i)] = {"vertices": [_count(g, gh), _count(shell, holes)],
-                                                        "hausdorff": h}
+                                                        "hausdorff": h,
+                                                        "area_kept": _area_kept((g, gh), (shell, holes))}
             shapes.append((shell, holes))
             changed = True
         else:
