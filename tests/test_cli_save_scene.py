@@ -9,7 +9,7 @@ import pytest
 import ebcage
 from _processes import interrupt_after
 from ebcage.cli import main
-from ebcage.cli import synth as synth_command
+from ebcage.synthesis import pipeline
 
 COMPOSE = ["--object", "hex", "--gripper", "parallel-jaw:opening=0.12"]
 
@@ -23,7 +23,7 @@ def one_line_error(capsys):
 def test_scene_only_writes_the_scene_and_synthesises_nothing(tmp_path, monkeypatch, capsys):
     def no_synthesis(*args, **kwargs):
         raise AssertionError("--scene-only ran a synthesis")
-    monkeypatch.setattr(synth_command, "synthesize", no_synthesis)
+    monkeypatch.setattr(pipeline, "synthesize", no_synthesis)  # what the command imports when it runs one
     scene = tmp_path / "hex.json"
     # a budget no synthesis could finish (or would be refused for): nothing is estimated or drawn
     assert main(["synth", *COMPOSE, "--save-scene", str(scene), "--scene-only", "--samples", "50000000"]) == 0
