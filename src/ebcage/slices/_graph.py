@@ -165,6 +165,9 @@ class _Slab:
     on_box: np.ndarray = None  # type: ignore[assignment]
     witness: np.ndarray = None  # type: ignore[assignment]
     witness_triangle: np.ndarray = None  # type: ignore[assignment]
+    #: triangles whose witnesses were already constructed from the exact free translations
+    #: (:meth:`SliceGraph._add_exact_witnesses`; the same answer for every graph sharing the slab)
+    searched: Any = None
     _tree: Any = None  # a shapely STRtree, built on first use
 
     def tables(self, box_lo: np.ndarray, box_hi: np.ndarray) -> None:
@@ -697,10 +700,22 @@ class SliceGraph:
         """Witnesses for triangles ``tri`` of slab ``k`` from the exact free translations (see
         :meth:`_exact_witness_pass`); returns how many triangles got one.
         """
-        import shapely
         sl = self._slabs[k]
+        with _WITNESS_LOCK:   # a refined graph shares its unchanged slabs: their searches are done
+            if sl.searched is not None:
+                tri = tri[~sl.searched[tri]]
         if not len(tri):
             return 0
+        found = self._construct_witnesses(sl, tri)
+        with _WITNESS_LOCK:
+            if sl.searched is None:
+                sl.searched = np.zeros(len(sl.triangles), bool)
+            sl.searched[tri] = True
+        return found
+
+    def _construct_witnesses(self, sl: _Slab, tri: np.ndarray) -> int:
+        """The search of :meth:`_add_exact_witnesses` in slab ``sl``'s triangles ``tri``."""
+        import shapely
         polys = shapely.polygons(np.concatenate([sl.triangles[tri], sl.triangles[tri][:, :1]], axis=1))
         qs, ts = [], []
         for theta in (sl.lo, sl.hi):     # the slab's ends: each shared with a neighbour (cached)
