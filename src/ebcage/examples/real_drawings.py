@@ -17,15 +17,13 @@ commands of docs/guide/cad-and-files.md).
 
 from __future__ import annotations
 
-import hashlib
-import os
-import shutil
-import subprocess
 import sys
-import tarfile
-import tempfile
 from pathlib import Path
 from typing import Any, Dict
+
+from ._downloads import cache_dir, cached_files
+
+__all__ = ["DRAWINGS", "cache_dir", "path"]
 
 #: The source distribution: (name, version, sha256 of its .tar.gz).
 # the pinned sdist as pip names it (a requirement, not a quoted version: ebcage's own version is
@@ -40,43 +38,6 @@ DRAWINGS: Dict[str, str] = {
 }
 
 
-def cache_dir() -> Path:
-    """Where the drawings are kept: ``EBCAGE_DATA``, else ``$XDG_CACHE_HOME/ebcage``, else ``~/.cache/ebcage``."""
-    if os.environ.get("EBCAGE_DATA"):
-        return Path(os.environ["EBCAGE_DATA"])
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ebcage"
-
-
-def _unpack(target: Path) -> None:
-    """Download the sdist with pip, check it, and unpack the drawings and the licence into ``target``."""
-    name, version, digest = SDIST
-    with tempfile.TemporaryDirectory() as tmp:
-        r = subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps", "--no-binary", ":all:", "-q",
-                            "-d", tmp, f"{name}=={version}"], capture_output=True, text=True, timeout=600)
-        archives = sorted(Path(tmp).glob("*.tar.gz"))
-        if r.returncode != 0 or len(archives) != 1:
-            raise SystemExit(f"ebcage: error: pip could not download {name}=={version}: "
-                             f"{(r.stderr.strip().splitlines() or ['no archive'])[-1]}")
-        if hashlib.sha256(archives[0].read_bytes()).hexdigest() != digest:
-            raise SystemExit(f"ebcage: error: {archives[0].name} is not the expected file (sha256 differs)")
-        staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
-        top = f"{name.replace('-', '_')}-{version}"
-        wanted = {f"{top}/example_files/{f}": f for f in DRAWINGS.values()} | {f"{top}/LICENSE": "LICENSE"}
-        with tarfile.open(archives[0]) as tar:
-            for member in tar.getmembers():
-                if member.name in wanted and member.isfile():
-                    source = tar.extractfile(member)
-                    assert source is not None
-                    (staging / wanted[member.name]).write_bytes(source.read())
-        if {p.name for p in staging.iterdir()} != set(wanted.values()):
-            shutil.rmtree(staging)
-            raise SystemExit(f"ebcage: error: {archives[0].name} lacks some of {', '.join(DRAWINGS.values())}")
-        try:
-            staging.rename(target)  # atomic: a parallel run that won leaves its copy
-        except OSError:
-            shutil.rmtree(staging)
-
-
 def path(name: str) -> Path:
     """The file of drawing ``name`` (see :data:`DRAWINGS`), downloaded on first use.
 
@@ -85,11 +46,10 @@ def path(name: str) -> Path:
     SystemExit
         With one line when pip cannot download the sdist or it is not the expected file.
     """
-    target = cache_dir() / f"{SDIST[0].replace('-', '_')}-{SDIST[1]}"
-    if not target.is_dir():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        _unpack(target)
-    return target / DRAWINGS[name]
+    name_, version, digest = SDIST
+    top = f"{name_.replace('-', '_')}-{version}"
+    wanted = {f"{top}/example_files/{f}": f for f in DRAWINGS.values()} | {f"{top}/LICENSE": "LICENSE"}
+    return cached_files(top, SDIST_PIN, digest, wanted, wheel=False) / DRAWINGS[name]
 
 
 def main(argv: Any = None) -> None:
