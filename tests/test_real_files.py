@@ -271,6 +271,28 @@ def test_dxf_hollow_section_with_micro_gaps_as_a_gripper_cages_a_part_in_its_hol
     assert r.returncode == 2 and "has 2 open chain(s) of edges" in r.stderr and len(r.stderr.splitlines()) == 1
 
 
+def _best_finite_cage(scene, budget):
+    """The synthesis's cage of highest finite certified energy (there must be one)."""
+    res = ebcage.synthesize(scene, **budget)
+    finite = [c for c in res.cages if np.isfinite(c.energy)]
+    assert finite, res.cages
+    return max(finite, key=lambda c: c.energy)
+
+
+def _certified_escape_above(scene, best, budget):
+    """From the free pose of ``best``, an escape path re-certified by tests/_certify.py with shapely
+    alone, within 10 % above the cage's energy; returns its bound and analyze's lower bound there,
+    for the caller to compare."""
+    from ebcage.escape import escape_path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _certify import check_escape
+    assert scene.collision_free(best.pose[None])[0]
+    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
+    check_escape(scene, best.pose, route)
+    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
+    return route.upper, ebcage.analyze(scene, best.pose, upper=False, **budget).lower
+
+
 # ------------------------------------------- a real part (the YuMi finger) in the real parallel hands
 YUMI = Path(__file__).resolve().parents[2] / "shared" / "data" / "yumi-finger.json"
 
@@ -289,9 +311,6 @@ def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(h
     approximation shrinks to a corner and nothing holds the part.)"""
     import json
 
-    from ebcage.escape import escape_path
-    sys.path.insert(0, str(Path(__file__).parent))
-    from _certify import check_escape
     if not YUMI.is_file():
         pytest.skip(f"{YUMI} is not here (../shared/data beside the clone)")
     profile = json.loads(YUMI.read_text())["side_profile"]
@@ -301,16 +320,9 @@ def test_a_real_part_caged_in_each_real_parallel_hand_below_a_certified_escape(h
     spec = spec.replace(spec[spec.index("opening="):], options)
     scene = compose_scene(str(part), spec, "gravity")
     budget = dict(samples=5_000, seed=0, slices=24)
-    res = ebcage.synthesize(scene, **budget)
-    finite = [c for c in res.cages if np.isfinite(c.energy)]
-    assert finite, res.cages
-    best = max(finite, key=lambda c: c.energy)
-    assert scene.collision_free(best.pose[None])[0]
-    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
-    check_escape(scene, best.pose, route)
-    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
-    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
-    assert 0 < a.lower <= route.upper
+    best = _best_finite_cage(scene, budget)
+    upper, lower = _certified_escape_above(scene, best, budget)
+    assert 0 < lower <= upper
 
 
 # ---------------------------------- a real part mesh (robosuite's wheel on PyPI) in a real three-finger hand
@@ -340,26 +352,16 @@ def test_a_real_cereal_box_caged_in_the_trifinger_below_a_certified_escape(trifi
     synthesis finds a cage around the box's middle whose certified energy is at most that of an
     escape path tests/_certify.py re-certifies with shapely alone (so at most the exact minimum
     escape energy), and analyze's lower bound at that pose agrees."""
-    from ebcage.escape import escape_path
-    sys.path.insert(0, str(Path(__file__).parent))
-    from _certify import check_escape
     scene = compose_scene(f"{_real_part('cereal')}:stable_pose=0,max_vertices=24", trifinger, "gravity")
     assert len(scene.gripper) == 3
     budget = dict(samples=3_000, seed=0, slices=24)
-    res = ebcage.synthesize(scene, **budget)
-    finite = [c for c in res.cages if np.isfinite(c.energy)]
-    assert finite, res.cages
-    best = max(finite, key=lambda c: c.energy)
+    best = _best_finite_cage(scene, budget)
     # held among the three fingertips, well above nothing: about 1.7 cm of lift for its 0.45 kg
     tips = shapely.MultiPoint([shapely.Polygon(s).centroid for s in scene.gripper]).convex_hull
     assert tips.contains(shapely.Point(best.pose[:2]))
     assert 0.01 < best.energy / (scene.mass * scene.potential.g) < 0.05
-    assert scene.collision_free(best.pose[None])[0]
-    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
-    check_escape(scene, best.pose, route)
-    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
-    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
-    assert best.energy <= a.lower <= route.upper
+    upper, lower = _certified_escape_above(scene, best, budget)
+    assert best.energy <= lower <= upper
 
 
 # ------------------------------------------- a real part mesh (robosuite's lemon) in the four-finger hand
@@ -376,25 +378,15 @@ def test_a_real_lemon_caged_in_the_allegro_hand_below_a_certified_escape():
     at most that of an escape path over the thumb's tip that tests/_certify.py re-certifies with
     shapely alone, so at most the exact minimum escape energy; analyze's lower bound at that pose
     lies between them."""
-    from ebcage.escape import escape_path
-    sys.path.insert(0, str(Path(__file__).parent))
-    from _certify import check_escape
     grip = f"{_real(*ALLEGRO)}:{real_grippers.ALLEGRO_LEMON}"  # closure=0.4, abduction at 0
     scene = compose_scene(f"{_real_part('lemon')}:stable_pose=0,max_vertices=24", grip, "gravity")
     w, h = sorted(np.ptp(scene.local_polygon, axis=0))
     assert 0.035 < w <= h < 0.046  # its real size: a lemon seen from its side
     budget = dict(samples=3_000, seed=0, slices=24)
-    res = ebcage.synthesize(scene, **budget)
-    finite = [c for c in res.cages if np.isfinite(c.energy)]
-    assert finite, res.cages
-    best = max(finite, key=lambda c: c.energy)
+    best = _best_finite_cage(scene, budget)
     # in the hand: right of the palm (x > 0.011 m), below the fingers' base (z < 0), above the thumb
     palm = shapely.Polygon(scene.gripper[0])
     assert palm.bounds[2] < best.pose[0] < 0.07 and -0.06 < best.pose[1] < 0.0
     assert 0.02 < best.energy / (scene.mass * scene.potential.g) < 0.06
-    assert scene.collision_free(best.pose[None])[0]
-    route = escape_path(scene, best.pose, time_limit=None, planner="deterministic", good_enough=1.1 * best.energy)
-    check_escape(scene, best.pose, route)
-    assert 0 < best.energy <= route.upper <= 1.1 * best.energy
-    a = ebcage.analyze(scene, best.pose, upper=False, **budget)
-    assert 0 < a.lower <= route.upper
+    upper, lower = _certified_escape_above(scene, best, budget)
+    assert 0 < lower <= upper
