@@ -11,7 +11,10 @@ test:
 	@.venv/bin/lint-imports --no-cache >/dev/null || .venv/bin/lint-imports --no-cache
 	@.venv/bin/python -m mypy
 	@$(MAKE) --no-print-directory docs
-	@.venv/bin/python -m pytest tests -n auto --dist worksteal --durations=10
+# bytecode is cached even where the environment says not to (PYTHONDONTWRITEBYTECODE): else every
+# test worker re-rewrites every test module and every CLI subprocess recompiles ebcage (~20 % of
+# the command-line tests' CPU)
+	@PYTHONDONTWRITEBYTECODE= .venv/bin/python -m pytest tests -n auto --dist worksteal --durations=10
 
 bench:
 	@scripts/bootstrap.sh bench
