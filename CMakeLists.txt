@@ -29,7 +29,8 @@ nanobind_add_module(_core NB_STATIC
   src/core/filtration.cpp
   src/core/persistence.cpp
   src/core/witness.cpp
-  src/core/sums.cpp)
+  src/core/sums.cpp
+  src/core/rings.cpp)
 target_link_libraries(_core PRIVATE CGAL::CGAL Threads::Threads)
 if(TBB_FOUND)
   target_link_libraries(_core PRIVATE TBB::tbb TBB::tbbmalloc)

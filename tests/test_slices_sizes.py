@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
+from ebcage import _core
 from ebcage.scene import Potential, Scene
 from ebcage.slices import FreeSliceGraph, SliceGraph
 from ebcage.slices._cores import inner_polygon, vertex_count
@@ -76,17 +77,14 @@ def test_a_2000_vertex_part_against_a_500_vertex_gripper_keeps_sound_slices():
     assert np.all(bound <= mg * np.maximum(0.0, H + r.max() - q[:, 1]) + 1e-12)
 
 
-def test_the_slices_exact_test_with_an_outer_part_agrees_with_the_scenes():
-    # a part the slices simplify: candidate poses free for an outer approximation (checked to
-    # cover the part) are free; the rest go to the scene's exact test; the answers are the same
+def test_the_slices_exact_test_on_a_part_they_simplify_is_the_tilings_answer():
+    # a part the slices simplify: its candidate poses are tested on the real part, from its
+    # boundaries (fast on a many-vertex part), with the answers of its convex tilings
     s = big_scene(part_vertices=600, per_face=40)
     g = SliceGraph(s, 4)
-    assert g.simplified is not None and g._outer_part() is not None
-    xy, off, _, _ = g._outer_part()
-    outer = shapely.union_all([shapely.Polygon(xy[a:b]) for a, b in zip(off[:-1], off[1:])])
-    assert outer.buffer(1e-12).covers(shapely.Polygon(s.local_polygon))
+    assert g.simplified is not None
     rng = np.random.default_rng(1)
     q = np.column_stack([rng.uniform(-W, W, 3000), rng.uniform(0.0, 0.12, 3000), rng.uniform(0, 2 * np.pi, 3000)])
     free = g._collision_free(q)
-    assert np.array_equal(free, s.collision_free(q))
+    assert np.array_equal(free, _core.overlapping(*s._packed, q, 0) == 0)
     assert 100 < np.count_nonzero(free) < len(q)

@@ -7,6 +7,24 @@
 
 namespace ebcage {
 
+// rings.cpp: polygons with holes as rings (outer ring first); poly_off[p] .. poly_off[p + 1] are
+// the rings of polygon p, ring_off[r] .. ring_off[r + 1] the vertices of ring r.
+struct RingSet {
+  std::vector<double> xy;
+  std::vector<std::int64_t> ring_off, poly_off;
+  PieceSet edges;            // each edge a two-vertex piece, for the grid of the broad phase
+  std::vector<double> box;   // per polygon, the box of its outer ring (x0, y0, x1, y1)
+  // consecutive edges in chains (ring, first edge, edges) with a bounding circle each
+  std::vector<std::int64_t> chain_ring, chain_start, chain_len;
+  std::vector<double> chain_cx, chain_cy, chain_r;
+  RingSet(const double *v, std::int64_t nv, const std::int64_t *ro, std::int64_t nr1, const std::int64_t *po,
+          std::int64_t np1);
+};
+// Whether the interiors of `part` (one polygon) placed at (x, y, th) and of `grip` meet, decided
+// exactly from the boundaries: 1 they do, 0 they do not, -1 the boundaries touch (undecided).
+int rings_overlap(const RingSet &part, const RingSet &grip, double x, double y, double th,
+                  std::vector<double> &buf);
+
 // partition.cpp
 std::vector<std::vector<double>> convex_partition(const double *xy, std::int64_t n,
                                                   const std::string &method);

@@ -136,6 +136,45 @@ NB_MODULE(_core, m) {
   "1 where some convex piece pair overlaps (penetration_depth > 0: interiors meet), else 0, per\n"
   "pose (uint8); stops at the first overlapping pair.");
 
+  m.def("rings_overlap", [](In<double> obj_xy, In<std::int64_t> obj_rings, In<double> grip_xy,
+                            In<std::int64_t> grip_rings, In<std::int64_t> grip_polygons, In<double> poses,
+                            int threads) {
+    require(obj_xy.ndim() == 2 && obj_xy.shape(1) == 2 && grip_xy.ndim() == 2 && grip_xy.shape(1) == 2,
+            "ring vertices must have shape (n, 2)");
+    require(poses.ndim() == 2 && poses.shape(1) == 3, "poses must have shape (n, 3)");
+    auto offsets_ok = [](const In<std::int64_t> &off, std::int64_t last) {
+      const std::int64_t n = std::int64_t(off.shape(0));
+      if (off.ndim() != 1 || n < 2 || off.data()[0] != 0 || off.data()[n - 1] != last) return false;
+      for (std::int64_t i = 1; i < n; ++i)
+        if (off.data()[i] < off.data()[i - 1] + 1) return false;
+      return true;
+    };
+    const std::int64_t obj_n = std::int64_t(obj_rings.shape(0)), grip_n = std::int64_t(grip_rings.shape(0));
+    require(offsets_ok(obj_rings, std::int64_t(obj_xy.shape(0))) && offsets_ok(grip_rings, std::int64_t(grip_xy.shape(0))),
+            "ring offsets must rise from 0 to the vertex count");
+    require(offsets_ok(grip_polygons, grip_n - 1), "polygon offsets must rise from 0 to the ring count");
+    const std::int64_t one[2] = {0, obj_n - 1};
+    RingSet part(obj_xy.data(), std::int64_t(obj_xy.shape(0)), obj_rings.data(), obj_n, one, 2);
+    RingSet grip(grip_xy.data(), std::int64_t(grip_xy.shape(0)), grip_rings.data(), grip_n, grip_polygons.data(),
+                 std::int64_t(grip_polygons.shape(0)));
+    const std::int64_t n = std::int64_t(poses.shape(0));
+    std::vector<std::int8_t> out(n);
+    const double *q = poses.data();
+    without_gil([&] {
+      parallel_for(n, threads, [&](std::int64_t b, std::int64_t e) {
+        std::vector<double> buf;
+        for (std::int64_t i = b; i < e; ++i)
+          out[i] = std::int8_t(rings_overlap(part, grip, q[3 * i], q[3 * i + 1], q[3 * i + 2], buf));
+      });
+    });
+    return to_numpy(std::move(out), {std::size_t(n)});
+  }, "object_vertices"_a, "object_rings"_a, "gripper_vertices"_a, "gripper_rings"_a, "gripper_polygons"_a,
+  "poses"_a, "threads"_a = 0,
+  "Whether the part (one polygon: its outer ring, then its holes) placed at each pose and the\n"
+  "gripper polygons (rings grouped by gripper_polygons, outer ring first) have interiors that\n"
+  "meet, decided exactly from the boundaries (int8): 1 they do (edges cross properly, or one lies\n"
+  "inside the other), 0 they do not, -1 the boundaries touch (undecided: ask the convex tilings).");
+
   m.def("clearance", [](In<double> obj_xy, In<std::int64_t> obj_off, In<double> grip_xy,
                         In<std::int64_t> grip_off, In<double> poses, int threads) {
     return per_pose(obj_xy, obj_off, grip_xy, grip_off, poses, threads, pose_clearance);

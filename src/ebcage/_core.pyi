@@ -30,6 +30,15 @@ def overlapping(object_vertices: _F64, object_offsets: _I64, gripper_vertices: _
     pose (uint8); stops at the first overlapping pair.
     """
 
+def rings_overlap(object_vertices: _F64, object_rings: _I64, gripper_vertices: _F64, gripper_rings: _I64,
+    gripper_polygons: _I64, poses: _F64, threads: int = 0) -> NDArray[numpy.int8]:
+    """
+    Whether the part (one polygon: its outer ring, then its holes) placed at each pose and the
+    gripper polygons (rings grouped by gripper_polygons, outer ring first) have interiors that
+    meet, decided exactly from the boundaries (int8): 1 they do (edges cross properly, or one lies
+    inside the other), 0 they do not, -1 the boundaries touch (undecided: ask the convex tilings).
+    """
+
 def clearance(object_vertices: _F64, object_offsets: _I64, gripper_vertices: _F64, gripper_offsets: _I64, poses: _F64,
     threads: int = 0) -> NDArray[numpy.float64]:
     """

@@ -311,7 +311,8 @@ class Scene:
 
     def collision_free(self, poses: np.ndarray, threads: int = 0) -> np.ndarray:
         """True where the part's interior does not meet the gripper (touching is free):
-        exact separating-axis tests on the convex tilings.
+        exact orientation tests on the boundaries (edges crossing, or one polygon inside the
+        other), and separating-axis tests on the convex tilings where the boundaries touch.
 
         A simplified scene answers for its ``original`` geometry, exactly, in three steps: an
         overlap of the simplified (inner) polygons is an overlap of the originals; no overlap of
@@ -320,9 +321,20 @@ class Scene:
         """
         q, threads = check_poses(poses), check_int(threads, "threads", 0)
         if self.original is None:
-            return collision.collision_free(self._packed, q, threads)
+            return collision.collision_free(self._packed, q, threads, boundaries=self._rings)
         return collision.collision_free(self._packed, q, threads, inner=self._packed_own,
-                                        outer=lambda: self._packed_outer)
+                                        outer=lambda: self._packed_outer, boundaries=self._rings)
+
+    @cached_property
+    def _rings(self) -> collision.Rings:
+        """The boundaries of the exact test's polygons (the original's when simplified, placed
+        as :attr:`object_pieces` are).
+        """
+        if self.original is not None:
+            o, shift = self.original, self.original.centroid - self.centroid
+            return collision.rings((o.local_polygon + shift, [h + shift for h in o.local_holes]),
+                                   list(zip(o.gripper, o.gripper_holes)))
+        return collision.rings((self.local_polygon, self.local_holes), list(zip(self.gripper, self.gripper_holes)))
 
     @cached_property
     def _packed_own(self) -> collision.Packed:

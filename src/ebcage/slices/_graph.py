@@ -305,8 +305,6 @@ class SliceGraph:
         self.scene = scene
         shapes = self._shapes_of(scene)
         self.simplified = shapes.simplified
-        self._packed_inner: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
-        self._packed_outer: Optional[Tuple[np.ndarray, ...]] = None   # () once known to be none
         self._part_list = shapes.part_pieces
         convex_part = shapes.part.geom_type == "Polygon" and not len(shapes.part.interiors) \
             and len(shapes.part_pieces) == 1
@@ -475,40 +473,10 @@ class SliceGraph:
         _witnesses(made, self._collision_free)
 
     def _collision_free(self, q: np.ndarray) -> np.ndarray:
-        """The scene's exact test, after a cheap one where the slices use inner approximations:
-        a pose at which the smaller polygons overlap is in collision.
+        """The scene's exact test (its boundaries first: fast on a many-vertex part whose convex
+        tiling is long slivers, where the slices use an inner approximation of it).
         """
-        if self.simplified is None:
-            return self.scene.collision_free(q)
-        if self._packed_inner is None:
-            self._packed_inner = pack_pieces(self._part_list) + pack_pieces(self._gripper)
-        free = _core.overlapping(*self._packed_inner, np.ascontiguousarray(q, float), 0) == 0
-        idx = np.flatnonzero(free)
-        outer = self._outer_part() if len(idx) else None
-        if outer is not None:   # free for a part that covers the real one: free
-            idx = idx[_core.overlapping(*outer, np.ascontiguousarray(q[idx], float), 0) == 1]
-        if len(idx):
-            free[idx] = self.scene.collision_free(q[idx])
-        return free
-
-    def _outer_part(self) -> Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-        """Tilings of an outer approximation of the real part (of about :data:`PART_BUDGET`
-        vertices, checked to cover it) and of the real gripper, for a scene whose part the slices
-        simplified (None otherwise: a simplified scene's own test has its outer tilings).  A
-        many-vertex part's tiling has long slivers that meet most gripper pieces: the smaller
-        tiling settles most candidate poses.
-        """
-        if self._packed_outer is None:
-            from ..scene.collision import outer_approximation, packed
-            approx = None
-            if self.scene.original is None and vertex_count(self._part) < len(self.scene.local_polygon):
-                approx = outer_approximation(self.scene.local_polygon, self.scene.local_holes, PART_BUDGET)
-            self._packed_outer = (packed(convex_pieces_with_holes(*approx), self.scene.gripper_pieces)
-                                  if approx is not None else ())
-        if not self._packed_outer:
-            return None
-        xy, off, gxy, goff = self._packed_outer
-        return xy, off, gxy, goff
+        return self.scene.collision_free(q)
 
     def _build_seams(self) -> List[Optional[_Seam]]:
         """The seam after each slab (None for a single slab: it meets itself)."""
