@@ -154,3 +154,29 @@ def test_a_xacro_document_is_one_per_environment(hand, monkeypatch):
     monkeypatch.setenv("CACHED_HAND_STROKE", "0.03")
     assert load_gripper(spec).source["joints"]["left_slide"] == pytest.approx(0.03)
     assert counts["parses"] == 2
+
+
+def test_a_link_posed_again_is_not_projected_again(hand, monkeypatch):
+    """``closure`` finds each joint's open and closed ends from footprints of the hand: a second
+    closure value reuses them and the palm, projecting only the fingers at their new poses, and
+    gives the shapes a fresh import gives."""
+    pkg, counts = hand
+    cuts = {"n": 0}
+    section = meshes.section
+
+    def counted_section(*a, **k):
+        cuts["n"] += 1
+        return section(*a, **k)
+    monkeypatch.setattr(meshes, "section", counted_section)
+    spec = f"{pkg}/urdf/hand.urdf.xacro:plane=x,z,offset=0.01"
+    load_gripper(f"{spec},closure=0.25")
+    first = cuts["n"]
+    assert first >= 7  # the hand, each slide at both ends, the fingers at 0.25
+    load_gripper(f"{spec},closure=0.25")
+    assert cuts["n"] == first  # the same poses: nothing projected again
+    again = _shapes(f"{spec},closure=0.75")
+    assert cuts["n"] - first == 2  # the two fingers at their new poses only
+    urdf.clear_cache()
+    fresh = _shapes(f"{spec},closure=0.75")
+    assert cuts["n"] - first > 2 + 2  # a fresh model projects everything again
+    assert len(again) == len(fresh) and all(np.array_equal(a, b) for a, b in zip(again, fresh))

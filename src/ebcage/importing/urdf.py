@@ -96,6 +96,8 @@ _BISECTIONS = 60
 
 #: How many parsed robots (and, separately, posable grippers) a process keeps, least recently used first out.
 CACHE_SIZE = 8
+#: How many posed links' polygons a posable gripper keeps (see UrdfGripper.link_shapes).
+LINK_MEMO_SIZE = 1024
 _CACHE_LOCK = threading.Lock()
 _ROBOTS: "OrderedDict[Tuple[Any, ...], Tuple[Any, Any, List[Path]]]" = OrderedDict()
 _HANDS: "OrderedDict[Tuple[Any, ...], Tuple[Any, UrdfGripper]]" = OrderedDict()
@@ -268,6 +270,10 @@ class UrdfGripper:
         if load and not self.geometry:
             raise GeometryError(f"{what}: the URDF's links have no geometry"
                                 + (f" (excluded: {', '.join(self.excluded)})" if self.excluded else ""))
+        # link_shapes by (link, its transform to the frame): posing the same link again (a closure's
+        # limits found once per closure value, a sweep's repeated joints) projects no mesh again;
+        # shared by the copies of a cached hand, whose meshes and plane are the same
+        self._link_memo: "OrderedDict[Tuple[str, bytes], List[Shape]]" = OrderedDict()
         self.joints = self.graph.joints
         # the joints that move something kept
         inside = set(kept)
@@ -320,6 +326,11 @@ class UrdfGripper:
         """The link's polygons in the plane at the current configuration (none if the section misses it)."""
         from ._types import shapes_from_shapely
         T = self.to_frame @ self.poses[link]
+        key = (link, T.tobytes())
+        with _CACHE_LOCK:
+            hit = self._link_memo.get(key)
+        if hit is not None:
+            return [(s.copy(), tuple(h.copy() for h in holes)) for s, holes in hit]
         out: List[Shape] = []
         for m in self.geometry.get(link, []):
             w = m.copy()
@@ -329,6 +340,10 @@ class UrdfGripper:
             import shapely
             u = shapely.union_all([shapely.Polygon(s, h) for s, h in out])
             out = shapes_from_shapely(u, f"{self.what} link {link!r}")
+        with _CACHE_LOCK:
+            self._link_memo[key] = [(s.copy(), tuple(h.copy() for h in holes)) for s, holes in out]
+            while len(self._link_memo) > LINK_MEMO_SIZE:
+                self._link_memo.popitem(last=False)
         return out
 
     def fingers(self) -> List[List[str]]:
