@@ -14,9 +14,19 @@ import pytest
 import shapely
 
 
+def placed(scene, poses):
+    """The part's shell at each pose (n, 3) as shapely polygons, placed here by numpy alone."""
+    q = np.asarray(poses, float).reshape(-1, 3)
+    P = np.asarray(scene.local_polygon, float)
+    c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
+    x = c * P[:, 0] - s * P[:, 1] + q[:, :1]
+    y = s * P[:, 0] + c * P[:, 1] + q[:, 1:2]
+    return shapely.polygons(np.stack([x, y], axis=-1))
+
+
 def distances(scene, poses, grip):
-    parts = shapely.polygons(np.stack([scene.object_at(q) for q in poses]))
-    return shapely.distance(parts, grip)
+    """shapely's exact distance from the part at each pose to the gripper (one vectorised call)."""
+    return shapely.distance(placed(scene, poses), grip)
 
 
 def _swept_is_free(scene, qa, qb, grip) -> bool:
@@ -33,25 +43,33 @@ def _swept_is_free(scene, qa, qb, grip) -> bool:
 def assert_certified(scene, path, depth=14, spacing=2e-5):
     """Independent certification of every segment of ``path`` (see the module docstring)."""
     grip = shapely.union_all([shapely.Polygon(g) for g in scene.gripper])
+    shapely.prepare(grip)
     rho = float(np.max(np.hypot(*scene.local_polygon.T)))
-    for qa, qb in zip(path[:-1], path[1:]):
-        da, db = distances(scene, [qa, qb], grip)
-        if qa[2] == qb[2] and min(da, db) <= 1e-12:  # a translation out of (or into) contact
-            assert _swept_is_free(scene, qa, qb, grip), (qa, qb)
-            continue
-        stack = [(qa, qb, da, db, 0)]
-        while stack:  # the sum rule, bisected
-            a, b, ca, cb, k = stack.pop()
-            if ca + cb > np.hypot(*(b[:2] - a[:2])) + rho * abs(b[2] - a[2]):
-                continue
-            assert k < depth, f"segment {qa} -> {qb} not certified near {a}"
-            m = 0.5 * (a + b)
-            cm = float(distances(scene, [m], grip)[0])
-            stack += [(a, m, ca, cm, k + 1), (m, b, cm, cb, k + 1)]
-        # and dense exact collision checks, far below the part's clearances
-        n = int(np.ceil((np.hypot(*(qb[:2] - qa[:2])) + rho * abs(qb[2] - qa[2])) / spacing)) + 2
+    path = np.asarray(path, float)
+    d = distances(scene, path, grip)
+    # the sum rule, bisected level by level over every segment at once (the same intervals, and
+    # the same depth limit, as one bisection per segment: each interval's test is its own)
+    qa, qb, ca, cb, seg = path[:-1], path[1:], d[:-1], d[1:], np.arange(len(path) - 1)
+    contact = (qa[:, 2] == qb[:, 2]) & (np.minimum(ca, cb) <= 1e-12)
+    for i in np.flatnonzero(contact):  # a translation out of (or into) contact
+        assert _swept_is_free(scene, qa[i], qb[i], grip), (qa[i], qb[i])
+    a, b, da, db, which = qa[~contact], qb[~contact], ca[~contact], cb[~contact], seg[~contact]
+    for k in range(depth + 1):
+        open_ = ~(da + db > np.hypot(*(b[:, :2] - a[:, :2]).T) + rho * np.abs(b[:, 2] - a[:, 2]))
+        if not open_.any():
+            break
+        i = int(np.flatnonzero(open_)[0])
+        assert k < depth, f"segment {path[which[i]]} -> {path[which[i] + 1]} not certified near {a[i]}"
+        a, b, da, db, which = a[open_], b[open_], da[open_], db[open_], which[open_]
+        m = 0.5 * (a + b)
+        dm = distances(scene, m, grip)
+        a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        da, db, which = np.concatenate([da, dm]), np.concatenate([dm, db]), np.concatenate([which, which])
+    # and dense exact collision checks along every segment, far below the part's clearances
+    for pa, pb in zip(path[:-1], path[1:]):
+        n = int(np.ceil((np.hypot(*(pb[:2] - pa[:2])) + rho * abs(pb[2] - pa[2])) / spacing)) + 2
         t = np.linspace(0.0, 1.0, n)[:, None]
-        assert scene.collision_free((1 - t) * qa + t * qb).all()
+        assert scene.collision_free((1 - t) * pa + t * pb).all()
 
 
 def beyond(scene, q) -> bool:
