@@ -201,8 +201,11 @@ def test_ring_has_no_escape_and_the_search_ends():
 
 def test_ring_spin_has_no_escape():
     s = ebcage.library.scenes.load("ring-spin")
-    res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=200_000, time_limit=20)
+    # every search of "auto" on count budgets (no clock: the same search on any machine): the
+    # slices' rounds, 200k lattice nodes, then OMPL's 2048 milestones per level
+    res = escape_path(s, (0.0, 0.0, 0.0), max_nodes=200_000, time_limit=None, iterations=2048)
     assert not res.found and res.upper is None
+    assert res.passes > 0 and res.expanded > 100_000   # the lattices searched, not skipped
 
 
 def test_budget_exhaustion_is_reported():
