@@ -97,7 +97,7 @@ _BISECTIONS = 60
 #: How many parsed robots (and, separately, posable grippers) a process keeps, least recently used first out.
 CACHE_SIZE = 8
 #: How many posed links' polygons a posable gripper keeps (see UrdfGripper.link_shapes).
-LINK_MEMO_SIZE = 1024
+LINK_MEMO_SIZE = 256
 _CACHE_LOCK = threading.Lock()
 _ROBOTS: "OrderedDict[Tuple[Any, ...], Tuple[Any, Any, List[Path]]]" = OrderedDict()
 _HANDS: "OrderedDict[Tuple[Any, ...], Tuple[Any, UrdfGripper]]" = OrderedDict()
