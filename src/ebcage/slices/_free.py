@@ -79,6 +79,7 @@ class FreeSliceGraph(SliceGraph):
     _zero_width = True
     _planned = False                    # its callers place the slabs (zero-width ones included)
     _exact_search = False               # no voids are read from these
+    _nested_reuse = False               # a larger slab's (smaller) free slice would lose routes
 
     def __init__(self, scene: "Scene", slabs: "int | ArrayLike", clearance: float,
                  _cache: Optional[Dict] = None):

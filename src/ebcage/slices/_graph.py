@@ -399,21 +399,11 @@ class SliceGraph:
 
     # ------------------------------------------------------------------ geometry
     def _build_slabs(self) -> None:
-        import shapely
         lo, hi = self.edges[:-1], self.edges[1:]
         todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
         if todo:
             hulls, owner_a = self._obstacles(lo[todo], hi[todo])
-            union = np.full(len(todo), None, dtype=object)
-            if len(hulls):
-                order = np.argsort(owner_a, kind="stable")
-                per = np.bincount(owner_a, minlength=len(todo))
-                grid = np.full((len(todo), max(1, int(per.max()))), None, dtype=object)
-                col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
-                grid[owner_a[order], col] = hulls[order]
-                union = shapely.union_all(grid, axis=1)
-            free = np.array([self._box if u is None or u.is_empty else shapely.difference(self._box, u)
-                             for u in union], dtype=object)
+            free = self._free_slices(hulls, owner_a, self._outer_slices(lo[todo], hi[todo]))
             tc, index = self._triangulated(free)
             split = np.searchsorted(index, np.arange(len(todo) + 1))
             made = []
@@ -425,8 +415,60 @@ class SliceGraph:
             self._finish_slabs(made)
             for i, slab in zip(todo, made):
                 self._cache[(lo[i], hi[i])] = slab
+                self._cache.setdefault(("slab keys",), []).append((lo[i], hi[i]))
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
+
+    #: Whether a slab inside one already built starts from that one's free slice (sound for
+    #: the lower bound: see :meth:`_outer_slices`; the routes' inner obstacles must not).
+    _nested_reuse = True
+
+    def _outer_slices(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Per slab [lo_i, hi_i], the free slice of the narrowest slab already built that holds
+        it (a refined graph's split slabs: their parent), or None.  Sound: a translation free
+        at some angle of the slab is free at an angle of the larger slab, so it lies in that
+        slab's free slice; the new slice is that one minus the new obstacles.
+        """
+        out = np.full(len(lo), None, dtype=object)
+        keys = self._cache.get(("slab keys",)) if self._nested_reuse else None
+        if not keys:
+            return out
+        known = np.asarray(keys, float)
+        inside = (known[None, :, 0] <= lo[:, None]) & (known[None, :, 1] >= hi[:, None]) & \
+            ((known[None, :, 0] < lo[:, None]) | (known[None, :, 1] > hi[:, None]))
+        width = np.where(inside, (known[:, 1] - known[:, 0])[None, :], np.inf)
+        best = np.argmin(width, axis=1)
+        for j in np.flatnonzero(inside.any(axis=1)):
+            out[j] = self._cache[keys[best[j]]].free
+        return out
+
+    def _free_slices(self, hulls: np.ndarray, owner: np.ndarray, outer: np.ndarray) -> np.ndarray:
+        """Each slab's free slice: the box (or the slab's ``outer`` slice, a superset of its
+        free translations) minus the union of its obstacles.  Against an outer slice, only the
+        obstacles that meet it are united: the others lie in its complement already (the same
+        set, less union work).
+        """
+        import shapely
+        n = len(outer)
+        base = np.array([self._box if o is None else o for o in outer], dtype=object)
+        if len(hulls):
+            has = np.array([o is not None for o in outer])
+            if has.any():
+                shapely.prepare(base[has])
+                keep = ~has[owner]
+                rows = np.flatnonzero(has[owner])
+                keep[rows] = shapely.intersects(base[owner[rows]], hulls[rows])
+                hulls, owner = hulls[keep], owner[keep]
+        union = np.full(n, None, dtype=object)
+        if len(hulls):
+            order = np.argsort(owner, kind="stable")
+            per = np.bincount(owner, minlength=n)
+            grid = np.full((n, max(1, int(per.max()))), None, dtype=object)
+            col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
+            grid[owner[order], col] = hulls[order]
+            union = shapely.union_all(grid, axis=1)
+        return np.array([b if u is None or u.is_empty else shapely.difference(b, u)
+                         for b, u in zip(base, union)], dtype=object)
 
     def _obstacles(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Convex polygons (shapely) whose union is where the part collides at every angle of
@@ -653,7 +695,6 @@ class SliceGraph:
         cached per geometry).  Used to construct witnesses, which are then tested exactly,
         and resting poses: never as a certificate.
         """
-        import shapely
         key = ("exact", float(theta))
         if key not in self._cache:
             c, s_ = math.cos(theta), math.sin(theta)
@@ -661,7 +702,11 @@ class SliceGraph:
             placed = [np.asarray(p, float) @ rot.T for p in self._part_list]
             sums, _, _ = minkowski_sums(placed, np.zeros(len(placed), np.int64), 1, self._gripper,
                                         cull_tol=SUM_CULL_FRACTION * self.margin)
-            self._cache[key] = shapely.difference(self._box, shapely.union_all(sums))
+            # the slab holding theta: its obstacles lie inside these (its core inside the part
+            # at theta), so its free slice holds the answer and only the sums meeting it count
+            outer = np.array([self._slabs[int(self.slab_of(np.array([theta]))[0])].free if self._nested_reuse
+                              else None], dtype=object)
+            self._cache[key] = self._free_slices(sums, np.zeros(len(sums), np.int64), outer)[0]
         return self._cache[key]
 
     def _add_exact_witnesses(self, k: int, tri: np.ndarray) -> int:
