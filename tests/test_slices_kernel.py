@@ -136,3 +136,31 @@ def test_bounds_with_the_compiled_sums_are_the_old_ones_or_lower(seed, monkeypat
     assert np.all(a[finite] <= b[finite] + 1e-9 * np.abs(b[finite]) + 1e-12)
     # ... and only by the culling's sliver
     assert np.all(a[finite] >= b[finite] - 1e-6 * np.maximum(1.0, np.abs(b[finite])))
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_split_slabs_built_from_their_parents_free_slice_are_the_slabs_built_alone(seed, monkeypatch):
+    # a refined graph's split slabs start from their parent's free slice and unite only the
+    # sums that meet it; exact_free starts from its slab's free slice: the same sets (up to
+    # GEOS's rounding), the same bounds, and every free pose still inside its slab's slice
+    from test_slices import _free_poses, _random_scene
+    s = _random_scene(seed)
+    g = SliceGraph(s, 24, _cache={})       # its own cache: the split slabs are built here, from their parents
+    split = g.refined([2, 9, 15], parts=4)
+    with monkeypatch.context() as m:
+        m.setattr(SliceGraph, "_nested_reuse", False)
+        alone = SliceGraph(s, split.edges, _cache={})
+        exact_alone = [alone.exact_free(t) for t in split.edges[[3, 10, 20]]]
+    tol = 1e-12 * g._box.area
+    for a, b in zip(split._slabs, alone._slabs):
+        assert shapely.symmetric_difference(a.free, b.free).area <= tol
+    for t, e in zip(split.edges[[3, 10, 20]], exact_alone):
+        assert shapely.symmetric_difference(split.exact_free(t), e).area <= tol
+    q = _free_poses(s, 3000, np.random.default_rng(400 + seed))
+    k = split.slab_of(q[:, 2])
+    inside = [shapely.intersects_xy(split._slabs[j].free.buffer(split.margin), x, y) for j, (x, y) in zip(k, q[:, :2])]
+    assert all(inside)
+    a, b = split.lower_bound(q), alone.lower_bound(q)
+    finite = np.isfinite(b)
+    assert np.array_equal(np.isfinite(a), finite) and finite.any()
+    assert np.allclose(a[finite], b[finite], rtol=1e-9, atol=1e-12)
