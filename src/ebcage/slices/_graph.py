@@ -454,6 +454,9 @@ class SliceGraph:
         if len(hulls):
             has = np.array([o is not None for o in outer])
             if has.any():
+                # private prepared copies (bit for bit, through WKB): the outer slices are cached
+                # and shared with other graphs, possibly in other threads
+                base[has] = shapely.from_wkb(shapely.to_wkb(base[has]))
                 shapely.prepare(base[has])
                 keep = ~has[owner]
                 rows = np.flatnonzero(has[owner])
