@@ -71,6 +71,8 @@ def test_cli_analyze_writes_json_plot_and_animation(tmp_path):
     assert {"pose", "collision_free", "lower", "upper", "complete", "path", "timings"} <= set(d)
     assert d["lower"] <= 9.81 * H <= d["upper"]
     assert fig.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:3] == b"GIF"
+    from PIL import Image
+    assert Image.open(gif).n_frames == 60  # the default frames along the escape path
 
 
 def test_synth_upper_bound_adds_upper_to_every_cage(tmp_path):

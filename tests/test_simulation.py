@@ -409,3 +409,28 @@ def test_ctrl_c_stops_the_trials_at_once_with_exit_130(tmp_path, cup_result, job
     # no worker left behind in the process group
     left = subprocess.run(["pgrep", "-g", str(p.pid)], capture_output=True, text=True).stdout.split()
     assert left == [], left
+
+
+def test_gif_frames_are_the_trials_stills(cup, tmp_path):
+    """A GIF redraws only what moves over the still figure (blitting), in one palette: its
+    first and last frames are the stills of the trial's first and last recorded frames."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    from ebcage.plotting.simulation import save_video, trial_figure
+    tr = sim.replay_trial(cup, REST, 0, seed=0, energy=CUP_U_STAR, ratio=3.0, duration=0.4, record_every=20)
+    save_video(cup, tr, tmp_path / "t.gif", fps=10)
+    gif = Image.open(tmp_path / "t.gif")
+    assert gif.n_frames == 5  # 0.4 s at 10 frames per second, both ends
+    frames = []
+    for k, still in ((0, 0), (gif.n_frames - 1, -1)):
+        gif.seek(k)
+        frame = np.asarray(gif.convert("RGB"), int)
+        canvas = FigureCanvasAgg(trial_figure(cup, tr, still))
+        canvas.draw()
+        drawn = np.asarray(canvas.buffer_rgba())[..., :3].astype(int)
+        assert frame.shape == drawn.shape
+        off = np.abs(frame - drawn).sum(-1)
+        assert off.mean() < 1.0 and (off > 40).mean() < 0.002, (k, off.mean(), (off > 40).mean())
+        frames.append(frame)
+    assert (np.abs(frames[0] - frames[1]).sum(-1) > 40).mean() > 0.01  # the part moved

@@ -26,7 +26,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scene import Scene
 
 __all__ = ["pyplot", "save_figure", "force_arrow", "label_axes", "DEFAULT_DPI", "CAGE_COLORS", "STYLES",
-           "PAPER_STYLE", "COLUMN_WIDTHS", "style_context", "styled", "cage_colors", "figure_size", "tidy"]
+           "PAPER_STYLE", "COLUMN_WIDTHS", "style_context", "styled", "cage_colors", "figure_size", "tidy",
+           "gif_frames"]
 
 DEFAULT_DPI = 150
 CAGE_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
@@ -146,6 +147,58 @@ def save_figure(fig: "Figure", path: Union[str, Path], dpi: Optional[float] = No
                 bbox_inches="tight", metadata=_metadata(fig, fmt) or None)
     write_bytes_atomic(path, buf.getvalue())
     pyplot().close(fig)
+
+
+def gif_frames(fig: "Figure", moving: Sequence[Any], update: Callable[[int], object], frames: int,
+               fps: float) -> bytes:
+    """An animated GIF of ``frames`` frames of ``fig``: ``update(k)`` puts the artists of
+    ``moving`` where frame ``k`` has them (in any order of ``k``); the rest is drawn once.
+
+    Each frame copies the still figure and draws the moving artists over it in their z-order
+    (blitting: nothing that does not move is redrawn); the moving artists lie over the still
+    ones, so an artist that must stay over them (a scale bar, a label) belongs in ``moving``
+    too.  Every frame shares one palette (Pillow's median cut of the first, middle and last
+    frames: the colours do not change along an animation), each colour mapped to its nearest.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    order = sorted(moving, key=lambda a: a.get_zorder())  # stable: as the figure draws them
+    for a in moving:
+        a.set_animated(True)  # left out of the still figure
+    canvas.draw()
+    still = canvas.copy_from_bbox(fig.bbox)
+
+    def shot(k: int) -> np.ndarray:  # frame k's colours as 0xRRGGBB
+        canvas.restore_region(still)
+        update(k)
+        for a in order:
+            fig.draw_artist(a)
+        rgba = np.asarray(canvas.buffer_rgba())
+        return (rgba[..., 0].astype(np.uint32) << 16) | (rgba[..., 1].astype(np.uint32) << 8) | rgba[..., 2]
+
+    def rgb(codes: np.ndarray) -> np.ndarray:
+        return np.stack([(codes >> 16) & 255, (codes >> 8) & 255, codes & 255], axis=-1)
+
+    sample = np.concatenate([shot(k) for k in sorted({0, frames // 2, frames - 1})])
+    quantized = Image.fromarray(rgb(sample).astype(np.uint8), "RGB").quantize(256)
+    flat = quantized.getpalette()[:768]  # type: ignore[index]
+    palette = np.asarray(flat, np.int64).reshape(-1, 3)
+    known, lut = np.zeros(1 << 24, bool), np.zeros(1 << 24, np.uint8)
+    images = []
+    for k in range(frames):
+        codes = shot(k)
+        new = np.unique(codes[~known[codes]])
+        for chunk in np.array_split(new, max(1, len(new) // 4096)):
+            lut[chunk] = np.argmin(((rgb(chunk).astype(np.int64)[:, None, :] - palette[None]) ** 2).sum(-1), axis=1)
+        known[new] = True
+        im = Image.fromarray(lut[codes], "P")
+        im.putpalette(flat)
+        images.append(im)
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    return buf.getvalue()
 
 
 def figure(size: Size, default: Tuple[float, float], ncols: int = 1,

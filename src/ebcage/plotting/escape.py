@@ -5,15 +5,14 @@ bounds; an animation of the path with a scale bar and the force arrow.
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional, Union
+from typing import TYPE_CHECKING, Any, Optional, Union
 
 import numpy as np
 
 from .._files import write_bytes_atomic
 from ..tolerances import TURNING_RAD
-from ._common import Size, figure, force_arrow, label_axes, pyplot, save_figure, styled, tidy
+from ._common import Size, figure, force_arrow, gif_frames, label_axes, save_figure, styled, tidy
 from .scene import draw_scene, region_patch
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -127,7 +126,7 @@ def plot_escape_path(analysis: "Analysis", path: Union[str, Path, None] = None, 
     return fig
 
 
-def _scale_bar(ax: "Axes", span: float, unit: str) -> None:
+def _scale_bar(ax: "Axes", span: float, unit: str) -> Any:
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
     length = 10 ** np.floor(np.log10(span / 4))
     for m in (5, 2):
@@ -135,25 +134,28 @@ def _scale_bar(ax: "Axes", span: float, unit: str) -> None:
             length *= m
             break
     text = f"{length * 1000:g} mm" if unit == "m" and length < 1 else f"{length:g} {unit}"
-    ax.add_artist(AnchoredSizeBar(ax.transData, length, text, "lower left", frameon=False, size_vertical=0,
-                                  fontproperties={"size": 7}))
+    return ax.add_artist(AnchoredSizeBar(ax.transData, length, text, "lower left", frameon=False,
+                                         size_vertical=0, fontproperties={"size": 7}))
 
 
 def animate_escape_path(analysis: "Analysis", path: Union[str, Path], frames: int = 60, fps: int = 15,
                         unit: str = "m") -> None:
     """Animated GIF of the part moving along the escape path, with a scale bar, the force on the
     part and the energy above the start.
+
+    The still scene is drawn once; each frame redraws only the part, the label and the scale bar
+    over them (blitting).
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.figure import Figure
     from matplotlib.patches import Polygon as Patch
 
-    plt = pyplot()
     scene = analysis.scene
     track = np.asarray(analysis.path, float)
     if len(track) == 0:
         track = np.asarray([analysis.pose], float)
     poses = _frames(scene, track, frames)
-    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    fig = Figure(figsize=(5.5, 4.5))  # not pyplot's: nothing to show, nothing left open
+    ax = fig.subplots()
     draw_scene(scene, ax, None, part=False)
     pts = np.concatenate(list(scene.gripper) + [scene.object_at(q) for q in poses])
     lo, hi = pts.min(0), pts.max(0)
@@ -162,21 +164,16 @@ def animate_escape_path(analysis: "Analysis", path: Union[str, Path], frames: in
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     label_axes(ax, unit)
     force_arrow(scene, ax)
-    _scale_bar(ax, float(np.max(hi - lo)), unit)
+    bar = _scale_bar(ax, float(np.max(hi - lo)), unit)
     part = Patch(scene.object_at(poses[0]), closed=True, facecolor="tab:orange", alpha=0.6, zorder=4)
     ax.add_patch(part)
     ax.plot(track[:, 0], track[:, 1], "-", color="tab:red", lw=0.8)
     p0 = float(scene.potential_at(np.asarray(analysis.pose)))
+    energies = scene.potential_at(poses) - p0
     label = ax.text(0.02, 0.96, "", transform=ax.transAxes, fontsize=8, va="top")
 
-    def update(k: int):
+    def update(k: int) -> None:
         part.set_xy(scene.object_at(poses[k]))
-        label.set_text(f"energy above start: {float(scene.potential_at(poses[k])) - p0:.4g} J")
-        return part, label
+        label.set_text(f"energy above start: {float(energies[k]):.4g} J")
 
-    anim = FuncAnimation(fig, update, frames=len(poses), blit=True)
-    with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d) / "anim.gif"
-        anim.save(tmp, writer=PillowWriter(fps=fps))
-        write_bytes_atomic(path, tmp.read_bytes())
-    plt.close(fig)
+    write_bytes_atomic(path, gif_frames(fig, [bar, part, label], update, len(poses), fps))

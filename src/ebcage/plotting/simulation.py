@@ -24,6 +24,7 @@ from .._files import write_bytes_atomic
 from ..errors import ParameterError
 from ..geometry import transform_polygon
 from ..tolerances import NICE_STEP_RTOL, PLOT_RANGE_FLOOR
+from ._common import gif_frames
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -291,6 +292,8 @@ class _TrialDrawing:
         for patch in (*self.gpatches, self.part):
             ax.add_patch(patch)
         self.label = ax.set_title("", fontsize=8)
+        #: What a frame changes, and what lies over it (drawn again over each frame of a GIF).
+        self.moving = [self.part, self.label, *self.gpatches, *ax.artists, *ax.texts]
         if trajectory.mode == "perturb":
             self.outcome = "stayed" if trajectory.success else "escaped"
         else:
@@ -361,12 +364,13 @@ def save_video(scene: "Scene", trajectory: "Trajectory", path: Union[str, Path],
     want = np.linspace(t[0], t[-1], n)
     idx = np.minimum(np.searchsorted(t, want), len(t) - 1)
     drawing = _TrialDrawing(scene, trajectory, idx)
+    if fmt == "gif":  # blitted: only the part, the gripper and what lies over them are redrawn
+        drawing.fig.set_dpi(dpi)
+        write_bytes_atomic(path, gif_frames(drawing.fig, drawing.moving, lambda j: drawing.draw(int(idx[j])), n, fps))
+        return
     anim = animation.FuncAnimation(drawing.fig, lambda j: drawing.draw(int(idx[j])), frames=n, blit=False)
     with tempfile.TemporaryDirectory(prefix="ebcage-video-") as tmp:
         out = Path(tmp) / f"video.{fmt}"
-        if fmt == "gif":
-            anim.save(str(out), writer=animation.PillowWriter(fps=fps), dpi=dpi)
-        else:
-            with rc_context({"animation.ffmpeg_path": ffmpeg_executable()}):
-                anim.save(str(out), writer=animation.FFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
+        with rc_context({"animation.ffmpeg_path": ffmpeg_executable()}):
+            anim.save(str(out), writer=animation.FFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
         write_bytes_atomic(path, out.read_bytes())
