@@ -408,13 +408,51 @@ def test_a_run_is_taken_again_only_on_the_same_inputs(tmp_path: Path) -> None:
     assert runs.key("ebcage x 'a b'", a, shell=True) != runs.key("ebcage x a b", a, shell=True)
 
 
+@pytest.fixture(scope="session")
+def ebcage_bin() -> Iterator[Optional[Path]]:
+    """The folder of the ``ebcage`` the pages' shell lines call: tests/_doc_runner.py's client of a
+    server that imported ebcage once and forks a process per command (None: the real one, with
+    ``EBCAGE_DOCS_FORK=0``).  Its folder also holds the server's socket."""
+    if os.environ.get("EBCAGE_DOCS_FORK") == "0":
+        yield None
+        return
+    import tempfile
+
+    import _doc_runner
+    folder = Path(tempfile.mkdtemp(prefix="ebcage-docs-"))  # short: a socket's path has at most 107 bytes
+    sock = folder / "server.sock"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env.pop("PYTHONPATH", None)
+    server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("_doc_runner.py")), str(sock)],
+                              env=env, stdin=subprocess.DEVNULL)
+    try:
+        for _ in range(1200):  # it imports numpy, matplotlib and ebcage first
+            if sock.exists() or server.poll() is not None:
+                break
+            time.sleep(0.05)
+        assert sock.exists(), f"the docs' command server did not start (exit status {server.poll()})"
+        _doc_runner.install(folder)
+        yield folder
+    finally:
+        server.kill()
+        server.wait()
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize("page", PAGES, ids=name)
 def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                        runs: Runs) -> None:
-    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
+                                        runs: Runs, ebcage_bin: Optional[Path]) -> None:
+    first = f"{ebcage_bin}{os.pathsep}" if ebcage_bin else ""
+    env = dict(os.environ, PATH=f"{first}{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MPLBACKEND="Agg")
     env.pop("PYTHONPATH", None)
+    forked_cpu = tmp_path.parent / f"{tmp_path.name}-forked-cpu.txt"  # CPU seconds of the forked commands
+    if ebcage_bin:
+        env.update(EBCAGE_DOCS_SERVER=str(ebcage_bin / "server.sock"), EBCAGE_DOCS_CPU_LOG=str(forked_cpu))
+
+    def forked() -> float:
+        return sum(map(float, forked_cpu.read_text().split())) if forked_cpu.exists() else 0.0
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     failures: List[str] = []
@@ -429,7 +467,7 @@ def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch:
             for cmd, status in shell_commands(text):
                 if exemption(cmd):
                     continue
-                t0, c0 = time.perf_counter(), cpu_seconds()
+                t0, c0 = time.perf_counter(), cpu_seconds() + forked()
 
                 def execute(cmd: str = cmd) -> object:
                     p = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True,
@@ -437,7 +475,8 @@ def test_every_command_and_snippet_runs(page: Path, tmp_path: Path, monkeypatch:
                     return [p.returncode, p.stderr[-1500:]]
                 outcome, now = runs.run(cmd, tmp_path, execute, shell=True)
                 code, err = outcome  # type: ignore[misc]
-                timings.append((time.perf_counter() - t0, cpu_seconds() - c0, cmd if now else f"(ran before) {cmd}"))
+                timings.append((time.perf_counter() - t0, cpu_seconds() + forked() - c0,
+                                cmd if now else f"(ran before) {cmd}"))
                 ran += 1
                 if code != status:
                     failures.append(f"{where} line {line}: `{cmd}` exited {code}, not {status}:\n{err}")
