@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import shapely
 
+import _scenes_quality as Q
 from ebcage import _core
 from ebcage.library.scenes import load
 from ebcage.scene import collision
@@ -89,10 +90,11 @@ def test_a_part_inside_a_hole_of_the_gripper_and_a_gripper_inside_a_hole_of_the_
     assert _core.rings_overlap(*b, np.array([[0.5, 0.5, 0.1]]), 0).tolist() == [1]
 
 
-@pytest.mark.parametrize("name", ["cup", "finger", "ring", "ring-spin", "v-gravity", "v-push"])
+@pytest.mark.parametrize("name", ["sawtooth", "screw", "comb", "t-slot", "cup"])
 def test_scene_collision_free_is_the_tilings_answer(name: str) -> None:
-    """The scene's exact test (boundaries first) gives the tilings' answer at every pose."""
-    s = load(name)
+    """The scene's exact test (boundaries first for a non-convex part) gives the tilings' answer."""
+    s = load("cup") if name == "cup" else Q.BUILDERS[name]()[0]
+    assert (s._rings is None) == (len(s.object_pieces) < collision.BOUNDARY_TEST_MIN_PIECES) == (name == "cup")
     rng = np.random.default_rng(7)
     lo, hi = np.min(np.concatenate(s.gripper), 0) - 0.02, np.max(np.concatenate(s.gripper), 0) + 0.02
     q = np.column_stack([rng.uniform(lo[0], hi[0], 3000), rng.uniform(lo[1], hi[1], 3000),

@@ -84,6 +84,7 @@ struct PieceSet {
   double grid_x0 = 0, grid_y0 = 0, cell = 1;
   std::int64_t grid_nx = 0, grid_ny = 0;
   std::vector<std::int64_t> cell_start, cell_items;
+  std::vector<double> box;          // each piece's bounding box (x0, y0, x1, y1)
 
   PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std::int64_t np1);
   void build_grid();
@@ -110,6 +111,11 @@ void PieceSet::near_box(double x0, double y0, double x1, double y1, std::vector<
   std::int64_t i0 = std::max<std::int64_t>(0, col(x0, grid_nx, grid_x0)), i1 = std::min(grid_nx - 1, col(x1, grid_nx, grid_x0));
   std::int64_t j0 = std::max<std::int64_t>(0, col(y0, grid_ny, grid_y0)), j1 = std::min(grid_ny - 1, col(y1, grid_ny, grid_y0));
   if (i0 > i1 || j0 > j1) return;
+  if ((i1 - i0 + 1) * (j1 - j0 + 1) > pieces()) {   // more cells than pieces: the pieces' boxes
+    for (std::int64_t g = 0; g < pieces(); ++g)
+      if (box[4 * g] <= x1 && x0 <= box[4 * g + 2] && box[4 * g + 1] <= y1 && y0 <= box[4 * g + 3]) fn(g);
+    return;
+  }
   if (seen.size() != off.size()) seen.assign(off.size(), 0);
   ++stamp;
   for (std::int64_t j = j0; j <= j1; ++j)

@@ -30,7 +30,7 @@ PieceSet::PieceSet(const double *v, std::int64_t nv, const std::int64_t *o, std:
 void PieceSet::build_grid() {
   const std::int64_t n = pieces();
   if (n <= 0) return;
-  std::vector<double> box(4 * n);
+  box.assign(4 * n, 0.0);
   double X0 = kHuge, Y0 = kHuge, X1 = -kHuge, Y1 = -kHuge, sum = 0;
   for (std::int64_t p = 0; p < n; ++p) {
     double x0 = kHuge, y0 = kHuge, x1 = -kHuge, y1 = -kHuge;

@@ -326,10 +326,13 @@ class Scene:
                                         outer=lambda: self._packed_outer, boundaries=self._rings)
 
     @cached_property
-    def _rings(self) -> collision.Rings:
+    def _rings(self) -> Optional[collision.Rings]:
         """The boundaries of the exact test's polygons (the original's when simplified, placed
-        as :attr:`object_pieces` are).
+        as :attr:`object_pieces` are); None for a convex part, whose one piece the tilings test
+        faster (:data:`~ebcage.scene.collision.BOUNDARY_TEST_MIN_PIECES`).
         """
+        if len(self.object_pieces) < collision.BOUNDARY_TEST_MIN_PIECES:
+            return None
         if self.original is not None:
             o, shift = self.original, self.original.centroid - self.centroid
             return collision.rings((o.local_polygon + shift, [h + shift for h in o.local_holes]),

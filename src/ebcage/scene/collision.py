@@ -31,7 +31,7 @@ from ..errors import SceneError
 from ..geometry import convex_pieces_with_holes, depth_pieces, pack_pieces, to_shapely, validate_polygon_with_holes
 from ..tolerances import OUTER_OFFSET_FLOOR_FRACTION, SIMPLIFY_START_FRACTION
 
-__all__ = ["Packed", "Rings", "rings", "packed", "depth_tilings", "outer_approximation", "outer_tilings",
+__all__ = ["Packed", "Rings", "BOUNDARY_TEST_MIN_PIECES", "rings", "packed", "depth_tilings", "outer_approximation", "outer_tilings",
            "penetration_depth", "collision_free"]
 
 #: Convex pieces of the part and of the gripper in the core's layout (vertices and offsets of each).
@@ -40,6 +40,12 @@ Packed = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 #: The part's rings (vertices, ring offsets) and the gripper's (vertices, ring offsets, polygon
 #: offsets into the rings), outer rings first: the boundaries the exact test reads.
 Rings = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+#: Parts tiled by at least this many convex pieces are tested from their boundaries first
+#: (:func:`collision_free`); a convex part's one piece is faster by the separating axis alone
+#: (a 4-vertex box among three 115-vertex fingertips: 1.1 against 3.4 microseconds a pose; a
+#: 50-vertex sawtooth of 46 pieces: 3.9 against 0.6).
+BOUNDARY_TEST_MIN_PIECES = 2
 
 #: A polygon with its holes.
 Shape = Tuple[np.ndarray, Sequence[np.ndarray]]
