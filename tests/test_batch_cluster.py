@@ -18,7 +18,7 @@ distributed = pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
 SPEC = {"name": "cluster", "seed": 5, "parts": ["hex", "tri1"], "grippers": ["parallel-jaw", "zymark"],
         "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
-        "options": {"samples": 40_000, "filtration": "sharp"}}
+        "options": {"samples": 20_000, "filtration": "sharp"}}  # every job finds cages
 
 
 def free_port():
@@ -61,14 +61,17 @@ def dask_cluster(tmp_path):
 
 
 @pytest.mark.slow
-def test_batch_through_scheduler_gives_the_local_table(tmp_path, dask_cluster):
+def test_batch_through_scheduler_gives_the_local_table(tmp_path, dask_cluster, capsys):
+    from ebcage.cli import main
     (tmp_path / "b.json").write_text(json.dumps(SPEC))
-    p = subprocess.run([sys.executable, "-m", "ebcage", "batch", str(tmp_path / "b.json"), "--out",
-                        str(tmp_path / "remote"), "--scheduler", dask_cluster, "--quiet"],
-                       capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, p.stderr
-    assert "8 run (8 done, 0 failed)" in p.stdout
+    # the command in this process: the point is the connection to the scheduler, not the process
+    rc = main(["batch", str(tmp_path / "b.json"), "--out", str(tmp_path / "remote"), "--scheduler", dask_cluster,
+               "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "8 run (8 done, 0 failed)" in out
     remote = load(tmp_path / "remote")
+    assert (remote["cages"] > 0).all()  # every row's comparison below has cages
     assert set(remote["worker"]) <= {w for w in remote["worker"] if w.startswith("tcp://127.0.0.1:")}
     assert remote["worker"].nunique() == 2  # both workers took jobs
     run(SPEC, out=tmp_path / "local", workers=2)

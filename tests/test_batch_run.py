@@ -21,7 +21,7 @@ from ebcage.cli import main as cli_main
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
-SAMPLES = 40_000  # the workspace density: about 5k draws near the gripper
+SAMPLES = 20_000  # about 2.8k draws near the gripper: each of the batch's jobs finds cages
 SMALL = {"name": "small", "seed": 11, "parts": ["hex", "tri1", "L"], "grippers": ["parallel-jaw", "zymark"],
          "potentials": ["gravity"], "grid": {"gripper.opening": [0.12, 0.14]},
          "options": {"samples": SAMPLES, "filtration": "sharp"}}  # sharp: the fastest sound rule
@@ -68,7 +68,7 @@ def test_every_row_equals_ebcage_synth_alone(two_workers, tmp_path):
             assert np.isnan(row.best_energy)
         full = json.loads((two_workers / row.result_path).read_text())
         assert full["result"]["cages"] == alone["cages"] and full["result"]["seed"] == row.seed
-    assert jobs["cages"].sum() > 0  # the batch is not vacuous
+    assert (jobs["cages"] > 0).all()  # no row's comparison is vacuous
 
 
 @pytest.mark.slow
@@ -175,7 +175,7 @@ def _read_until_done(proc, n):
 
 
 @pytest.mark.slow
-def test_sigint_midway_then_resume_redoes_nothing(tmp_path):
+def test_sigint_midway_then_resume_redoes_nothing(tmp_path, capsys):
     spec = dict(SMALL, parts=["hex", "tri1", "L"], grippers=["parallel-jaw"],
                 grid={"gripper.opening": [0.12, 0.14]})
     (tmp_path / "b.json").write_text(json.dumps(spec))
@@ -192,9 +192,10 @@ def test_sigint_midway_then_resume_redoes_nothing(tmp_path):
     assert "Traceback" not in err and "interrupted" in err and "resume" in err
     first = load(tmp_path / "r")
     assert 2 <= len(first) < 6 and set(first["status"]) == {"done"}
-    p = subprocess.run(cmd + ["--quiet"], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, p.stderr
-    assert f"{6 - len(first)} run" in p.stdout and f"{len(first)} already in" in p.stdout
+    # the resume in this process: the signal and its exit status were the real entry point's
+    assert cli_main(cmd[3:] + ["--quiet"]) == 0
+    stdout = capsys.readouterr().out
+    assert f"{6 - len(first)} run" in stdout and f"{len(first)} already in" in stdout
     final = load(tmp_path / "r")
     assert len(final) == 6 and set(final["status"]) == {"done"}
     kept = final.set_index("job_id").loc[first["job_id"], "attempt_id"]

@@ -307,7 +307,7 @@ def test_batch_report_with_failed_jobs(tmp_path):
     bad = tmp_path / "bad-part.json"
     bad.write_text('{"not json')
     spec = {"name": "t", "parts": ["tri1", "hex", str(bad)], "grippers": ["parallel-jaw", "zymark"],
-            "potentials": ["gravity"], "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 40000}}
+            "potentials": ["gravity"], "grid": {"gripper.opening": [0.13, 0.16]}, "options": {"samples": 20000}}
     with ThreadPoolExecutor(1) as ex:
         batch.run(spec, ex, out=tmp_path / "results", threads=1)
     out = tmp_path / "rep" / "batch.html"
@@ -328,6 +328,8 @@ def test_batch_report_with_failed_jobs(tmp_path):
                 assert v == pytest.approx(float(sel["best_energy"].max()))
             else:
                 assert v is None
+    cells = [v for row in d["heatmap"]["values"] for v in row]
+    assert "complete" in cells and any(isinstance(v, float) for v in cells)  # both kinds of cell were checked
     # one report per finished job, linked from its row
     assert len(written) == 1 + len(done)
     for j in d["jobs"]:
