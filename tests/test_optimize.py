@@ -14,7 +14,7 @@ from ebcage.optimize.study import Problem, evaluate, run_study
 from ebcage.pushing import push_sweep
 from ebcage.synthesis import synthesize
 
-SMALL = dict(parts=["hex"], samples=24_000)
+SMALL = dict(parts=["hex"], samples=8_000)  # 8,000: each design evaluated here has a certified cage
 
 
 def u_gripper(width=0.14, depth=0.08, wall=0.015):
@@ -42,21 +42,26 @@ def test_ranges_and_gaps():
 
 @pytest.mark.slow
 def test_evaluation_equals_a_direct_run():
-    p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, **SMALL)
+    n = 8_000  # equality at any count; at 8,000 each case still has a certified cage (asserted)
+    p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, parts=["hex"],
+                samples=n)
     out = evaluate(p, {"opening": 0.13})
     scene = compose_scene("hex", "parallel-jaw:opening=0.13,finger_length=0.08", "push:direction=0,1")
-    ref = push_sweep(scene, 1, 0.0, samples=24_000, seed=3)
-    assert out["feasible"] and out["value"] == ref.best.energy
+    ref = push_sweep(scene, 1, 0.0, samples=n, seed=3)
+    assert out["feasible"] and out["value"] == ref.best.energy > 0
     assert out["gap"] == pytest.approx(0.13) and out["opening"] == pytest.approx(0.13)
     # several seeds: each case's mean over the complexes
-    p2 = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, seeds=2, **SMALL)
-    other = push_sweep(scene, 1, 0.0, samples=24_000, seed=4).best.energy
+    p2 = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, seed=3, seeds=2,
+                 parts=["hex"], samples=n)
+    other = push_sweep(scene, 1, 0.0, samples=n, seed=4).best.energy
+    assert other > 0
     assert evaluate(p2, {"opening": 0.13})["value"] == pytest.approx((ref.best.energy + other) / 2, rel=1e-12)
     # worst and mean over two parts, gravity
     p3 = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, parts=["hex", "tri1"], potential="gravity",
-                 aggregate="mean", samples=24_000)
-    e = [synthesize(compose_scene(part, "parallel-jaw:opening=0.14", "gravity"), samples=24_000, seed=0).best.energy
+                 aggregate="mean", samples=n)
+    e = [synthesize(compose_scene(part, "parallel-jaw:opening=0.14", "gravity"), samples=n, seed=0).best.energy
          for part in ("hex", "tri1")]
+    assert e[0] > 0 and e[1] > 0
     assert evaluate(p3, {"opening": 0.14})["value"] == pytest.approx(np.mean(e), rel=1e-12)
 
 
@@ -76,7 +81,7 @@ def test_geometric_constraints_skip_the_evaluation():
 @pytest.mark.slow
 def test_deterministic_and_resumable(tmp_path):
     # 8,000 samples: 13 evaluations, each a certified cage (0.048-0.083 J, as at 24,000)
-    p = Problem("parallel-jaw", {"opening": (0.11, 0.16), "finger_length": (0.04, 0.1)}, **dict(SMALL, samples=8_000))
+    p = Problem("parallel-jaw", {"opening": (0.11, 0.16), "finger_length": (0.04, 0.1)}, **SMALL)
     a = run_study(p, 4, seed=7, threads=1)
     b = run_study(p, 4, seed=7, threads=1)
     assert [t.params for t in a.study.trials] == [t.params for t in b.study.trials]
@@ -92,7 +97,7 @@ def test_deterministic_and_resumable(tmp_path):
     assert again.best_value == max(t.value for t in again.study.trials)
     done = run_study(p, 5, seed=7, storage=url, study_name="pj", threads=1)
     assert done.evaluated == 0
-    other = Problem("parallel-jaw", {"opening": (0.11, 0.15)}, **dict(SMALL, samples=8_000))
+    other = Problem("parallel-jaw", {"opening": (0.11, 0.15)}, **SMALL)
     with pytest.raises(ParameterError, match="another problem"):
         run_study(other, 5, storage=url, study_name="pj")
 
@@ -100,13 +105,14 @@ def test_deterministic_and_resumable(tmp_path):
 @pytest.mark.slow
 def test_user_gripper_and_parallel_evaluations():
     register_gripper("u-test", u_gripper, {"width": (0.11, 0.16), "depth": (0.04, 0.12)})
-    p = Problem("u-test", parts=["hex"], samples=20_000)
+    p = Problem("u-test", parts=["hex"], samples=8_000)
     with ProcessPoolExecutor(2) as ex:
         res = run_study(p, 4, seed=1, executor=ex, jobs=2, threads=1)
     done = [t for t in res.study.trials if t.state.name == "COMPLETE"]
     assert len(done) == 4
     for t in done[:2]:   # the same number as the design evaluated here
         assert t.value == evaluate(p, t.params, threads=1)["value"]
+    assert any(t.value > 0 for t in done[:2])  # not two designs without a cage
     assert res.best_spec.startswith("u-test:depth=")
 
 
@@ -142,7 +148,7 @@ def test_tpe_at_least_as_good_as_a_fine_grid_with_fewer_evaluations(monkeypatch)
 def test_cli_outputs(tmp_path, capsys):
     out = tmp_path / "study"
     rc = main(["optimize", "--gripper", "parallel-jaw", "--param", "opening=0.11:0.16,finger_length=0.05:0.1",
-               "--part", "hex", "--trials", "4", "--samples", "24000", "--threads", "1", "--sim-trials", "2",
+               "--part", "hex", "--trials", "4", "--samples", "8000", "--threads", "1", "--sim-trials", "2",
                "--ratios", "0.5", "--time-limit", "5", "--out", str(out), "--quiet"])
     assert rc == 0
     for name in ("trials.csv", "trials.parquet", "report.json", "best_gripper.txt", "best_scene.json",
@@ -165,7 +171,7 @@ def test_cli_on_the_batch_dask_executor(tmp_path):
     pytest.importorskip("distributed")
     db = tmp_path / "s.db"
     args = ["optimize", "--param", "opening=0.11:0.16", "--fixed", "finger_length=0.08", "--trials", "3",
-            "--samples", "20000", "--scheduler", "local", "--jobs", "2", "--storage", f"sqlite:///{db}",
+            "--samples", "8000", "--scheduler", "local", "--jobs", "2", "--storage", f"sqlite:///{db}",
             "--study-name", "d", "--no-bracket", "--quiet"]
     assert main(args) == 0
     import optuna
@@ -173,5 +179,5 @@ def test_cli_on_the_batch_dask_executor(tmp_path):
     done = [t for t in study.trials if t.state.name == "COMPLETE"]
     assert len(done) == 3
     p = Problem("parallel-jaw", {"opening": (0.11, 0.16)}, fixed={"finger_length": 0.08}, parts=["hex"],
-                samples=20_000)
-    assert done[0].value == evaluate(p, done[0].params, threads=1)["value"]
+                samples=8_000)
+    assert done[0].value == evaluate(p, done[0].params, threads=1)["value"] > 0
