@@ -24,9 +24,25 @@ def moved(scene, angle=0.0, shift=(0.0, 0.0), scale=1.0, potential=None):
                  potential or scene.potential, scene.mass, scene.name)
 
 
-def test_translation_moves_cages_and_keeps_energies():
-    s = scenes.load("cup")
-    a = ebcage.synthesize(s, samples=60_000, seed=1)
+@pytest.fixture(scope="module")
+def cup():
+    return scenes.load("cup")
+
+
+@pytest.fixture(scope="module")
+def cup_sliced(cup):
+    """The cup at 60,000 samples, seed 1, with the slices: the reference of the rigid motions."""
+    return ebcage.synthesize(cup, samples=60_000, seed=1)
+
+
+@pytest.fixture(scope="module")
+def cup_unsliced(cup):
+    """The same without the slices: the sampled complex alone."""
+    return ebcage.synthesize(cup, samples=60_000, seed=1, slices=0)
+
+
+def test_translation_moves_cages_and_keeps_energies(cup, cup_sliced):
+    s, a = cup, cup_sliced
     b = ebcage.synthesize(moved(s, shift=(3.0, -2.0)), samples=60_000, seed=1)
     assert len(a.cages) == len(b.cages) > 0
     for ca, cb in zip(a.cages, b.cages):
@@ -35,17 +51,17 @@ def test_translation_moves_cages_and_keeps_energies():
 
 
 @pytest.mark.parametrize("k", [1e-3, 1e3])
-def test_scaling_scales_gravity_energies(k):
-    s = scenes.load("cup")
+def test_scaling_scales_gravity_energies(k, cup, cup_sliced, cup_unsliced):
+    s = cup
     # the sampled complex: to rounding
-    a = ebcage.synthesize(s, samples=60_000, seed=1, slices=0)
+    a = cup_unsliced
     b = ebcage.synthesize(moved(s, scale=k), samples=60_000, seed=1, slices=0)
     assert len(a.cages) == len(b.cages) > 0
     for ca, cb in zip(a.cages, b.cages):
         assert cb.energy == pytest.approx(k * ca.energy, rel=1e-6)
         assert cb.pose[:2] == pytest.approx(k * ca.pose[:2], rel=1e-6, abs=1e-9 * k)
     # with the slices, GEOS's rounding can pick another of nearly equal witnesses or slabs to split
-    a = ebcage.synthesize(s, samples=60_000, seed=1)
+    a = cup_sliced
     b = ebcage.synthesize(moved(s, scale=k), samples=60_000, seed=1)
     assert b.best.energy == pytest.approx(k * a.best.energy, rel=1e-3)
 

@@ -79,9 +79,10 @@ def test_push_reachability_matches_approach_is_free():
 @pytest.mark.slow
 def test_deterministic_per_seed():
     s = compose_scene("hex", "parallel-jaw:opening=0.13", "push:direction=0,1")
-    a = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=4)
-    b = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=4)
-    c = success_probability(s, (0.0, 0.0, 0.0), count=3000, samples=40_000, seed=5)
+    a = success_probability(s, (0.0, 0.0, 0.0), count=1000, samples=20_000, seed=4)
+    b = success_probability(s, (0.0, 0.0, 0.0), count=1000, samples=20_000, seed=4)
+    c = success_probability(s, (0.0, 0.0, 0.0), count=1000, samples=20_000, seed=5)
+    assert 0 < a.successes < a.trials  # the outcomes compared are not all alike
     assert np.array_equal(a.poses, b.poses) and np.array_equal(a.success, b.success)
     assert np.array_equal(a.lower, b.lower, equal_nan=True)
     assert not np.array_equal(a.poses, c.poses)
