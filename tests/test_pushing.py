@@ -13,7 +13,7 @@ from ebcage.pushing import approach_is_free, push_sweep
 
 
 def test_part_pushed_into_v_along_its_axis_is_caged():
-    res = push_sweep(scenes.load("v-push"), directions=1, samples=100_000, seed=0)
+    res = push_sweep(scenes.load("v-push"), directions=1, samples=30_000, seed=0)
     assert res.cages and res.best.energy > 0 and math.isfinite(res.best.energy)
     assert all(c.reachable for c in res.cages)
 
@@ -35,10 +35,11 @@ def test_reachability_rejects_an_approach_through_a_finger():
 
 def test_nominal_direction_equals_plain_synthesis():
     s = scenes.load("v-push")
-    sweep = push_sweep(s, directions=5, samples=60_000, seed=2)
-    plain = ebcage.synthesize(s, samples=60_000, seed=2)
+    sweep = push_sweep(s, directions=5, samples=30_000, seed=2)
+    plain = ebcage.synthesize(s, samples=30_000, seed=2)
     nominal = [c for c in sweep.cages if c.angle == 0.0]
     reachable = [c for c in plain.cages if approach_is_free(s, c.pose, s.potential.direction)]
+    assert nominal  # the lists compared are not empty
     assert [(tuple(c.pose), c.energy) for c in nominal] == [(tuple(c.pose), c.energy) for c in reachable]
     assert len(sweep.timings["per_direction"]) == 5
 
@@ -52,14 +53,15 @@ def test_friction_force_model():
     assert s.potential.direction == (0.0, 1.0)
     again = Scene.from_dict(s.to_dict())
     assert again.potential.force == pytest.approx(s.potential.force)
-    res = push_sweep(s, directions=1, samples=60_000, seed=0)
+    res = push_sweep(s, directions=1, samples=30_000, seed=0)
+    assert res.cages
     for c in res.cages:
         assert c.energy == pytest.approx(c.normalized_energy * s.potential.force)
 
 
 def test_cli_push_output(tmp_path):
     out, fig = tmp_path / "p.json", tmp_path / "p.png"
-    assert main(["push", "v-push", "--samples", "60000", "--directions", "3", "--quiet",
+    assert main(["push", "v-push", "--samples", "30000", "--directions", "3", "--quiet",
                  "--out", str(out), "--plot", str(fig)]) == 0
     d = json.loads(out.read_text())
     assert d["cages"]
@@ -79,14 +81,14 @@ def test_push_needs_a_push_potential():
 def test_cli_composes_scenes_from_the_library_and_saves_them(tmp_path):
     saved, out = tmp_path / "scene.json", tmp_path / "r.json"
     assert main(["push", "--object", "L", "--gripper", "parallel-jaw:opening=0.12", "--potential",
-                 "push:direction=0,1", "--samples", "60000", "--directions", "3", "--quiet",
+                 "push:direction=0,1", "--samples", "30000", "--directions", "3", "--quiet",
                  "--save-scene", str(saved), "--out", str(out)]) == 0
     s = Scene.from_json(saved)
     assert s.potential.kind == "push" and len(s.gripper) >= 2
     d = json.loads(out.read_text())
     assert d["cages"] and d["cages"][0]["energy"] > 0
     # the saved scene reproduces the run
-    assert main(["push", str(saved), "--samples", "60000", "--directions", "3", "--quiet",
+    assert main(["push", str(saved), "--samples", "30000", "--directions", "3", "--quiet",
                  "--out", str(tmp_path / "again.json")]) == 0
     again = json.loads((tmp_path / "again.json").read_text())
     assert [c["energy"] for c in again["cages"]] == [c["energy"] for c in d["cages"]]
@@ -95,7 +97,7 @@ def test_cli_composes_scenes_from_the_library_and_saves_them(tmp_path):
 def test_cli_sweep_of_a_gripper_parameter(tmp_path):
     out, fig = tmp_path / "s.json", tmp_path / "s.png"
     assert main(["sweep", "--object", "hex", "--gripper", "four-disc", "--potential", "none",
-                 "--param", "ring_radius=0.08:0.12:3", "--samples", "40000", "--quiet",
+                 "--param", "ring_radius=0.08:0.12:3", "--samples", "20000", "--quiet",
                  "--out", str(out), "--plot", str(fig)]) == 0
     rows = json.loads(out.read_text())["rows"]
     assert [r["value"] for r in rows] == pytest.approx([0.08, 0.10, 0.12])

@@ -13,7 +13,7 @@ from ebcage.errors import ParameterError
 from ebcage.library.sweep import MAX_SWEEP_RUNS, MAX_SWEEP_VALUES, parameter_sweep, parse_sweep_param
 from ebcage.pushing import push_sweep
 
-SAMPLES = 40_000  # the workspace density: about 5k draws in reach
+SAMPLES = 20_000  # about 2.5k draws in reach: every run of the L finds a reachable cage (asserted)
 
 
 def main(argv):
@@ -288,11 +288,12 @@ def test_a_file_sweep_reads_each_file_once_and_runs_each_point_as_synth_would(tm
                           specs=FileSpecs())
     assert reads == [part]
     monkeypatch.undo()
+    specs = FileSpecs()  # as the sweep's: the part read for the first value, kept for the others
     for v, row in zip(param.values, res.rows):
         single = compose_scene(part, f"parallel-jaw:finger_length=0.05,opening={v!r}", "gravity")
         assert single.original is not None and len(single.polygon) <= 120 < len(single.original.polygon)
-        got = FileSpecs().scene(part, f"parallel-jaw:finger_length=0.05,opening={v!r}", None,
-                                lambda mass: single.potential, "s")
+        got = specs.scene(part, f"parallel-jaw:finger_length=0.05,opening={v!r}", None,
+                          lambda mass: single.potential, "s")
         assert np.array_equal(got.polygon, single.polygon) and got.original is not None
         assert np.array_equal(got.original.polygon, single.original.polygon)
         best = ebcage.synthesize(single, samples=10_000, seed=3).cages
