@@ -36,9 +36,20 @@ def comparable_cages(df):
 
 
 @pytest.fixture(scope="module")
-def two_workers(tmp_path_factory):
+def local_cluster():
+    """A LocalCluster of two workers on 127.0.0.1 (the batch's own, as ``run(..., workers=2)``
+    starts it) shared by this module's batches on two workers, and shut down after them; the
+    start-up itself is run's in test_one_and_two_workers_give_identical_tables and the CLI tests."""
+    from ebcage.batch.run import dask_executor
+    with dask_executor(workers=2) as (executor, threads):
+        yield executor, threads
+
+
+@pytest.fixture(scope="module")
+def two_workers(tmp_path_factory, local_cluster):
     out = tmp_path_factory.mktemp("batch2")
-    res = run(SMALL, out=out, workers=2)
+    executor, threads = local_cluster
+    res = run(SMALL, executor, out=out, threads=threads)
     assert (res.total, res.done, res.failed, res.skipped) == (12, 12, 0, 0)
     return out
 
@@ -100,7 +111,7 @@ def test_process_pool_executor_and_resume(tmp_path):
 
 
 @pytest.mark.slow
-def test_failing_jobs_are_rows_and_the_others_finish(tmp_path):
+def test_failing_jobs_are_rows_and_the_others_finish(tmp_path, local_cluster):
     (tmp_path / "bad.json").write_text("{ this is not json")
     # physics trials after synthesis; 10**6 trials take hours: that job must hit the time limit
     spec = {"parts": ["hex", "bad.json"], "grippers": ["parallel-jaw"], "potentials": ["gravity"],
@@ -108,7 +119,8 @@ def test_failing_jobs_are_rows_and_the_others_finish(tmp_path):
             "simulate": {"ratios": [0.5, 2.0]}, "grid": {"simulate.trials": [2, 10 ** 6]}}
     (tmp_path / "b.json").write_text(json.dumps(spec))
     out = tmp_path / "r"
-    res = run(BatchSpec.from_file(tmp_path / "b.json"), out=out, workers=2, job_timeout=20.0)
+    executor, threads = local_cluster
+    res = run(BatchSpec.from_file(tmp_path / "b.json"), executor, out=out, threads=threads, job_timeout=20.0)
     df = load(out).set_index(["part", "simulate.trials"])
     assert (res.total, res.done, res.failed) == (4, 1, 3), df[["status", "error"]]
     ok = df.loc[("hex", 2)]
