@@ -1,5 +1,5 @@
 """A batch through `--scheduler` on a `dask scheduler` and two `dask worker` processes that this
-test starts on 127.0.0.1 (free ports) and shuts down; the table equals a LocalCluster run's."""
+test starts on 127.0.0.1 (free ports) and shuts down; the table equals a local run's."""
 
 import json
 import os
@@ -7,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -74,7 +75,10 @@ def test_batch_through_scheduler_gives_the_local_table(tmp_path, dask_cluster, c
     assert (remote["cages"] > 0).all()  # every row's comparison below has cages
     assert set(remote["worker"]) <= {w for w in remote["worker"] if w.startswith("tcp://127.0.0.1:")}
     assert remote["worker"].nunique() == 2  # both workers took jobs
-    run(SPEC, out=tmp_path / "local", workers=2)
+    # the local reference on threads of this process (the LocalCluster's own tables are
+    # test_batch_run's): the same jobs, the same rows
+    with ThreadPoolExecutor(2) as ex:
+        run(SPEC, ex, out=tmp_path / "local", threads=1)
     local = load(tmp_path / "local")
     drop = [c for c in VOLATILE_COLUMNS if c in local.columns]
     assert remote.drop(columns=drop).equals(local.drop(columns=drop))
