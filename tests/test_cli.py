@@ -1,11 +1,12 @@
 """The command-line tool: outputs, bad input (one line, exit 2, no traceback), determinism."""
 import json
-import subprocess
 import sys
 
 import pytest
 
 import ebcage
+from _cli import call
+from _cli import run as _real_run
 from ebcage.cli import main
 from ebcage.library import scenes
 
@@ -15,7 +16,10 @@ CAGE_FIELDS = {"pose", "energy", "complete", "birth", "death", "persistence"}
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, timeout=300)
+    """The command in this process (``ebcage.cli.main``): the outputs, statuses and messages are the
+    point here; ``test_demo``, one bad scene file, one bad argument and the Ctrl-C test run the real
+    ``python -m ebcage`` process."""
+    return call(*args)
 
 
 def test_synth_writes_result_and_plot(tmp_path):
@@ -44,7 +48,7 @@ def test_complete_cage_energy_is_null(tmp_path):
 
 
 def test_demo(tmp_path):
-    p = run("demo", "--out", str(tmp_path), "--samples", "30000", "--quiet")
+    p = _real_run("demo", "--out", str(tmp_path), "--samples", "30000", "--quiet")
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "cup-result.json").exists() and (tmp_path / "cup.png").exists()
     assert "energy" in p.stdout
@@ -73,7 +77,8 @@ GOOD = scenes.load("cup").to_dict()
     (json.dumps([1, 2]), "JSON object"),
 ])
 def test_bad_scene_files(tmp_path, text, message):
-    p = run("synth", _bad_scene(tmp_path, text), "--samples", "1000", "--quiet")
+    runner = _real_run if message == "invalid JSON" else run
+    p = runner("synth", _bad_scene(tmp_path, text), "--samples", "1000", "--quiet")
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in p.stderr
@@ -90,7 +95,7 @@ def test_bad_scene_files(tmp_path, text, message):
     (["synth", "cup", "--samples", "5"], "too few"),  # fewer than 10 can collide
 ])
 def test_bad_arguments(args, message):
-    p = run(*args, "--quiet")
+    p = (_real_run if args[-1] == "lots" else run)(*args, "--quiet")
     assert p.returncode == 2, p.stdout + p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in p.stderr

@@ -9,11 +9,12 @@ import sys
 import pytest
 
 import ebcage
+from _cli import call as _run
+from _cli import run as _real_run
 from ebcage.library import scenes
 
-
-def _run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, cwd=cwd)
+# The commands run in this process (``ebcage.cli.main``: the same statuses, stdout and stderr); the
+# first bad output path, the input-overwrite refusal and the Ctrl-C tests run the real process.
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,7 @@ def cup_result(tmp_path_factory):
 ])
 def test_bad_output_paths_fail_before_computing(tmp_path, args, message):
     (tmp_path / "file.txt").write_text("keep")
-    res = _run(*args, cwd=tmp_path)
+    res = (_real_run if args[-1] == "fig.xyz" else _run)(*args, cwd=tmp_path)
     assert res.returncode == 2, res.stderr
     assert message in res.stderr and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
     assert "samples" not in res.stderr  # refused before the run started
@@ -46,7 +47,7 @@ def test_an_input_file_is_never_overwritten(tmp_path):
     scene = tmp_path / "cup.json"
     scene.write_text(json.dumps(scenes.load("cup").to_dict()))
     before = scene.read_bytes()
-    res = _run("synth", str(scene), "--samples", "20000", "--out", str(scene))
+    res = _real_run("synth", str(scene), "--samples", "20000", "--out", str(scene))
     assert res.returncode == 2 and "input of this run" in res.stderr
     assert scene.read_bytes() == before
 

@@ -4,13 +4,12 @@ read as a spec.
 """
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import shapely
 
+from _cli import call, run
 from ebcage.importing import compose_scene, split_file_spec
 from ebcage.importing._options import spec_file
 
@@ -18,8 +17,9 @@ trimesh = pytest.importorskip("trimesh")
 
 
 def run_cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=600)
+    """The command in this process (``ebcage.cli.main``); the wrong-unit warning's test, whose point
+    is all a user's run says on stderr, runs the real process."""
+    return call(*args, cwd=cwd, timeout=600)
 
 
 @pytest.fixture()
@@ -95,7 +95,7 @@ def test_a_scene_named_with_a_colon_is_not_overwritten(tmp_path):
 
 def test_a_part_in_the_wrong_unit_gets_one_warning_line(tmp_path):
     trimesh.creation.box((3, 2, 1)).export(tmp_path / "small.stl")  # 3 mm drawn in mm, read as m: 3 m
-    proc = run_cli("import", "--object", "small.stl", "--gripper", "parallel-jaw", "--out", "big.json", cwd=tmp_path)
+    proc = run("import", "--object", "small.stl", "--gripper", "parallel-jaw", "--out", "big.json", cwd=tmp_path)
     assert proc.returncode == 0
     warned = [line for line in proc.stderr.splitlines() if "warn" in line.lower()]
     assert len(warned) == 1 and warned[0].startswith("ebcage: warning: object"), proc.stderr

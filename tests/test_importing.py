@@ -3,8 +3,6 @@ tests wrote into them; compose_scene and scene files with references; the import
 and their one-line errors."""
 
 import json
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -12,6 +10,7 @@ import pytest
 import shapely
 
 import ebcage
+from _cli import call, run
 from _urdf import mesh, two_finger
 from ebcage import library
 from ebcage.errors import EbcageError, GeometryError, ParameterError, SceneError
@@ -265,13 +264,14 @@ def test_repr_is_short_and_notebook_figure(files):
 
 # ---------------------------------------------------------------------- CLI
 def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, timeout=300,
-                          cwd=cwd)
+    """The command in this process (``ebcage.cli.main``): its status, outputs and stderr; the first
+    command of ``test_cli_import_and_show`` runs the real process."""
+    return call(*args, cwd=cwd)
 
 
 def test_cli_import_and_show(files, tmp_path):
     out = tmp_path / "scene.json"
-    r = _cli("import", f"{files}/L.stl:units=mm", f"{files}/hand.urdf:opening=0.12,height=0.01",
+    r = run("import", f"{files}/L.stl:units=mm", f"{files}/hand.urdf:opening=0.12,height=0.01",
              "--potential", "gravity", "--out", str(out), "--plot", str(tmp_path / "p.png"))
     assert r.returncode == 0, r.stderr
     s = ebcage.Scene.from_json(out)  # self-contained

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import shapely
 
+from _cli import call, run
 from ebcage.errors import EbcageError
 from ebcage.importing import compose_scene, load_gripper, referenced_files
 
@@ -292,7 +293,9 @@ def test_certified_cage_of_a_library_part_in_the_franka_hand():
 
 # --------------------------------------------------------------- errors
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, timeout=120)
+    """The command in this process (``ebcage.cli.main``: the same status and stderr); the cycle case
+    of the graph errors runs the real process."""
+    return call(*args, timeout=120)
 
 
 GRAPHS = {
@@ -321,7 +324,8 @@ GRAPHS = {
 def test_bad_urdf_graphs_one_line(tmp_path, case):
     body, words = GRAPHS[case]
     (tmp_path / "g.urdf").write_text(f'<?xml version="1.0"?><robot name="g">{body}</robot>')
-    r = _cli("show", "--object", "hex", "--gripper", str(tmp_path / "g.urdf"), "--out", str(tmp_path / "x.png"))
+    r = (run if case == "cycle" else _cli)("show", "--object", "hex", "--gripper", str(tmp_path / "g.urdf"), "--out",
+                                          str(tmp_path / "x.png"))
     assert r.returncode == 2 and words in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert not (tmp_path / "x.png").exists()

@@ -9,8 +9,9 @@ import os
 import numpy as np
 import pytest
 
+from _cli import call as _run  # in this process: the refusals are the point
 from _cli import refused as _refused
-from _cli import run as _run
+from _cli import run as _real_run  # the real process, once per file
 
 trimesh = pytest.importorskip("trimesh")
 
@@ -174,7 +175,7 @@ def test_a_batch_file_or_entry_that_is_not_a_regular_file_is_refused(tmp_path, m
 def test_a_batch_file_over_the_size_limit_is_refused(tmp_path):
     from ebcage.batch.spec import MAX_BATCH_BYTES
     _sparse(tmp_path / "b.json", MAX_BATCH_BYTES + 1)
-    _refused(_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--quiet"), "MB")
+    _refused(_real_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--quiet"), "MB")
 
 
 # ------------------------------------------------------------------ simulation trials

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import ebcage
+from _cli import call as _run  # in this process: the refusals are the point
 from _cli import one_job_results
 from _cli import refused as _refused
-from _cli import run as _run
+from _cli import run as _real_run  # the real process, once per file
 from ebcage.errors import EbcageError
 from ebcage.library import scenes
 
@@ -139,7 +140,7 @@ def test_a_scheduler_address_without_a_scheduler_is_one_line(tmp_path, kind, wor
 
 def test_connect_timeout_must_be_positive(tmp_path):
     (tmp_path / "b.json").write_text(json.dumps({"parts": ["tri1"], "grippers": ["parallel-jaw"]}))
-    _refused(_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--scheduler", "tcp://127.0.0.1:1",
+    _refused(_real_run("batch", tmp_path / "b.json", "--out", tmp_path / "r", "--scheduler", "tcp://127.0.0.1:1",
                   "--connect-timeout", "0"), "--connect-timeout must be positive")
     from ebcage.batch.run import run
     with pytest.raises(EbcageError, match="connect_timeout must be positive"):

@@ -8,9 +8,10 @@ import os
 import numpy as np
 import pytest
 
+from _cli import call as _run  # in this process: the refusals are the point
 from _cli import one_job_results
 from _cli import refused as _one_line
-from _cli import run as _run
+from _cli import run as _real_run  # the real process, once per file
 from _urdf import palm_and_mesh_finger
 
 trimesh = pytest.importorskip("trimesh")
@@ -63,7 +64,7 @@ def test_the_poses_file_of_robustness_is_an_input(tmp_path):
     poses = tmp_path / "p.csv"
     poses.write_text("0,0,0\n0.001,0,0\n")
     before = poses.read_bytes()
-    res = _run("robustness", "cup", "--poses-file", poses, "--samples", "20000", "--out", poses)
+    res = _real_run("robustness", "cup", "--poses-file", poses, "--samples", "20000", "--out", poses)
     assert "input of this run" in _one_line(res)
     assert poses.read_bytes() == before
 

@@ -141,6 +141,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         from .._files import tracking_inputs
         from ._common import WRITTEN, check_outputs
+        WRITTEN.clear()  # a second main() in one process says only what its own run wrote
         words = sys.argv[1:] if argv is None else list(argv)
         ap = build_parser(words)
         args = ap.parse_args(words)
