@@ -83,17 +83,30 @@ def test_crowded_result_figure_has_no_overlapping_text(crowded, style):
     pyplot().close(fig)
 
 
+@pytest.fixture(scope="module")
+def library_result():
+    """The run of a library scene (20,000 samples, seed 1), made once per module for the tests
+    (and styles) that draw it."""
+    done = {}
+
+    def result(name):
+        if name not in done:
+            done[name] = ebcage.synthesize(scenes.load(name), samples=20_000, seed=1)
+        return done[name]
+    return result
+
+
 @pytest.mark.parametrize("name", ["cup", "ring", "v-push", "v-gravity"])
 @pytest.mark.parametrize("style", STYLES)
-def test_library_scenes_figures_have_no_overlapping_text(name, style):
-    res = ebcage.synthesize(scenes.load(name), samples=20_000, seed=1)
+def test_library_scenes_figures_have_no_overlapping_text(library_result, name, style):
+    res = library_result(name)
     fig = plot_result(res, style=style)
     assert_clean(fig, name)
     pyplot().close(fig)
 
 
-def test_complete_cages_sit_on_the_labelled_infinity_row():
-    res = ebcage.synthesize(scenes.load("ring"), samples=20_000, seed=1)
+def test_complete_cages_sit_on_the_labelled_infinity_row(library_result):
+    res = library_result("ring")
     assert res.cages[0].complete
     fig = plot_result(res, panels=("diagram",))
     ax = fig.axes[0]
@@ -159,6 +172,20 @@ def test_cli_style_paper_and_column_size(tmp_path, capsys):
 
 
 # --------------------------------------------------------------------- batches
+@pytest.fixture(scope="module")
+def batch_folder(tmp_path_factory):
+    """The results folder of ``_batch`` for a grid, run once per module for the tests (and styles)
+    that read it."""
+    done = {}
+
+    def folder(grid):
+        key = json.dumps(grid, sort_keys=True)
+        if key not in done:
+            done[key] = _batch(tmp_path_factory.mktemp("batch"), grid)
+        return done[key]
+    return folder
+
+
 def _batch(tmp_path, grid):
     pytest.importorskip("pyarrow")
     from ebcage.batch.run import run
@@ -177,9 +204,9 @@ def _batch(tmp_path, grid):
 
 @pytest.mark.parametrize("grid", [{}, {"gripper.opening": [0.12, 0.13, 0.14]}])
 @pytest.mark.parametrize("style", STYLES)
-def test_batch_summary_figure(tmp_path, grid, style):
+def test_batch_summary_figure(batch_folder, grid, style):
     from ebcage.plotting.batch import plot_batch_summary
-    out = _batch(tmp_path, grid)
+    out = batch_folder(grid)
     fig = plot_batch_summary(out, style=style)
     assert_clean(fig, f"batch summary, grid {grid}")
     rows = [t.get_text() for t in fig.axes[0].get_yticklabels()]
@@ -193,15 +220,15 @@ def test_batch_summary_figure(tmp_path, grid, style):
     pyplot().close(fig)
 
 
-def test_batch_report_lists_only_grid_parameters(tmp_path):
+def test_batch_report_lists_only_grid_parameters(batch_folder):
     pytest.importorskip("plotly")
     from ebcage.report.batch import batch_data
-    plain = batch_data(_batch(tmp_path / "a", {}))
+    plain = batch_data(batch_folder({}))
     assert plain["grid"] == [] and plain["trends"] == []
     assert "cpu_job" not in plain["columns"][:8]
     assert {j["part"] for j in plain["jobs"]} == {LONG, "hex"}   # stems; the spec is the cell's tooltip
     assert all("/" in j["_part_spec"] for j in plain["jobs"] if j["part"] == LONG)
-    gridded = batch_data(_batch(tmp_path / "b", {"gripper.opening": [0.12, 0.14]}))
+    gridded = batch_data(batch_folder({"gripper.opening": [0.12, 0.13, 0.14]}))  # the summary's grid
     assert gridded["grid"] == ["gripper.opening"]
     assert {t["parameter"] for t in gridded["trends"]} == {"gripper.opening"}
 

@@ -264,14 +264,14 @@ def test_repr_is_short_and_notebook_figure(files):
 
 # ---------------------------------------------------------------------- CLI
 def _cli(*args, cwd=None):
-    """The command in this process (``ebcage.cli.main``): its status, outputs and stderr; the first
-    command of ``test_cli_import_and_show`` runs the real process."""
+    """The command in this process (``ebcage.cli.main``): its status, outputs and stderr; the
+    missing-file refusal of ``test_cli_bad_files_one_line_exit_2`` runs the real process."""
     return call(*args, cwd=cwd)
 
 
 def test_cli_import_and_show(files, tmp_path):
     out = tmp_path / "scene.json"
-    r = run("import", f"{files}/L.stl:units=mm", f"{files}/hand.urdf:opening=0.12,height=0.01",
+    r = _cli("import", f"{files}/L.stl:units=mm", f"{files}/hand.urdf:opening=0.12,height=0.01",
              "--potential", "gravity", "--out", str(out), "--plot", str(tmp_path / "p.png"))
     assert r.returncode == 0, r.stderr
     s = ebcage.Scene.from_json(out)  # self-contained
@@ -295,7 +295,8 @@ def test_cli_import_and_show(files, tmp_path):
 def test_cli_bad_files_one_line_exit_2(files, tmp_path, part, gripper, words):
     part = part if part == "hex" else f"{files}/{part}"
     gripper = gripper if gripper == "parallel-jaw" else f"{files}/{gripper}"
-    r = _cli("show", "--object", part, "--gripper", gripper, "--out", str(tmp_path / "x.png"))
+    r = (run if part.endswith("nope.stl") else _cli)("show", "--object", part, "--gripper", gripper,
+                                                     "--out", str(tmp_path / "x.png"))
     assert r.returncode == 2 and words in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert not (tmp_path / "x.png").exists()

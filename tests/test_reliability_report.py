@@ -3,14 +3,13 @@ no live ``javascript:`` link, no script run, and the page still draws (headless 
 
 import json
 import os
-import subprocess
-import sys
 
 import pytest
 
 pytest.importorskip("plotly")
 pytest.importorskip("jinja2")
 
+from _cli import call  # noqa: E402
 from ebcage.report.html import data_json, read_data, render_page  # noqa: E402
 from test_report_browser import CHROMEDRIVER, CHROMIUM, assert_clean, browser, open_page  # noqa: E402,F401
 
@@ -79,8 +78,7 @@ def test_a_batch_folder_with_a_javascript_result_path(browser, tmp_path):  # noq
     t = t.set_column(i, "result_path", pa.array(["javascript:window.pwned=1"] * len(t), type=pa.string()))
     pq.write_table(t, tmp_path / "results" / "jobs.parquet")
     out = tmp_path / "results" / "report.html"  # beside the table: the relative path is the bare value
-    res = subprocess.run([sys.executable, "-m", "ebcage", "report", str(tmp_path / "results"), "--out", str(out)],
-                         capture_output=True, text=True, timeout=300)
+    res = call("report", tmp_path / "results", "--out", out)  # in this process: the page is the point
     assert res.returncode == 0, res.stderr
     assert [j.get("_result") for j in read_data(out.read_text())["jobs"]] == [None]  # no link made of it
     open_page(browser, out)

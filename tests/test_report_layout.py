@@ -9,6 +9,7 @@ import base64
 import os
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 import shapely
 
@@ -61,16 +62,17 @@ return out;
 
 
 def overlapping_texts(driver, tol: float = 1.0):
+    """The pairs of boxes of different texts that overlap by more than ``tol`` px, in the order
+    of the pairs (i, j > i); each box against all later ones at once (numpy)."""
     boxes = driver.execute_script(TEXT_BOXES)
+    ids = np.array([b["id"] for b in boxes])
+    x0, y0, x1, y1 = (np.array([b[k] for b in boxes], dtype=float) for k in ("x0", "y0", "x1", "y1"))
     out = []
     for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
-            if a["id"] == b["id"]:
-                continue  # two lines of one text
-            apart = a["x0"] >= b["x1"] - tol or b["x0"] >= a["x1"] - tol or a["y0"] >= b["y1"] - tol or \
-                b["y0"] >= a["y1"] - tol
-            if not apart:
-                out.append(f"{a['text']!r} overlaps {b['text']!r}")
+        j = slice(i + 1, None)
+        apart = (x0[i] >= x1[j] - tol) | (x0[j] >= x1[i] - tol) | (y0[i] >= y1[j] - tol) | (y0[j] >= y1[i] - tol)
+        for k in np.flatnonzero(~apart & (ids[j] != ids[i])):  # two lines of one text are not a pair
+            out.append(f"{a['text']!r} overlaps {boxes[i + 1 + k]['text']!r}")
     return out, boxes
 
 
