@@ -5,13 +5,12 @@ The drawings are written here with ezdxf (no public DXF ships in a PyPI package 
 """
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import shapely
 
+from _cli import call, run
 from ebcage.errors import GeometryError, ParameterError
 from ebcage.importing import compose_scene
 
@@ -21,8 +20,9 @@ pytest.importorskip("svgelements")
 
 
 def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ebcage", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=300)
+    """The command in this process (``ebcage.cli.main``: the same status and stderr); the open-chain
+    refusal runs the real process."""
+    return call(*args, cwd=cwd)
 
 
 def one_line_error(proc, *words):
@@ -88,8 +88,8 @@ def test_no_closed_loop_says_how_many_open_chains(tmp_path):
     msp.add_line((1, 0), (1, 1))           # one chain of two lines
     msp.add_arc((5, 5), 1, 0, 90)          # a second chain
     doc.saveas(tmp_path / "open.dxf")
-    proc = run_cli("import", "--object", str(tmp_path / "open.dxf"), "--gripper", "parallel-jaw",
-                   "--out", str(tmp_path / "s.json"))
+    proc = run("import", "--object", str(tmp_path / "open.dxf"), "--gripper", "parallel-jaw",
+               "--out", str(tmp_path / "s.json"))
     one_line_error(proc, "no closed outline", "2 open chain(s)", "gap=")
     assert not (tmp_path / "s.json").exists()
 
@@ -195,7 +195,10 @@ def test_a_large_polyline_is_simplified_without_quadratic_work(tmp_path):
     r = 0.05 * (1 + 0.1 * np.cos(7 * t))
     pts = np.column_stack([r * np.cos(t), r * np.sin(t)])
     doc = ezdxf.new()
-    doc.modelspace().add_lwpolyline(pts.tolist(), close=True)
+    polyline = doc.modelspace().add_lwpolyline([], close=True)
+    # the vertices (x, y, start width, end width, bulge) in one array: the same file as
+    # add_lwpolyline(points) writes, without ezdxf's point-by-point append (quadratic in numpy copies)
+    polyline.lwpoints.extend(np.column_stack([pts, np.zeros((len(pts), 3))]))
     doc.saveas(tmp_path / "big.dxf")
     scene = compose_scene(f"{tmp_path}/big.dxf", "parallel-jaw")
     assert len(scene.polygon) <= 120
