@@ -7,6 +7,13 @@ import time
 import pytest
 
 
+def sigint_as_a_terminal_sends_it():
+    """For ``Popen(preexec_fn=...)``: the command starts with SIGINT's default action, as from a
+    terminal, even when the test run itself ignores SIGINT (a background job of a shell without
+    job control inherits SIG_IGN, and Python then leaves a Ctrl-C ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _children_cpu() -> float:
     import resource
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -30,7 +37,8 @@ def interrupt_after(cmd, ready, stream="stdout", timeout=120):
     time, while a command that ignored the signal would go on working (and the wall time is
     bounded by ``timeout`` anyway)."""
     before = _children_cpu()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_as_a_terminal_sends_it)
     seen = []
     for line in getattr(proc, stream):
         seen.append(line)
@@ -84,7 +92,8 @@ def alive(pid):
 def signal_when_workers(cmd, workers, sig=signal.SIGTERM, polls=1200, timeout=120):
     """Start ``cmd``, wait (polling at most ``polls`` times) until it has ``workers`` processes
     below it, send ``sig``; returns (exit code, stderr, the worker pids seen)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_as_a_terminal_sends_it)
     seen = []
     for _ in range(polls):
         seen = descendants(proc.pid)

@@ -112,8 +112,11 @@ def test_ctrl_c_at_start_up_is_handled_too(delay):
     than any fixed time.  0 lands inside numpy's import, which turns a Ctrl-C into an ImportError."""
     import signal
     import time
+
+    from _processes import sigint_as_a_terminal_sends_it
     p = subprocess.Popen([sys.executable, "-m", "ebcage", "synth", "cup", "--samples", "200000", "--quiet"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=sigint_as_a_terminal_sends_it)
     _when_mapped(p.pid, "_multiarray_umath")
     time.sleep(delay)  # not a synchronisation: any moment of the start-up must be handled
     p.send_signal(signal.SIGINT)
