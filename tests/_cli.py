@@ -47,7 +47,11 @@ def call(*args, cwd=None, env=None, timeout=300):
     from ebcage.cli import main
 
     words = [str(a) for a in args]
-    out, err = io.StringIO(), io.StringIO()
+    # encoded as the interpreter's own streams are (UTF-8; stdout strict, stderr backslashreplace),
+    # so text a real run could not write fails here as it would there
+    out_bytes, err_bytes = io.BytesIO(), io.BytesIO()
+    out = io.TextIOWrapper(out_bytes, encoding="utf-8", errors="strict", write_through=True)
+    err = io.TextIOWrapper(err_bytes, encoding="utf-8", errors="backslashreplace", write_through=True)
     before_dir, before_argv = os.getcwd(), sys.argv
     before_env = {k: os.environ.get(k) for k in (env or {})}
 
@@ -84,7 +88,10 @@ def call(*args, cwd=None, env=None, timeout=300):
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
-    return subprocess.CompletedProcess(["ebcage", *words], code or 0, out.getvalue(), err.getvalue())
+    out.flush()
+    err.flush()
+    return subprocess.CompletedProcess(["ebcage", *words], code or 0, out_bytes.getvalue().decode("utf-8"),
+                                       err_bytes.getvalue().decode("utf-8"))
 
 
 def refused(res, *words, code=2):
