@@ -31,8 +31,8 @@ from ..errors import SceneError
 from ..geometry import convex_pieces_with_holes, depth_pieces, pack_pieces, to_shapely, validate_polygon_with_holes
 from ..tolerances import OUTER_OFFSET_FLOOR_FRACTION, SIMPLIFY_START_FRACTION
 
-__all__ = ["Packed", "Rings", "BOUNDARY_TEST_MIN_PIECES", "rings", "packed", "depth_tilings", "outer_approximation", "outer_tilings",
-           "penetration_depth", "collision_free"]
+__all__ = ["Packed", "Rings", "BOUNDARY_TEST_MIN_PIECES", "rings", "packed", "depth_tilings", "outer_approximation",
+           "outer_tilings", "penetration_depth", "collision_free"]
 
 #: Convex pieces of the part and of the gripper in the core's layout (vertices and offsets of each).
 Packed = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
