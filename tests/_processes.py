@@ -1,5 +1,6 @@
 """Running a command and interrupting it once it is under way (shared by the Ctrl-C tests)."""
 
+import os
 import signal
 import subprocess
 import time
@@ -49,7 +50,7 @@ def interrupt_after(cmd, ready, stream="stdout", timeout=120):
         pytest.fail(f"never saw {ready!r}: {''.join(seen)} {proc.communicate()}")
     at_signal = _cpu_of(proc.pid)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=timeout)
+    out, err = _communicate(proc, timeout)
     late = _children_cpu() - before - at_signal
     if stream == "stdout":
         out = "".join(seen) + out
@@ -106,5 +107,20 @@ def signal_when_workers(cmd, workers, sig=signal.SIGTERM, polls=1200, timeout=12
     time.sleep(0.5)   # let the workers start their tasks
     seen = descendants(proc.pid)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=timeout)
+    _, err = _communicate(proc, timeout)
     return proc.returncode, err, seen
+
+
+def _communicate(proc, timeout):
+    """``proc.communicate(timeout=...)``; a command still running then (it ignored the signal) is
+    killed with the processes below it before the test fails, so none is left running."""
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        for pid in [*descendants(proc.pid), proc.pid]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+        proc.communicate()
+        pytest.fail(f"the command was still running {timeout} s after the signal (killed)")
