@@ -56,7 +56,7 @@ def test_analyze_pose_in_collision_and_complete_cage():
     a = ebcage.analyze(scenes.load("cup"), (0.0, 0.0, 0.0), samples=20_000)
     assert not a.collision_free and a.lower is None and a.upper is None
     ring = scenes.load("ring")
-    b = ebcage.analyze(ring, (0.0, 0.0, 0.0), samples=80_000, time_limit=10)
+    b = ebcage.analyze(ring, (0.0, 0.0, 0.0), samples=80_000, time_limit=None)
     assert b.complete and b.upper is None
     d = b.to_dict()
     assert d["lower"] is None and d["complete"] is True and d["upper"] is None

@@ -60,7 +60,7 @@ def _channel_scene(clearance=0.0006, angle=math.pi / 4):
 def test_bar_in_a_45_degree_channel_escapes_along_it():
     scene, pose, u_star = _channel_scene()
     assert any(abs(a - math.pi / 4) < 1e-9 for a in lattice_angles(scene))
-    res = escape_path(scene, pose, time_limit=60, planner="lattice")
+    res = escape_path(scene, pose, time_limit=None, planner="lattice")   # counts: max_nodes
     assert res.found, res
     assert "angle=45deg" in res.method
     # the centroid rises by at least the channel's length minus half the bar (sin 45)
@@ -73,5 +73,5 @@ def test_axis_aligned_lattice_alone_misses_the_rotated_channel():
     # the reason for the rotated lattices: the staircase of an axis-aligned lattice cannot move
     # a bar through a 0.6 mm clearance at 45 degrees
     scene, pose, _ = _channel_scene()
-    res = escape_path(scene, pose, angles=[0.0], refinements=0, time_limit=20, planner="lattice")  # (OMPL finds it)
+    res = escape_path(scene, pose, angles=[0.0], refinements=0, time_limit=None, planner="lattice")  # (OMPL finds it)
     assert not res.found

@@ -286,7 +286,7 @@ def test_certified_cage_of_a_library_part_in_the_franka_hand():
     result = ebcage.synthesize(scene, samples=3_000, seed=0)
     finite = [c for c in result.cages if np.isfinite(c.energy)]
     assert finite and finite[0].energy > 0
-    res = escape_path(scene, finite[0].pose, time_limit=20.0)
+    res = escape_path(scene, finite[0].pose, time_limit=None, planner="deterministic")   # counts, not seconds
     check_escape(scene, finite[0].pose, res)
     assert res.upper >= finite[0].energy
 

@@ -38,6 +38,8 @@ def random_case(seed: int):
         centre = rng.uniform(-1.5, 1.5, 2)
         shell = star(rng, int(rng.integers(3, 40)), 0.4, 1.2, centre)
         gh = [star(rng, 6, 0.05, 0.3, centre)] if rng.random() < 0.4 else []
+        if gh and not shapely.Polygon(shell, gh).is_valid:   # a hole crossing its shell: none
+            gh = []
         gripper.append((shell, gh))
     return part, holes, gripper
 
@@ -47,8 +49,7 @@ def test_decided_poses_agree_with_geos_interiors(seed: int) -> None:
     part, holes, gripper = random_case(seed)
     region = shapely.Polygon(part, holes)
     grips = [shapely.Polygon(s, h) for s, h in gripper]
-    if not region.is_valid or not all(g.is_valid for g in grips):
-        pytest.skip("not a valid polygon with holes")
+    assert region.is_valid and all(g.is_valid for g in grips)
     rng = np.random.default_rng(100 + seed)
     poses = np.column_stack([rng.uniform(-3, 3, 400), rng.uniform(-3, 3, 400), rng.uniform(0, 2 * math.pi, 400)])
     verdict = _core.rings_overlap(*collision.rings((part, holes), gripper), poses, 1)
