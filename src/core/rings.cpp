@@ -36,12 +36,7 @@ int segments_meet(const double *p, const double *q, const double *r, const doubl
   const int o3 = orient(r[0], r[1], s[0], s[1], p[0], p[1]), o4 = orient(r[0], r[1], s[0], s[1], q[0], q[1]);
   if (o3 != 0 && o3 == o4) return 0;
   if (o1 != 0 && o2 != 0 && o3 != 0 && o4 != 0) return 1;   // opposite signs on both: proper
-  if (o1 == 0 && o2 == 0) {                                  // collinear: do the spans meet?
-    const bool along_x = p[0] != q[0];
-    const int a = along_x ? 0 : 1;
-    if (std::max(p[a], q[a]) < std::min(r[a], s[a]) || std::max(r[a], s[a]) < std::min(p[a], q[a])) return 0;
-  }
-  return -1;
+  return -1;   // an end on the other segment (collinear ones meet: their boxes overlap)
 }
 
 // Crossing parity of the ray from (x, y) towards +x over rings [r0, r1) of `ring_off` in `xy`:
