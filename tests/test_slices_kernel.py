@@ -164,3 +164,73 @@ def test_split_slabs_built_from_their_parents_free_slice_are_the_slabs_built_alo
     finite = np.isfinite(b)
     assert np.array_equal(np.isfinite(a), finite) and finite.any()
     assert np.allclose(a[finite], b[finite], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_staged_union_leaves_the_plain_unions_free_set(seed, monkeypatch):
+    # rows of random overlapping convex polygons, some rows too small to be staged, some bases
+    # smaller than the box: base - staged union is base - the plain union (GEOS's rounding
+    # aside), while the stages drop polygons that the plain union would have merged
+    from ebcage.slices._graph import _staged_union, _union_rows
+    rng = np.random.default_rng(500 + seed)
+    rows = 6
+    count = [int(rng.integers(40, 120)) if r % 3 else 5 for r in range(rows)]
+    polys = [shapely.Polygon(random_convex(rng, int(rng.integers(3, 9)), rng.uniform(0.002, 0.02),
+                                           rng.uniform(-0.03, 0.03, 2))) for c in count for _ in range(c)]
+    hulls, owner = np.array(polys, dtype=object), np.repeat(np.arange(rows), count)
+    box = shapely.box(-0.06, -0.06, 0.06, 0.06)
+    base = np.array([box if r % 2 else shapely.box(-0.04, -0.05, 0.05, 0.03) for r in range(rows)], dtype=object)
+    plain = _union_rows(hulls, owner, rows)
+    united = []
+    monkeypatch.setattr("ebcage.slices._graph._union_rows",
+                        lambda h, o, n: (united.append(len(h)), _union_rows(h, o, n))[1])
+    staged = _staged_union(hulls, owner, base, (0.15, 0.3, 0.5), 32)
+    for b, p, s in zip(base, plain, staged):
+        assert shapely.symmetric_difference(shapely.difference(b, p), shapely.difference(b, s)).area <= 1e-12 * box.area
+    # the polygons given to GEOS in all stages, each stage's union counted as one: fewer than all
+    assert sum(united) - (len(united) - 1) * sum(c >= 32 for c in count) < len(polys)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5])
+def test_staged_free_slices_are_the_plain_unions_with_the_same_bounds(seed, monkeypatch):
+    # the slabs' free slices (and exact_free's) from the staged union against the plain union:
+    # the same sets up to GEOS's rounding, the same triangles up to a few, the same bounds
+    from test_slices import _free_poses, _random_scene
+    s = _random_scene(seed)
+    monkeypatch.setattr(SliceGraph, "STAGED_MIN", 4)       # the random scenes' slabs are small
+    staged = SliceGraph(s, 24, _cache={})
+    with monkeypatch.context() as m:
+        m.setattr(SliceGraph, "STAGES", ())
+        plain = SliceGraph(s, 24, _cache={})
+        exact_plain = [plain.exact_free(t) for t in (0.3, 2.0, 4.5)]
+    tol = 1e-12 * staged._box.area
+    for a, b in zip(staged._slabs, plain._slabs):
+        assert shapely.symmetric_difference(a.free, b.free).area <= tol
+    for t, e in zip((0.3, 2.0, 4.5), exact_plain):
+        assert shapely.symmetric_difference(staged.exact_free(t), e).area <= tol
+    assert abs(staged.triangles - plain.triangles) <= 0.01 * plain.triangles
+    q = _free_poses(s, 3000, np.random.default_rng(600 + seed))
+    a, b = staged.lower_bound(q), plain.lower_bound(q)
+    finite = np.isfinite(b)
+    assert np.array_equal(np.isfinite(a), finite) and finite.any()
+    assert np.allclose(a[finite], b[finite], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["sawtooth", "comb"])
+def test_staged_free_slices_on_interlocking_parts_are_the_plain_unions(name, monkeypatch):
+    # the scenes the stages are for (hundreds of sums a slab): the same slices and bounds
+    from _scenes_quality import BUILDERS
+    from test_slices import _free_poses
+    s, _ = BUILDERS[name]()
+    staged = SliceGraph(s, 12, _cache={})
+    with monkeypatch.context() as m:
+        m.setattr(SliceGraph, "STAGES", ())
+        plain = SliceGraph(s, 12, _cache={})
+    tol = 1e-12 * staged._box.area
+    assert all(shapely.symmetric_difference(a.free, b.free).area <= tol for a, b in zip(staged._slabs, plain._slabs))
+    c = s.centroid
+    q = np.vstack([[[c[0], c[1] + 1e-6, 0.0]], _free_poses(s, 2000, np.random.default_rng(7))])
+    a, b = staged.lower_bound(q), plain.lower_bound(q)
+    assert np.array_equal(np.isfinite(a), np.isfinite(b))
+    assert np.allclose(a[np.isfinite(b)], b[np.isfinite(b)], rtol=1e-12, atol=1e-15)
+    assert a[0] > 0.0                                   # the resting pose is caged in both

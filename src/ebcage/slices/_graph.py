@@ -267,6 +267,69 @@ def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, piec
     return shapely.polygons(rings), np.array(out.group), np.array(out.cloud)
 
 
+def _union_rows(hulls: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
+    """Per row 0..n-1, the union of the polygons ``hulls[owner == row]`` (None where there are none):
+    GEOS's cascaded union over a grid of rows, one call.
+    """
+    import shapely
+    union = np.full(n, None, dtype=object)
+    if len(hulls):
+        order = np.argsort(owner, kind="stable")
+        per = np.bincount(owner, minlength=n)
+        grid = np.full((n, max(1, int(per.max()))), None, dtype=object)
+        col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
+        grid[owner[order], col] = hulls[order]
+        union = shapely.union_all(grid, axis=1)
+        union[per == 0] = None
+    return union
+
+
+def _staged_union(hulls: np.ndarray, owner: np.ndarray, base: np.ndarray, stages: Sequence[float],
+                  least: int) -> np.ndarray:
+    """Per row (slab) k, a polygon U_k with ``base[k] - U_k`` = ``base[k]`` minus the union of
+    ``hulls[owner == k]`` (the same set up to GEOS's rounding), or None when nothing is to be taken.
+
+    Rows of at least ``least`` polygons are united in stages: each stage unites, with what is
+    united already, the fraction ``stages[i]`` of the remaining ones, largest first; then a
+    remaining polygon that does not meet ``base - union`` lies in the union already (or outside
+    the base) and is dropped.  The last stage unites what is left.  Every polygon united is one
+    of the row's, and one dropped adds nothing to ``base - union``, so the difference is the
+    plain one's (U_k itself may lack parts of the dropped polygons that lie outside the base).
+    """
+    import shapely
+    n = len(base)
+    per = np.bincount(owner, minlength=n)
+    staged = per[owner] >= least if len(owner) else np.zeros(0, bool)
+    if not stages or not staged.any():
+        return _union_rows(hulls, owner, n)
+    rows = np.flatnonzero(per >= least)
+    done = np.full(n, None, dtype=object)
+    alive = np.flatnonzero(staged)
+    area = shapely.area(hulls)
+    for frac in stages:
+        o = owner[alive]
+        order = np.lexsort((-area[alive], o))          # per row, largest first
+        count = np.bincount(o, minlength=n)
+        rank = np.empty(len(alive), np.int64)
+        rank[order] = np.arange(len(alive)) - np.repeat(np.cumsum(count) - count, count)
+        take = rank < np.ceil(frac * count[o])
+        have = rows[np.array([done[r] is not None for r in rows], bool)]
+        united = _union_rows(np.concatenate([done[have], hulls[alive[take]]]),
+                             np.concatenate([have, o[take]]), n)
+        done[rows] = united[rows]
+        alive = alive[~take]
+        if not len(alive):
+            break
+        # what the union so far leaves free of each row's base: private, so it may be prepared
+        free = np.full(n, None, dtype=object)
+        free[rows] = shapely.difference(base[rows], done[rows])
+        shapely.prepare(free[rows])
+        alive = alive[shapely.intersects(free[owner[alive]], hulls[alive])]
+    rest = np.concatenate([np.flatnonzero(~staged), alive])
+    have = rows[np.array([done[r] is not None for r in rows], bool)]
+    return _union_rows(np.concatenate([hulls[rest], done[have]]), np.concatenate([owner[rest], have]), n)
+
+
 @dataclass
 class _Seam:
     """Where two consecutive slabs meet: the vertices of F_a & F_b, and the triangles of each
@@ -442,14 +505,22 @@ class SliceGraph:
             out[j] = self._cache[keys[best[j]]].free
         return out
 
+    #: The staged union's batches (issue 24): per slab, this fraction of the sums not yet united,
+    #: the largest by area, is united with what is already, and of the others only those that
+    #: meet what that leaves free are kept (the rest lie in the obstacles already); then the
+    #: kept ones are united.  Only slabs of at least STAGED_MIN sums are staged: on smaller ones
+    #: the plain union is as fast.  Measured in docs/guide/slices-speed.md.
+    STAGES = (0.15, 0.3, 0.5)
+    STAGED_MIN = 32
+
     def _free_slices(self, hulls: np.ndarray, owner: np.ndarray, outer: np.ndarray) -> np.ndarray:
         """Each slab's free slice: the box (or the slab's ``outer`` slice, a superset of its
         free translations) minus the union of its obstacles.  Against an outer slice, only the
         obstacles that meet it are united: the others lie in its complement already (the same
-        set, less union work).
+        set, less union work).  The union itself is staged (:attr:`STAGES`): the same set, since
+        a sum that misses the part of the base a batch leaves free lies inside that batch's union.
         """
         import shapely
-        n = len(outer)
         base = np.array([self._box if o is None else o for o in outer], dtype=object)
         if len(hulls):
             has = np.array([o is not None for o in outer])
@@ -462,14 +533,7 @@ class SliceGraph:
                 rows = np.flatnonzero(has[owner])
                 keep[rows] = shapely.intersects(base[owner[rows]], hulls[rows])
                 hulls, owner = hulls[keep], owner[keep]
-        union = np.full(n, None, dtype=object)
-        if len(hulls):
-            order = np.argsort(owner, kind="stable")
-            per = np.bincount(owner, minlength=n)
-            grid = np.full((n, max(1, int(per.max()))), None, dtype=object)
-            col = np.arange(len(order)) - np.repeat(np.cumsum(per) - per, per)
-            grid[owner[order], col] = hulls[order]
-            union = shapely.union_all(grid, axis=1)
+        union = _staged_union(hulls, owner, base, self.STAGES, self.STAGED_MIN)
         return np.array([b if u is None or u.is_empty else shapely.difference(b, u)
                          for b, u in zip(base, union)], dtype=object)
 
