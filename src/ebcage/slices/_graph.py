@@ -285,24 +285,26 @@ def _union_rows(hulls: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
 
 
 def _staged_union(hulls: np.ndarray, owner: np.ndarray, base: np.ndarray, stages: Sequence[float],
-                  least: int) -> np.ndarray:
+                  least: ArrayLike) -> np.ndarray:
     """Per row (slab) k, a polygon U_k with ``base[k] - U_k`` = ``base[k]`` minus the union of
     ``hulls[owner == k]`` (the same set up to GEOS's rounding), or None when nothing is to be taken.
 
-    Rows of at least ``least`` polygons are united in stages: each stage unites, with what is
-    united already, the fraction ``stages[i]`` of the remaining ones, largest first; then a
-    remaining polygon that does not meet ``base - union`` lies in the union already (or outside
-    the base) and is dropped.  The last stage unites what is left.  Every polygon united is one
-    of the row's, and one dropped adds nothing to ``base - union``, so the difference is the
-    plain one's (U_k itself may lack parts of the dropped polygons that lie outside the base).
+    Rows of at least ``least`` polygons (a count, or one per row) are united in stages: each
+    stage unites, with what is united already, the fraction ``stages[i]`` of the remaining ones,
+    largest first; then a remaining polygon that does not meet ``base - union`` lies in the
+    union already (or outside the base) and is dropped.  The last stage unites what is left.
+    Every polygon united is one of the row's, and one dropped adds nothing to ``base - union``,
+    so the difference is the plain one's (U_k itself may lack parts of the dropped polygons
+    that lie outside the base).
     """
     import shapely
     n = len(base)
     per = np.bincount(owner, minlength=n)
-    staged = per[owner] >= least if len(owner) else np.zeros(0, bool)
+    big = per >= np.broadcast_to(np.asarray(least, float), (n,))
+    staged = big[owner]
     if not stages or not staged.any():
         return _union_rows(hulls, owner, n)
-    rows = np.flatnonzero(per >= least)
+    rows = np.flatnonzero(big)
     done = np.full(n, None, dtype=object)
     alive = np.flatnonzero(staged)
     area = shapely.area(hulls)
@@ -508,8 +510,10 @@ class SliceGraph:
     #: The staged union's batches (issue 24): per slab, this fraction of the sums not yet united,
     #: the largest by area, is united with what is already, and of the others only those that
     #: meet what that leaves free are kept (the rest lie in the obstacles already); then the
-    #: kept ones are united.  Only slabs of at least STAGED_MIN sums are staged: on smaller ones
-    #: the plain union is as fast.  Measured in docs/guide/slices-speed.md.
+    #: kept ones are united.  Only slabs of at least STAGED_MIN sums are staged (on smaller ones
+    #: the plain union is as fast), and only against the box: the sums that meet an outer slice
+    #: mostly meet the free slice too, and staging them was slower (exact_free on the screw
+    #: 0.75 -> 0.88 s).  Measured in docs/guide/slices-speed.md.
     STAGES = (0.15, 0.3, 0.5)
     STAGED_MIN = 32
 
@@ -517,13 +521,13 @@ class SliceGraph:
         """Each slab's free slice: the box (or the slab's ``outer`` slice, a superset of its
         free translations) minus the union of its obstacles.  Against an outer slice, only the
         obstacles that meet it are united: the others lie in its complement already (the same
-        set, less union work).  The union itself is staged (:attr:`STAGES`): the same set, since
-        a sum that misses the part of the base a batch leaves free lies inside that batch's union.
+        set, less union work).  Against the box the union is staged (:attr:`STAGES`): the same
+        set, since a sum that misses what a batch's union leaves free lies inside that union.
         """
         import shapely
         base = np.array([self._box if o is None else o for o in outer], dtype=object)
+        has = np.array([o is not None for o in outer], bool)
         if len(hulls):
-            has = np.array([o is not None for o in outer])
             if has.any():
                 # private prepared copies (bit for bit, through WKB): the outer slices are cached
                 # and shared with other graphs, possibly in other threads
@@ -533,7 +537,7 @@ class SliceGraph:
                 rows = np.flatnonzero(has[owner])
                 keep[rows] = shapely.intersects(base[owner[rows]], hulls[rows])
                 hulls, owner = hulls[keep], owner[keep]
-        union = _staged_union(hulls, owner, base, self.STAGES, self.STAGED_MIN)
+        union = _staged_union(hulls, owner, base, self.STAGES, np.where(has, np.inf, self.STAGED_MIN))
         return np.array([b if u is None or u.is_empty else shapely.difference(b, u)
                          for b, u in zip(base, union)], dtype=object)
 
