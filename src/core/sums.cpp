@@ -22,17 +22,20 @@ struct Sum {
 
 struct GroupSums {
   std::vector<double> xy;
+  std::vector<double> slack;   // per vertex k of a sum: -cull_tol times the length of its edge k -> k + 1
   std::vector<Sum> sums;
   std::vector<std::int64_t> kept;
 };
 
-// Every vertex of sum s lies inside convex counter-clockwise t or within `tol` of it.
-bool inside(const std::vector<double> &xy, const Sum &s, const Sum &t, double tol) {
+// Every vertex of sum s lies inside convex counter-clockwise t or within `tol` of it (`slack`:
+// t's edges' -tol * length, computed once per sum rather than once per test).
+bool inside(const std::vector<double> &xy, const std::vector<double> &slacks, const Sum &s, const Sum &t,
+            double tol) {
   if (s.x0 < t.x0 - tol || s.y0 < t.y0 - tol || s.x1 > t.x1 + tol || s.y1 > t.y1 + tol) return false;
   const std::int64_t n = t.end - t.begin;
   for (std::int64_t k = 0; k < n; ++k) {
     const double *p = &xy[2 * (t.begin + k)], *q = &xy[2 * (t.begin + (k + 1) % n)];
-    const double ex = q[0] - p[0], ey = q[1] - p[1], slack = -tol * std::hypot(ex, ey);
+    const double ex = q[0] - p[0], ey = q[1] - p[1], slack = slacks[t.begin + k];
     for (std::int64_t i = s.begin; i < s.end; ++i)
       if (ex * (xy[2 * i + 1] - p[1]) - ey * (xy[2 * i] - p[0]) < slack) return false;
   }
@@ -75,6 +78,14 @@ void group_sums(const std::vector<std::int64_t> &clouds, const double *a_xy, con
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](std::int64_t i, std::int64_t j) { return out.sums[i].area > out.sums[j].area; });
+  out.slack.resize(out.xy.size() / 2);
+  for (const Sum &t : out.sums) {
+    const std::int64_t m = t.end - t.begin;
+    for (std::int64_t k = 0; k < m; ++k) {
+      const double *p = &out.xy[2 * (t.begin + k)], *q = &out.xy[2 * (t.begin + (k + 1) % m)];
+      out.slack[t.begin + k] = -cull_tol * std::hypot(q[0] - p[0], q[1] - p[1]);
+    }
+  }
   // a grid of the kept sums' boxes: a sum inside a kept one has its first vertex in that one's cells
   double X0 = kInf, Y0 = kInf, X1 = -kInf, Y1 = -kInf, mean = 0;
   for (const Sum &s : out.sums) {
@@ -93,7 +104,7 @@ void group_sums(const std::vector<std::int64_t> &clouds, const double *a_xy, con
     const double *v = &out.xy[2 * s.begin];
     bool dropped = false;
     for (std::int64_t t : grid[at(v[1], Y0, ny) * nx + at(v[0], X0, nx)])
-      if (inside(out.xy, s, out.sums[t], cull_tol)) { dropped = true; break; }
+      if (inside(out.xy, out.slack, s, out.sums[t], cull_tol)) { dropped = true; break; }
     if (dropped) continue;
     out.kept.push_back(i);
     for (std::int64_t r = at(s.y0 - cull_tol, Y0, ny); r <= at(s.y1 + cull_tol, Y0, ny); ++r)
