@@ -263,8 +263,14 @@ def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, piec
     if len(start) < 2:
         empty = np.zeros(0, np.int64)
         return np.zeros(0, dtype=object), empty, empty
-    rings = shapely.linearrings(np.asarray(out.vertices), indices=np.repeat(np.arange(len(start) - 1), np.diff(start)))
-    return shapely.polygons(rings), np.array(out.group), np.array(out.cloud)
+    # the polygons straight from closed rings (each first vertex repeated at its end): the same
+    # geometries as linearrings then polygons, in one pass
+    v = np.asarray(out.vertices)
+    closed = np.insert(v, start[1:], v[start[:-1]], axis=0)
+    count = len(start) - 1
+    polygons = shapely.from_ragged_array(shapely.GeometryType.POLYGON, closed,
+                                         (start + np.arange(count + 1), np.arange(count + 1)))
+    return polygons, np.array(out.group), np.array(out.cloud)
 
 
 def _union_rows(hulls: np.ndarray, owner: np.ndarray, n: int) -> np.ndarray:
