@@ -234,3 +234,30 @@ def test_staged_free_slices_on_interlocking_parts_are_the_plain_unions(name, mon
     assert np.array_equal(np.isfinite(a), np.isfinite(b))
     assert np.allclose(a[np.isfinite(b)], b[np.isfinite(b)], rtol=1e-12, atol=1e-15)
     assert a[0] > 0.0                                   # the resting pose is caged in both
+
+
+def test_core_pieces_tile_the_core_with_no_more_pieces_than_hertel_mehlhorn():
+    # the screw's cores (about 100 vertices, no holes): the fewer of Hertel-Mehlhorn's and
+    # Greene's pieces, each convex, of the core's own vertices, their areas the core's
+    from _scenes_quality import BUILDERS
+    from ebcage.geometry import convex_pieces, signed_area
+    from ebcage.slices._cores import polygon_rings
+    from ebcage.slices._graph import _core_pieces
+    s, _ = BUILDERS["screw"]()
+    g = SliceGraph(s, 4, _cache={})
+    edges = np.linspace(0.0, 2.0 * math.pi, 91)[::3]            # slabs of the default width, every third
+    cores, _ = g.cores(edges[:-1], edges[:-1] + 2.0 * math.pi / 90)
+    fewer = 0
+    for core in cores:
+        for shell, holes in polygon_rings(core):
+            assert not holes and len(shell) > 40
+            pieces = _core_pieces(shell, holes)
+            hm = convex_pieces(shell, "hertel-mehlhorn")
+            assert len(pieces) <= len(hm)
+            fewer += len(pieces) < len(hm)
+            own = {tuple(v) for v in shell}
+            assert all(tuple(v) in own for p in pieces for v in p)
+            convex = [shapely.Polygon(p).convex_hull.area <= signed_area(p) * (1 + 1e-9) for p in pieces]
+            assert all(convex) and all(shapely.Polygon(p).is_valid for p in pieces)
+            assert math.isclose(sum(signed_area(p) for p in pieces), shapely.Polygon(shell).area, rel_tol=1e-12)
+    assert fewer > 0                                   # Greene's was chosen somewhere
