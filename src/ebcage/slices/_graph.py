@@ -277,8 +277,9 @@ def _core_pieces(shell: np.ndarray, holes: Sequence[np.ndarray]) -> List[np.ndar
     """Convex pieces tiling a core: :func:`~ebcage.geometry.convex_pieces_with_holes`, except that
     a core without holes of more than 40 vertices (Hertel-Mehlhorn by default) takes Greene's
     partition when it has fewer pieces (both CGAL, both of the core's own vertices, well under a
-    millisecond at 100 vertices): the sums per slab grow with the pieces, and on the screw's cores
-    Greene's gives 56 pieces where Hertel-Mehlhorn gives 74 about two thirds of the time.
+    millisecond at 100 vertices): the sums per slab grow with the pieces, and Greene's has fewer
+    for 46 of the screw's 90 cores (63.9 -> 59.4 pieces on average; CGAL's optimal partition would
+    give 37, but takes 70 ms a core).
     """
     pieces = convex_pieces_with_holes(shell, holes)
     if len(holes) or len(shell) <= 40:
