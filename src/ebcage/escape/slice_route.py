@@ -201,7 +201,7 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
     if start is None:
         return PlannedEscape(False, None, q0[None].copy(), "", time.perf_counter() - t0, evaluated=cert.evaluated)
     zero = np.concatenate([[start[2]], alignment_angles(scene, ALIGNMENTS)])
-    graph = FreeSliceGraph(scene, slab_edges(slabs, zero), delta)
+    graph = FreeSliceGraph(scene, slab_edges(slabs, zero), delta, threads=threads)
     best: Optional[np.ndarray] = None
     upper, used = math.inf, graph.slabs
     levels: List[Tuple[float, bool, float]] = []
@@ -239,7 +239,8 @@ def slice_escape(scene: Scene, pose: ArrayLike, time_limit: Optional[float] = 10
             delta = min(delta, GATE_CLEARANCE * part_thickness(scene))
             centres = gate_centres(scene, _focus_of(scene, q0, focus))
             if len(centres):
-                graph = FreeSliceGraph(scene, gate_edges(scene, graph.edges, centres, zero), delta)
+                graph = FreeSliceGraph(scene, gate_edges(scene, graph.edges, centres, zero), delta,
+                                       threads=threads)
                 stalled = same = halvings = 0
                 gated = True
                 continue

@@ -65,6 +65,8 @@ class FreeSliceGraph(SliceGraph):
         slab of zero width); no slab wider than pi / 2.
     clearance : float
         Least distance kept from the gripper at every point of every F_k.
+    threads : int, optional
+        Threads of the build (default and 0: the machine's cores; see :class:`SliceGraph`).
 
     Examples
     --------
@@ -82,9 +84,9 @@ class FreeSliceGraph(SliceGraph):
     _nested_reuse = False               # a larger slab's (smaller) free slice would lose routes
 
     def __init__(self, scene: "Scene", slabs: "int | ArrayLike", clearance: float,
-                 _cache: Optional[Dict] = None):
+                 _cache: Optional[Dict] = None, threads: Optional[int] = None):
         self.clearance = check_number(clearance, "clearance", positive=True)
-        super().__init__(scene, slabs, sub=1, _cache=_cache)
+        super().__init__(scene, slabs, sub=1, _cache=_cache, threads=threads)
         if np.max(np.diff(self.edges)) > 0.5 * math.pi:
             raise ParameterError("slabs: FreeSliceGraph needs slabs no wider than pi / 2")
 
@@ -121,7 +123,7 @@ class FreeSliceGraph(SliceGraph):
                                        tuple(np.asarray(p).tobytes() for p in self._part_pieces(self.scene)))
 
     def _with_edges(self, edges: np.ndarray) -> "FreeSliceGraph":
-        return FreeSliceGraph(self.scene, edges, self.clearance, _cache=self._cache)
+        return FreeSliceGraph(self.scene, edges, self.clearance, _cache=self._cache, threads=self.threads)
 
     def _obstacles(self, lo: np.ndarray, hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Per slab and pair of convex pieces, the hull of g - (p at a and at b), grown by p's
@@ -141,7 +143,7 @@ class FreeSliceGraph(SliceGraph):
                 owner.append(j)
                 grow.append(r * (1.0 - math.cos(0.5 * (b - a))) * (1.0 + SWEEP_GROWTH_INFLATION) + self.clearance)
         # every sum is kept (no culling): these obstacles must cover the true ones
-        hulls, group, cloud = minkowski_sums(clouds, owner, len(lo), self._gripper)
+        hulls, group, cloud = minkowski_sums(clouds, owner, len(lo), self._gripper, threads=self._core_threads)
         return shapely.buffer(hulls, np.asarray(grow)[cloud], join_style="mitre", mitre_limit=4.0), group
 
     # ------------------------------------------------------------------ routes

@@ -5,8 +5,10 @@
 from __future__ import annotations
 
 import math
+import os
 import threading
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple, TypeVar
 
@@ -17,7 +19,7 @@ from .. import _core
 from .._checks import check_int, check_poses
 from ..errors import ParameterError, SoundnessError
 from ..geometry import convex_pieces, convex_pieces_with_holes, pack_pieces
-from ..options import MAX_SLABS, ComplexOptions
+from ..options import MAX_SLABS, MAX_THREADS, ComplexOptions
 from ..persistence import VoidPairs, extract
 from ..tolerances import (
     COORDINATE_RTOL,
@@ -51,6 +53,50 @@ MAX_PIECE_PAIRS = 1000
 PART_BUDGET = 160
 GRIPPER_BUDGET = 64
 _SHAPES: "OrderedDict[Tuple, _Shapes]" = OrderedDict()
+#: The slices' own thread pool: at most this many workers (GEOS's vectorised calls and the core
+#: release the GIL, so slabs in contiguous chunks build side by side), and only for at least
+#: PARALLEL_MIN slabs or angles (fewer are not worth a chunk each).
+MAX_SLICE_THREADS = 4
+PARALLEL_MIN = 8
+CHUNKS_PER_WORKER = 3
+_T = TypeVar("_T")
+
+
+def slice_workers(threads: Optional[int]) -> int:
+    """Workers of the slices' pool for a thread count (0 or None: the machine's cores), at most
+    :data:`MAX_SLICE_THREADS`.
+
+    Examples
+    --------
+    >>> slice_workers(1), slice_workers(3), slice_workers(64)
+    (1, 3, 4)
+    """
+    n = check_int(0 if threads is None else threads, "threads", 0, MAX_THREADS)
+    if n == 0:
+        n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(n, MAX_SLICE_THREADS))
+
+
+def chunked(count: int, workers: int, run: Callable[[int, int], _T]) -> List[_T]:
+    """``run(a, b)`` over contiguous chunks ``[a, b)`` of ``range(count)``, results in order: one
+    chunk (this thread) for one worker or fewer than :data:`PARALLEL_MIN` items, else
+    :data:`CHUNKS_PER_WORKER` chunks a worker in a pool of ``workers`` threads (slabs differ in
+    cost: smaller chunks even the load out).
+
+    Examples
+    --------
+    >>> parts = chunked(10, 2, lambda a, b: list(range(a, b)))
+    >>> len(parts), sum(parts, []) == list(range(10))
+    (6, True)
+    >>> chunked(10, 1, lambda a, b: (a, b))
+    [(0, 10)]
+    """
+    if workers <= 1 or count < PARALLEL_MIN:
+        return [run(0, count)]
+    cuts = np.linspace(0, count, min(CHUNKS_PER_WORKER * workers, count) + 1).round().astype(int)
+    with ThreadPoolExecutor(min(workers, len(cuts) - 1), thread_name_prefix="ebcage-slabs") as pool:
+        futures = [pool.submit(run, int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
+        return [f.result() for f in futures]
 
 
 @dataclass(frozen=True)
@@ -237,13 +283,14 @@ def _witnesses(slabs: List[_Slab], collision_free: Callable[[np.ndarray], np.nda
 
 
 def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, pieces: List[np.ndarray],
-                   cull_tol: float = -1.0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   cull_tol: float = -1.0, threads: int = 0) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The sums ``g - a`` of every convex piece g and every point cloud a (their convex hull),
     cloud by cloud in its group (slab), computed by the core in one call: (shapely polygons, the
     group of each, the cloud of each).  Their vertices are the rounded differences themselves
     (exact orientation tests, as GEOS's hulls of the same clouds), so the union covers no more.
     With ``cull_tol >= 0`` sums within ``cull_tol`` of a larger one of their group are left
-    out (the union loses at most that sliver: the obstacles only shrink).
+    out (the union loses at most that sliver: the obstacles only shrink).  ``threads``: the
+    core's, over the groups (0: every core; the result does not depend on it).
 
     Examples
     --------
@@ -258,7 +305,8 @@ def minkowski_sums(clouds: List[np.ndarray], group: ArrayLike, groups: int, piec
         return np.zeros(0, dtype=object), empty, empty
     xy, off = pack_pieces(clouds)
     pxy, poff = pack_pieces(pieces)
-    out = _core.convex_sums(xy, off, np.ascontiguousarray(group, np.int64), int(groups), pxy, poff, float(cull_tol))
+    out = _core.convex_sums(xy, off, np.ascontiguousarray(group, np.int64), int(groups), pxy, poff, float(cull_tol),
+                           int(threads))
     start = np.asarray(out.offsets)
     if len(start) < 2:
         empty = np.zeros(0, np.int64)
@@ -383,12 +431,23 @@ class SliceGraph:
     margin : float, optional
         Absolute safety added to the erosion and taken from every value (default 1e-9 of
         the box size).
+    threads : int, optional
+        Threads of the build (default and 0: the machine's cores; 1: this thread alone, as
+        :attr:`ComplexOptions.threads <ebcage.options.ComplexOptions>` asks): the slabs are
+        built in contiguous chunks side by side by at most :data:`MAX_SLICE_THREADS` workers,
+        and so are the exact free translations a witness search needs.  The graph does not
+        depend on it.
     """
 
     def __init__(self, scene: "Scene", slabs: "int | ArrayLike" = DEFAULT_SLABS, sub: Optional[int] = None,
-                 margin: Optional[float] = None, _cache: Optional[Dict[Tuple[Any, ...], Any]] = None):
+                 margin: Optional[float] = None, _cache: Optional[Dict[Tuple[Any, ...], Any]] = None,
+                 threads: Optional[int] = None):
         import shapely
         self.scene = scene
+        #: the thread count asked for (0: every core) and the workers of the slices' pool
+        self.threads = check_int(0 if threads is None else threads, "threads", 0, MAX_THREADS)
+        self.workers = slice_workers(self.threads)
+        self._core_threads = self.threads   # the core's threads in the current step (1 inside a chunk)
         shapes = self._shapes_of(scene)
         self.simplified = shapes.simplified
         self._part_list = shapes.part_pieces
@@ -488,22 +547,45 @@ class SliceGraph:
         lo, hi = self.edges[:-1], self.edges[1:]
         todo = [i for i in range(len(lo)) if (lo[i], hi[i]) not in self._cache]
         if todo:
-            hulls, owner_a = self._obstacles(lo[todo], hi[todo])
-            free = self._free_slices(hulls, owner_a, self._outer_slices(lo[todo], hi[todo]))
-            tc, index = self._triangulated(free)
-            split = np.searchsorted(index, np.arange(len(todo) + 1))
-            made = []
-            for j, i in enumerate(todo):
-                slab = _Slab(lo[i], hi[i], free[j], tc[split[j]:split[j + 1]])
-                slab.tables(self.box_lo, self.box_hi)
-                made.append(slab)
+            lo_t, hi_t = lo[todo], hi[todo]
+            outer = self._outer_slices(lo_t, hi_t)
+            # contiguous chunks of slabs side by side (each slab's slice, triangles and
+            # witnesses depend on that slab alone: the same as one chunk), the core's own
+            # threads then one per chunk
+            self._core_threads = self._inner_threads(len(todo))
+            try:
+                made = [slab for part in chunked(len(todo), self.workers, lambda a, b: self._made_slabs(
+                    lo_t[a:b], hi_t[a:b], outer[a:b])) for slab in part]
+            finally:
+                self._core_threads = self.threads
             self._check_outside(made)
-            self._finish_slabs(made)
             for i, slab in zip(todo, made):
                 self._cache[(lo[i], hi[i])] = slab
                 self._cache.setdefault(("slab keys",), []).append((lo[i], hi[i]))
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
+
+    def _inner_threads(self, count: int) -> int:
+        """The core's threads in each chunk of ``count`` items split by :func:`chunked`: one
+        when the pool runs them side by side, else the graph's :attr:`threads`.
+        """
+        return 1 if self.workers > 1 and count >= PARALLEL_MIN else self.threads
+
+    def _made_slabs(self, lo: np.ndarray, hi: np.ndarray, outer: np.ndarray) -> List[_Slab]:
+        """The slabs [lo_i, hi_i] built (their obstacles, free slices inside ``outer``, triangles,
+        tables and witnesses), not yet checked nor cached.
+        """
+        hulls, owner = self._obstacles(lo, hi)
+        free = self._free_slices(hulls, owner, outer)
+        tc, index = self._triangulated(free)
+        split = np.searchsorted(index, np.arange(len(lo) + 1))
+        made = []
+        for j in range(len(lo)):
+            slab = _Slab(lo[j], hi[j], free[j], tc[split[j]:split[j + 1]])
+            slab.tables(self.box_lo, self.box_hi)
+            made.append(slab)
+        self._finish_slabs(made)
+        return made
 
     #: Whether a slab inside one already built starts from that one's free slice (sound for
     #: the lower bound: see :meth:`_outer_slices`; the routes' inner obstacles must not).
@@ -584,7 +666,7 @@ class SliceGraph:
         # sums inside another one of their slab add nothing to the union; leaving out those
         # within a sliver far below the margin only shrinks the obstacles
         hulls, group, _ = minkowski_sums(pieces, owner, len(lo), self._gripper,
-                                         cull_tol=SUM_CULL_FRACTION * self.margin)
+                                         cull_tol=SUM_CULL_FRACTION * self.margin, threads=self._core_threads)
         return hulls, group
 
     def _check_outside(self, made: List[_Slab]) -> None:
@@ -604,13 +686,14 @@ class SliceGraph:
 
     def _finish_slabs(self, made: List[_Slab]) -> None:
         """Per slab, its collision-free candidate poses (the voids' witnesses)."""
-        _witnesses(made, self._collision_free)
+        _witnesses(made, lambda q: self._collision_free(q, self._core_threads))
 
-    def _collision_free(self, q: np.ndarray) -> np.ndarray:
+    def _collision_free(self, q: np.ndarray, threads: Optional[int] = None) -> np.ndarray:
         """The scene's exact test (its boundaries first: fast on a many-vertex part whose convex
-        tiling is long slivers, where the slices use an inner approximation of it).
+        tiling is long slivers, where the slices use an inner approximation of it), with the
+        graph's :attr:`threads` unless told.
         """
-        return self.scene.collision_free(q)
+        return self.scene.collision_free(q, self.threads if threads is None else threads)
 
     def _build_seams(self) -> List[Optional[_Seam]]:
         """The seam after each slab (None for a single slab: it meets itself)."""
@@ -774,11 +857,9 @@ class SliceGraph:
             rank = np.arange(len(nodes)) - np.searchsorted(lev, lev)
             nodes = nodes[rank < batch]
             tried[nodes] = True
-            found = 0
-            for k in np.unique(self.node_slab[nodes]):
-                tri = np.flatnonzero(np.isin(self._lows[k], nodes[self.node_slab[nodes] == k]))
-                found += self._add_exact_witnesses(int(k), tri)
-            if found:
+            work = [(int(k), np.flatnonzero(np.isin(self._lows[k], nodes[self.node_slab[nodes] == k])))
+                    for k in np.unique(self.node_slab[nodes])]
+            if self._add_exact_witnesses_many(work):
                 self._persist()
 
     def exact_free(self, theta: float) -> object:
@@ -787,39 +868,99 @@ class SliceGraph:
         cached per geometry).  Used to construct witnesses, which are then tested exactly,
         and resting poses: never as a certificate.
         """
-        key = ("exact", float(theta))
-        if key not in self._cache:
+        return self.exact_free_many([theta])[0]
+
+    def exact_free_many(self, thetas: "Sequence[float] | np.ndarray") -> List[object]:
+        """:meth:`exact_free` at each of ``thetas``: those not cached yet computed together (one
+        vectorised union of a grid of rows, in contiguous chunks side by side; the same
+        polygons as one angle at a time).
+        """
+        keys = [("exact", float(t)) for t in np.atleast_1d(np.asarray(thetas, float))]
+        missing = np.array(sorted({k[1] for k in keys if k not in self._cache}), float)
+        if len(missing):
+            threads = self._inner_threads(len(missing))
+            polys = [p for part in chunked(len(missing), self.workers,
+                                           lambda a, b: self._exact_free_batch(missing[a:b], threads)) for p in part]
+            for t, poly in zip(missing, polys):
+                self._cache.setdefault(("exact", float(t)), poly)
+        return [self._cache[k] for k in keys]
+
+    def _exact_free_batch(self, thetas: np.ndarray, threads: int) -> List[object]:
+        """The exact free translations at each of ``thetas`` (uncached; ``threads``: the core's)."""
+        n = len(self._part_list)
+        placed = []
+        for theta in thetas:
             c, s_ = math.cos(theta), math.sin(theta)
             rot = np.array([[c, -s_], [s_, c]])
-            placed = [np.asarray(p, float) @ rot.T for p in self._part_list]
-            sums, _, _ = minkowski_sums(placed, np.zeros(len(placed), np.int64), 1, self._gripper,
-                                        cull_tol=SUM_CULL_FRACTION * self.margin)
-            # the slab holding theta: its obstacles lie inside these (its core inside the part
-            # at theta), so its free slice holds the answer and only the sums meeting it count
-            outer = np.array([self._slabs[int(self.slab_of(np.array([theta]))[0])].free if self._nested_reuse
-                              else None], dtype=object)
-            self._cache[key] = self._free_slices(sums, np.zeros(len(sums), np.int64), outer)[0]
-        return self._cache[key]
+            placed += [np.asarray(p, float) @ rot.T for p in self._part_list]
+        sums, group, _ = minkowski_sums(placed, np.repeat(np.arange(len(thetas)), n), len(thetas), self._gripper,
+                                        cull_tol=SUM_CULL_FRACTION * self.margin, threads=threads)
+        # the slab holding theta: its obstacles lie inside these (its core inside the part
+        # at theta), so its free slice holds the answer and only the sums meeting it count
+        outer = np.full(len(thetas), None, dtype=object)
+        if self._nested_reuse:
+            for j, k in enumerate(self.slab_of(np.asarray(thetas, float))):
+                outer[j] = self._slabs[int(k)].free
+        return list(self._free_slices(sums, group, outer))
 
     def _add_exact_witnesses(self, k: int, tri: np.ndarray) -> int:
         """Witnesses for triangles ``tri`` of slab ``k`` from the exact free translations (see
         :meth:`_exact_witness_pass`); returns how many triangles got one.
         """
-        sl = self._slabs[k]
+        return self._add_exact_witnesses_many([(k, tri)])
+
+    def _add_exact_witnesses_many(self, work: List[Tuple[int, np.ndarray]]) -> int:
+        """:meth:`_add_exact_witnesses` for each (slab, triangles) of ``work`` (distinct slabs):
+        the exact free translations at their ends computed together, the searches side by side,
+        their witnesses added in the order of ``work``.  Returns how many triangles got one.
+        """
+        todo = []
         with _WITNESS_LOCK:   # a refined graph shares its unchanged slabs: their searches are done
-            if sl.searched is not None:
-                tri = tri[~sl.searched[tri]]
-        if not len(tri):
+            for k, tri in work:
+                sl = self._slabs[k]
+                if sl.searched is not None:
+                    tri = tri[~sl.searched[tri]]
+                if len(tri):
+                    todo.append((sl, tri))
+        if not todo:
             return 0
-        found = self._construct_witnesses(sl, tri)
+        # the slabs' ends (each shared with a neighbour), all at once
+        self.exact_free_many([t for sl, _ in todo for t in (sl.lo, sl.hi)])
+        self._core_threads = self._inner_threads(len(todo))
+        try:
+            found = [f for part in chunked(len(todo), self.workers, lambda a, b: [
+                self._witness_candidates(sl, tri) for sl, tri in todo[a:b]]) for f in part]
+        finally:
+            self._core_threads = self.threads
+        count = 0
         with _WITNESS_LOCK:
-            if sl.searched is None:
-                sl.searched = np.zeros(len(sl.triangles), bool)
-            sl.searched[tri] = True
-        return found
+            for (sl, tri), (q, t) in zip(todo, found):
+                if len(q):
+                    sl.witness = np.concatenate([sl.witness, q])
+                    sl.witness_triangle = np.concatenate([sl.witness_triangle, t])
+                    count += int(len(np.unique(t)))
+                if sl.searched is None:
+                    sl.searched = np.zeros(len(sl.triangles), bool)
+                sl.searched[tri] = True
+        return count
 
     def _construct_witnesses(self, sl: _Slab, tri: np.ndarray) -> int:
-        """The search of :meth:`_add_exact_witnesses` in slab ``sl``'s triangles ``tri``."""
+        """The search of :meth:`_add_exact_witnesses` in slab ``sl``'s triangles ``tri``: its
+        witnesses added, how many triangles got one returned.
+        """
+        q, t = self._witness_candidates(sl, tri)
+        if not len(q):
+            return 0
+        with _WITNESS_LOCK:
+            sl.witness = np.concatenate([sl.witness, q])
+            sl.witness_triangle = np.concatenate([sl.witness_triangle, t])
+        return int(len(np.unique(t)))
+
+    def _witness_candidates(self, sl: _Slab, tri: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """The collision-free poses constructed in slab ``sl``'s triangles ``tri`` and the
+        triangle of each (see :meth:`_exact_witness_pass`; the exact test with the core's
+        threads of the current step).
+        """
         import shapely
         polys = shapely.polygons(np.concatenate([sl.triangles[tri], sl.triangles[tri][:, :1]], axis=1))
         qs, ts = [], []
@@ -838,15 +979,10 @@ class SliceGraph:
             qs.append(np.column_stack([xy, np.full(len(xy), theta)]))
             ts.append(tri[which[owner]])
         if not qs:
-            return 0
+            return np.zeros((0, 3)), np.zeros(0, np.int64)
         q, t = np.concatenate(qs), np.concatenate(ts)
-        free = self._collision_free(q)
-        if not free.any():
-            return 0
-        with _WITNESS_LOCK:
-            sl.witness = np.concatenate([sl.witness, q[free]])
-            sl.witness_triangle = np.concatenate([sl.witness_triangle, t[free]])
-        return int(len(np.unique(t[free])))
+        free = self._collision_free(q, self._core_threads)
+        return q[free], t[free]
 
     def _value_margin(self) -> float:
         a, b = self.scene.gradient()
@@ -989,7 +1125,7 @@ class SliceGraph:
 
     def _with_edges(self: _G, edges: np.ndarray) -> _G:
         """The same kind of graph over other slabs, sharing this one's geometry cache."""
-        return type(self)(self.scene, edges, self.sub, self.margin, _cache=self._cache)
+        return type(self)(self.scene, edges, self.sub, self.margin, _cache=self._cache, threads=self.threads)
 
     @property
     def slabs(self) -> int:

@@ -134,8 +134,9 @@ def resting_poses(graph: "SliceGraph", angles: np.ndarray) -> np.ndarray:
     scale = float(np.max(graph.box_hi - graph.box_lo))
     gradient = graph.scene.gradient()
     xy, inward, theta = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0)]
-    for t in np.asarray(angles, float):
-        v, n = boundary_vertices(graph.exact_free(float(t)), gradient, True, graph.box_lo, graph.box_hi)
+    angles = np.asarray(angles, float)
+    for t, free in zip(angles, graph.exact_free_many(angles)):    # computed together (cached)
+        v, n = boundary_vertices(free, gradient, True, graph.box_lo, graph.box_hi)
         xy.append(v)
         inward.append(n)
         theta.append(np.full(len(v), t))

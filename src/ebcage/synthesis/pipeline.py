@@ -81,7 +81,7 @@ class CageComplex:
                      limit, "sampling")
         if self.slab_count:
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
-            self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices)
+            self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices, opts.threads)
             pool.shutdown(wait=False)
         t0 = time.perf_counter()
         self.region, self.refine_rounds = opts.region, opts.refine
@@ -493,7 +493,7 @@ class CageComplex:
         else:
             if ahead is not None:     # another potential: the thread's slabs are in the cache
                 ahead.result()
-            graph = SliceGraph(self.scene if scene is None else scene, self.options.slices)
+            graph = SliceGraph(self.scene if scene is None else scene, self.options.slices, threads=self.threads)
         if poses is not None and len(poses) and self.options.slice_rounds:
             graph = graph.refined_for(poses, self.options.slice_rounds)
         return graph
@@ -664,9 +664,9 @@ def _held(graph: SliceGraph, poses: np.ndarray, energy: np.ndarray, voids: Optio
     return held
 
 
-def _timed_slices(scene: Scene, slabs: int) -> Tuple[SliceGraph, float]:
+def _timed_slices(scene: Scene, slabs: int, threads: int) -> Tuple[SliceGraph, float]:
     t0 = time.perf_counter()
-    graph = SliceGraph(scene, slabs)
+    graph = SliceGraph(scene, slabs, threads=threads)
     return graph, time.perf_counter() - t0
 
 
