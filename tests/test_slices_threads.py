@@ -38,6 +38,12 @@ def _pool_threads(monkeypatch):
     return seen
 
 
+@pytest.fixture
+def any_size(monkeypatch):
+    """The pool for every build of at least PARALLEL_MIN slabs or angles, however few their sums."""
+    monkeypatch.setattr(_graph, "PARALLEL_MIN_SUMS", 0)
+
+
 def _in_pool(names):
     return sum(n.startswith("ebcage-slabs") for n in names)
 
@@ -59,7 +65,7 @@ def _assert_same(a: SliceGraph, b: SliceGraph, scene, seed: int) -> None:
 
 
 @pytest.mark.parametrize("name, slabs", [("comb", 90), ("random-4", 40)])
-def test_threaded_graphs_are_the_serial_ones(name, slabs, monkeypatch):
+def test_threaded_graphs_are_the_serial_ones(name, slabs, monkeypatch, any_size):
     scene = _random_scene(4) if name.startswith("random") else BUILDERS[name]()[0]
     seen = _pool_threads(monkeypatch)
     serial = SliceGraph(scene, slabs, threads=1, _cache={})
@@ -70,6 +76,7 @@ def test_threaded_graphs_are_the_serial_ones(name, slabs, monkeypatch):
     threaded = SliceGraph(scene, slabs, threads=2, _cache={})
     # the pool did build the slabs, in several chunks
     assert _in_pool(seen["slabs"]) == len(seen["slabs"]) >= 4
+    assert _in_pool(seen["exact"]) >= 2 and _in_pool(seen["witness"]) >= 2     # and the witness rounds
     _assert_same(serial, threaded, scene, 7)
     # the refined graphs (split slabs from their parents' slices, witness rounds) as well
     poses, _, _ = serial.cages()
@@ -79,15 +86,16 @@ def test_threaded_graphs_are_the_serial_ones(name, slabs, monkeypatch):
     _assert_same(rs, rt, scene, 8)
 
 
-def test_the_witness_rounds_run_in_the_pool(monkeypatch):
-    # the comb's first graph constructs witnesses (voids whose candidates all collide): the
-    # exact free translations of each round computed together, in chunks of the pool
-    seen = _pool_threads(monkeypatch)
-    SliceGraph(BUILDERS["comb"]()[0], 90, threads=2, _cache={})
-    assert _in_pool(seen["exact"]) >= 2 and _in_pool(seen["witness"]) >= 2
+def test_the_pool_only_for_many_sums(monkeypatch):
+    # the cup's convex part has 3 sums a slab (its time is numpy's, under the GIL): one thread;
+    # the sawtooth's 700 a slab: the pool, for slabs and for a witness round's angles alike
+    cup = SliceGraph(BUILDERS["cup"]()[0], 12, threads=2)
+    assert cup.workers == 2 and cup._pool_size(90) == 1
+    saw = SliceGraph(BUILDERS["sawtooth"]()[0], 12, threads=2)
+    assert saw._pool_size(12) == 2 and saw._pool_size(_graph.PARALLEL_MIN - 1) == 1
 
 
-def test_exact_free_batched_is_one_by_one():
+def test_exact_free_batched_is_one_by_one(any_size):
     scene = BUILDERS["comb"]()[0]
     g = SliceGraph(scene, 30, threads=2, _cache={})
     h = SliceGraph(scene, 30, threads=1, _cache={})
@@ -101,7 +109,7 @@ def test_exact_free_batched_is_one_by_one():
     assert g.exact_free_many([]) == []
 
 
-def test_a_synthesis_with_one_thread_keeps_the_slices_in_one(monkeypatch):
+def test_a_synthesis_with_one_thread_keeps_the_slices_in_one(monkeypatch, any_size):
     scene = _random_scene(4)
     seen = _pool_threads(monkeypatch)
     _graph._CACHE.clear()          # the slabs are built, not found in the cache of an earlier test

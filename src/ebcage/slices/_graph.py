@@ -55,9 +55,12 @@ GRIPPER_BUDGET = 64
 _SHAPES: "OrderedDict[Tuple, _Shapes]" = OrderedDict()
 #: The slices' own thread pool: at most this many workers (GEOS's vectorised calls and the core
 #: release the GIL, so slabs in contiguous chunks build side by side), and only for at least
-#: PARALLEL_MIN slabs or angles (fewer are not worth a chunk each).
+#: PARALLEL_MIN slabs or angles and PARALLEL_MIN_SUMS sums of convex pieces (a convex part's
+#: few sums a slab leave its time in numpy, under the GIL: the cup's first graph was slower in
+#: two threads than in one), in CHUNKS_PER_WORKER chunks a worker.
 MAX_SLICE_THREADS = 4
 PARALLEL_MIN = 8
+PARALLEL_MIN_SUMS = 2000
 CHUNKS_PER_WORKER = 3
 _T = TypeVar("_T")
 
@@ -552,9 +555,10 @@ class SliceGraph:
             # contiguous chunks of slabs side by side (each slab's slice, triangles and
             # witnesses depend on that slab alone: the same as one chunk), the core's own
             # threads then one per chunk
-            self._core_threads = self._inner_threads(len(todo))
+            pool = self._pool_size(len(todo))
+            self._core_threads = 1 if pool > 1 else self.threads
             try:
-                made = [slab for part in chunked(len(todo), self.workers, lambda a, b: self._made_slabs(
+                made = [slab for part in chunked(len(todo), pool, lambda a, b: self._made_slabs(
                     lo_t[a:b], hi_t[a:b], outer[a:b])) for slab in part]
             finally:
                 self._core_threads = self.threads
@@ -565,11 +569,14 @@ class SliceGraph:
         self._slabs = [self._cache[(lo[i], hi[i])] for i in range(len(lo))]
         self._seams = self._build_seams()
 
-    def _inner_threads(self, count: int) -> int:
-        """The core's threads in each chunk of ``count`` items split by :func:`chunked`: one
-        when the pool runs them side by side, else the graph's :attr:`threads`.
+    def _pool_size(self, count: int) -> int:
+        """Workers for ``count`` slabs or angles (1: this thread): :attr:`workers` if there are
+        at least :data:`PARALLEL_MIN` of them and :data:`PARALLEL_MIN_SUMS` sums of pieces
+        (estimated as the part's pieces times the gripper's a slab), else 1.  Inside the pool
+        the core's own calls use one thread each; in this thread, the graph's :attr:`threads`.
         """
-        return 1 if self.workers > 1 and count >= PARALLEL_MIN else self.threads
+        sums = count * len(self._part_list) * len(self._gripper)
+        return self.workers if count >= PARALLEL_MIN and sums >= PARALLEL_MIN_SUMS else 1
 
     def _made_slabs(self, lo: np.ndarray, hi: np.ndarray, outer: np.ndarray) -> List[_Slab]:
         """The slabs [lo_i, hi_i] built (their obstacles, free slices inside ``outer``, triangles,
@@ -878,8 +885,9 @@ class SliceGraph:
         keys = [("exact", float(t)) for t in np.atleast_1d(np.asarray(thetas, float))]
         missing = np.array(sorted({k[1] for k in keys if k not in self._cache}), float)
         if len(missing):
-            threads = self._inner_threads(len(missing))
-            polys = [p for part in chunked(len(missing), self.workers,
+            pool = self._pool_size(len(missing))
+            threads = 1 if pool > 1 else self.threads
+            polys = [p for part in chunked(len(missing), pool,
                                            lambda a, b: self._exact_free_batch(missing[a:b], threads)) for p in part]
             for t, poly in zip(missing, polys):
                 self._cache.setdefault(("exact", float(t)), poly)
@@ -926,9 +934,10 @@ class SliceGraph:
             return 0
         # the slabs' ends (each shared with a neighbour), all at once
         self.exact_free_many([t for sl, _ in todo for t in (sl.lo, sl.hi)])
-        self._core_threads = self._inner_threads(len(todo))
+        pool = self._pool_size(len(todo))
+        self._core_threads = 1 if pool > 1 else self.threads
         try:
-            found = [f for part in chunked(len(todo), self.workers, lambda a, b: [
+            found = [f for part in chunked(len(todo), pool, lambda a, b: [
                 self._witness_candidates(sl, tri) for sl, tri in todo[a:b]]) for f in part]
         finally:
             self._core_threads = self.threads
