@@ -134,9 +134,8 @@ def resting_poses(graph: "SliceGraph", angles: np.ndarray) -> np.ndarray:
     scale = float(np.max(graph.box_hi - graph.box_lo))
     gradient = graph.scene.gradient()
     xy, inward, theta = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0)]
-    angles = np.asarray(angles, float)
-    for t, free in zip(angles, graph.exact_free_many(angles)):    # computed together (cached)
-        v, n = boundary_vertices(free, gradient, True, graph.box_lo, graph.box_hi)
+    for t in np.asarray(angles, float):
+        v, n = boundary_vertices(graph.exact_free(float(t)), gradient, True, graph.box_lo, graph.box_hi)
         xy.append(v)
         inward.append(n)
         theta.append(np.full(len(v), t))
