@@ -7,7 +7,8 @@ any inner approximation, which is named), the process CPU seconds and wall secon
 build (the graph's slabs, seams, witnesses and union-find), its triangles and the lower bound
 at the resting pose.  CPU seconds are the figure to compare on a loaded machine.
 
-Run: ``python -m benchmarks.slices_speed [--scenes sawtooth,screw,comb,cup,big] [--slabs 90]``.
+Run: ``python -m benchmarks.slices_speed [--scenes sawtooth,screw,comb,cup,big] [--slabs 90] [--threads 0]``
+(``--threads 1``: the slices in one thread; 0, the default: their pool on every core).
 Not a timed test: it prints a table.
 """
 from __future__ import annotations
@@ -34,14 +35,14 @@ def scene_of(name: str):
     return Q.BUILDERS[name]()[0]
 
 
-def run(names: List[str], slabs: int) -> None:
+def run(names: List[str], slabs: int, threads: int = 0) -> None:
     print(f"{'scene':10s} {'part':>5s} {'grip':>5s} {'pieces':>9s} {'cpu s':>7s} {'wall s':>7s} {'triangles':>9s} "
           f"{'bound at rest':>13s}  simplified")
     for name in names:
         s = scene_of(name)
         shapes = slice_shapes(s)
         c0, w0 = time.process_time(), time.perf_counter()
-        g = SliceGraph(s, slabs)
+        g = SliceGraph(s, slabs, threads=threads)
         cpu, wall = time.process_time() - c0, time.perf_counter() - w0
         c = s.centroid
         u = g.lower_bound(np.array([[c[0], c[1] + 1e-6, 0.0]]))[0]
@@ -56,8 +57,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--scenes", default="sawtooth,screw,comb,cup,big",
                     help="comma-separated scene names (big: 2,000 vs 500 vertices)")
     ap.add_argument("--slabs", type=int, default=90, help="slabs over the turn (default 90, the synthesis's)")
+    ap.add_argument("--threads", type=int, default=0, help="threads of the slices (default 0: every core)")
     a = ap.parse_args(argv)
-    run(a.scenes.split(","), a.slabs)
+    run(a.scenes.split(","), a.slabs, a.threads)
     return 0
 
 
