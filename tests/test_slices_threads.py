@@ -114,7 +114,8 @@ def test_a_synthesis_with_one_thread_keeps_the_slices_in_one(monkeypatch, any_si
     seen = _pool_threads(monkeypatch)
     _graph._CACHE.clear()          # the slabs are built, not found in the cache of an earlier test
     one = synthesize(scene, samples=4000, seed=1, slices=40, threads=1)
-    assert _in_pool(seen["slabs"] + seen["exact"] + seen["witness"]) == 0 and len(seen["slabs"]) >= 1
+    # not even the thread that builds the slices while the complex is built
+    assert set(seen["slabs"] + seen["exact"] + seen["witness"]) == {"MainThread"} and len(seen["slabs"]) >= 1
     assert set(seen["sums"]) == {1}
     for k in seen:
         seen[k].clear()

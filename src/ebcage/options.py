@@ -66,7 +66,9 @@ class ComplexOptions:
     periodic : bool
         Identify the theta copies periodically (default).
     threads : int
-        0 uses every core.  The result does not depend on it.
+        0 uses every core (the slices' thread pool at most 4 of them); 1 keeps the whole run in
+        the calling thread (the slices then after the complex, not beside it).  The result does
+        not depend on it.
     max_memory : float, optional
         Refuse a run whose estimated memory exceeds this many bytes (default 75 % of RAM).
     region : {"reach", "workspace"}

@@ -79,7 +79,7 @@ class CageComplex:
         copies = self.copies
         check_memory(memory_estimate(self.samples, 0, copies, scene, opts.periodic, opts.refine, self.slab_count),
                      limit, "sampling")
-        if self.slab_count:
+        if self.slab_count and opts.threads != 1:    # threads=1: one thread, the slices after the complex
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
             self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices, opts.threads)
             pool.shutdown(wait=False)
