@@ -183,6 +183,9 @@ _WITNESS_LOCK = threading.Lock()
 # seeds and refinement rounds of the same part and gripper reuse them.
 _CACHE: "OrderedDict[Tuple, Dict]" = OrderedDict()
 _CACHE_SCENES = 8
+# Refined graphs already built (SliceGraph._with_edges), the last few.
+_REFINED: "OrderedDict[Tuple, Tuple[Any, Tuple]]" = OrderedDict()
+_REFINED_GRAPHS = 16
 
 
 def _geometry_cache(key: Tuple) -> Dict:
@@ -831,6 +834,8 @@ class SliceGraph:
 
     #: Whether voids without a witness get one constructed from the exact free translations.
     _exact_search = True
+    #: The witnesses its slabs held when it was built (:meth:`_witness_state`; refined graphs).
+    _built_state: Optional[Tuple[Any, ...]] = None
 
     def _exact_witness_pass(self, rounds: int = 4, batch: int = 24) -> None:
         """Voids that hold free poses but no witness, or only one high in the void (thin free
@@ -1084,12 +1089,16 @@ class SliceGraph:
         """Split, ``rounds`` times, the slabs where the poses' escapes are decided."""
         g = self
         for _ in range(check_int(rounds, "rounds", 0, 64)):
-            per_pose = [g.decisive_slabs(q) for q in check_poses(poses)]
-            slabs = np.unique(np.concatenate(per_pose)) if per_pose else np.zeros(0, np.int64)
+            slabs = g.refinement_slabs(poses)
             if not len(slabs):
                 break
             g = g.refined(slabs, parts)
         return g
+
+    def refinement_slabs(self, poses: np.ndarray) -> np.ndarray:
+        """The slabs one round of :meth:`refined_for` splits: every pose's :meth:`decisive_slabs`."""
+        per_pose = [self.decisive_slabs(q) for q in check_poses(poses)]
+        return np.unique(np.concatenate(per_pose)) if per_pose else np.zeros(0, np.int64)
 
     def decisive_slabs(self, pose: np.ndarray) -> np.ndarray:
         """Slabs of the edge at which the pose's component joins the outside (empty if none)."""
@@ -1125,16 +1134,86 @@ class SliceGraph:
 
     def refined(self: _G, slabs: np.ndarray, parts: int = 4) -> _G:
         """A new graph with the given slabs split into ``parts`` equal slabs (others reused)."""
+        return self._with_edges(self.refined_edges(slabs, parts))
+
+    def refined_edges(self, slabs: np.ndarray, parts: int = 4) -> np.ndarray:
+        """The edges of :meth:`refined`'s graph."""
         edges = [self.edges[:1]]
         split = set(int(s) for s in np.atleast_1d(slabs))
         for i in range(len(self.edges) - 1):
             a, b = self.edges[i], self.edges[i + 1]
             edges.append(np.linspace(a, b, parts + 1)[1:] if i in split and b > a else np.array([b]))
-        return self._with_edges(np.concatenate(edges))
+        return np.concatenate(edges)
 
     def _with_edges(self: _G, edges: np.ndarray) -> _G:
-        """The same kind of graph over other slabs, sharing this one's geometry cache."""
-        return type(self)(self.scene, edges, self.sub, self.margin, _cache=self._cache, threads=self.threads)
+        """The same kind of graph over other slabs, sharing this one's geometry cache; one built
+        before for the same scene object, potential and cache is reused while its slabs are the
+        cache's and hold the witnesses they held when it was built (a rebuild would give the same
+        graph), and its own witness search ran to its end.
+        """
+        key = (type(self), np.asarray(edges, float).tobytes(), tuple(self.scene.gradient()), id(self.scene),
+               self.sub, self.margin, id(self._cache))
+        with _CACHE_LOCK:
+            hit = _REFINED.get(key)
+            if hit is not None:
+                _REFINED.move_to_end(key)
+        if hit is not None and hit[0].scene is self.scene and hit[0]._cache is self._cache \
+                and hit[1] == hit[0]._witness_state():
+            return hit[0]
+        graph = type(self)(self.scene, edges, self.sub, self.margin, _cache=self._cache, threads=self.threads)
+        graph._built_state = graph._witness_state()
+        graph._remember()
+        return graph
+
+    def _remember(self) -> None:
+        """Keep this graph for :meth:`_with_edges` (not one built on a speculative overlay of the
+        cache, nor one a rebuild would not repeat: see :meth:`_search_settled`).
+        """
+        if getattr(self._cache, "speculative", False) or not self._search_settled():
+            return
+        state = self._witness_state()
+        if state != self._built_state:    # another graph has added witnesses since
+            return
+        key = (type(self), self.edges.tobytes(), tuple(self.scene.gradient()), id(self.scene), self.sub,
+               self.margin, id(self._cache))
+        with _CACHE_LOCK:
+            _REFINED[key] = (self, state)
+            while len(_REFINED) > _REFINED_GRAPHS:
+                _REFINED.popitem(last=False)
+
+    def _search_settled(self, rounds: int = 4, batch: int = 24) -> bool:
+        """Whether a graph built now on the same slabs would be this one: it starts from the
+        witnesses this one ended with, so it differs only if its :meth:`_exact_witness_pass`
+        would search a triangle not searched yet (the lowest ``rounds * batch`` nodes of each
+        escape level of a void still lacking a witness, when nothing more is found).
+        """
+        if not self._exact_search:
+            return True
+        pairs, nv = self.pairs, self.n_vertex_nodes
+        a, b = self.scene.gradient()
+        at = self.node_pose[np.maximum(pairs.best, 0)]
+        high = a * at[:, 0] + b * at[:, 1] > pairs.death + 0.25 * (pairs.birth - pairs.death)
+        lacking = np.flatnonzero(((pairs.best < 0) | high) & (pairs.persistence > 0))
+        if not len(lacking):
+            return True
+        nodes = np.flatnonzero(np.isin(pairs.escape_level[:nv], np.unique(pairs.escape_level[pairs.node[lacking]])))
+        lev = pairs.escape_level[nodes]
+        order = np.lexsort((self.node_value[nodes], lev))
+        nodes, lev = nodes[order], lev[order]
+        nodes = nodes[np.arange(len(nodes)) - np.searchsorted(lev, lev) < rounds * batch]
+        for k in np.unique(self.node_slab[nodes]):
+            tri = np.flatnonzero(np.isin(self._lows[k], nodes[self.node_slab[nodes] == k]))
+            done = self._slabs[k].searched
+            if len(tri) and (done is None or not done[tri].all()):
+                return False
+        return True
+
+    def _witness_state(self) -> Tuple[Any, ...]:
+        """Whether this graph's slabs are still the cache's, with the witnesses it saw."""
+        owned = [self._cache.get((sl.lo, sl.hi)) is sl for sl in self._slabs]
+        with _WITNESS_LOCK:
+            return tuple((own, len(sl.witness), -1 if sl.searched is None else int(np.count_nonzero(sl.searched)))
+                         for own, sl in zip(owned, self._slabs))
 
     @property
     def slabs(self) -> int:

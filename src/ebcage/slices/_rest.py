@@ -17,7 +17,7 @@ the sampled complex where no sampled point was found free.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Callable, Dict, Tuple
+from typing import TYPE_CHECKING, Callable, Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -26,7 +26,8 @@ from ..tolerances import COORDINATE_RTOL, DEGENERATE_BISECTOR, REST_PULL_FRACTIO
 if TYPE_CHECKING:  # pragma: no cover
     from ._graph import SliceGraph
 
-__all__ = ["boundary_vertices", "free_vertex_poses", "resting_poses", "rest_cages", "void_angles"]
+__all__ = ["boundary_vertices", "boundary_vertices_of", "free_vertex_poses", "resting_poses", "rest_cages",
+           "void_angles"]
 
 #: How far a vertex of the free polygon is pulled into it before the exact test, in units of
 #: the box's size: the first step at which the pose is free counts (the contact itself touches).
@@ -50,32 +51,53 @@ def boundary_vertices(free: object, gradient: Tuple[float, float], minima_only: 
     >>> inward.round(3).tolist()
     [[-0.707, 0.707], [0.707, 0.707]]
     """
+    xy, inward, _ = boundary_vertices_of([free], gradient, minima_only, box_lo, box_hi)
+    return xy, inward
+
+
+def boundary_vertices_of(frees: Sequence[object], gradient: Tuple[float, float], minima_only: bool,
+                         box_lo: np.ndarray, box_hi: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`boundary_vertices` of each of several free polygons at once (every ring of every
+    polygon in one pass): the vertices, their inward directions, and the polygon of each (its
+    index in ``frees``); in the order of the polygons, of their rings and of the rings' vertices.
+    """
     import shapely
     a, b = gradient
-    polys = shapely.get_parts(shapely.orient_polygons(free, exterior_cw=False))   # interior to the left
-    rings = shapely.get_rings(polys) if len(polys) else np.zeros(0, dtype=object)
-    xy_out, in_out = [np.zeros((0, 2))], [np.zeros((0, 2))]
-    for ring in rings:
-        v = np.asarray(shapely.get_coordinates(ring))[:-1]
-        if len(v) < 3:
-            continue
-        d = np.roll(v, -1, axis=0) - v                      # edge i: v_i -> v_i+1
-        normal = np.column_stack([-d[:, 1], d[:, 0]])       # left: into the free polygon
-        normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), TINY_POSITIVE)[:, None]
-        inward = normal + np.roll(normal, 1, axis=0)        # edges i - 1 and i meet at v_i
-        size = np.hypot(inward[:, 0], inward[:, 1])
-        inward = np.where(size[:, None] > DEGENERATE_BISECTOR, inward / np.maximum(size, TINY_POSITIVE)[:, None],
-                          normal)
-        keep = ~(np.any(v == box_lo, axis=1) | np.any(v == box_hi, axis=1))
-        if minima_only:   # convex corners of the free polygon (a reflex one lets the part sink further)
-            turn = np.roll(d, 1, axis=0)[:, 0] * d[:, 1] - np.roll(d, 1, axis=0)[:, 1] * d[:, 0]
-            keep &= turn > 0.0
-            p = a * v[:, 0] + b * v[:, 1]
-            tol = COORDINATE_RTOL * (abs(a) + abs(b)) * max(1.0, float(np.abs(v).max()))
-            keep &= (p <= np.roll(p, 1) + tol) & (p <= np.roll(p, -1) + tol)
-        xy_out.append(v[keep])
-        in_out.append(inward[keep])
-    return np.concatenate(xy_out), np.concatenate(in_out)
+    oriented = shapely.orient_polygons(np.asarray(list(frees) if len(frees) else [], dtype=object),
+                                       exterior_cw=False)                                  # interior to the left
+    polys, poly_of = shapely.get_parts(oriented, return_index=True)
+    rings, ring_poly = shapely.get_rings(polys, return_index=True)
+    coords, ring_of = shapely.get_coordinates(rings, return_index=True)
+    count = np.bincount(ring_of, minlength=len(rings))
+    start = np.concatenate([[0], np.cumsum(count)])[:-1]
+    # each ring without its closing vertex, and only rings of at least three vertices
+    n = np.maximum(count - 1, 0)
+    use = n >= 3
+    n, start, owner = n[use], start[use], poly_of[ring_poly[use]]
+    if not len(n):
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, np.int64)
+    first = np.repeat(np.cumsum(n) - n, n)            # each vertex's ring's first row (output rows)
+    pos = np.arange(len(first)) - first                # its place in its ring
+    ring_n = np.repeat(n, n)
+    v = coords[np.repeat(start, n) + pos]
+    nxt = first + (pos + 1) % ring_n
+    prv = first + (pos - 1) % ring_n
+    d = v[nxt] - v                                     # edge i: v_i -> v_i+1
+    normal = np.column_stack([-d[:, 1], d[:, 0]])      # left: into the free polygon
+    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), TINY_POSITIVE)[:, None]
+    inward = normal + normal[prv]                      # edges i - 1 and i meet at v_i
+    size = np.hypot(inward[:, 0], inward[:, 1])
+    inward = np.where(size[:, None] > DEGENERATE_BISECTOR, inward / np.maximum(size, TINY_POSITIVE)[:, None], normal)
+    keep = ~(np.any(v == box_lo, axis=1) | np.any(v == box_hi, axis=1))
+    if minima_only:   # convex corners of the free polygon (a reflex one lets the part sink further)
+        dp = d[prv]
+        turn = dp[:, 0] * d[:, 1] - dp[:, 1] * d[:, 0]
+        keep &= turn > 0.0
+        p = a * v[:, 0] + b * v[:, 1]
+        reach = np.maximum.reduceat(np.abs(v).max(axis=1), np.cumsum(n) - n)      # per ring
+        tol = COORDINATE_RTOL * (abs(a) + abs(b)) * np.maximum(1.0, np.repeat(reach, n))
+        keep &= (p <= p[prv] + tol) & (p <= p[nxt] + tol)
+    return v[keep], inward[keep], np.repeat(owner, n)[keep].astype(np.int64)
 
 
 def free_vertex_poses(xy: np.ndarray, inward: np.ndarray, theta: "float | np.ndarray", scale: float,
@@ -129,19 +151,52 @@ def void_angles(graph: "SliceGraph", voids: np.ndarray, most: int = 24) -> np.nd
 
 def resting_poses(graph: "SliceGraph", angles: np.ndarray) -> np.ndarray:
     """Collision-free poses (m, 3) at the local minima of the potential on the exact free
-    translations at each of ``angles`` (see the module docstring).
+    translations at each of ``angles`` (see the module docstring), angle by angle.
     """
-    scale = float(np.max(graph.box_hi - graph.box_lo))
-    gradient = graph.scene.gradient()
-    xy, inward, theta = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0)]
-    for t in np.asarray(angles, float):
-        v, n = boundary_vertices(graph.exact_free(float(t)), gradient, True, graph.box_lo, graph.box_hi)
-        xy.append(v)
-        inward.append(n)
-        theta.append(np.full(len(v), t))
-    poses, _ = free_vertex_poses(np.concatenate(xy), np.concatenate(inward), np.concatenate(theta), scale,
-                                 graph._collision_free)
-    return poses
+    per = _resting_at(graph, np.asarray(angles, float))
+    return np.concatenate(per) if per else np.zeros((0, 3))
+
+
+def _resting_at(graph: "SliceGraph", angles: np.ndarray) -> List[np.ndarray]:
+    """The resting poses at each angle, kept in the graph's geometry cache per angle and
+    potential (they depend on neither the slabs nor the voids asked for); the angles not kept
+    yet are searched together, one exact query for all.
+    """
+    gx, gy = graph.scene.gradient()
+    gradient = (float(gx), float(gy))
+    cache = graph._cache
+    keys = [("rest", float(t), gradient) for t in angles]
+    todo = [i for i, k in enumerate(keys) if k not in cache]
+    if todo:
+        scale = float(np.max(graph.box_hi - graph.box_lo))
+        frees = [graph.exact_free(float(angles[i])) for i in todo]
+        xy, inward, which = boundary_vertices_of(frees, gradient, True, graph.box_lo, graph.box_hi)
+        poses, vertex = free_vertex_poses(xy, inward, angles[todo][which], scale, graph._collision_free)
+        at = which[vertex]
+        for j, i in enumerate(todo):
+            cache[keys[i]] = poses[at == j]
+    return [cache[k] for k in keys]
+
+
+def _rest_table(graph: "SliceGraph", angles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The resting poses at ``angles`` with, per pose, its void and certified energy in this
+    graph (both per pose, kept per angle on the graph).
+    """
+    angles = np.asarray(angles, float)
+    per = _resting_at(graph, angles)
+    memo: Dict[float, Tuple[np.ndarray, np.ndarray]] = graph.__dict__.setdefault("_rest_memo", {})
+    todo = [i for i, t in enumerate(angles.tolist()) if t not in memo]
+    if todo:
+        q = np.concatenate([per[i] for i in todo])
+        voids = graph.voids_of(q) if len(q) else np.zeros(0, np.int64)
+        energy = graph.lower_bound(q) if len(q) else np.zeros(0)
+        split = np.cumsum([len(per[i]) for i in todo])[:-1]
+        for i, v, u in zip(todo, np.split(voids, split), np.split(energy, split)):
+            memo[float(angles[i])] = (v, u)
+    if not len(angles):
+        return np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0)
+    rows = [memo[t] for t in angles.tolist()]
+    return (np.concatenate(per), np.concatenate([v for v, _ in rows]), np.concatenate([u for _, u in rows]))
 
 
 def rest_cages(graph: "SliceGraph", held: Dict[int, float], threshold: float = 0.0, most: int = 16
@@ -162,11 +217,9 @@ def rest_cages(graph: "SliceGraph", held: Dict[int, float], threshold: float = 0
     if not want:
         return empty
     targets = p.node[np.asarray(want, np.int64)]
-    poses = resting_poses(graph, void_angles(graph, targets))
+    poses, voids, energy = _rest_table(graph, void_angles(graph, targets))
     if not len(poses):
         return empty
-    voids = graph.voids_of(poses)
-    energy = graph.lower_bound(poses)
     wanted = set(targets.tolist())
     best: Dict[int, int] = {}
     for k, (v, u) in enumerate(zip(voids.tolist(), energy.tolist())):

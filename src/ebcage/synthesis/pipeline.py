@@ -7,9 +7,10 @@ queries reuse it.
 
 from __future__ import annotations
 
+import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Dict, List, Optional, Set, Tuple
 
 import numpy as np
@@ -22,7 +23,9 @@ from ..options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory,
 from ..persistence import VoidPairs, extract
 from ..results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from ..scene import Scene
-from ..slices import SliceGraph, alignment_angles, boundary_vertices, free_vertex_poses, rest_cages
+from ..slices import SliceGraph, alignment_angles, free_vertex_poses, rest_cages
+from ..slices._ahead import adopt, on_overlay
+from ..slices._rest import boundary_vertices_of
 from ..tolerances import COORDINATE_RTOL, DEPTH_EPS_FRACTION
 from .complex import DualGraph, WeightedComplex, build_complex, dual_graph
 from .filtration import _FACE_ROWS, Filtration, filtration_values, void_pairs
@@ -72,6 +75,9 @@ class CageComplex:
         # the slices do not depend on the samples: build them in a thread while the complex is
         # sampled and triangulated (GEOS and the core release the GIL)
         self._slices_ahead: "Optional[Future[Tuple[SliceGraph, float]]]" = None
+        # then, in the same thread, what the first graph will be asked for (_speculate)
+        self._speculation: "Optional[Future[_Ahead]]" = None
+        self._stop = threading.Event()    # set: the speculation stops at its next step
         # the slabs the slices will hold at the complex's peak (a thin part's plan has more)
         self.slab_count = SliceGraph.slab_count(scene, opts.slices)
         say = progress or (lambda stage, seconds: None)
@@ -82,7 +88,22 @@ class CageComplex:
         if self.slab_count and opts.threads != 1:    # threads=1: one thread, the slices after the complex
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
             self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices, opts.threads)
+            if self._speculate and opts.threads != 1:
+                self._speculation = pool.submit(_speculate, self._slices_ahead, opts.slice_rounds, self._stop)
             pool.shutdown(wait=False)
+        try:
+            self._build_all(scene, opts, say)
+        except BaseException:
+            self._stop.set()          # a Ctrl-C or an error: the thread ends with the first graph
+            raise
+
+    #: Whether the slices' thread goes on, after the first graph, to what the synthesis will ask
+    #: of it (its own cages, resting poses, the refined graphs at the cages it alone would
+    #: choose): the same answers either way, the slices' cost off the main thread where it can.
+    _speculate = True
+
+    def _build_all(self, scene: Scene, opts: ComplexOptions, say: Progress) -> None:
+        """Sampling, the complex and its refinement rounds (the first pass of ``__init__``)."""
         t0 = time.perf_counter()
         self.region, self.refine_rounds = opts.region, opts.refine
         first = self.samples if opts.refine == 0 else max(1, int(round(self.samples * (1 - opts.refine_share))))
@@ -350,7 +371,8 @@ class CageComplex:
         node_tets = self.complex.tets[self.graph.node_tet]
         scale = float(np.max(first.box_hi - first.box_lo))
         open_ = ~self.node_free & self.graph.node_certified
-        poses, nodes = [np.zeros((0, 3))], [np.zeros(0, np.int64)]
+        # the (void, angle) searches, then all their polygons' vertices tested at once
+        searches: List[Tuple[np.ndarray, float, Any]] = []     # (the void's members, theta, region)
         for i in lacking:
             members = np.flatnonzero((root == pairs.node[i]) & open_)
             members = members[np.argsort(value[members], kind="stable")][:4000]
@@ -369,20 +391,30 @@ class CageComplex:
             xy_lo, xy_hi = corners[:, :, :2].min(axis=1), corners[:, :, :2].max(axis=1)
             for theta in angles:
                 at = inside[:, np.searchsorted(grid, theta)] if len(hit) else np.ones(len(members), bool)
-                region = shapely.box(*xy_lo[at].min(axis=0), *xy_hi[at].max(axis=0))
-                free = shapely.intersection(first.exact_free(float(theta)), region)
-                if free.is_empty:
-                    continue
-                xy, inward = boundary_vertices(free, self.scene.gradient(), False, first.box_lo, first.box_hi)
-                inner = shapely.get_coordinates(shapely.point_on_surface(shapely.get_parts(free)))
-                xy = np.concatenate([xy, inner])
-                inward = np.concatenate([inward, np.zeros_like(inner)])
-                q, _ = free_vertex_poses(xy, inward, float(theta), scale, first._collision_free)
-                where, certified = self.nodes_at(q) if len(q) else (np.zeros(0, np.int64), np.zeros(0, bool))
-                ok = certified & np.isin(where, members)
-                poses.append(q[ok])
-                nodes.append(where[ok])
-        q, where = np.concatenate(poses), np.concatenate(nodes)
+                searches.append((members, float(theta),
+                                 shapely.box(*xy_lo[at].min(axis=0), *xy_hi[at].max(axis=0))))
+        if not searches:
+            return 0
+        frees = shapely.intersection(np.array([first.exact_free(t) for _, t, _ in searches], dtype=object),
+                                     np.array([r for _, _, r in searches], dtype=object))
+        # per search its free polygon's vertices, then a point inside each of its parts
+        xy, inward, of = boundary_vertices_of(frees, self.scene.gradient(), False, first.box_lo, first.box_hi)
+        parts, part_of = shapely.get_parts(frees, return_index=True)
+        inner, inner_of = shapely.get_coordinates(shapely.point_on_surface(parts), return_index=True)
+        of = np.concatenate([of, part_of[inner_of]])
+        order = np.lexsort((np.r_[np.zeros(len(xy)), np.ones(len(inner))], of))
+        xy, inward, of = np.concatenate([xy, inner])[order], np.concatenate([inward, np.zeros_like(inner)])[order], \
+            of[order]
+        theta = np.array([t for _, t, _ in searches])[of]
+        q, vertex = free_vertex_poses(xy, inward, theta, scale, first._collision_free)
+        if not len(q):
+            return 0
+        where, certified = self.nodes_at(q)
+        ok = certified.copy()
+        for k in np.unique(of[vertex]):
+            rows = np.flatnonzero(of[vertex] == k)
+            ok[rows] &= np.isin(where[rows], searches[k][0])
+        q, where = q[ok], where[ok]
         if not len(q):
             return 0
         a, b = self.scene.gradient()
@@ -485,6 +517,31 @@ class CageComplex:
         """
         if self.options.slices == 0 or SliceGraph.too_large(self.scene if scene is None else scene):
             return None
+        self._speculated(stop=True)
+        graph = self._first_graph(scene)
+        if poses is not None and len(poses) and self.options.slice_rounds:
+            graph = graph.refined_for(poses, self.options.slice_rounds)
+        return graph
+
+    def _speculated(self, stop: bool) -> "Optional[_Ahead]":
+        """What the slices' thread built ahead (:func:`_speculate`), waited for; with ``stop``
+        (it is not what will be asked) stopped at its next step and dropped.  None once taken.
+        """
+        spec, self._speculation = self._speculation, None
+        if spec is None:
+            return None
+        if stop:
+            self._stop.set()
+        try:
+            ahead = spec.result()
+        except BaseException:
+            self._stop.set()
+            raise
+        self.timings["slices_speculation"] = ahead.seconds
+        return None if stop else ahead
+
+    def _first_graph(self, scene: Optional[Scene]) -> SliceGraph:
+        """The slices' first graph for ``scene``'s potential: the thread's for the built scene."""
         if scene is self.scene:
             scene = None
         ahead, self._slices_ahead = self._slices_ahead, None
@@ -494,9 +551,35 @@ class CageComplex:
             if ahead is not None:     # another potential: the thread's slabs are in the cache
                 ahead.result()
             graph = SliceGraph(self.scene if scene is None else scene, self.options.slices, threads=self.threads)
-        if poses is not None and len(poses) and self.options.slice_rounds:
-            graph = graph.refined_for(poses, self.options.slice_rounds)
         return graph
+
+    def _refined(self, first: SliceGraph, focus: np.ndarray, ahead: "Optional[_Ahead]") -> SliceGraph:
+        """``first.refined_for(focus, slice_rounds)``, taking the graphs the thread built ahead
+        where they are exactly the ones asked for (the same slab edges round after round).
+        """
+        rounds = self.options.slice_rounds
+        chain = ahead.chain if ahead is not None and ahead.first is first and ahead.complete else []
+        if not chain:
+            return first.refined_for(focus, rounds)
+        g, used = first, 0
+        for _ in range(rounds):
+            slabs = g.refinement_slabs(focus)
+            if not len(slabs):
+                break
+            edges = g.refined_edges(slabs)
+            if used < len(chain):
+                if not np.array_equal(chain[used].edges, edges):
+                    return first.refined_for(focus, rounds)     # another focus: built now
+                g, used = chain[used], used + 1
+                continue
+            if used == len(chain) and chain:        # the graphs ahead are the first rounds of these
+                if adopt(chain) is None:
+                    return first.refined_for(focus, rounds)
+                chain = []
+            g = g._with_edges(edges)
+        if used < len(chain) or (chain and adopt(chain) is None):
+            return first.refined_for(focus, rounds)
+        return g
 
     def _sliced(self, cages: List[Cage], idx: np.ndarray, scene: Scene, threshold: float,
                 first: Optional[SliceGraph] = None) -> Tuple[List[Cage], np.ndarray, Dict[str, Any]]:
@@ -510,28 +593,30 @@ class CageComplex:
         first = self.slice_graph(scene) if first is None else first
         if first is None:
             return cages, idx, {}
-        own_poses, own_energy, _ = first.cages(threshold)
+        ahead = self._speculated(stop=scene is not self.scene)
+        own_poses, own_energy, _, own_voids = _own_cages(first, threshold)
         known = np.array([c.pose for c in cages], float).reshape(-1, 3)
         bound = first.lower_bound(known) if len(known) else np.zeros(0)
         raised = np.maximum([c.energy for c in cages], bound) if cages else np.zeros(0)
         # resting poses of the deepest voids (most useful where they hold no cage yet), on the first graph
-        rest_poses, rest_energy, _ = rest_cages(first, _held(first, np.concatenate([known, own_poses]),
-                                                             np.concatenate([raised, own_energy])), threshold)
+        known_voids = first.voids_of(known) if len(known) else np.zeros(0, np.int64)
+        rest_poses, rest_energy, _ = rest_cages(first, _held(first, known, np.concatenate([raised, own_energy]),
+                                                             np.concatenate([known_voids, own_voids])), threshold)
         # split the slabs where the best few escapes (of any list) are decided
         every = np.concatenate([known, own_poses, rest_poses])
         best = np.concatenate([raised, own_energy, rest_energy])
         focus = every[np.argsort(-best, kind="stable")[:3]]
-        graph = first.refined_for(focus, self.options.slice_rounds) if len(focus) else first
+        graph = self._refined(first, focus, ahead) if len(focus) else first
         if graph is not first:
-            own_poses, own_energy, _ = graph.cages(threshold)
+            own_poses, own_energy, _, own_voids = _own_cages(graph, threshold)
             bound = graph.lower_bound(known) if len(known) else np.zeros(0)
         out = []
         for c, u in zip(cages, bound):
             if u > c.energy:
                 c = replace(c, energy=float(u), certified_by="slices")
             out.append(c)
-        known_voids = graph.voids_of(known) if len(known) else np.zeros(0, np.int64)
-        own_voids = graph.voids_of(own_poses) if len(own_poses) else np.zeros(0, np.int64)
+        if graph is not first:
+            known_voids = graph.voids_of(known) if len(known) else np.zeros(0, np.int64)
         # a witness constructed for a void of the complex yields to the slices' own cage of the
         # same void where that one is at least as good (it was built for voids nothing else found)
         own_best = _held(graph, own_poses, own_energy, own_voids)
@@ -582,6 +667,15 @@ class CageComplex:
               top: Optional[int] = None) -> Result:
         """Energy-bounded cages for ``scene``'s potential (default: the built scene's)."""
         scene = self.scene if scene is None else scene
+        if scene is not self.scene:
+            self._speculated(stop=True)      # built ahead for the built scene's potential
+        try:
+            return self._cages(scene, threshold, rule, top)
+        except BaseException:
+            self._stop.set()
+            raise
+
+    def _cages(self, scene: Scene, threshold: float, rule: Optional[str], top: Optional[int]) -> Result:
         threshold = check_number(threshold, "threshold", nonnegative=True)
         if top is not None:
             top = check_int(top, "top", 1)
@@ -591,7 +685,7 @@ class CageComplex:
         t_ahead = time.perf_counter()
         # the slices' first graph (waited for here), and with it witnesses constructed for the
         # complex's voids that hold no free node point
-        first = self.slice_graph(scene) if self.options.slices and not SliceGraph.too_large(scene) else None
+        first = self._first_graph(scene) if self.options.slices and not SliceGraph.too_large(scene) else None
         constructed = self._constructed_witnesses(first, pairs, filt, threshold) if first is not None else 0
         if constructed:
             pairs = self._void_pairs(filt, gradient)
@@ -622,6 +716,8 @@ class CageComplex:
             timings["slices"] = t_ahead + t_slices      # what the slices added after the complex (waiting included)
             if "slices_ahead" in self.timings:   # the first graph's own seconds, in its thread
                 timings["slices_thread"] = self.timings["slices_ahead"]
+            if "slices_speculation" in self.timings:   # then what it built ahead (_speculate)
+                timings["slices_speculation"] = self.timings["slices_speculation"]
         timings["total"] = self.timings["build"] + times["filtration"] + times["persistence"] + extraction + \
             t_ahead + t_slices
         stats = dict(self.stats, voids=int(np.count_nonzero(pairs.persistence > 0)),
@@ -668,6 +764,73 @@ def _timed_slices(scene: Scene, slabs: int, threads: int) -> Tuple[SliceGraph, f
     t0 = time.perf_counter()
     graph = SliceGraph(scene, slabs, threads=threads)
     return graph, time.perf_counter() - t0
+
+
+def _own_cages(graph: SliceGraph, threshold: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``graph.cages(threshold)`` and the void of each cage, kept on the graph (they depend on
+    nothing else).
+    """
+    memo: Dict[float, Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = \
+        graph.__dict__.setdefault("_own_memo", {})
+    if threshold not in memo:
+        poses, energy, idx = graph.cages(threshold)
+        memo[threshold] = (poses, energy, idx, graph.voids_of(poses) if len(poses) else np.zeros(0, np.int64))
+    return memo[threshold]
+
+
+@dataclass
+class _Ahead:
+    """What the slices' thread built after the first graph: the refined graphs (on an overlay
+    of the geometry cache, see :mod:`ebcage.slices._ahead`) at the focus the slices alone would
+    choose, and whether that chain is complete.
+    """
+
+    first: SliceGraph
+    chain: List[SliceGraph] = field(default_factory=list)
+    complete: bool = False
+    seconds: float = 0.0
+
+
+def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, stop: threading.Event) -> _Ahead:
+    """In the slices' thread once its first graph is built, what :meth:`CageComplex._sliced`
+    will ask of it with no cage of the complex: its own cages and resting poses, the refined
+    graphs at the best three of those, and theirs (threshold 0).  The resting poses are kept per
+    angle and the cages per graph, so the synthesis finds them whatever the complex adds; the
+    refined graphs are taken only where it asks for exactly them.  Stops between steps once
+    ``stop`` is set.
+    """
+    t0 = time.perf_counter()
+    first, _ = first_future.result()
+    ahead = _Ahead(first)
+    try:
+        if stop.is_set():
+            return ahead
+        own_poses, own_energy, _, own_voids = _own_cages(first, 0.0)
+        rest_poses, rest_energy, _ = rest_cages(first, _held(first, own_poses, own_energy, own_voids), 0.0)
+        every = np.concatenate([own_poses, rest_poses])
+        focus = every[np.argsort(-np.concatenate([own_energy, rest_energy]), kind="stable")[:3]]
+        if not len(focus) or not rounds:
+            return ahead
+        g = on_overlay(first)
+        for _ in range(rounds):
+            if stop.is_set():
+                return ahead
+            slabs = g.refinement_slabs(focus)
+            if not len(slabs):
+                break
+            g = g.refined(slabs)
+            ahead.chain.append(g)
+        ahead.complete = True
+        if not ahead.chain or stop.is_set():
+            return ahead
+        # the refined graph's own cages, and its resting poses for the voids they leave
+        own_poses, own_energy, _, own_voids = _own_cages(g, 0.0)
+        _, first_of = np.unique(own_voids, return_index=True)
+        added = np.sort(first_of[own_voids[first_of] >= 0])
+        rest_cages(g, _held(g, own_poses[added], own_energy[added], own_voids[added]), 0.0)
+        return ahead
+    finally:
+        ahead.seconds = time.perf_counter() - t0
 
 
 def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, threshold: float = 0.0,
