@@ -1169,10 +1169,10 @@ class SliceGraph:
         """Keep this graph for :meth:`_with_edges` (not one built on a speculative overlay of the
         cache, nor one a rebuild would not repeat: see :meth:`_search_settled`).
         """
-        if getattr(self._cache, "speculative", False) or not self._search_settled():
+        if getattr(self._cache, "speculative", False):
             return
         state = self._witness_state()
-        if state != self._built_state:    # another graph has added witnesses since
+        if state != self._built_state or not self._settled(state):   # witnesses added since, or to search
             return
         key = (type(self), self.edges.tobytes(), tuple(self.scene.gradient()), id(self.scene), self.sub,
                self.margin, id(self._cache))
@@ -1180,6 +1180,14 @@ class SliceGraph:
             _REFINED[key] = (self, state)
             while len(_REFINED) > _REFINED_GRAPHS:
                 _REFINED.popitem(last=False)
+
+    def _settled(self, state: Optional[Tuple[Any, ...]] = None) -> bool:
+        """:meth:`_search_settled`, kept for the witness state it was found for."""
+        state = self._witness_state() if state is None else state
+        memo = self.__dict__.get("_settled_memo")
+        if memo is None or memo[0] != state:
+            memo = self.__dict__["_settled_memo"] = (state, self._search_settled())
+        return bool(memo[1])
 
     def _search_settled(self, rounds: int = 4, batch: int = 24) -> bool:
         """Whether a graph built now on the same slabs would be this one: it starts from the

@@ -823,6 +823,10 @@ def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, st
         ahead.complete = True
         if not ahead.chain or stop.is_set():
             return ahead
+        for built in ahead.chain:    # whether each could be kept once taken (SliceGraph._remember)
+            state = built._witness_state()
+            if state == built._built_state:
+                built._settled(state)
         # the refined graph's own cages, and its resting poses for the voids they leave
         own_poses, own_energy, _, own_voids = _own_cages(g, 0.0)
         _, first_of = np.unique(own_voids, return_index=True)
