@@ -88,8 +88,8 @@ def test_a_wrong_or_short_guess_of_the_refined_graphs_changes_nothing(guess, fre
     scene = scenes.load("cup")
     real = pipeline._speculate
 
-    def guessed(first_future, rounds, stop):
-        ahead = real(first_future, rounds, stop)
+    def guessed(first_future, rounds, stop, ahead=None):
+        ahead = real(first_future, rounds, stop, ahead)
         if guess == "short":
             ahead.chain = ahead.chain[:1]
         else:

@@ -77,6 +77,7 @@ class CageComplex:
         self._slices_ahead: "Optional[Future[Tuple[SliceGraph, float]]]" = None
         # then, in the same thread, what the first graph will be asked for (_speculate)
         self._speculation: "Optional[Future[_Ahead]]" = None
+        self._ahead: Optional[_Ahead] = None    # what it builds, as it goes
         self._stop = threading.Event()    # set: the speculation stops at its next step
         # the slabs the slices will hold at the complex's peak (a thin part's plan has more)
         self.slab_count = SliceGraph.slab_count(scene, opts.slices)
@@ -89,7 +90,9 @@ class CageComplex:
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
             self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices, opts.threads)
             if self._speculate and opts.threads != 1:
-                self._speculation = pool.submit(_speculate, self._slices_ahead, opts.slice_rounds, self._stop)
+                self._ahead = _Ahead()
+                self._speculation = pool.submit(_speculate, self._slices_ahead, opts.slice_rounds, self._stop,
+                                                self._ahead)
             pool.shutdown(wait=False)
         try:
             self._build_all(scene, opts, say)
@@ -553,6 +556,17 @@ class CageComplex:
             graph = SliceGraph(self.scene if scene is None else scene, self.options.slices, threads=self.threads)
         return graph
 
+    def _asks_for_the_guess(self, first: SliceGraph, focus: np.ndarray) -> bool:
+        """Whether the refinement at ``focus`` starts as the thread's does (its first round's
+        edges): if not, its graphs will not be taken, and it is stopped rather than waited for.
+        """
+        ahead = self._ahead
+        if ahead is None or ahead.first is not first or ahead.first_edges is None \
+                or not len(focus) or not self.options.slice_rounds:
+            return False
+        slabs = first.refinement_slabs(focus)
+        return bool(len(slabs)) and np.array_equal(first.refined_edges(slabs), ahead.first_edges)
+
     def _refined(self, first: SliceGraph, focus: np.ndarray, ahead: "Optional[_Ahead]") -> SliceGraph:
         """``first.refined_for(focus, slice_rounds)``, taking the graphs the thread built ahead
         where they are exactly the ones asked for (the same slab edges round after round).
@@ -593,7 +607,10 @@ class CageComplex:
         first = self.slice_graph(scene) if first is None else first
         if first is None:
             return cages, idx, {}
-        ahead = self._speculated(stop=scene is not self.scene)
+        if scene is not self.scene:
+            self._speculated(stop=True)
+        elif self._speculation is not None and self._ahead is not None:
+            self._ahead.planned.wait()          # the first graph's own cages and resting poses are done
         own_poses, own_energy, _, own_voids = _own_cages(first, threshold)
         known = np.array([c.pose for c in cages], float).reshape(-1, 3)
         bound = first.lower_bound(known) if len(known) else np.zeros(0)
@@ -606,6 +623,7 @@ class CageComplex:
         every = np.concatenate([known, own_poses, rest_poses])
         best = np.concatenate([raised, own_energy, rest_energy])
         focus = every[np.argsort(-best, kind="stable")[:3]]
+        ahead = self._speculated(stop=not self._asks_for_the_guess(first, focus))
         graph = self._refined(first, focus, ahead) if len(focus) else first
         if graph is not first:
             own_poses, own_energy, _, own_voids = _own_cages(graph, threshold)
@@ -780,18 +798,22 @@ def _own_cages(graph: SliceGraph, threshold: float) -> Tuple[np.ndarray, np.ndar
 
 @dataclass
 class _Ahead:
-    """What the slices' thread built after the first graph: the refined graphs (on an overlay
+    """What the slices' thread builds after the first graph: the refined graphs (on an overlay
     of the geometry cache, see :mod:`ebcage.slices._ahead`) at the focus the slices alone would
-    choose, and whether that chain is complete.
+    choose, and whether that chain is complete; the first round's edges it chose (None: no
+    refinement), set with ``planned`` once its own cages and resting poses are done.
     """
 
-    first: SliceGraph
+    first: Optional[SliceGraph] = None
     chain: List[SliceGraph] = field(default_factory=list)
     complete: bool = False
     seconds: float = 0.0
+    first_edges: Optional[np.ndarray] = None
+    planned: threading.Event = field(default_factory=threading.Event)
 
 
-def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, stop: threading.Event) -> _Ahead:
+def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, stop: threading.Event,
+               ahead: Optional[_Ahead] = None) -> _Ahead:
     """In the slices' thread once its first graph is built, what :meth:`CageComplex._sliced`
     will ask of it with no cage of the complex: its own cages and resting poses, the refined
     graphs at the best three of those, and theirs (threshold 0).  The resting poses are kept per
@@ -800,9 +822,10 @@ def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, st
     ``stop`` is set.
     """
     t0 = time.perf_counter()
-    first, _ = first_future.result()
-    ahead = _Ahead(first)
+    ahead = _Ahead() if ahead is None else ahead
     try:
+        ahead.first, _ = first_future.result()
+        first = ahead.first
         if stop.is_set():
             return ahead
         own_poses, own_energy, _, own_voids = _own_cages(first, 0.0)
@@ -811,6 +834,9 @@ def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, st
         focus = every[np.argsort(-np.concatenate([own_energy, rest_energy]), kind="stable")[:3]]
         if not len(focus) or not rounds:
             return ahead
+        slabs = first.refinement_slabs(focus)
+        ahead.first_edges = first.refined_edges(slabs) if len(slabs) else None
+        ahead.planned.set()
         g = on_overlay(first)
         for _ in range(rounds):
             if stop.is_set():
@@ -835,6 +861,7 @@ def _speculate(first_future: "Future[Tuple[SliceGraph, float]]", rounds: int, st
         return ahead
     finally:
         ahead.seconds = time.perf_counter() - t0
+        ahead.planned.set()
 
 
 def synthesize(scene: Scene, options: Optional[ComplexOptions] = None, *, threshold: float = 0.0,
