@@ -108,7 +108,7 @@ def test_a_wrong_or_short_guess_of_the_refined_graphs_changes_nothing(guess, fre
 def test_one_thread_builds_nothing_ahead(fresh_caches, monkeypatch):
     scene = scenes.load("cup")
     cc = pipeline.CageComplex(scene, samples=SAMPLES, seed=0, threads=1)
-    assert cc._speculation is None and cc._slices_ahead is not None
+    assert cc._speculation is None and cc._slices_ahead is None      # the slices after the complex
     one = cc.cages()
     fresh_caches()
     two = ebcage.synthesize(scene, samples=SAMPLES, seed=0, threads=2)

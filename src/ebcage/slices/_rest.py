@@ -169,7 +169,7 @@ def _resting_at(graph: "SliceGraph", angles: np.ndarray) -> List[np.ndarray]:
     todo = [i for i, k in enumerate(keys) if k not in cache]
     if todo:
         scale = float(np.max(graph.box_hi - graph.box_lo))
-        frees = [graph.exact_free(float(angles[i])) for i in todo]
+        frees = graph.exact_free_many([float(angles[i]) for i in todo])
         xy, inward, which = boundary_vertices_of(frees, gradient, True, graph.box_lo, graph.box_hi)
         poses, vertex = free_vertex_poses(xy, inward, angles[todo][which], scale, graph._collision_free)
         at = which[vertex]

@@ -398,7 +398,7 @@ class CageComplex:
                                  shapely.box(*xy_lo[at].min(axis=0), *xy_hi[at].max(axis=0))))
         if not searches:
             return 0
-        frees = shapely.intersection(np.array([first.exact_free(t) for _, t, _ in searches], dtype=object),
+        frees = shapely.intersection(np.array(first.exact_free_many([t for _, t, _ in searches]), dtype=object),
                                      np.array([r for _, _, r in searches], dtype=object))
         # per search its free polygon's vertices, then a point inside each of its parts
         xy, inward, of = boundary_vertices_of(frees, self.scene.gradient(), False, first.box_lo, first.box_hi)
