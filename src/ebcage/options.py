@@ -28,7 +28,7 @@ from .errors import ParameterError
 
 __all__ = ["ComplexOptions", "FILTRATIONS", "REGIONS", "MAX_SAMPLES", "MAX_THREADS", "MemoryEstimate",
            "memory_estimate", "estimate_memory", "polygon_vertices", "default_memory_limit", "check_memory",
-           "RAISE_LIMIT"]
+           "RAISE_LIMIT", "thread_count"]
 
 #: Triangle-value rules of the filtration (see "What the numbers mean" in the docs).
 FILTRATIONS = ("sharp", "cone", "vertex")
@@ -37,6 +37,21 @@ REGIONS = ("reach", "workspace")
 MAX_REFINE = 20
 MAX_SAMPLES = 50_000_000
 MAX_THREADS = 1024
+
+
+def thread_count(threads: "int | None") -> int:
+    """The threads an option ``threads`` stands for: itself, or for 0 (or None) the cores this
+    process may run on.
+
+    Examples
+    --------
+    >>> thread_count(3), thread_count(0) >= 1
+    (3, True)
+    """
+    n = 0 if threads is None else int(threads)
+    if n > 0:
+        return n
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 MAX_COPIES = 10
 MAX_SLABS = 10_000
 MAX_SLICE_ROUNDS = 16

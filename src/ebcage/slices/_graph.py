@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 import math
-import os
 import threading
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
@@ -19,7 +18,7 @@ from .. import _core
 from .._checks import check_int, check_poses
 from ..errors import ParameterError, SoundnessError
 from ..geometry import convex_pieces, convex_pieces_with_holes, pack_pieces
-from ..options import MAX_SLABS, MAX_THREADS, ComplexOptions
+from ..options import MAX_SLABS, MAX_THREADS, ComplexOptions, thread_count
 from ..persistence import VoidPairs, extract
 from ..tolerances import (
     COORDINATE_RTOL,
@@ -74,9 +73,7 @@ def slice_workers(threads: Optional[int]) -> int:
     >>> slice_workers(1), slice_workers(3), slice_workers(64)
     (1, 3, 4)
     """
-    n = check_int(0 if threads is None else threads, "threads", 0, MAX_THREADS)
-    if n == 0:
-        n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    n = thread_count(check_int(0 if threads is None else threads, "threads", 0, MAX_THREADS))
     return max(1, min(n, MAX_SLICE_THREADS))
 
 

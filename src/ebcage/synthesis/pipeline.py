@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from .. import _core
 from .._checks import check_choice, check_int, check_number, check_pose
 from ..errors import ParameterError
-from ..options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate
+from ..options import FILTRATIONS, ComplexOptions, MemoryEstimate, check_memory, memory_estimate, thread_count
 from ..persistence import VoidPairs, extract
 from ..results import Cage, Result, refinement_history, symmetric_duplicates_dropped
 from ..scene import Scene
@@ -121,6 +121,16 @@ class CageComplex:
         if opts.refine:
             self._refine(hits, first, say)
         self.timings["build"] = time.perf_counter() - t0
+
+    def _triangulation_threads(self) -> int:
+        """CGAL's parallel triangulation leaves one core to the slices' thread while that runs:
+        sharing a core with it, the triangulation took 2-3 times as long (its threads wait on
+        each other's locks; the demo's 0.50 s against 0.24 s on one thread, docs/guide/defaults.md).
+        """
+        busy = [f for f in (self._slices_ahead, self._speculation) if f is not None and not f.done()]
+        if not busy:
+            return self.threads
+        return max(1, thread_count(self.threads) - 1)
 
     def _refine(self, hits: CollisionSamples, first: int, say: Progress) -> None:
         """Adaptive refinement within the budget: ``options.refine`` rounds share the draws
@@ -254,7 +264,7 @@ class CageComplex:
         say("sampling", self.timings["sampling"])
 
         t1 = time.perf_counter()
-        self.complex: WeightedComplex = build_complex(self.lifted, self.threads)
+        self.complex: WeightedComplex = build_complex(self.lifted, self._triangulation_threads())
         self.timings["triangulation"] = self.complex.seconds_triangulation
         self.timings["alpha"] = time.perf_counter() - t1 - self.complex.seconds_triangulation
         say("triangulation", self.timings["triangulation"])
