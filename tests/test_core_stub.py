@@ -37,6 +37,8 @@ def _split_top(text, sep=","):
 def _kind(annotation):
     """A type as the comparison sees it: ``ndarray[float64]``, ``int``, ``DualGraph``, ``list``..."""
     a = annotation.strip()
+    if a.endswith("| None"):     # an optional argument: the kind of what it takes, or None
+        return _kind(a[:-len("| None")]) + " | None"
     m = re.fullmatch(r"(?:numpy\.)?ndarray\[dtype=(\w+).*\]", a) or re.fullmatch(r"NDArray\[numpy\.(\w+)\]", a)
     if m:
         return f"ndarray[{m.group(1)}]"
@@ -90,6 +92,9 @@ class _Stub:
 
     def _kind(self, node):
         text = ast.unparse(node)
+        if text.endswith(" | None"):
+            base = text[:-len(" | None")]
+            return _kind(self.aliases.get(base, base)) + " | None"
         return _kind(self.aliases.get(text, text))
 
     def _signature(self, fn):

@@ -92,9 +92,13 @@ struct Persistence {
   std::vector<double> merge_level;
 };
 
+// order_nodes / order_edges (may be null): the nodes by (value, index) and the edges by (opening
+// level, index), as a caller that runs the same graph again with other candidates keeps them;
+// an order that is not exactly that is ignored (the sort runs), so the result never depends on it.
 Persistence void_persistence(const double *node_value, std::int64_t N, const std::int32_t *edge_node,
                              const std::int32_t *edge_other, const double *edge_value,
-                             std::int64_t E, const double *candidate);
+                             std::int64_t E, const double *candidate,
+                             const std::int32_t *order_nodes = nullptr, const std::int32_t *order_edges = nullptr);
 
 // witness.cpp: 7 candidate points (x, y, z) per tetrahedron (m x 4 point indices) into out
 // (m x 7 x 3), NaN inside a vertex ball, the rest first in increasing gx x + gy y.

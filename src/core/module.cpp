@@ -4,6 +4,7 @@
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
@@ -407,9 +408,14 @@ NB_MODULE(_core, m) {
   "the centroid pushed towards each face; NaN inside a vertex ball, the rest first by potential.");
 
   m.def("void_persistence", [](In<double> node_value, In<std::int32_t> edge_node, In<std::int32_t> edge_other,
-                               In<double> edge_value, In<double> candidate) {
+                               In<double> edge_value, In<double> candidate, std::optional<In<std::int32_t>> order_nodes,
+                               std::optional<In<std::int32_t>> order_edges) {
     std::int64_t N = std::int64_t(node_value.shape(0)), E = std::int64_t(edge_node.shape(0));
     require(std::int64_t(candidate.shape(0)) == N, "candidate must have one value per node");
+    require(!order_nodes || (order_nodes->ndim() == 1 && std::int64_t(order_nodes->shape(0)) == N),
+            "order_nodes must have one index per node");
+    require(!order_edges || (order_edges->ndim() == 1 && std::int64_t(order_edges->shape(0)) == E),
+            "order_edges must have one index per edge");
     require(std::int64_t(edge_other.shape(0)) == E && std::int64_t(edge_value.shape(0)) == E,
             "edge arrays differ in length");
     for (std::int64_t e = 0; e < E; ++e)
@@ -418,10 +424,14 @@ NB_MODULE(_core, m) {
     Persistence p;
     without_gil([&] {
       p = void_persistence(node_value.data(), N, edge_node.data(), edge_other.data(), edge_value.data(), E,
-                           candidate.data());
+                           candidate.data(), order_nodes ? order_nodes->data() : nullptr,
+                           order_edges ? order_edges->data() : nullptr);
     });
     return p;
   }, "node_value"_a, "edge_node"_a, "edge_other"_a, "edge_value"_a, "candidate"_a,
+  "order_nodes"_a = nb::none(), "order_edges"_a = nb::none(),
   "H2 pairs (birth, death, dying node, merging edge, best candidate node) and per-node escape levels,\n"
-  "as a Persistence.");
+  "as a Persistence.  order_nodes / order_edges: the nodes by (value, index) and the edges by\n"
+  "(opening level, index), kept by a caller that runs the same graph with other candidates (an\n"
+  "order that is not exactly that is ignored and the sort runs).");
 }

@@ -37,6 +37,24 @@ std::vector<std::int32_t> order_by_value(const double *value, std::int64_t n) {
   return out;
 }
 
+// Whether `order` (n indices) lists 0..n-1 by (value, index), strictly increasing: then it is
+// the order order_by_value gives (a permutation, since the pairs are distinct).
+bool is_value_order(const double *value, const std::int32_t *order, std::int64_t n) {
+  for (std::int64_t k = 0; k < n; ++k) {
+    std::int32_t i = order[k];
+    if (i < 0 || i >= n) return false;
+    if (k == 0) continue;
+    std::int32_t h = order[k - 1];
+    if (!(value[h] < value[i] || (value[h] == value[i] && h < i))) return false;
+  }
+  return true;
+}
+
+std::vector<std::int32_t> given_or_sorted(const double *value, const std::int32_t *order, std::int64_t n) {
+  if (order != nullptr && is_value_order(value, order, n)) return std::vector<std::int32_t>(order, order + n);
+  return order_by_value(value, n);
+}
+
 // The level at which each edge opens in the backward run: its triangle's value, raised to the
 // values of the nodes it joins (an edge never opens before its nodes exist).
 std::vector<double> edge_levels(const double *node_value, const std::int32_t *edge_node,
@@ -156,12 +174,14 @@ class VoidSweep {
 
 Persistence void_persistence(const double *node_value, std::int64_t N, const std::int32_t *edge_node,
                              const std::int32_t *edge_other, const double *edge_value, std::int64_t E,
-                             const double *candidate) {
+                             const double *candidate, const std::int32_t *order_nodes,
+                             const std::int32_t *order_edges) {
   Persistence out;
   std::vector<double> level = edge_levels(node_value, edge_node, edge_other, edge_value, E);
   // backward run: increasing value, nodes before edges on ties; ties broken by index: the same
   // order as a stable sort, whatever the sorting algorithm
-  std::vector<std::int32_t> order_n = order_by_value(node_value, N), order_e = order_by_value(level.data(), E);
+  std::vector<std::int32_t> order_n = given_or_sorted(node_value, order_nodes, N),
+                            order_e = given_or_sorted(level.data(), order_edges, E);
   VoidSweep sweep(node_value, N, candidate);
   std::int64_t in = 0, ie = 0, steps = 0;
   while (ie < E) {

@@ -273,8 +273,10 @@ def witness_candidates(points: _F64, radii: _F64, tets: _I32, gx: float, gy: flo
     """
 
 def void_persistence(node_value: _F64, edge_node: _I32, edge_other: _I32, edge_value: _F64,
-    candidate: _F64) -> Persistence:
+    candidate: _F64, order_nodes: _I32 | None = None, order_edges: _I32 | None = None) -> Persistence:
     """
     H2 pairs (birth, death, dying node, merging edge, best candidate node) and per-node escape levels,
-    as a Persistence.
+    as a Persistence.  order_nodes / order_edges: the nodes by (value, index) and the edges by
+    (opening level, index), kept by a caller that runs the same graph with other candidates (an
+    order that is not exactly that is ignored and the sort runs).
     """

@@ -801,6 +801,7 @@ class SliceGraph:
         self._lows = lows
         self._low, self._tri_offset, self._tol = low, tri_offset, tol
         self._edge_node, self._edge_other, self._edge_value = edge_node, edge_other, edge_value
+        self.__dict__.pop("_orders", None)    # the sweep's orders are this graph's
         self._persist()
         if self._exact_search:
             self._exact_witness_pass()
@@ -825,9 +826,26 @@ class SliceGraph:
             first = order[np.unique(owner[order], return_index=True)[1]]
             cand[owner[first]] = pv[first] - self._tol
             self.node_pose[owner[first]] = wq[first]
+        order_nodes, order_edges = self._sweep_orders()
         out = _core.void_persistence(np.ascontiguousarray(self.node_value), self._edge_node, self._edge_other,
-                                     self._edge_value, cand)
+                                     self._edge_value, cand, order_nodes, order_edges)
         self.pairs = VoidPairs.from_core(out)
+
+    def _sweep_orders(self) -> Tuple[np.ndarray, np.ndarray]:
+        """The union-find's orders, which the witness rounds do not change (they only add
+        candidates): the nodes by (value, index) and the edges by (opening level, index), each
+        the level at which the core opens it (the highest of its value and its nodes').  Kept
+        for the reruns; the core checks them and sorts itself if they are not exactly that.
+        """
+        orders = self.__dict__.get("_orders")
+        if orders is None:
+            value, node, other = self.node_value, self._edge_node, self._edge_other
+            level = np.maximum(self._edge_value, value[node])
+            level = np.where(other >= 0, np.maximum(level, value[np.maximum(other, 0)]), level)
+            orders = (np.argsort(value, kind="stable").astype(np.int32),
+                      np.argsort(level, kind="stable").astype(np.int32))
+            self._orders = orders
+        return orders
 
     #: Whether voids without a witness get one constructed from the exact free translations.
     _exact_search = True
