@@ -7,6 +7,13 @@ def rng():
     return np.random.default_rng(12345)
 
 
+@pytest.fixture(scope="module")
+def cup():
+    """The library's demo scene, loaded once per test module that asks for it."""
+    from ebcage.library import scenes
+    return scenes.load("cup")
+
+
 # property-based and fuzz tests draw from a fixed seed, so a run can be repeated exactly
 from hypothesis import settings  # noqa: E402
 

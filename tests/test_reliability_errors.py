@@ -15,7 +15,6 @@ from _cli import one_job_results
 from _cli import refused as _refused
 from _cli import run as _real_run  # the real process, once per file
 from ebcage.errors import EbcageError
-from ebcage.library import scenes
 
 
 def _deep(n):
@@ -195,11 +194,6 @@ def test_a_corrupt_or_foreign_table_names_the_file(results, tmp_path, table, spo
 
 
 # ------------------------------------------------------------------ the API
-@pytest.fixture(scope="module")
-def cup():
-    return scenes.load("cup")
-
-
 @pytest.fixture(scope="module")
 def cup_result(cup):
     return ebcage.synthesize(cup, samples=20_000, seed=0)

@@ -25,11 +25,6 @@ def moved(scene, angle=0.0, shift=(0.0, 0.0), scale=1.0, potential=None):
 
 
 @pytest.fixture(scope="module")
-def cup():
-    return scenes.load("cup")
-
-
-@pytest.fixture(scope="module")
 def cup_sliced(cup):
     """The cup at 60,000 samples, seed 1, with the slices: the reference of the rigid motions."""
     return ebcage.synthesize(cup, samples=60_000, seed=1)

@@ -19,11 +19,6 @@ REST = (0.0, 0.05 * math.cos(math.pi / 32), 0.0)    # the 32-gon flat on the cup
 
 
 @pytest.fixture(scope="module")
-def cup():
-    return scenes.load("cup")
-
-
-@pytest.fixture(scope="module")
 def cup_result(cup):
     return ebcage.synthesize(cup, samples=50_000, seed=0, threads=1)
 
