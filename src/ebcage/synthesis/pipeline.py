@@ -89,7 +89,7 @@ class CageComplex:
         if self.slab_count and opts.threads != 1:    # threads=1: one thread, the slices after the complex
             pool = ThreadPoolExecutor(1, thread_name_prefix="ebcage-slices")
             self._slices_ahead = pool.submit(_timed_slices, scene, opts.slices, opts.threads)
-            if self._speculate and opts.threads != 1:
+            if self._speculate:
                 self._ahead = _Ahead()
                 self._speculation = pool.submit(_speculate, self._slices_ahead, opts.slice_rounds, self._stop,
                                                 self._ahead)
@@ -596,7 +596,7 @@ class CageComplex:
                     return first.refined_for(focus, rounds)     # another focus: built now
                 g, used = chain[used], used + 1
                 continue
-            if used == len(chain) and chain:        # the graphs ahead are the first rounds of these
+            if chain:        # every graph ahead was used: they are the first rounds of these
                 if adopt(chain) is None:
                     return first.refined_for(focus, rounds)
                 chain = []
